@@ -1,0 +1,1 @@
+"""The letitroll lab in the browser: a thin layer over core/ (see DESIGN.md)."""

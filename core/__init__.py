@@ -1,0 +1,1 @@
+"""letitroll's core: robot, sensors, homeokinetic controller and session; knows nothing of viser."""

@@ -1,0 +1,88 @@
+"""``letitroll bench``: speed as ratios measured in one run, plus the emergence check.
+
+Absolute times drift on shared machines, so every speed is reported next to bare
+``mujoco.mj_step`` of the same compiled model from the same state, measured alternately.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from core.config import SessionConfig
+from core.experiment import summarise
+from core.session import Session
+
+WARMUP_SECONDS = 20.0  # let rolling emerge first, so both loops step a rolling sphere
+REPEATS = 3
+EMERGENCE_SECONDS = 120.0
+EMERGENCE_LIMIT = 60.0
+
+
+def peer_config(sensors: str = "axis") -> SessionConfig:
+    """The authors' simulator's settings: physics step 0.01 s, controller every step."""
+    config = SessionConfig(physics_dt=0.01, control_every=1)
+    config.sensors.kind = sensors
+    return config
+
+
+def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
+    """Closed loop vs bare mj_step, same model and state, best of REPEATS each."""
+    session = Session(config)
+    session.run(WARMUP_SECONDS)
+    model, data = session.model, session.data
+    steps = round(seconds / config.control_dt)
+    physics_steps = steps * config.control_every
+    start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    closed, bare = [], []
+    for _ in range(REPEATS):
+        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        began = time.perf_counter()
+        session.advance(steps)
+        closed.append(time.perf_counter() - began)
+        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        began = time.perf_counter()
+        mujoco.mj_step(model, data, physics_steps)
+        bare.append(time.perf_counter() - began)
+    closed_s, bare_s = min(closed), min(bare)
+    return {
+        "bare_steps_per_second": physics_steps / bare_s,
+        "closed_loop_steps_per_second": physics_steps / closed_s,
+        "closed_loop_over_bare_ratio": bare_s / closed_s,
+        "sim_seconds_per_wall_second": seconds / closed_s,
+        "bare_sim_seconds_per_wall_second": seconds / bare_s,
+        "controller_and_sensor_us_per_control_step": (closed_s - bare_s) / steps * 1e6,
+    }
+
+
+def emergence_check(seeds: int) -> dict[str, Any]:
+    """Default settings on the plane with axis sensors: when does rolling emerge per seed?"""
+    times = []
+    for seed in range(seeds):
+        session = Session(SessionConfig(seed=seed))
+        trajectory = session.run(EMERGENCE_SECONDS)
+        times.append(summarise(session, trajectory, EMERGENCE_SECONDS)["emergence_time_s"])
+    within = sum(t is not None and t < EMERGENCE_LIMIT for t in times)
+    return {
+        "emergence_times_s": [None if t is None else round(t, 2) for t in times],
+        "emerged_within_60s": f"{within}/{seeds}",
+    }
+
+
+def run_benchmarks(seconds: float = 300.0, emergence_seeds: int = 5) -> dict[str, Any]:
+    """Everything ``letitroll bench`` prints, as one flat dictionary."""
+    result: dict[str, Any] = {"settings": "plane, physics_dt 0.01 s, controller every step"}
+    for key, value in measure_loop(peer_config("axis"), seconds).items():
+        result[f"axis_{key}"] = round(value, 3)
+    for key, value in measure_loop(peer_config("ir"), seconds).items():
+        result[f"ir_{key}"] = round(value, 3)
+    # The headline keys, for the axis sensors at the peer's settings.
+    for key in ("closed_loop_over_bare_ratio", "sim_seconds_per_wall_second"):
+        result[key] = result[f"axis_{key}"]
+    if emergence_seeds > 0:
+        result |= emergence_check(emergence_seeds)
+    return result

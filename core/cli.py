@@ -1,0 +1,202 @@
+"""The ``letitroll`` command line: run, bench and serve.
+
+A user's mistake (unknown scene, out-of-range value, a port in use) prints one line on stderr
+and exits non-zero; no traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from pydantic import BaseModel, Field, ValidationError
+
+from core.config import SENSOR_KINDS, SessionConfig
+from core.scene import SceneError
+
+# CLI flag for each config field a user can set from the command line.
+FLAGS = {
+    ("scene",): "--scene",
+    ("seed",): "--seed",
+    ("robots",): "--robots",
+    ("sensors", "kind"): "--sensors",
+    ("sensors", "noise"): "--noise",
+    ("controller", "eps_c"): "--eps-c",
+    ("controller", "eps_a"): "--eps-a",
+    ("controller", "regularization"): "--regularization",
+    ("physics_dt",): "--physics-dt",
+    ("control_every",): "--control-every",
+    ("seconds",): "--seconds",
+}
+
+
+class UserError(Exception):
+    """A mistake in what the user asked for; its message is shown as one line."""
+
+
+class RunPlan(BaseModel):
+    """How long to run (not part of a session's config)."""
+
+    seconds: float = Field(gt=0, le=10_000_000)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports a bad argument in one line instead of usage plus error."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """The first problem of a pydantic error, named by its CLI flag."""
+    first = error.errors()[0]
+    location = tuple(str(part) for part in first["loc"])
+    flag = FLAGS.get(location, ".".join(location))
+    value = first.get("input")
+    return f"{flag} {value!r}: {first['msg']}"
+
+
+def add_session_arguments(parser: argparse.ArgumentParser) -> None:
+    """Flags shared by the commands that build a session."""
+    defaults = SessionConfig()
+    parser.add_argument("--scene", default=defaults.scene, help="scene name or MJCF path")
+    parser.add_argument("--sensors", default=defaults.sensors.kind, help="/".join(SENSOR_KINDS))
+    parser.add_argument("--seed", type=int, default=defaults.seed)
+    parser.add_argument("--robots", type=int, default=defaults.robots)
+    parser.add_argument("--eps-c", type=float, default=defaults.controller.eps_c)
+    parser.add_argument("--eps-a", type=float, default=defaults.controller.eps_a)
+    parser.add_argument("--noise", type=float, default=defaults.sensors.noise)
+    parser.add_argument(
+        "--regularization", type=float, default=defaults.controller.regularization
+    )
+    parser.add_argument("--physics-dt", type=float, default=defaults.physics_dt)
+    parser.add_argument("--control-every", type=int, default=defaults.control_every)
+
+
+def session_config(args: argparse.Namespace) -> SessionConfig:
+    """Build and validate the session config from the parsed flags."""
+    try:
+        return SessionConfig.model_validate(
+            {
+                "scene": args.scene,
+                "seed": args.seed,
+                "robots": args.robots,
+                "physics_dt": args.physics_dt,
+                "control_every": args.control_every,
+                "sensors": {"kind": args.sensors, "noise": args.noise},
+                "controller": {
+                    "eps_c": args.eps_c,
+                    "eps_a": args.eps_a,
+                    "regularization": args.regularization,
+                },
+            }
+        )
+    except ValidationError as error:
+        raise UserError(describe_validation_error(error)) from None
+
+
+class Progress:
+    """Progress on stderr, at most every ``interval`` wall seconds, only for long runs."""
+
+    def __init__(self, interval: float = 2.0) -> None:
+        self.interval = interval
+        self.started = time.perf_counter()
+        self.last = self.started
+        self.shown = False
+
+    def __call__(self, done: float, total: float) -> None:
+        now = time.perf_counter()
+        finished = done >= total
+        if now - self.last < self.interval and not (finished and self.shown):
+            return
+        self.last = now
+        self.shown = True
+        speed = done / max(now - self.started, 1e-9)
+        end = "\n" if finished or not sys.stderr.isatty() else "\r"
+        print(
+            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed:.0f}x real time)",
+            end=end,
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def command_run(args: argparse.Namespace) -> int:
+    from core.experiment import run_experiment
+
+    config = session_config(args)
+    try:
+        plan = RunPlan(seconds=args.seconds)
+    except ValidationError as error:
+        raise UserError(describe_validation_error(error)) from None
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a folder")
+    summary = run_experiment(config, plan.seconds, out, Progress())
+    emergence = summary["emergence_time_s"]
+    emerged = "never" if emergence is None else f"at {emergence:.1f} s"
+    print(
+        f"{plan.seconds:g} s simulated; rolling emerged {emerged}; "
+        f"mean speed {summary['mean_speed']:.2f} diameters/s; wrote {out}/"
+    )
+    return 0
+
+
+def command_bench(args: argparse.Namespace) -> int:
+    from core.bench import run_benchmarks
+
+    result = run_benchmarks(seconds=args.seconds, emergence_seeds=args.emergence_seeds)
+    print(json.dumps(result))
+    return 0
+
+
+def command_serve(args: argparse.Namespace) -> int:
+    from app.demo import serve_headless_demo
+
+    config = session_config(args)
+    return serve_headless_demo(config)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(prog="letitroll", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+
+    run = commands.add_parser("run", help="run headless and write trajectory.csv, summary.json")
+    add_session_arguments(run)
+    run.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
+    run.add_argument("--out", default="runs/latest", help="output folder")
+    run.set_defaults(handler=command_run)
+
+    bench = commands.add_parser("bench", help="speed of the closed loop over bare physics")
+    bench.add_argument("--seconds", type=float, default=300.0, help="simulated s per measurement")
+    bench.add_argument(
+        "--emergence-seeds", type=int, default=5, help="seeds of the 120 s emergence check"
+    )
+    bench.set_defaults(handler=command_bench)
+
+    serve = commands.add_parser("serve", help="start the lab")
+    add_session_arguments(serve)
+    serve.set_defaults(handler=command_serve)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except (UserError, SceneError) as error:
+        print(f"letitroll {args.command}: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("letitroll: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

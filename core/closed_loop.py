@@ -1,0 +1,378 @@
+"""The closed loop compiled as one kernel: physics, sensors, noise, learning rule, recording.
+
+A numpy controller step costs about ten physics steps, so the whole control loop runs in
+numba and calls MuJoCo's C API (``mj_step``, ``mj_ray``) directly, by symbol name, so the
+compiled kernel is cached on disk. The learning arithmetic is the same as
+``core.homeokinesis`` (tests compare the two); this module only makes it fast.
+"""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+
+import llvmlite.binding as llvm
+import mujoco
+import numba
+import numpy as np
+from numba import types
+
+
+def _load_mujoco_library() -> None:
+    """Make libmujoco's symbols visible to numba-compiled code (same library mujoco uses)."""
+    folder = os.path.dirname(mujoco.__file__)
+    candidates = sorted(glob.glob(os.path.join(folder, "libmujoco*.so*"))) + sorted(
+        glob.glob(os.path.join(folder, "libmujoco*.dylib"))
+    )
+    if not candidates:
+        raise ImportError(f"libmujoco not found in {folder}")
+    llvm.load_library_permanently(candidates[0])
+
+
+_load_mujoco_library()
+
+mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+mj_ray = types.ExternalFunction(
+    "mj_ray",
+    types.float64(
+        types.voidptr,  # model
+        types.voidptr,  # data
+        types.voidptr,  # pnt[3]
+        types.voidptr,  # vec[3]
+        types.voidptr,  # geomgroup[6] (nullable)
+        types.uint8,  # flg_static
+        types.int32,  # bodyexclude
+        types.voidptr,  # geomid[1] (nullable)
+        types.voidptr,  # normal[3] (nullable)
+    ),
+)
+
+SENSOR_MODES = {"axis": 0, "ir": 1, "axis+ir": 2}
+SENSOR_COUNTS = {"axis": 3, "ir": 6, "axis+ir": 9}
+
+# Indices into the float parameter vector of ``run_control_steps``.
+P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP = 0, 1, 2, 3
+P_RADIUS, P_INSET, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7, 8
+P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 9, 10, 11, 12
+N_PARAMS = 13
+
+# Return codes of ``controller_update``.
+UPDATE_OK, UPDATE_DIVERGED = 0, 1
+
+
+@numba.njit(cache=True, nogil=True)
+def cholesky_solve(Q: np.ndarray, b: np.ndarray, factor: np.ndarray, out: np.ndarray) -> bool:
+    """Solve Q out = b for symmetric positive definite Q; False if Q is not (numerically) SPD."""
+    n = Q.shape[0]
+    for j in range(n):
+        total = Q[j, j]
+        for k in range(j):
+            total -= factor[j, k] * factor[j, k]
+        if not total > 0.0:  # also catches NaN
+            return False
+        diagonal = math.sqrt(total)
+        factor[j, j] = diagonal
+        for i in range(j + 1, n):
+            total = Q[i, j]
+            for k in range(j):
+                total -= factor[i, k] * factor[j, k]
+            factor[i, j] = total / diagonal
+    for i in range(n):  # forward: F w = b
+        total = b[i]
+        for k in range(i):
+            total -= factor[i, k] * out[k]
+        out[i] = total / factor[i, i]
+    for i in range(n - 1, -1, -1):  # backward: F^T out = w
+        total = out[i]
+        for k in range(i + 1, n):
+            total -= factor[k, i] * out[k]
+        out[i] = total / factor[i, i]
+    return True
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _clip(value: float, bound: float) -> float:
+    return min(max(value, -bound), bound)
+
+
+@numba.njit(cache=True, nogil=True)
+def controller_update(
+    C: np.ndarray,
+    H: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    x_prev: np.ndarray,
+    y_prev: np.ndarray,
+    x: np.ndarray,
+    eps_c: float,
+    eps_a: float,
+    regularization: float,
+    clip: float,
+    model_clip: float,
+    xi: np.ndarray,
+    work_nn: np.ndarray,
+    work_vectors: np.ndarray,
+) -> tuple[int, float]:
+    """One learning step in place (DESIGN.md's rule); returns (status, E).
+
+    ``work_nn`` is (3, n, n) and ``work_vectors`` (5, max(n, m)) scratch space, so a step
+    allocates nothing.
+    """
+    m, n = C.shape
+    L, Q, factor = work_nn[0], work_nn[1], work_nn[2]
+    eta, v, zeta, rho, y = (
+        work_vectors[0, :n],
+        work_vectors[1, :n],
+        work_vectors[2, :m],
+        work_vectors[3, :m],
+        work_vectors[4, :m],
+    )
+    for i in range(n):  # model error of the last step's prediction
+        prediction = B[i]
+        for k in range(m):
+            prediction += A[i, k] * y_prev[k]
+        xi[i] = x[i] - prediction
+    for k in range(m):  # y = tanh(C x_prev + H), kept as y; slope g' goes to zeta for now
+        z = H[k]
+        for j in range(n):
+            z += C[k, j] * x_prev[j]
+        y[k] = math.tanh(z)
+        zeta[k] = 1.0 - y[k] * y[k]
+    for i in range(n):  # L = A diag(g') C
+        for j in range(n):
+            total = 0.0
+            for k in range(m):
+                total += A[i, k] * zeta[k] * C[k, j]
+            L[i, j] = total
+    for i in range(n):  # Q = L L^T + lambda I
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(n):
+                total += L[i, k] * L[j, k]
+            Q[i, j] = total
+            Q[j, i] = total
+        Q[i, i] += regularization
+    if not cholesky_solve(Q, xi, factor, eta):
+        return UPDATE_DIVERGED, math.nan
+    error = 0.0
+    for i in range(n):
+        error += xi[i] * eta[i]
+    for j in range(n):  # v = L^T eta
+        total = 0.0
+        for i in range(n):
+            total += L[i, j] * eta[i]
+        v[j] = total
+    for k in range(m):  # zeta = g' * (A^T eta); rho = C v
+        total = 0.0
+        for i in range(n):
+            total += A[i, k] * eta[i]
+        zeta[k] *= total
+        total = 0.0
+        for j in range(n):
+            total += C[k, j] * v[j]
+        rho[k] = total
+    for k in range(m):
+        anti_hebbian = 2.0 * zeta[k] * rho[k] * y[k]
+        for j in range(n):
+            C[k, j] += _clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), clip)
+        H[k] += _clip(-eps_c * anti_hebbian, clip)
+    for i in range(n):
+        for k in range(m):
+            A[i, k] += _clip(eps_a * xi[i] * y_prev[k], model_clip)
+        B[i] += _clip(eps_a * xi[i], model_clip)
+    return UPDATE_OK, error
+
+
+@numba.njit(cache=True, nogil=True)
+def controller_output(C: np.ndarray, H: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
+    """y = tanh(C x + H) in place; False if any value is not finite."""
+    m, n = C.shape
+    finite = True
+    for k in range(m):
+        z = H[k]
+        for j in range(n):
+            z += C[k, j] * x[j]
+        y[k] = math.tanh(z)
+        finite = finite and math.isfinite(y[k])
+    return finite
+
+
+@numba.njit(cache=True, nogil=True)
+def _all_finite(array: np.ndarray) -> bool:
+    for value in array.flat:
+        if not math.isfinite(value):
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def read_sensors(
+    model_ptr: int,
+    data_ptr: int,
+    body: int,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    mode: int,
+    params: np.ndarray,
+    geomgroup: np.ndarray,
+    ray_point: np.ndarray,
+    ray_direction: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Noise-free sensor values of one sphere into ``out`` (3, 6 or 9 values).
+
+    axis: row 2 of the body's rotation matrix (z-components of its axes in world frame).
+    ir: a ray per axis end, cast from ``inset`` inside the shell outward along the axis, so
+    the ground the sphere touches reads 1; value s**exponent, s = 1 - distance/range, 0 if none.
+    """
+    offset = 0
+    if mode != 1:
+        out[0] = xmat[body, 6]
+        out[1] = xmat[body, 7]
+        out[2] = xmat[body, 8]
+        offset = 3
+    if mode == 0:
+        return
+    radius, inset = params[P_RADIUS], params[P_INSET]
+    ir_range, exponent = params[P_IR_RANGE], params[P_IR_EXPONENT]
+    start = radius - inset
+    for axis in range(3):
+        for side in range(2):
+            sign = 1.0 if side == 0 else -1.0
+            for row in range(3):  # column ``axis`` of the rotation matrix: body axis in world
+                ray_direction[row] = sign * xmat[body, 3 * row + axis]
+                ray_point[row] = xpos[body, row] + start * ray_direction[row]
+            distance = mj_ray(
+                model_ptr,
+                data_ptr,
+                ray_point.ctypes.data,
+                ray_direction.ctypes.data,
+                geomgroup.ctypes.data,
+                1,
+                body,
+                0,
+                0,
+            )
+            value = 0.0
+            if distance >= 0.0:
+                s = 1.0 - max(distance - inset, 0.0) / ir_range
+                if s > 0.0:
+                    value = s**exponent
+            out[offset + 2 * axis + side] = value
+
+
+@numba.njit(cache=True, nogil=True)
+def run_control_steps(
+    model_ptr: int,
+    data_ptr: int,
+    n_steps: int,
+    physics_per_control: int,
+    first_step: int,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    qpos: np.ndarray,
+    ctrl: np.ndarray,
+    body_ids: np.ndarray,
+    qpos_adr: np.ndarray,
+    ctrl_adr: np.ndarray,
+    sensor_mode: int,
+    geomgroup: np.ndarray,
+    params: np.ndarray,
+    white_noise: np.ndarray,
+    noise_state: np.ndarray,
+    C: np.ndarray,
+    H: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    x_prev: np.ndarray,
+    y_prev: np.ndarray,
+    has_prev: np.ndarray,
+    xi: np.ndarray,
+    error: np.ndarray,
+    record_every: int,
+    record_t: np.ndarray,
+    record_pos: np.ndarray,
+    record_x: np.ndarray,
+    record_y: np.ndarray,
+    record_xi: np.ndarray,
+    record_error: np.ndarray,
+    diverged: np.ndarray,
+) -> tuple[int, int]:
+    """Advance ``n_steps`` control steps for every robot; returns (steps done, rows recorded).
+
+    Per control step and robot: read sensors, add noise (AR(1) with the configured std and
+    correlation, driven by ``white_noise[step]``), learn, write motor targets, then step the
+    physics ``physics_per_control`` times. Every ``record_every``-th step (global count) a row
+    is recorded. A robot whose state turns non-finite gets its motors set to rest and its
+    flag in ``diverged`` set; the kernel finishes that step for all robots and returns, so the
+    caller can re-initialise it and go on.
+    """
+    robots, m, n = C.shape
+    eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
+    regularization, clip = params[P_REGULARIZATION], params[P_CLIP]
+    model_clip = params[P_MODEL_CLIP]
+    travel, control_dt = params[P_TRAVEL], params[P_CONTROL_DT]
+    noise_std, correlation = params[P_NOISE_STD], params[P_NOISE_CORRELATION]
+    innovation = noise_std * math.sqrt(1.0 - correlation * correlation)
+    work_nn = np.empty((3, n, n))
+    width = max(n, m)
+    work_vectors = np.empty((5, width))
+    ray_point = np.empty(3)
+    ray_direction = np.empty(3)
+    x = np.empty(n)
+    y = np.empty(m)
+    rows = 0
+    any_diverged = False
+    for step in range(n_steps):
+        for r in range(robots):
+            read_sensors(
+                model_ptr, data_ptr, body_ids[r], xpos, xmat, sensor_mode, params, geomgroup,
+                ray_point, ray_direction, x,
+            )  # fmt: skip
+            for i in range(n):
+                noise_state[r, i] = (
+                    correlation * noise_state[r, i] + innovation * white_noise[step, r, i]
+                )
+                x[i] += noise_state[r, i]
+            status = UPDATE_OK
+            if has_prev[r]:
+                status, error[r] = controller_update(
+                    C[r], H[r], A[r], B[r], x_prev[r], y_prev[r], x,
+                    eps_c, eps_a, regularization, clip, model_clip, xi[r], work_nn, work_vectors,
+                )  # fmt: skip
+            finite = status == UPDATE_OK and controller_output(C[r], H[r], x, y)
+            finite = finite and _all_finite(x) and _all_finite(A[r]) and _all_finite(B[r])
+            if not finite:  # nothing non-finite reaches the actuators
+                diverged[r] = 1
+                any_diverged = True
+                for k in range(m):
+                    ctrl[ctrl_adr[r, k]] = 0.0
+                continue
+            for i in range(n):
+                x_prev[r, i] = x[i]
+            for k in range(m):
+                y_prev[r, k] = y[k]
+                ctrl[ctrl_adr[r, k]] = travel * y[k]
+            has_prev[r] = 1
+        for _ in range(physics_per_control):
+            mj_step(model_ptr, data_ptr)
+        global_step = first_step + step + 1
+        if global_step % record_every == 0:
+            record_t[rows] = global_step * control_dt
+            for r in range(robots):
+                for c in range(3):
+                    record_pos[rows, r, c] = qpos[qpos_adr[r] + c]
+                for i in range(n):
+                    record_x[rows, r, i] = x_prev[r, i]
+                for k in range(m):
+                    record_y[rows, r, k] = y_prev[r, k]
+                norm = 0.0
+                for i in range(n):
+                    norm += xi[r, i] * xi[r, i]
+                record_xi[rows, r] = math.sqrt(norm)
+                record_error[rows, r] = error[r]
+            rows += 1
+        if any_diverged:
+            return step + 1, rows
+    return n_steps, rows

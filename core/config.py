@@ -1,0 +1,105 @@
+"""The configuration of a run, one pydantic model per concern.
+
+The same models feed the command line, the GUI sliders (their bounds come from the field
+constraints) and the snapshot file, so every value has exactly one home: here.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+SensorKind = Literal["axis", "ir", "axis+ir"]
+SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
+
+
+class _Model(BaseModel):
+    """Common settings: unknown keys are errors, assignments are validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class RobotConfig(_Model):
+    """The sphere and its three internal sliding masses (lengths in sphere diameters)."""
+
+    radius: float = Field(0.5, gt=0.05, le=5.0, description="Shell radius; diameter 1 as in the paper.")
+    shell_mass: float = Field(
+        0.3, gt=0.0, le=10.0, description="Thin shell (LpzRobots uses 0.1 to 1); light keeps the masses in charge."
+    )
+    slider_mass: float = Field(1.0, gt=0.0, le=10.0, description="Each internal mass, as in LpzRobots.")
+    travel: float = Field(
+        0.25, gt=0.0, lt=0.5, description="Slider travel from the centre at motor value +-1 (ref. 0.2 to 0.3)."
+    )
+    servo_kp: float = Field(
+        150.0, gt=0.0, le=5000.0, description="Position gain per unit mass (LpzRobots: about 100 to 200)."
+    )
+    servo_damping_ratio: float = Field(
+        1.0, ge=0.0, le=5.0, description="Servo damping as a share of critical damping: no overshoot."
+    )
+    servo_force_limit: float = Field(
+        30.0, gt=0.0, le=1000.0, description="Force limit of each servo; lifts a mass against gravity (9.81)."
+    )
+    friction: float = Field(1.0, ge=0.0, le=5.0, description="Sliding friction shell-ground: rubber on floor.")
+    rolling_friction: float = Field(
+        0.02, ge=0.0, le=0.5, description="Rolling resistance (length): no drift at rest, no run-away."
+    )
+    torsional_friction: float = Field(
+        0.005, ge=0.0, le=0.5, description="Spinning resistance about the contact normal."
+    )
+
+
+class SensorConfig(_Model):
+    """What the controller sees: axis projections, IR rangefinders or both, plus noise."""
+
+    kind: SensorKind = Field("axis", description="axis: 3 values; ir: 6 rays; axis+ir: 9 values.")
+    noise: float = Field(0.05, ge=0.0, le=1.0, description="Std of the noise added to every sensor value.")
+    noise_correlation: float = Field(
+        0.0, ge=0.0, lt=1.0, description="0 is white noise; towards 1 low-pass coloured (AR(1)), same std."
+    )
+    ir_range: float = Field(2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper.")
+    ir_exponent: float = Field(1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range.")
+    ir_inset: float = Field(
+        0.02, ge=0.0, lt=0.2, description="Rays start this far inside the shell, so touching ground reads 1."
+    )
+
+
+class ControllerConfig(_Model):
+    """The homeokinetic controller y = tanh(C x + H) and its world model x' = A y + B."""
+
+    eps_c: float = Field(0.1, ge=0.0, le=1.0, description="Learning rate of the controller C, H.")
+    eps_a: float = Field(0.1, ge=0.0, le=1.0, description="Learning rate of the world model A, B.")
+    regularization: float = Field(
+        1e-3, ge=0.0, le=1.0, description="lambda in Q = L L^T + lambda I; needed when n > m."
+    )
+    update_clip: float | None = Field(
+        0.001, gt=0.0, le=10.0, description="Per-element bound on each C, H update (None: unbounded)."
+    )
+    model_update_clip: float | None = Field(
+        None, gt=0.0, le=10.0, description="Per-element bound on each A, B update (None: unbounded)."
+    )
+    init_scale: float = Field(
+        0.01, ge=0.0, le=1.0, description="Std of the small random C and A at 'know nothing'."
+    )
+
+
+class SessionConfig(_Model):
+    """A whole run: the world, the robots in it, timing and the seed."""
+
+    scene: str = Field("plane", min_length=1, description="A scene name in scenes/ or a path to an MJCF file.")
+    robots: int = Field(1, ge=1, le=16, description="Number of spheres, each with its own controller.")
+    seed: int = Field(0, ge=0, lt=2**63, description="Drives every random number of the run.")
+    physics_dt: float = Field(0.01, ge=0.001, le=0.02, description="Physics step (LpzRobots: 0.01 s).")
+    control_every: int = Field(1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz).")
+    impratio: float = Field(
+        100.0, ge=1.0, le=1000.0, description="Friction hardness (MuJoCo impratio): stops creep."
+    )
+    record_hz: float = Field(20.0, gt=0.0, le=1000.0, description="Trajectory rows per simulated second.")
+    robot: RobotConfig = Field(default_factory=RobotConfig)
+    sensors: SensorConfig = Field(default_factory=SensorConfig)
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
+
+    @property
+    def control_dt(self) -> float:
+        """Simulated seconds between two control steps."""
+        return self.physics_dt * self.control_every

@@ -1,0 +1,97 @@
+"""Trajectory rows recorded by the closed loop, kept as blocks and joined on demand."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class Trajectory:
+    """Recorded rows: time (T,), centre (T, R, 3), sensors (T, R, n), motors (T, R, m), |xi|, E."""
+
+    t: Array
+    position: Array
+    sensors: Array
+    motors: Array
+    xi_norm: Array
+    error: Array
+
+    def robot(self, index: int) -> Trajectory:
+        """The rows of one robot, keeping a robot axis of length 1."""
+        pick = slice(index, index + 1)
+        return Trajectory(
+            self.t,
+            self.position[:, pick],
+            self.sensors[:, pick],
+            self.motors[:, pick],
+            self.xi_norm[:, pick],
+            self.error[:, pick],
+        )
+
+
+@dataclass
+class RecordBlock:
+    """Preallocated arrays one kernel call writes its rows into."""
+
+    t: Array
+    position: Array
+    sensors: Array
+    motors: Array
+    xi_norm: Array
+    error: Array
+
+    @classmethod
+    def empty(cls, rows: int, robots: int, n_sensors: int, n_motors: int) -> RecordBlock:
+        return cls(
+            t=np.empty(rows),
+            position=np.empty((rows, robots, 3)),
+            sensors=np.empty((rows, robots, n_sensors)),
+            motors=np.empty((rows, robots, n_motors)),
+            xi_norm=np.empty((rows, robots)),
+            error=np.empty((rows, robots)),
+        )
+
+    def head(self, rows: int) -> Trajectory:
+        """The first ``rows`` rows as copies."""
+        return Trajectory(
+            self.t[:rows].copy(),
+            self.position[:rows].copy(),
+            self.sensors[:rows].copy(),
+            self.motors[:rows].copy(),
+            self.xi_norm[:rows].copy(),
+            self.error[:rows].copy(),
+        )
+
+
+@dataclass
+class Recorder:
+    """Collects trajectory blocks; ``trajectory()`` joins them (sensor width may not change)."""
+
+    blocks: list[Trajectory] = field(default_factory=list)
+
+    def add(self, block: Trajectory) -> None:
+        if len(block.t):
+            self.blocks.append(block)
+
+    def clear(self) -> None:
+        self.blocks.clear()
+
+    def trajectory(self) -> Trajectory:
+        """All rows so far, joined (empty arrays when nothing was recorded)."""
+        if not self.blocks:
+            return Trajectory(*(np.empty((0,)) for _ in range(6)))
+        if len(self.blocks) > 1:
+            self.blocks = [
+                Trajectory(
+                    *(
+                        np.concatenate([getattr(b, name) for b in self.blocks])
+                        for name in ("t", "position", "sensors", "motors", "xi_norm", "error")
+                    )
+                )
+            ]
+        return self.blocks[0]

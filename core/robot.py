@@ -1,0 +1,131 @@
+"""The spherical robot as MjSpec elements: a shell with a free joint and three sliding masses.
+
+Each mass sits on a body-fixed slide joint through the centre (body x, y, z) and is driven by a
+force-limited position servo. The masses collide with nothing. The robot is added to any scene
+spec in code, under a name prefix, so one terrain file can host several spheres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from core.config import RobotConfig
+
+AXES = ("x", "y", "z")
+MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
+MASS_VISUAL_RADIUS = 0.06
+SHELL_RGBA = (0.55, 0.75, 0.95, 0.35)
+MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0))
+
+# Unit quaternions (w, x, y, z) turning a site's +z onto +-x, +-y, +-z of the sphere body.
+_HALF = float(np.sqrt(0.5))
+IR_DIRECTIONS: tuple[tuple[str, tuple[float, float, float], tuple[float, float, float, float]], ...] = (
+    ("x+", (1.0, 0.0, 0.0), (_HALF, 0.0, _HALF, 0.0)),
+    ("x-", (-1.0, 0.0, 0.0), (_HALF, 0.0, -_HALF, 0.0)),
+    ("y+", (0.0, 1.0, 0.0), (_HALF, -_HALF, 0.0, 0.0)),
+    ("y-", (0.0, -1.0, 0.0), (_HALF, _HALF, 0.0, 0.0)),
+    ("z+", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0, 0.0)),
+    ("z-", (0.0, 0.0, -1.0), (0.0, 1.0, 0.0, 0.0)),
+)
+
+
+@dataclass(frozen=True)
+class RobotNames:
+    """The MJCF names of one robot's elements, to look up their ids after compiling."""
+
+    prefix: str
+
+    @property
+    def body(self) -> str:
+        return f"{self.prefix}sphere"
+
+    @property
+    def free_joint(self) -> str:
+        return f"{self.prefix}free"
+
+    @property
+    def shell_geom(self) -> str:
+        return f"{self.prefix}shell"
+
+    def slider_joint(self, axis: str) -> str:
+        return f"{self.prefix}slider_{axis}"
+
+    def mass_body(self, axis: str) -> str:
+        return f"{self.prefix}mass_{axis}"
+
+    def servo(self, axis: str) -> str:
+        return f"{self.prefix}servo_{axis}"
+
+    def ir_site(self, direction: str) -> str:
+        return f"{self.prefix}ir_{direction}"
+
+
+def shell_inertia(mass: float, radius: float) -> float:
+    """Moment of inertia of a thin spherical shell about any diameter: 2/3 m r^2."""
+    return 2.0 / 3.0 * mass * radius**2
+
+
+def add_robot(
+    spec: mujoco.MjSpec, config: RobotConfig, prefix: str, position: tuple[float, float, float]
+) -> RobotNames:
+    """Add one sphere robot to ``spec`` at ``position`` with element names starting ``prefix``."""
+    names = RobotNames(prefix)
+    sphere = spec.worldbody.add_body(name=names.body, pos=list(position))
+    sphere.add_freejoint(name=names.free_joint)
+    inertia = shell_inertia(config.shell_mass, config.radius)
+    sphere.explicitinertial = True
+    sphere.mass = config.shell_mass
+    sphere.inertia = [inertia, inertia, inertia]
+    sphere.add_geom(
+        name=names.shell_geom,
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[config.radius, 0, 0],
+        condim=6,
+        friction=[config.friction, config.torsional_friction, config.rolling_friction],
+        rgba=list(SHELL_RGBA),
+        mass=0.0,
+    )
+    for axis_index, axis in enumerate(AXES):
+        direction = [0.0, 0.0, 0.0]
+        direction[axis_index] = 1.0
+        mass_body = sphere.add_body(name=names.mass_body(axis))
+        mass_body.add_joint(
+            name=names.slider_joint(axis),
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=direction,
+            range=[-config.travel, config.travel],
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )
+        mass_body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[MASS_VISUAL_RADIUS, 0, 0],
+            mass=config.slider_mass,
+            contype=0,
+            conaffinity=0,
+            group=MASS_GEOM_GROUP,
+            rgba=list(MASS_RGBA[axis_index]),
+        )
+        servo = spec.add_actuator(
+            name=names.servo(axis),
+            target=names.slider_joint(axis),
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            ctrlrange=[-config.travel, config.travel],
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            forcerange=[-config.servo_force_limit, config.servo_force_limit],
+            forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )
+        servo.set_to_position(
+            kp=config.servo_kp * config.slider_mass, dampratio=config.servo_damping_ratio
+        )
+    for direction_name, direction, quat in IR_DIRECTIONS:
+        sphere.add_site(  # marks where each IR ray leaves the shell; the rays are cast in code
+            name=names.ir_site(direction_name),
+            pos=[config.radius * component for component in direction],
+            quat=list(quat),
+            size=[0.02, 0, 0],
+            group=MASS_GEOM_GROUP,
+        )
+    return names

@@ -1,0 +1,188 @@
+"""A Session: the compiled world, its robots' controllers and the seeded generators.
+
+It advances by control steps through the compiled closed loop. One seed makes a run
+reproducible to the bit, however the steps are chunked (``advance(1000)`` equals ten
+``advance(100)``): noise is drawn in order from one generator, controller
+re-initialisations from one generator per robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from core import closed_loop
+from core.config import SessionConfig
+from core.controller import ControllerArrays, HomeokineticController
+from core.recorder import RecordBlock, Recorder, Trajectory
+from core.robot import MASS_GEOM_GROUP
+from core.world import World, build_world
+
+N_MOTORS = 3
+CHUNK_STEPS = 1000  # control steps per kernel call when running long stretches
+
+
+def ray_geomgroup() -> np.ndarray:
+    """Geom groups the IR rays see: all but the group holding the internal masses."""
+    groups = np.ones(6, dtype=np.uint8)
+    groups[MASS_GEOM_GROUP] = 0
+    return groups
+
+
+class Session:
+    """One run: advance it by control steps and read what the recorder and controllers hold."""
+
+    def __init__(self, config: SessionConfig) -> None:
+        self.config = config
+        self.world: World = build_world(config)
+        self.model = self.world.model
+        self.data = mujoco.MjData(self.model)
+        self.recorder = Recorder()
+        self._geomgroup = ray_geomgroup()
+        self.reset()
+
+    # ----------------------------------------------------------------- state
+    @property
+    def n_sensors(self) -> int:
+        return closed_loop.SENSOR_COUNTS[self.config.sensors.kind]
+
+    @property
+    def robots(self) -> int:
+        return self.config.robots
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the reset (control steps times the control period)."""
+        return self.step_count * self.config.control_dt
+
+    def reset(self, seed: int | None = None) -> None:
+        """Back to the start: physics at the start poses, controllers knowing nothing."""
+        if seed is not None:
+            self.config.seed = seed
+        seeds = np.random.SeedSequence(self.config.seed).spawn(1 + self.robots)
+        self.noise_rng = np.random.Generator(np.random.PCG64(seeds[0]))
+        self.controller_rngs = [np.random.Generator(np.random.PCG64(s)) for s in seeds[1:]]
+        mujoco.mj_resetData(self.model, self.data)
+        for r in range(self.robots):
+            adr = self.world.qpos_adr[r]
+            self.data.qpos[adr : adr + 3] = self.world.start_positions[r]
+        mujoco.mj_forward(self.model, self.data)
+        self.step_count = 0
+        self.recorder.clear()
+        self._init_controllers()
+
+    def _init_controllers(self) -> None:
+        """Fresh 'know nothing' controllers sized for the current sensors."""
+        self.arrays = ControllerArrays.zeros(self.robots, self.n_sensors, N_MOTORS)
+        self.noise_state = np.zeros((self.robots, self.n_sensors))
+        self.controllers = [
+            HomeokineticController(self.arrays, r, self.config.controller, rng)
+            for r, rng in enumerate(self.controller_rngs)
+        ]
+        for controller in self.controllers:
+            controller.know_nothing()
+
+    def set_sensors(self, kind: str) -> None:
+        """Switch the sensors; the controllers change shape and start knowing nothing."""
+        self.config.sensors.kind = kind  # validated by the model
+        self._init_controllers()
+
+    def know_nothing(self) -> None:
+        """Re-initialise every controller ('do nothing, know nothing'); physics goes on."""
+        for controller in self.controllers:
+            controller.know_nothing()
+
+    # --------------------------------------------------------------- stepping
+    def _params(self) -> np.ndarray:
+        """The kernel's parameter vector, read from the configs at every call."""
+        c, s, r = self.config.controller, self.config.sensors, self.config.robot
+        p = np.zeros(closed_loop.N_PARAMS)
+        p[closed_loop.P_EPS_C] = c.eps_c
+        p[closed_loop.P_EPS_A] = c.eps_a
+        p[closed_loop.P_REGULARIZATION] = c.regularization
+        p[closed_loop.P_CLIP] = np.inf if c.update_clip is None else c.update_clip
+        p[closed_loop.P_MODEL_CLIP] = np.inf if c.model_update_clip is None else c.model_update_clip
+        p[closed_loop.P_RADIUS] = r.radius
+        p[closed_loop.P_INSET] = s.ir_inset
+        p[closed_loop.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
+        p[closed_loop.P_IR_EXPONENT] = s.ir_exponent
+        p[closed_loop.P_TRAVEL] = r.travel
+        p[closed_loop.P_NOISE_STD] = s.noise
+        p[closed_loop.P_NOISE_CORRELATION] = s.noise_correlation
+        p[closed_loop.P_CONTROL_DT] = self.config.control_dt
+        return p
+
+    @property
+    def record_every(self) -> int:
+        """Control steps between two recorded rows."""
+        return max(1, round(1.0 / (self.config.record_hz * self.config.control_dt)))
+
+    def advance(self, steps: int) -> None:
+        """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
+        if steps < 0:
+            raise ValueError("steps must be >= 0")
+        if self.config.controller.regularization <= 0 and self.n_sensors > N_MOTORS:
+            raise ValueError("regularization must be > 0 when there are more sensors than motors")
+        params = self._params()
+        mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
+        white = self.noise_rng.standard_normal((steps, self.robots, self.n_sensors))
+        block = RecordBlock.empty(
+            steps // self.record_every + 1, self.robots, self.n_sensors, N_MOTORS
+        )
+        a, w, d = self.arrays, self.world, self.data
+        done_total, rows_total = 0, 0
+        while done_total < steps:
+            diverged = np.zeros(self.robots, dtype=np.uint8)
+            done, rows = closed_loop.run_control_steps(
+                self.model._address, d._address, steps - done_total,
+                self.config.control_every, self.step_count,
+                d.xpos, d.xmat, d.qpos, d.ctrl,
+                w.body_ids, w.qpos_adr, w.ctrl_adr,
+                mode, self._geomgroup, params, white[done_total:], self.noise_state,
+                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error,
+                self.record_every,
+                block.t[rows_total:], block.position[rows_total:], block.sensors[rows_total:],
+                block.motors[rows_total:], block.xi_norm[rows_total:], block.error[rows_total:],
+                diverged,
+            )  # fmt: skip
+            done_total += done
+            rows_total += rows
+            self.step_count += done
+            for r in np.flatnonzero(diverged):
+                self.arrays.reinitialisations[r] += 1
+                self.controllers[r].know_nothing()
+        self.recorder.add(block.head(rows_total))
+
+    def run(
+        self, seconds: float, progress: Callable[[float, float], None] | None = None
+    ) -> Trajectory:
+        """Advance by ``seconds`` of simulated time in chunks; ``progress(done, total)``."""
+        total = round(seconds / self.config.control_dt)
+        done = 0
+        while done < total:
+            chunk = min(CHUNK_STEPS, total - done)
+            self.advance(chunk)
+            done += chunk
+            if progress is not None:
+                progress(done * self.config.control_dt, total * self.config.control_dt)
+        return self.recorder.trajectory()
+
+    # ---------------------------------------------------------------- reading
+    def sensor_values(self) -> np.ndarray:
+        """Noise-free sensor values of every robot now (R, n), as the kernel reads them."""
+        out = np.zeros((self.robots, self.n_sensors))
+        params = self._params()
+        mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
+        for r in range(self.robots):
+            closed_loop.read_sensors(
+                self.model._address, self.data._address, int(self.world.body_ids[r]),
+                self.data.xpos, self.data.xmat, mode, params, self._geomgroup,
+                np.empty(3), np.empty(3), out[r],
+            )  # fmt: skip
+        return out
+
+    def positions(self) -> np.ndarray:
+        """Sphere centres now (R, 3)."""
+        return np.stack([self.data.qpos[a : a + 3] for a in self.world.qpos_adr])

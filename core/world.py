@@ -1,0 +1,94 @@
+"""A scene with its robots: compiled MuJoCo model plus the ids the closed loop needs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from core.config import SessionConfig
+from core.robot import AXES, RobotNames, add_robot
+from core.scene import load_scene_spec, resolve_scene
+
+ROBOT_SPACING = 2.5  # diameters between neighbouring start positions
+START_CLEARANCE = 0.002  # drop height above the ground at the start
+
+
+@dataclass(frozen=True)
+class World:
+    """The compiled model of a scene with R robots and where each robot's pieces live."""
+
+    model: mujoco.MjModel
+    scene_path: Path
+    robots: tuple[RobotNames, ...]
+    body_ids: NDArray[np.int64]  # (R,) sphere body ids
+    qpos_adr: NDArray[np.int64]  # (R,) first qpos index of each free joint (x, y, z, quat)
+    qvel_adr: NDArray[np.int64]  # (R,) first qvel index of each free joint
+    ctrl_adr: NDArray[np.int64]  # (R, 3) actuator index of each servo
+    start_positions: NDArray[np.float64]  # (R, 3) sphere centres at reset
+
+
+def start_xy(robots: int) -> NDArray[np.float64]:
+    """Start positions in the x-y plane: a row along x centred on the origin."""
+    offsets = (np.arange(robots) - (robots - 1) / 2.0) * ROBOT_SPACING
+    return np.stack([offsets, np.zeros(robots)], axis=1)
+
+
+def ground_heights(model: mujoco.MjModel, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Height of the terrain under each (x, y), by a ray from high above (0 where none)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    top = float(model.stat.extent) * 10.0 + 100.0
+    heights = np.zeros(len(xy))
+    geomid = np.zeros(1, dtype=np.int32)
+    for index, (x, y) in enumerate(xy):
+        distance = mujoco.mj_ray(
+            model, data, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geomid
+        )
+        heights[index] = top - distance if distance >= 0 else 0.0
+    return heights
+
+
+def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
+    """Physics options the robot relies on, whatever the scene file says."""
+    spec.option.timestep = config.physics_dt
+    # implicitfast treats the servos' damping implicitly: stable at 0.01 s and cheap.
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Elliptic cones with a high impratio make friction hard: without it MuJoCo's soft friction
+    # lets a sphere with centred masses creep, and any tiny mass offset rolls it far.
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = config.impratio
+
+
+def build_world(config: SessionConfig) -> World:
+    """Load the scene, add ``config.robots`` spheres standing on its ground, compile."""
+    scene_path = resolve_scene(config.scene)
+    terrain = load_scene_spec(config.scene).compile()
+    xy = start_xy(config.robots)
+    z = ground_heights(terrain, xy) + config.robot.radius + START_CLEARANCE
+    starts = np.column_stack([xy, z])
+
+    spec = load_scene_spec(config.scene)
+    configure_physics(spec, config)
+    robots = tuple(
+        add_robot(spec, config.robot, f"robot{index}/", tuple(starts[index]))
+        for index in range(config.robots)
+    )
+    model = spec.compile()
+    body_ids = np.array([model.body(r.body).id for r in robots], dtype=np.int64)
+    joints = [model.joint(r.free_joint) for r in robots]
+    return World(
+        model=model,
+        scene_path=scene_path,
+        robots=robots,
+        body_ids=body_ids,
+        qpos_adr=np.array([int(j.qposadr[0]) for j in joints], dtype=np.int64),
+        qvel_adr=np.array([int(j.dofadr[0]) for j in joints], dtype=np.int64),
+        ctrl_adr=np.array(
+            [[model.actuator(r.servo(axis)).id for axis in AXES] for r in robots], dtype=np.int64
+        ),
+        start_positions=starts,
+    )

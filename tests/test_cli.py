@@ -1,0 +1,68 @@
+"""The command line, as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def letitroll(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "core.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
+
+
+def test_run_writes_trajectory_and_summary(tmp_path):
+    out = tmp_path / "run"
+    result = letitroll("run", "--seconds", "30", "--seed", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    header, *rows = (out / "trajectory.csv").read_text().splitlines()
+    assert header.split(",")[:4] == ["t", "x", "y", "z"]
+    assert header.split(",")[-1] == "xi_norm"
+    assert len(rows) >= 300
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("emergence_time_s", "mean_speed", "path_length", "net_displacement", "seconds", "seed"):
+        assert key in summary
+    assert summary["seed"] == 2 and summary["seconds"] == 30
+    assert summary["config"]["sensors"]["kind"] == "axis"
+    assert summary["path_length"] > 0
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("run", "--scene", "no-such-scene"),
+        ("run", "--sensors", "sonar"),
+        ("run", "--seconds", "-5"),
+        ("run", "--eps-c", "3"),
+        ("run", "--noise", "-1"),
+        ("run", "--seed", "many"),
+        ("run", "--scene", "/no/such/file.xml"),
+    ],
+)
+def test_bad_arguments_give_one_line_and_a_non_zero_exit(args):
+    result = letitroll(*args, "--out", "unused")
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_broken_scene_file_gives_one_clear_line(tmp_path):
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><geom type='plane'")
+    result = letitroll("run", "--scene", str(broken), "--out", str(tmp_path / "o"))
+    assert result.returncode != 0
+    assert "not valid MJCF" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_bench_prints_one_json_line_with_ratios():
+    result = letitroll("bench", "--seconds", "5", "--emergence-seeds", "1")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert len(lines) == 1
+    report = json.loads(lines[0])
+    assert 0 < report["closed_loop_over_bare_ratio"] <= 1.5
+    assert report["sim_seconds_per_wall_second"] > 0
+    assert report["axis_bare_steps_per_second"] > 0
+    assert "ir_closed_loop_over_bare_ratio" in report

@@ -1,0 +1,67 @@
+"""Axis and IR sensors read the world as DESIGN.md says."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from core.config import SessionConfig
+from core.session import Session
+
+
+def session_with(kind: str, height: float | None = None, quat=None) -> Session:
+    config = SessionConfig()
+    config.sensors.kind = kind
+    session = Session(config)
+    adr = session.world.qpos_adr[0]
+    if height is not None:
+        session.data.qpos[adr + 2] = height
+    if quat is not None:
+        session.data.qpos[adr + 3 : adr + 7] = quat
+    mujoco.mj_forward(session.model, session.data)
+    return session
+
+
+def test_axis_sensors_at_rest_are_the_z_row_of_the_rotation_matrix():
+    session = session_with("axis")
+    values = session.sensor_values()[0]
+    rotation = session.data.xmat[session.world.body_ids[0]].reshape(3, 3)
+    np.testing.assert_allclose(values, rotation[2])
+    assert np.linalg.norm(values) == pytest.approx(1.0)
+    np.testing.assert_allclose(values, [0, 0, 1], atol=1e-9)
+
+
+def test_axis_sensors_follow_a_tilt():
+    angle = 0.4  # about body x
+    quat = [np.cos(angle / 2), np.sin(angle / 2), 0, 0]
+    values = session_with("axis", quat=quat).sensor_values()[0]
+    assert np.linalg.norm(values) == pytest.approx(1.0)
+    np.testing.assert_allclose(values, [0, np.sin(angle), np.cos(angle)], atol=1e-9)
+
+
+def test_ir_ray_pointing_down_reads_near_one_on_the_floor():
+    values = session_with("ir").sensor_values()[0]  # order: x+ x- y+ y- z+ z-
+    assert values[5] > 0.99, "z- touches the floor"
+    assert values[4] == 0.0, "z+ looks at the sky"
+    assert np.all(values[:4] == 0.0), "horizontal rays on an empty plane see nothing"
+
+
+def test_ir_reads_zero_in_free_air_and_follows_the_distance():
+    assert np.all(session_with("ir", height=10.0).sensor_values()[0] == 0.0)
+    lifted = session_with("ir", height=0.5 + 1.0).sensor_values()[0]  # 1 diameter above ground
+    assert lifted[5] == pytest.approx((1 - 1.0 / 2.0) ** 1.5, abs=0.01)
+
+
+def test_ir_follows_the_axis_that_points_down():
+    quat = [np.sqrt(0.5), 0, np.sqrt(0.5), 0]  # +90 degrees about y: body x points down... or up
+    session = session_with("ir", quat=quat)
+    rotation = session.data.xmat[session.world.body_ids[0]].reshape(3, 3)
+    down_is_plus_x = rotation[2, 0] < 0
+    values = session.sensor_values()[0]
+    assert values[0 if down_is_plus_x else 1] > 0.99
+    assert values[5] == 0.0
+
+
+def test_combined_sensors_are_axis_then_ir():
+    combined = session_with("axis+ir").sensor_values()[0]
+    np.testing.assert_allclose(combined[:3], session_with("axis").sensor_values()[0])
+    np.testing.assert_allclose(combined[3:], session_with("ir").sensor_values()[0])

@@ -1,0 +1,97 @@
+"""Reproducibility, chunking, several robots, and the robot's physical make-up."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from core.config import SessionConfig
+from core.session import Session
+
+
+def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:
+    session = Session(config)
+    t = session.run(seconds)
+    return np.concatenate([t.position.ravel(), t.sensors.ravel(), t.motors.ravel()])
+
+
+def test_same_seed_gives_identical_trajectories():
+    first = trajectory_of(SessionConfig(seed=11))
+    second = trajectory_of(SessionConfig(seed=11))
+    assert np.array_equal(first, second)
+
+
+def test_another_seed_gives_another_trajectory():
+    assert not np.array_equal(trajectory_of(SessionConfig(seed=1)), trajectory_of(SessionConfig(seed=2)))
+
+
+def test_chunking_does_not_change_the_run():
+    whole = Session(SessionConfig(seed=4))
+    whole.advance(1500)
+    pieces = Session(SessionConfig(seed=4))
+    for chunk in (1, 7, 492, 1000):
+        pieces.advance(chunk)
+    assert np.array_equal(whole.data.qpos, pieces.data.qpos)
+    assert np.array_equal(whole.arrays.C, pieces.arrays.C)
+    a, b = whole.recorder.trajectory(), pieces.recorder.trajectory()
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.position, b.position)
+
+
+def test_config_changes_take_effect_between_steps():
+    session = Session(SessionConfig(seed=0))
+    session.advance(100)
+    frozen = session.arrays.C.copy()
+    session.config.controller.eps_c = 0.0
+    session.config.controller.eps_a = 0.0
+    session.advance(100)
+    assert np.array_equal(session.arrays.C, frozen)
+
+
+def test_switching_sensors_reshapes_and_resets_the_controller():
+    session = Session(SessionConfig(seed=0))
+    session.advance(50)
+    session.set_sensors("axis+ir")
+    assert session.arrays.C.shape == (1, 3, 9)
+    session.advance(50)
+    assert np.isfinite(session.arrays.C).all()
+
+
+def test_several_robots_each_with_a_controller():
+    session = Session(SessionConfig(robots=3, seed=0))
+    trajectory = session.run(10.0)
+    assert trajectory.position.shape[1:] == (3, 3)
+    assert session.arrays.C.shape == (3, 3, 3)
+    assert not np.array_equal(session.arrays.C[0], session.arrays.C[1])
+
+
+def test_recording_rate_is_at_least_ten_rows_per_second():
+    trajectory = Session(SessionConfig()).run(5.0)
+    assert len(trajectory.t) >= 50
+    assert np.all(np.diff(trajectory.t) > 0)
+
+
+def test_robot_masses_collide_with_nothing_and_servos_are_force_limited():
+    session = Session(SessionConfig())
+    model = session.model
+    names = session.world.robots[0]
+    for axis in "xyz":
+        body = model.body(names.mass_body(axis))
+        geoms = np.flatnonzero(model.geom_bodyid == body.id)
+        assert geoms.size == 1
+        assert model.geom_contype[geoms[0]] == 0 and model.geom_conaffinity[geoms[0]] == 0
+        actuator = model.actuator(names.servo(axis))
+        assert actuator.forcelimited[0]
+    total = model.body_subtreemass[session.world.body_ids[0]]
+    config = session.config.robot
+    assert total == pytest.approx(config.shell_mass + 3 * config.slider_mass)
+
+
+def test_motor_value_one_moves_a_mass_to_the_end_of_its_travel():
+    session = Session(SessionConfig())
+    model, data = session.model, session.data
+    data.ctrl[:] = session.config.robot.travel  # what y = +1 writes
+    mujoco.mj_step(model, data, 300)
+    names = session.world.robots[0]
+    travel = session.config.robot.travel
+    for axis in "xy":  # horizontal sliders; the vertical one sags under gravity a little
+        position = data.joint(names.slider_joint(axis)).qpos[0]
+        assert position == pytest.approx(travel, abs=0.02)
