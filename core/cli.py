@@ -71,9 +71,7 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eps-c", type=float, default=defaults.controller.eps_c)
     parser.add_argument("--eps-a", type=float, default=defaults.controller.eps_a)
     parser.add_argument("--noise", type=float, default=defaults.sensors.noise)
-    parser.add_argument(
-        "--regularization", type=float, default=defaults.controller.regularization
-    )
+    parser.add_argument("--regularization", type=float, default=defaults.controller.regularization)
     parser.add_argument("--physics-dt", type=float, default=defaults.physics_dt)
     parser.add_argument("--control-every", type=int, default=defaults.control_every)
 

@@ -200,7 +200,7 @@ def controller_output(C: np.ndarray, H: np.ndarray, x: np.ndarray, y: np.ndarray
 
 @numba.njit(cache=True, nogil=True)
 def _all_finite(array: np.ndarray) -> bool:
-    for value in array.flat:
+    for value in array.flat:  # noqa: SIM110 - a generator inside numba costs more
         if not math.isfinite(value):
             return False
     return True

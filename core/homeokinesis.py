@@ -31,7 +31,7 @@ def _sensitivity(L: Array, regularization: float) -> Array:
 def homeokinetic_error(
     C: Array, H: Array, A: Array, x: Array, xi: Array, regularization: float
 ) -> float:
-    """E = xi^T Q^-1 xi: small when the loop is both sensitive (large L) and predictable (small xi)."""
+    """E = xi^T Q^-1 xi: small when the loop is sensitive (large L) and predictable (small xi)."""
     L, _, _ = _loop_jacobian(C, H, A, x)
     Q = _sensitivity(L, regularization)
     return float(xi @ np.linalg.solve(Q, xi))
@@ -53,4 +53,3 @@ def learning_gradients(
     dC = np.outer(zeta, v) - np.outer(anti_hebbian, x)
     dH = -anti_hebbian
     return dC, dH
-

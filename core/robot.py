@@ -22,7 +22,9 @@ MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0
 
 # Unit quaternions (w, x, y, z) turning a site's +z onto +-x, +-y, +-z of the sphere body.
 _HALF = float(np.sqrt(0.5))
-IR_DIRECTIONS: tuple[tuple[str, tuple[float, float, float], tuple[float, float, float, float]], ...] = (
+IR_DIRECTIONS: tuple[
+    tuple[str, tuple[float, float, float], tuple[float, float, float, float]], ...
+] = (
     ("x+", (1.0, 0.0, 0.0), (_HALF, 0.0, _HALF, 0.0)),
     ("x-", (-1.0, 0.0, 0.0), (_HALF, 0.0, -_HALF, 0.0)),
     ("y+", (0.0, 1.0, 0.0), (_HALF, -_HALF, 0.0, 0.0)),

@@ -9,7 +9,11 @@ import pytest
 
 def letitroll(*args: str, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "core.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+        [sys.executable, "-m", "core.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
     )
 
 
@@ -22,7 +26,14 @@ def test_run_writes_trajectory_and_summary(tmp_path):
     assert header.split(",")[-1] == "xi_norm"
     assert len(rows) >= 300
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("emergence_time_s", "mean_speed", "path_length", "net_displacement", "seconds", "seed"):
+    for key in (
+        "emergence_time_s",
+        "mean_speed",
+        "path_length",
+        "net_displacement",
+        "seconds",
+        "seed",
+    ):
         assert key in summary
     assert summary["seed"] == 2 and summary["seconds"] == 30
     assert summary["config"]["sensors"]["kind"] == "axis"

@@ -19,23 +19,28 @@ def random_state(rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
     return C, H, A, x, xi
 
 
-def finite_difference(f, array: np.ndarray, step: float = 1e-6) -> np.ndarray:
-    """Central differences of scalar f with respect to every element of ``array``."""
+def finite_difference(f, array: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """Central five-point differences of scalar f with respect to every element of ``array``.
+
+    Fourth order, so a step large enough to keep round-off small (E can be large when
+    lambda is small and n > m) still leaves a truncation error far below 1e-5.
+    """
     gradient = np.zeros_like(array)
     for index in np.ndindex(array.shape):
         saved = array[index]
-        array[index] = saved + step
-        up = f()
-        array[index] = saved - step
-        down = f()
+        values = []
+        for offset in (2, 1, -1, -2):
+            array[index] = saved + offset * step
+            values.append(f())
         array[index] = saved
-        gradient[index] = (up - down) / (2 * step)
+        far_up, up, down, far_down = values
+        gradient[index] = (-far_up + 8 * up - 8 * down + far_down) / (12 * step)
     return gradient
 
 
 @pytest.mark.parametrize(("n", "regularization"), CASES)
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_gradients_are_minus_half_the_gradient_of_E(n, regularization, seed):
+def test_gradients_are_minus_half_the_gradient_of_the_error(n, regularization, seed):
     rng = np.random.default_rng(seed)
     C, H, A, x, xi = random_state(rng, n)
 

@@ -21,7 +21,9 @@ def test_same_seed_gives_identical_trajectories():
 
 
 def test_another_seed_gives_another_trajectory():
-    assert not np.array_equal(trajectory_of(SessionConfig(seed=1)), trajectory_of(SessionConfig(seed=2)))
+    assert not np.array_equal(
+        trajectory_of(SessionConfig(seed=1)), trajectory_of(SessionConfig(seed=2))
+    )
 
 
 def test_chunking_does_not_change_the_run():
