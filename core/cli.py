@@ -154,10 +154,12 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def command_serve(args: argparse.Namespace) -> int:
-    from app.demo import serve_headless_demo
-
     config = session_config(args)
-    return serve_headless_demo(config)
+    if not 0 < args.port < 65536:
+        raise UserError(f"--port {args.port}: must be between 1 and 65535")
+    from app.server import serve  # the app is a layer over core; import it only to serve
+
+    return serve(config, host=args.host, port=args.port)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -177,8 +179,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.set_defaults(handler=command_bench)
 
-    serve = commands.add_parser("serve", help="start the lab")
+    serve = commands.add_parser("serve", help="start the lab in the browser")
     add_session_arguments(serve)
+    serve.add_argument("--host", default="127.0.0.1", help="0.0.0.0 shares it on the network")
+    serve.add_argument("--port", type=int, default=8080, help="moves up when taken")
     serve.set_defaults(handler=command_serve)
     return parser
 

@@ -95,3 +95,10 @@ class Recorder:
                 )
             ]
         return self.blocks[0]
+
+    def take(self) -> Trajectory:
+        """The rows recorded since the last ``take`` (or clear), forgetting them: for live
+        viewers that keep their own bounded history, so memory does not grow with run time."""
+        rows = self.trajectory()
+        self.blocks = []
+        return rows

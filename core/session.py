@@ -16,8 +16,9 @@ import numpy as np
 from core import closed_loop
 from core.config import SessionConfig
 from core.controller import ControllerArrays, HomeokineticController
+from core.readout import Poses, Status, push_velocity, sorted_eigenvalues
 from core.recorder import RecordBlock, Recorder, Trajectory
-from core.robot import MASS_GEOM_GROUP
+from core.robot import AXES, MASS_GEOM_GROUP
 from core.world import World, build_world
 
 N_MOTORS = 3
@@ -186,3 +187,41 @@ class Session:
     def positions(self) -> np.ndarray:
         """Sphere centres now (R, 3)."""
         return np.stack([self.data.qpos[a : a + 3] for a in self.world.qpos_adr])
+
+    # ------------------------------------------------------ viewers (read-only)
+    def poses(self) -> Poses:
+        """Copies of every robot's centre, orientation and mass positions, for drawing."""
+        qpos, w = self.data.qpos, self.world
+        mass_ids = np.array(
+            [[self.model.body(names.mass_body(axis)).id for axis in AXES] for names in w.robots]
+        )
+        return Poses(
+            centre=np.stack([qpos[a : a + 3] for a in w.qpos_adr]).copy(),
+            wxyz=np.stack([qpos[a + 3 : a + 7] for a in w.qpos_adr]).copy(),
+            masses=self.data.xpos[mass_ids].copy(),
+        )
+
+    def status(self) -> Status:
+        """Copies of time, speeds and the learning state of every robot, for plots and panels."""
+        a, diameter = self.arrays, 2.0 * self.config.robot.radius
+        velocity = np.stack([self.data.qvel[v : v + 2] for v in self.world.qvel_adr])
+        return Status(
+            time=self.time,
+            step_count=self.step_count,
+            speed=np.linalg.norm(velocity, axis=1) / diameter,
+            xi_norm=np.linalg.norm(a.xi, axis=1),
+            error=a.error.copy(),
+            C=a.C.copy(),
+            A=a.A.copy(),
+            eigenvalues=sorted_eigenvalues(a.C, a.A),
+            reinitialisations=a.reinitialisations.copy(),
+        )
+
+    def push(self, rng: np.random.Generator | None = None) -> None:
+        """Kick every sphere sideways in a random direction; by default the kick is drawn from
+        the seed and the step count, so a run with the same pushes is reproducible."""
+        if rng is None:
+            rng = np.random.default_rng([self.config.seed, self.step_count, 0x9054])
+        diameter = 2.0 * self.config.robot.radius
+        for v in self.world.qvel_adr:
+            self.data.qvel[v : v + 3] += push_velocity(rng, diameter)

@@ -1,0 +1,254 @@
+"""The lab's control panel: Simulation, Controller and View tabs plus a Status block.
+
+Callbacks never touch the session: they queue commands on the simulation thread. Values shown
+are pulled back from the session's config (``sync``), so every tab shows the same session and a
+rejected value snaps back. Slider bounds come from the pydantic field constraints. Server-side
+assignments also fire ``on_update`` (with ``event.client`` None); handlers ignore those.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import annotated_types
+import viser
+from pydantic import BaseModel
+
+from app.sim_thread import MAX_SPEED, Frame, SimulationThread
+from core.config import SENSOR_KINDS, ControllerConfig, SensorConfig, SessionConfig
+from core.session import Session
+
+LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
+SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
+SPEEDS |= {"100x": 100.0, "as fast as it goes": MAX_SPEED}
+SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
+
+
+def field_bounds(model: type[BaseModel], name: str) -> tuple[float, float]:
+    """The (lower, upper) bounds of a pydantic field, from its ge/gt/le/lt constraints."""
+    low, high = -math.inf, math.inf
+    for constraint in model.model_fields[name].metadata:
+        if isinstance(constraint, annotated_types.Ge | annotated_types.Gt):
+            low = float(getattr(constraint, "ge", getattr(constraint, "gt", low)))
+        if isinstance(constraint, annotated_types.Le | annotated_types.Lt):
+            high = float(getattr(constraint, "le", getattr(constraint, "lt", high)))
+    return low, high
+
+
+def describe_field(model: type[BaseModel], name: str) -> str:
+    return model.model_fields[name].description or ""
+
+
+def from_user(event: viser.GuiEvent) -> bool:
+    """True for a change a person made in a browser (not an assignment from the server)."""
+    return event.client is not None
+
+
+@dataclass
+class Binding:
+    """A control that shows ``read(config)``: the sync loop keeps it up to date."""
+
+    handle: Any
+    read: Callable[[SessionConfig], Any]
+
+
+class Controls:
+    """Builds the panel and turns its events into queued commands."""
+
+    def __init__(self, server: viser.ViserServer, sim: SimulationThread, scene_names: list[str]):
+        self.server, self.sim, self.gui = server, sim, server.gui
+        self.bindings: list[Binding] = []
+        self.message = ""
+        config = sim.session.config
+        self.status = self.gui.add_markdown("Starting...")
+        tabs = self.gui.add_tab_group()
+        with tabs.add_tab("Simulation", viser.Icon.PLAYER_PLAY):
+            self._simulation_tab(config, scene_names)
+        with tabs.add_tab("Controller", viser.Icon.BRAIN):
+            self._controller_tab(config)
+        with tabs.add_tab("View", viser.Icon.EYE):
+            self.follow = self.gui.add_checkbox(
+                "Follow the sphere", False, hint="Keep the camera on the shown sphere"
+            )
+            self.show_trails = self.gui.add_checkbox("Trails", True)
+            self.robot_shown = self.gui.add_slider(
+                "Sphere shown", 0, max(config.robots - 1, 1), 1, 0,
+                hint="The sphere the plots, matrices and camera follow",
+                visible=config.robots > 1,
+            )  # fmt: skip
+
+    # ------------------------------------------------------------ building
+    def _simulation_tab(self, config: SessionConfig, scene_names: list[str]) -> None:
+        gui, sim = self.gui, self.sim
+        self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        step = gui.add_button("Single step", icon=viser.Icon.PLAYER_TRACK_NEXT)
+        self.play.on_click(lambda event: sim.set_playing(not sim.frame.playing))
+        step.on_click(lambda event: sim.step_once())
+        self.speed = gui.add_dropdown(
+            "Speed", tuple(SPEEDS), initial_value="1x", hint="Target simulated s per wall s"
+        )
+        self.speed.on_update(lambda e: from_user(e) and sim.set_speed(SPEEDS[e.target.value]))
+
+        low, high = field_bounds(SessionConfig, "seed")
+        seed = gui.add_number(
+            "Seed", config.seed, min=int(low), max=min(int(high - 1), 2**53), step=1,
+            hint=describe_field(SessionConfig, "seed") + " Used by Reset.",
+        )  # fmt: skip
+        self.bindings.append(Binding(seed, lambda c: c.seed))
+        reset = gui.add_button("Reset (this seed)", icon=viser.Icon.REFRESH)
+        reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
+        reset.on_click(lambda event: sim.reset(int(seed.value)))
+        reseed.on_click(lambda event: sim.reset(random.randrange(2**31)))
+
+        names = list(scene_names)
+        if config.scene not in names:
+            names.append(config.scene)
+        scene = gui.add_dropdown(
+            "Scene", tuple(names), initial_value=config.scene,
+            hint="Every scene in scenes/; switching builds a new world",
+        )  # fmt: skip
+        self.bindings.append(Binding(scene, lambda c: c.scene))
+        scene.on_update(lambda e: from_user(e) and sim.rebuild(scene=e.target.value))
+        low, high = field_bounds(SessionConfig, "robots")
+        spheres = gui.add_slider(
+            "Spheres", int(low), int(high), 1, config.robots,
+            hint="Number of spheres, each with its own controller; builds a new world",
+        )  # fmt: skip
+        self.bindings.append(Binding(spheres, lambda c: c.robots))
+        spheres.on_update(lambda e: from_user(e) and sim.rebuild(robots=int(e.target.value)))
+
+    def _controller_tab(self, config: SessionConfig) -> None:
+        gui, sim = self.gui, self.sim
+        self._log_control("eps_C", ControllerConfig, "eps_c", lambda c: c.controller)
+        self._log_control("eps_A", ControllerConfig, "eps_a", lambda c: c.controller)
+        low, high = field_bounds(SensorConfig, "noise")
+        noise = gui.add_slider(
+            "Noise", low, high, 0.005, config.sensors.noise,
+            hint=describe_field(SensorConfig, "noise"),
+        )  # fmt: skip
+        self.bindings.append(Binding(noise, lambda c: c.sensors.noise))
+        noise.on_update(self._setter(lambda s, v: setattr(s.config.sensors, "noise", v), "noise"))
+        self._log_control(
+            "Regularization", ControllerConfig, "regularization", lambda c: c.controller, 1e-6
+        )
+        sensors = gui.add_dropdown(
+            "Sensors", SENSOR_KINDS, initial_value=config.sensors.kind,
+            hint=describe_field(SensorConfig, "kind"),
+        )  # fmt: skip
+        self.bindings.append(Binding(sensors, lambda c: c.sensors.kind))
+        sensors.on_update(self._setter(lambda s, v: s.set_sensors(v), "sensor switch"))
+        gui.add_markdown(
+            "*Switching sensors changes the controller's shape and re-initialises it "
+            "(know nothing).*"
+        )
+        know_nothing = gui.add_button("Know nothing", icon=viser.Icon.ERASER)
+        know_nothing.on_click(lambda event: sim.submit(Session.know_nothing, "know nothing"))
+        push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick")
+        push.on_click(lambda event: sim.submit(lambda s: s.push(), "push"))
+
+    def _log_control(
+        self,
+        label: str,
+        model: type[BaseModel],
+        name: str,
+        owner: Callable[[SessionConfig], BaseModel],
+        floor: float = LOG_FLOOR,
+    ) -> None:
+        """A log10 slider over the field's range (from ``floor`` when it allows 0) and an exact
+        number box beside it; both show and set ``owner(config).name``."""
+        low, high = field_bounds(model, name)
+        value = getattr(owner(self.sim.session.config), name)
+        lo_exp, hi_exp = math.log10(max(low, floor)), math.log10(high)
+
+        def exponent(c: SessionConfig) -> float:
+            v = getattr(owner(c), name)
+            return round(min(max(math.log10(v), lo_exp), hi_exp), 2) if v > 0 else lo_exp
+
+        marks = tuple((e, f"1e{e}" if e else "1") for e in range(int(lo_exp), int(hi_exp) + 1))
+        slider = self.gui.add_slider(
+            f"{label} (log₁₀)", lo_exp, hi_exp, 0.01, exponent(self.sim.session.config),
+            marks=marks, hint=describe_field(model, name),
+        )  # fmt: skip
+        exact = self.gui.add_number(
+            label, value, min=low, max=high, step=floor, hint=describe_field(model, name)
+        )
+        self.bindings += [
+            Binding(slider, exponent),
+            Binding(exact, lambda c: getattr(owner(c), name)),
+        ]
+
+        def assign(session: Session, v: float) -> None:
+            setattr(owner(session.config), name, v)
+
+        slider.on_update(self._setter(lambda s, e: assign(s, 10.0**e), label))
+        exact.on_update(self._setter(assign, label))
+
+    def _setter(self, apply: Callable[[Session, Any], None], what: str):
+        """An on_update handler queuing ``apply(session, value)`` for a person's change."""
+
+        def handler(event: viser.GuiEvent) -> None:
+            if from_user(event):
+                value = event.target.value
+                self.sim.submit(lambda session: apply(session, value), what)
+
+        return handler
+
+    # -------------------------------------------------------------- updates
+    def note(self, message: str) -> None:
+        """Show a message (a rejected value, a failed command) to every client."""
+        self.message = message
+        for client in self.server.get_clients().values():
+            client.add_notification("letitroll", message, auto_close_seconds=8.0, color="red")
+
+    def sync(self) -> None:
+        """Show the session's config in every control a user has not just touched."""
+        if self.sim.pending:
+            return
+        config, now = self.sim.session.config, time.time()
+        for binding in self.bindings:
+            if now - binding.handle.update_timestamp < SYNC_QUIET_S:
+                continue
+            value = binding.read(config)
+            if binding.handle.value != value:
+                binding.handle.value = value
+
+    def show(self, frame: Frame, emergence: list[float | None]) -> None:
+        """Status text, play/pause label and the 'sphere shown' slider for ``frame``."""
+        self.play.label = "Pause" if frame.playing else "Play"
+        self.play.icon = viser.Icon.PLAYER_PAUSE if frame.playing else viser.Icon.PLAYER_PLAY
+        robots = frame.layout.robots
+        self.robot_shown.visible = robots > 1
+        if self.robot_shown.max != max(robots - 1, 1):
+            self.robot_shown.max = max(robots - 1, 1)
+        robot = self.shown_robot(robots)
+        emerged = emergence[robot] if robot < len(emergence) else None
+        self.status.content = status_text(frame, robot, emerged, self.message)
+
+    def shown_robot(self, robots: int) -> int:
+        return min(int(self.robot_shown.value), robots - 1)
+
+
+def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -> str:
+    """The Status block: time, speed, |xi|, E, emergence, errors."""
+    s = frame.status
+    target = "max" if frame.speed == MAX_SPEED else f"{frame.speed:g}x"
+    state = "running" if frame.playing else "paused"
+    eig = abs(s.eigenvalues[robot]).max()
+    lines = [
+        f"**t = {s.time:.1f} s** ({state}) · speed target {target}, "
+        f"achieved {frame.achieved:.2f}x real time",
+        f"sphere {robot}: rolling {s.speed[robot]:.2f} diameters/s · |ξ| {s.xi_norm[robot]:.3f}"
+        f" · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
+    ]
+    when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"
+    lines.append(f"rolling emerged {when} · re-initialisations {s.reinitialisations[robot]}")
+    if frame.error:
+        lines.append(f"**Stopped:** {frame.error} (Reset to go on)")
+    if message:
+        lines.append(f"*{message}*")
+    return "  \n".join(lines)

@@ -1,0 +1,158 @@
+"""Bounded, thinned histories of a running session, for plots, trails and the emergence time.
+
+The simulation may run a thousand times faster than real time, so every buffer keeps at most
+one sample per time bucket over a fixed window of simulated time: memory and plotting cost stay
+constant however long the lab runs.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core import metrics
+from core.readout import Status
+from core.recorder import Trajectory
+
+Array = NDArray[np.float64]
+
+PLOT_WINDOW_S = 180.0  # the plots show the last three minutes of simulated time
+PLOT_POINTS = 600
+TRAIL_WINDOW_S = 60.0
+TRAIL_POINTS = 600
+
+
+class ThinnedSeries:
+    """The last ``window`` s of rows (t, values), thinned to one row per window/capacity s."""
+
+    def __init__(self, width: int, window: float, capacity: int) -> None:
+        self.width, self.window, self.capacity = width, window, capacity
+        self.spacing = window / capacity
+        self.clear()
+
+    def clear(self) -> None:
+        """Forget every row (after a reset or a change of shape)."""
+        self._t = np.zeros(self.capacity)
+        self._values = np.zeros((self.capacity, self.width))
+        self._count, self._head = 0, 0
+        self._last_bucket = -np.inf
+
+    def extend(self, t: Array, values: Array) -> None:
+        """Add rows (T,), (T, width) in time order; keeps the first row of each new bucket."""
+        if len(t) == 0:
+            return
+        buckets = np.floor(t / self.spacing)
+        fresh = np.flatnonzero(buckets > self._last_bucket)
+        if len(fresh) == 0:
+            return
+        _, first = np.unique(buckets[fresh], return_index=True)
+        keep = fresh[first][-self.capacity :]
+        self._last_bucket = float(buckets[keep[-1]])
+        slots = (self._head + np.arange(len(keep))) % self.capacity
+        self._t[slots] = t[keep]
+        self._values[slots] = values[keep].reshape(len(keep), self.width)
+        self._head = int((self._head + len(keep)) % self.capacity)
+        self._count = min(self.capacity, self._count + len(keep))
+
+    def arrays(self) -> tuple[Array, Array]:
+        """Copies of the kept rows in time order: t (K,), values (K, width)."""
+        order = (self._head - self._count + np.arange(self._count)) % self.capacity
+        return self._t[order].copy(), self._values[order].copy()
+
+
+class EmergenceWatch:
+    """When rolling emerged per robot (core.metrics' definition), from a short tail of rows."""
+
+    def __init__(self, robots: int, diameter: float) -> None:
+        self.diameter = diameter
+        self.times: list[float | None] = [None] * robots
+        self._t = np.zeros(0)
+        self._xy = np.zeros((0, robots, 2))
+
+    def feed(self, t: Array, xy: Array) -> None:
+        """Add rows t (T,), xy (T, R, 2); check robots whose rolling has not emerged yet."""
+        if len(t) == 0 or all(time is not None for time in self.times):
+            return
+        all_t = np.concatenate([self._t, t])
+        all_xy = np.concatenate([self._xy, xy])
+        for robot, known in enumerate(self.times):
+            if known is None:
+                self.times[robot] = metrics.emergence_time(
+                    all_t, all_xy[:, robot], diameter=self.diameter
+                )
+        keep = all_t > all_t[-1] - metrics.EMERGENCE_WINDOW - 1.0
+        self._t, self._xy = all_t[keep], all_xy[keep]
+
+
+@dataclass(frozen=True)
+class PlotData:
+    """What the plots show, in time order: rows (|xi|, E, speed) and learning (C, A, eig)."""
+
+    row_t: Array
+    xi_norm: Array  # (K, R)
+    error: Array  # (K, R)
+    speed: Array  # (K, R), mean speed over each thinned interval, diameters per second
+    learn_t: Array
+    C: Array  # (K, R, m, n)
+    A: Array  # (K, R, n, m)
+    eigenvalues: NDArray[np.complex128]  # (K, R, m)
+
+
+class History:
+    """Everything the lab plots, fed by the simulation thread and read by the publisher."""
+
+    def __init__(self, robots: int, n_sensors: int, n_motors: int, diameter: float) -> None:
+        self.robots, self.n, self.m, self.diameter = robots, n_sensors, n_motors, diameter
+        self._lock = threading.Lock()
+        R, n, m = robots, n_sensors, n_motors
+        self._rows = ThinnedSeries(3 * R, PLOT_WINDOW_S, PLOT_POINTS)  # |xi|, E, path length
+        self._learning = ThinnedSeries(R * (2 * m * n + 2 * m), PLOT_WINDOW_S, PLOT_POINTS)
+        self._trail = ThinnedSeries(3 * R, TRAIL_WINDOW_S, TRAIL_POINTS)
+        self.emergence = EmergenceWatch(robots, diameter)
+        self._path = np.zeros(R)
+        self._last_xy: Array | None = None
+
+    def feed(self, rows: Trajectory, status: Status) -> None:
+        """Add the rows recorded since the last call and a snapshot of the learning state."""
+        with self._lock:
+            if len(rows.t):
+                xy = rows.position[:, :, :2]
+                previous = xy[:1] if self._last_xy is None else self._last_xy[None]
+                steps = np.linalg.norm(np.diff(np.concatenate([previous, xy]), axis=0), axis=2)
+                path = self._path + np.cumsum(steps, axis=0) / self.diameter
+                self._path, self._last_xy = path[-1], xy[-1]
+                self._rows.extend(rows.t, np.concatenate([rows.xi_norm, rows.error, path], axis=1))
+                self._trail.extend(rows.t, rows.position.reshape(len(rows.t), -1))
+                self.emergence.feed(rows.t, xy)
+            if status.C.shape == (self.robots, self.m, self.n):
+                eig = status.eigenvalues
+                learning = np.concatenate(
+                    [status.C.ravel(), status.A.ravel(), eig.real.ravel(), eig.imag.ravel()]
+                )
+                self._learning.extend(np.array([status.time]), learning[None])
+
+    def plot_data(self) -> PlotData:
+        """Copies of the plotted series (speed from path length over each kept interval)."""
+        with self._lock:
+            row_t, rows = self._rows.arrays()
+            learn_t, learning = self._learning.arrays()
+        R, n, m = self.robots, self.n, self.m
+        xi_norm, error, path = rows[:, :R], rows[:, R : 2 * R], rows[:, 2 * R :]
+        speed = np.zeros_like(path)
+        if len(row_t) > 1:
+            speed[1:] = np.diff(path, axis=0) / np.maximum(np.diff(row_t), 1e-9)[:, None]
+            speed[0] = speed[1]
+        K, cn = len(learn_t), R * m * n
+        C = learning[:, :cn].reshape(K, R, m, n)
+        A = learning[:, cn : 2 * cn].reshape(K, R, n, m)
+        eig = learning[:, 2 * cn : 2 * cn + R * m] + 1j * learning[:, 2 * cn + R * m :]
+        return PlotData(row_t, xi_norm, error, speed, learn_t, C, A, eig.reshape(K, R, m))
+
+    def trail(self) -> Array:
+        """The recent path of every robot's centre, (K, R, 3) in time order."""
+        with self._lock:
+            _, positions = self._trail.arrays()
+        return positions.reshape(len(positions), self.robots, 3)

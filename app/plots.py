@@ -1,0 +1,150 @@
+"""Live plots (viser's uPlot) of C, A, the eigenvalues of R = C A, |xi| and E, and speed; plus
+the current C and A as small colour tables, like LpzRobots' guilogger and matrixviz.
+
+Plots are rebuilt when the controller's shape changes (a sensor switch) and fed from the lab's
+bounded ``History``, so their cost does not grow with the length of the run.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import html
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+from viser import uplot
+
+from app.history import PlotData
+
+MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
+ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)
+X_SCALE = {"x": uplot.Scale(time=False, auto=True)}  # viser 1.1: seconds, not dates
+
+
+def colour(hue: float, lightness: float = 0.45) -> str:
+    r, g, b = colorsys.hls_to_rgb(hue, lightness, 0.75)
+    return f"rgb({int(255 * r)},{int(255 * g)},{int(255 * b)})"
+
+
+def shade(index: int, count: int) -> float:
+    """Lightness of the ``index``-th of ``count`` lines that share a hue."""
+    return 0.3 + 0.4 * index / max(count - 1, 1)
+
+
+def time_series(label: str = "t (s)") -> uplot.Series:
+    return uplot.Series(label=label)
+
+
+def line(label: str, stroke: str, dash: tuple[float, ...] | None = None, scale: str = "y"):
+    series = uplot.Series(label=label, stroke=stroke, width=1.5, scale=scale)
+    if dash is not None:
+        series["dash"] = dash
+    return series
+
+
+def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -> str:
+    """An HTML table of ``matrix`` with each cell coloured blue (<0) to red (>0)."""
+    scale = max(float(np.abs(matrix).max()), 1e-9)
+    cells = []
+    for i, row in enumerate(matrix):
+        tds = []
+        for value in row:
+            level = int(255 * (1 - min(abs(value) / scale, 1.0)))
+            rgb = (255, level, level) if value >= 0 else (level, level, 255)
+            tds.append(
+                f'<td style="background:rgb{rgb};padding:2px 5px;text-align:right;'
+                f'font-family:monospace;font-size:11px">{value:+.2f}</td>'
+            )
+        cells.append(f"<tr><th style='font-size:11px;padding-right:4px'>{rows}{i}</th>")
+        cells[-1] += "".join(tds) + "</tr>"
+    header = "".join(f"<th style='font-size:11px'>{cols}{j}</th>" for j in range(matrix.shape[1]))
+    return (
+        f"<div style='margin:2px 0 8px 0'><b>{html.escape(name)}</b> "
+        f"<span style='font-size:11px;color:#777'>(colour scale ±{scale:.2f})</span>"
+        f"<table style='border-collapse:collapse;margin-top:3px'><tr><th></th>{header}</tr>"
+        f"{''.join(cells)}</table></div>"
+    )
+
+
+class Plots:
+    """The uPlot charts and matrix tables of one layout (robots, sensors, motors)."""
+
+    def __init__(self, gui: viser.GuiApi, plots_tab: viser.GuiTabHandle, matrices_tab) -> None:
+        self.gui, self.plots_tab, self.matrices_tab = gui, plots_tab, matrices_tab
+        self.handles: list = []
+        self.shape: tuple[int, int, int] = (0, 0, 0)
+        self.robot = 0
+
+    def build(self, robots: int, n_sensors: int, n_motors: int) -> None:
+        """(Re)create the charts for R robots with n sensors and m motors."""
+        for handle in self.handles:
+            handle.remove()
+        self.shape = (robots, n_sensors, n_motors)
+        self.c_count = n_sensors * n_motors
+        n, m = n_sensors, n_motors
+        empty = np.zeros(0)
+        c_series = [
+            line(f"C{i}{j}", colour(MOTOR_HUES[i], shade(j, n))) for i in range(m) for j in range(n)
+        ]
+        a_series = [
+            line(f"A{i}{j}", colour(MOTOR_HUES[j], shade(i, n))) for i in range(n) for j in range(m)
+        ]
+        eig_series = [line(f"Re λ{k}", colour(MOTOR_HUES[k])) for k in range(m)]
+        eig_series += [line(f"|λ{k}|", colour(MOTOR_HUES[k], 0.6), (5, 4)) for k in range(m)]
+        speed_series = [
+            line(f"sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45))
+            for r in range(robots)
+        ]
+        compact = uplot.Legend(show=False)
+        with self.plots_tab:
+            self.c_plot = self._plot("C (controller); colour = motor x/y/z", c_series, compact)
+            self.a_plot = self._plot("A (world model); colour = motor x/y/z", a_series, compact)
+            self.eig_plot = self._plot("Eigenvalues of R = C A", eig_series)
+            self.error_plot = self.gui.add_uplot(
+                (empty, empty, empty),
+                (time_series(), line("|ξ|", colour(0.6)), line("E", colour(0.0), scale="E")),
+                title="|ξ| (left) and E (right)",
+                scales=X_SCALE | {"y": uplot.Scale(auto=True), "E": uplot.Scale(auto=True)},
+                axes=(uplot.Axis(), uplot.Axis(scale="y"), uplot.Axis(scale="E", side=1)),
+                aspect=2.0,
+            )
+            self.speed_plot = self._plot("Speed (diameters/s)", speed_series)
+        with self.matrices_tab:
+            self.matrices = self.gui.add_html("")
+        self.handles = [
+            self.c_plot,
+            self.a_plot,
+            self.eig_plot,
+            self.error_plot,
+            self.speed_plot,
+            self.matrices,
+        ]
+
+    def _plot(self, title: str, series: list, legend: uplot.Legend | None = None):
+        empty = np.zeros(0)
+        return self.gui.add_uplot(
+            tuple(empty for _ in range(len(series) + 1)),
+            (time_series(), *series),
+            title=title,
+            scales=X_SCALE,
+            legend=legend,
+            aspect=2.0,
+        )
+
+    def show(self, data: PlotData, robot: int) -> None:
+        """Push the plotted series of ``robot``."""
+        r = min(robot, self.shape[0] - 1)
+        t, K = data.learn_t, len(data.learn_t)
+        self.c_plot.data = (t, *data.C[:, r].reshape(K, self.c_count).T)
+        self.a_plot.data = (t, *data.A[:, r].reshape(K, self.c_count).T)
+        eig = data.eigenvalues[:, r]
+        self.eig_plot.data = (t, *eig.real.T, *np.abs(eig).T)
+        self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
+        self.speed_plot.data = (data.row_t, *data.speed.T)
+
+    def show_matrices(self, C: NDArray[np.float64], A: NDArray[np.float64], robot: int) -> None:
+        """The current C (m x n) and A (n x m) of ``robot`` as coloured tables."""
+        self.matrices.content = matrix_table(f"C of sphere {robot}", C, "y", "x") + matrix_table(
+            f"A of sphere {robot}", A, "x", "y"
+        )

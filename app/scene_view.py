@@ -1,0 +1,186 @@
+"""The 3D view: the world's static geoms as viser meshes, the spheres, their masses and trails.
+
+The terrain comes from ``core.meshes`` (the compiled MuJoCo model itself), so any scene file shows
+as MuJoCo sees it. Each sphere is a see-through shell on a frame whose axes are the slider rails,
+with its three coloured masses inside; poses are pushed as one atomic update per frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from core.meshes import GeomMesh, static_geom_meshes
+from core.readout import Poses
+from core.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
+from core.world import World
+
+TRAIL_COLOURS = ((235, 120, 20), (150, 60, 200), (20, 160, 160), (200, 40, 120))
+MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
+CAMERA_DIRECTION = np.array([-0.55, -0.75, 0.45])  # from the looked-at point, south-west, up
+
+
+def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:
+    """A 0..1 colour as 0..255 integers (alpha dropped)."""
+    r, g, b = (round(255 * min(max(c, 0.0), 1.0)) for c in rgba[:3])
+    return r, g, b
+
+
+@dataclass(frozen=True)
+class RobotNodes:
+    """The scene nodes of one sphere."""
+
+    body: viser.FrameHandle
+    masses: tuple[viser.IcosphereHandle, ...]
+    trail: viser.LineSegmentsHandle
+
+
+def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
+    """Camera position and look-at point that show the spheres and any finite terrain."""
+    points = [world.start_positions]
+    points += [m.mesh.bounds for m in meshes if not m.is_plane]
+    box = np.concatenate(points)
+    low, high = box.min(axis=0), box.max(axis=0)
+    centre = world.start_positions.mean(axis=0)
+    centre[:2] = (low[:2] + high[:2]) / 2
+    distance = float(np.clip(1.1 * np.linalg.norm(high - low), 6.0, 60.0))
+    direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
+    return centre + distance * direction, centre
+
+
+class SceneView:
+    """Owns every 3D node of the lab; ``build`` for a new world, ``show`` for a new frame."""
+
+    def __init__(self, server: viser.ViserServer) -> None:
+        self.server = server
+        self.handles: list[viser.SceneNodeHandle] = []
+        self.robots: list[RobotNodes] = []
+        self.ground_rgb = (200, 200, 200)
+        self.radius = 0.5
+        self.look_at = np.zeros(3)
+
+    def build(self, world: World, radius: float) -> None:
+        """Replace the scene with ``world``: terrain, ground grid, spheres; aim new clients."""
+        for handle in self.handles:
+            handle.remove()
+        self.handles, self.robots, self.radius = [], [], radius
+        scene = self.server.scene
+        meshes = static_geom_meshes(world.model)
+        for index, geom in enumerate(meshes):
+            opaque = geom.rgba[3] >= 0.999
+            self.handles.append(
+                scene.add_mesh_simple(
+                    f"/world/{index}_{geom.name}",
+                    geom.mesh.vertices,
+                    geom.mesh.faces,
+                    color=rgb255(geom.rgba),
+                    opacity=None if opaque else geom.rgba[3],
+                    side="double" if geom.is_plane else "front",
+                    cast_shadow=not geom.is_plane,
+                    receive_shadow=True,
+                )
+            )
+        self._add_grid(meshes)
+        for r in range(len(world.robots)):
+            self.robots.append(self._add_robot(r, radius))
+        position, look_at = start_view(world, meshes)
+        self.look_at = look_at
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.look_at = look_at
+                client.camera.position = position
+
+    def _add_grid(self, meshes: list[GeomMesh]) -> None:
+        """A ground grid on the lowest plane (or under the terrain), one line per diameter."""
+        planes = [m for m in meshes if m.is_plane]
+        ground = planes or meshes
+        if ground:
+            bounds = np.stack([m.mesh.bounds for m in ground])
+            low, high = bounds[:, 0].min(axis=0), bounds[:, 1].max(axis=0)
+            self.ground_rgb = rgb255(ground[0].rgba)
+        else:
+            low, high = np.array([-20.0, -20.0, 0.0]), np.array([20.0, 20.0, 0.0])
+        size = np.minimum(high[:2] - low[:2], 100.0)
+        centre = (low[:2] + high[:2]) / 2
+        self.handles.append(
+            self.server.scene.add_grid(
+                "/world/grid",
+                width=float(size[0]),
+                height=float(size[1]),
+                cell_size=1.0,
+                section_size=5.0,
+                cell_color=(150, 155, 160),
+                section_color=(110, 115, 120),
+                fade_distance=60.0,
+                position=(float(centre[0]), float(centre[1]), float(low[2]) + 0.003),
+            )
+        )
+
+    def _add_robot(self, r: int, radius: float) -> RobotNodes:
+        scene = self.server.scene
+        body = scene.add_frame(
+            f"/robot{r}", axes_length=1.08 * radius, axes_radius=0.012, origin_radius=0.02
+        )
+        shell = scene.add_icosphere(
+            f"/robot{r}/shell",
+            radius=radius,
+            color=rgb255(SHELL_RGBA),
+            opacity=0.3,
+            subdivisions=4,
+            side="double",
+        )
+        masses = tuple(
+            scene.add_icosphere(
+                f"/mass{r}_{axis}",
+                radius=MASS_DRAW_SCALE * MASS_VISUAL_RADIUS,
+                color=rgb255(MASS_RGBA[i]),
+                subdivisions=2,
+            )
+            for i, axis in enumerate(AXES)
+        )
+        trail = scene.add_line_segments(
+            f"/trail{r}", np.zeros((1, 2, 3)), TRAIL_COLOURS[r % len(TRAIL_COLOURS)], thickness=0.04
+        )
+        self.handles += [body, shell, *masses, trail]
+        return RobotNodes(body, masses, trail)
+
+    def show(self, poses: Poses) -> None:
+        """Move every sphere and mass to ``poses``, as one atomic update."""
+        with self.server.atomic():
+            for r, nodes in enumerate(self.robots[: len(poses.centre)]):
+                nodes.body.position = poses.centre[r]
+                nodes.body.wxyz = poses.wxyz[r]
+                for axis, mass in enumerate(nodes.masses):
+                    mass.position = poses.masses[r, axis]
+
+    def show_trail(self, trail: NDArray[np.float64]) -> None:
+        """Draw each sphere's recent path (K, R, 3) on the ground, fading into it with age."""
+        if len(trail) < 2:
+            return
+        ground = np.array(self.ground_rgb, dtype=float)
+        age = np.linspace(0.0, 1.0, len(trail) - 1)[:, None, None]  # 0 oldest, 1 newest
+        with self.server.atomic():
+            for r, nodes in enumerate(self.robots[: trail.shape[1]]):
+                path = trail[:, r].copy()
+                path[:, 2] -= self.radius - 0.01
+                segments = np.stack([path[:-1], path[1:]], axis=1)
+                colour = np.array(TRAIL_COLOURS[r % len(TRAIL_COLOURS)], dtype=float)
+                colours = ground + (colour - ground) * np.broadcast_to(age, segments.shape)
+                nodes.trail.points = segments
+                nodes.trail.colors = colours.astype(np.uint8)
+
+    def follow(self, clients: dict[int, viser.ClientHandle], target: NDArray[np.float64]) -> None:
+        """Keep each client's camera offset but move its look-at point onto ``target``."""
+        for client in clients.values():
+            camera = client.camera
+            if np.allclose(camera.look_at, target, atol=1e-3):
+                continue
+            offset = camera.position - camera.look_at
+            with client.atomic():
+                camera.look_at = target
+                camera.position = target + offset

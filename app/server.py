@@ -1,0 +1,142 @@
+"""``letitroll serve``: the browser lab, a viser server over a simulation thread.
+
+The publisher thread reads the simulation's latest Frame and pushes poses at about 30 Hz (one
+atomic update), plots, trails and the status at about 10 Hz and the matrix tables at about 2 Hz,
+whatever the simulation speed.
+"""
+
+from __future__ import annotations
+
+import socket
+import sys
+import threading
+import time
+import traceback
+
+import viser
+
+from app.gui import Controls
+from app.plots import Plots
+from app.scene_view import SceneView
+from app.sim_thread import Frame, Layout, SimulationThread
+from core.config import SessionConfig
+from core.scene import available_scenes
+
+POSE_HZ = 30.0
+PLOT_EVERY = 3  # pose ticks per plot update: 10 Hz
+MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
+
+
+class Lab:
+    """A running lab: viser server, simulation thread and the publisher between them."""
+
+    def __init__(self, config: SessionConfig, host: str = "127.0.0.1", port: int = 8080) -> None:
+        self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
+        self.host, self.port = host, self.server.get_port()
+        self.sim = SimulationThread(config, on_message=self._message)
+        self.server.scene.set_up_direction("+z")
+        self.scene = SceneView(self.server)
+        self.controls = Controls(self.server, self.sim, available_scenes())
+        panel = self.server.gui.add_panel()
+        plots_tab = panel.add_tab("Plots", viser.Icon.CHART_LINE)
+        matrices_tab = panel.add_tab("C and A", viser.Icon.TABLE)
+        panel.dock_left()
+        panel.set_width(430)
+        self.plots = Plots(self.server.gui, plots_tab, matrices_tab)
+        self.published_frames = 0
+        self._world = -1
+        self._layout: Layout | None = None
+        self._plotted_step = -1
+        self._stop = threading.Event()
+        self._publisher = threading.Thread(target=self._publish_loop, name="letitroll-publish")
+        self._publisher.daemon = True
+
+    @property
+    def session(self):
+        """The session now running (it changes when the world is rebuilt)."""
+        return self.sim.session
+
+    @property
+    def url(self) -> str:
+        host = socket.gethostname() if self.host in ("0.0.0.0", "::") else self.host
+        return f"http://{host}:{self.port}"
+
+    def start(self) -> Lab:
+        self._publish(self.sim.frame, 0)
+        self.sim.start()
+        self._publisher.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop publishing, the simulation and the server; waits for both threads."""
+        self._stop.set()
+        self.sim.stop()
+        if self._publisher.is_alive():
+            self._publisher.join(timeout=5)
+        if self.sim.is_alive():
+            self.sim.join(timeout=5)
+        self.server.stop()
+
+    def _message(self, message: str) -> None:
+        self.controls.note(message)
+
+    def _publish_loop(self) -> None:
+        period, tick = 1.0 / POSE_HZ, 0
+        next_tick = time.perf_counter()
+        while not self._stop.is_set():
+            tick += 1
+            try:
+                self._publish(self.sim.frame, tick)
+            except Exception:  # a drawing bug must not take the lab down; say it once a tick
+                traceback.print_exc()
+            next_tick += period
+            delay = next_tick - time.perf_counter()
+            if delay < -period:  # fell behind: skip ticks instead of bursting
+                next_tick = time.perf_counter()
+            self._stop.wait(max(delay, 0.0))
+
+    def _publish(self, frame: Frame, tick: int) -> None:
+        """Push whatever is due at ``tick`` for ``frame``."""
+        if frame.layout.world != self._world:
+            self._world = frame.layout.world
+            self.scene.build(frame.world, frame.radius)
+        if frame.layout != self._layout:
+            self._layout = frame.layout
+            self.plots.build(frame.layout.robots, frame.layout.n_sensors, frame.status.C.shape[1])
+            self._plotted_step = -1
+        robot = self.controls.shown_robot(frame.layout.robots)
+        self.scene.show(frame.poses)
+        if self.controls.follow.value:
+            self.scene.follow(self.server.get_clients(), frame.poses.centre[robot])
+        self.published_frames += 1
+        if tick % PLOT_EVERY == 0:
+            self.controls.sync()
+            history = self.sim.history
+            self.controls.show(frame, history.emergence.times)
+            shape = (history.robots, history.n, history.m)
+            if frame.status.step_count != self._plotted_step and shape == self.plots.shape:
+                self._plotted_step = frame.status.step_count
+                with self.server.atomic():
+                    self.plots.show(history.plot_data(), robot)
+                if self.controls.show_trails.value:
+                    self.scene.show_trail(history.trail())
+        if tick % MATRIX_EVERY == 0:
+            self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot)
+
+
+def serve(config: SessionConfig, host: str = "127.0.0.1", port: int = 8080) -> int:
+    """Run the lab until Ctrl-C; prints where to open it (and if the port had to move)."""
+    lab = Lab(config, host, port).start()
+    if lab.port != port:
+        print(f"letitroll serve: port {port} is in use; using port {lab.port} instead")
+    where = " (on every network interface)" if host in ("0.0.0.0", "::") else ""
+    print(f"letitroll serve: the lab is at {lab.url}{where}; Ctrl-C stops it", flush=True)
+    try:
+        while lab.sim.is_alive():
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        lab.stop()
+    print("letitroll serve: stopped", file=sys.stderr)
+    return 0

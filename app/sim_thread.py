@@ -1,0 +1,241 @@
+"""The lab's simulation thread: it alone touches the Session; everyone else queues commands.
+
+GUI callbacks call ``submit``; the thread applies queued commands between ``advance`` calls,
+paces the run to the chosen speed, and publishes an immutable ``Frame`` (poses, status) and a
+bounded ``History`` that the publisher reads at its own rate. A failing command gives one message
+and leaves the run as it was; a failing step pauses the run and keeps the message.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import ValidationError
+
+from app.history import History
+from core.config import SessionConfig
+from core.readout import Poses, Status
+from core.session import N_MOTORS, Session
+from core.world import World
+
+MAX_SPEED = math.inf
+MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long
+RATE_WINDOW = 1.0  # s of wall time the achieved real-time factor is measured over
+
+Command = Callable[[Session], None]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What the drawing depends on: a new world (scene, spheres) or a new controller shape."""
+
+    world: int  # increases every time a new Session (world) is built
+    robots: int
+    n_sensors: int
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One published moment of the run."""
+
+    layout: Layout
+    world: World  # the compiled world the poses belong to
+    radius: float
+    poses: Poses
+    status: Status
+    playing: bool
+    speed: float  # target real-time factor (inf: as fast as it goes)
+    achieved: float  # measured real-time factor over the last second of wall time
+    error: str | None  # why the run stopped, if it did
+
+
+def describe(error: Exception) -> str:
+    """One line for a user: pydantic's first complaint, or the exception's message."""
+    if isinstance(error, ValidationError):
+        first = error.errors()[0]
+        where = ".".join(str(part) for part in first["loc"])
+        return f"{where}: {first['msg']} (got {first.get('input')!r})"
+    return f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+
+
+class SimulationThread(threading.Thread):
+    """Runs one Session at a target speed and applies queued commands between steps."""
+
+    def __init__(self, config: SessionConfig, on_message: Callable[[str], None] | None = None):
+        super().__init__(name="letitroll-sim", daemon=True)
+        self.session = Session(config)
+        self.on_message = on_message or (lambda message: None)
+        self.playing = True
+        self.speed = 1.0
+        self.error: str | None = None
+        self.wall_per_step = 1e-4
+        self._world = 0
+        self._commands: queue.SimpleQueue[tuple[Command, str]] = queue.SimpleQueue()
+        self._stop_event = threading.Event()
+        self._rate: deque[tuple[float, float]] = deque()
+        self._new_history()
+        self._publish()
+
+    # ------------------------------------------------------------- requests
+    def submit(self, command: Command, what: str) -> None:
+        """Queue ``command(session)``; ``what`` names it in the message if it fails."""
+        self._commands.put((command, what))
+
+    def set_playing(self, playing: bool) -> None:
+        self.submit(lambda session: setattr(self, "playing", playing), "play/pause")
+
+    def set_speed(self, speed: float) -> None:
+        self.submit(lambda session: setattr(self, "speed", speed), "speed")
+
+    def step_once(self) -> None:
+        """Pause and advance by one control step."""
+
+        def step(session: Session) -> None:
+            self.playing = False
+            self._advance(1)
+
+        self.submit(step, "single step")
+
+    def reset(self, seed: int | None = None) -> None:
+        """Back to the start (same seed when None); clears a stopped run's error."""
+
+        def do_reset(session: Session) -> None:
+            session.reset(seed)
+            self.error = None
+            self._new_history()
+
+        self.submit(do_reset, "reset")
+
+    def rebuild(self, **changes: object) -> None:
+        """A new world with some session settings changed (scene, robots); keeps the old one
+        running if the new one cannot be built."""
+
+        def do_rebuild(session: Session) -> None:
+            settings = session.config.model_dump() | changes
+            new = Session(SessionConfig.model_validate(settings))
+            self.session, self._world, self.error = new, self._world + 1, None
+            self._new_history()
+
+        self.submit(do_rebuild, "new world")
+
+    def stop(self) -> None:
+        self._stop_event.set()
+        self._commands.put((lambda session: None, "stop"))
+
+    @property
+    def pending(self) -> bool:
+        """True while queued commands wait to be applied."""
+        return not self._commands.empty()
+
+    # ---------------------------------------------------------------- state
+    @property
+    def layout(self) -> Layout:
+        return Layout(self._world, self.session.robots, self.session.n_sensors)
+
+    def _new_history(self) -> None:
+        s = self.session
+        self.history = History(s.robots, s.n_sensors, N_MOTORS, 2.0 * s.config.robot.radius)
+        self.session.recorder.clear()
+        self._rate.clear()
+
+    def _publish(self) -> None:
+        """Snapshot the session into a new Frame (read by other threads without locks)."""
+        self.frame = Frame(
+            layout=self.layout,
+            world=self.session.world,
+            radius=self.session.config.robot.radius,
+            poses=self.session.poses(),
+            status=self.session.status(),
+            playing=self.playing and self.error is None,
+            speed=self.speed,
+            achieved=self._achieved(),
+            error=self.error,
+        )
+
+    def _achieved(self) -> float:
+        if len(self._rate) < 2:
+            return 0.0
+        (w0, s0), (w1, s1) = self._rate[0], self._rate[-1]
+        return (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
+
+    # -------------------------------------------------------------- running
+    def _apply_commands(self, wait: float) -> bool:
+        """Apply every queued command, waiting up to ``wait`` s for the first; True if any."""
+        applied = False
+        while True:
+            try:
+                if applied or wait <= 0:
+                    command, what = self._commands.get_nowait()
+                else:
+                    command, what = self._commands.get(timeout=wait)
+            except queue.Empty:
+                return applied
+            applied = True
+            layout = self.layout
+            try:
+                command(self.session)
+            except Exception as error:
+                self.on_message(f"{what} failed: {describe(error)}")
+            if self.layout != layout:  # new controller shape: plots start over
+                self._new_history()
+
+    def _advance(self, steps: int) -> None:
+        """Advance and feed the history; an exception pauses the run and keeps its message."""
+        began = time.perf_counter()
+        try:
+            self.session.advance(steps)
+        except Exception as error:
+            self.error = describe(error)
+            self.playing = False
+            self.on_message(f"the simulation stopped: {self.error}")
+            traceback.print_exc()
+            return
+        now = time.perf_counter()
+        self.wall_per_step = 0.8 * self.wall_per_step + 0.2 * (now - began) / max(steps, 1)
+        self.history.feed(self.session.recorder.take(), self.session.status())
+        self._rate.append((now, self.session.time))
+        while len(self._rate) > 2 and now - self._rate[0][0] > RATE_WINDOW:
+            self._rate.popleft()
+
+    def _steps_due(self, anchor: tuple[float, float]) -> int:
+        """Control steps to run now to keep to the target speed (0: wait)."""
+        dt = self.session.config.control_dt
+        if self.speed == MAX_SPEED:
+            return int(np.clip(MAX_WALL_PER_ADVANCE / self.wall_per_step, 1, 10_000))
+        wall0, sim0 = anchor
+        behind = sim0 + self.speed * (time.perf_counter() - wall0) - self.session.time
+        return int(behind / dt)
+
+    def _backlog_cap(self) -> int:
+        """Most steps one call may run: a quarter second of wall time at the target speed."""
+        if self.speed == MAX_SPEED:
+            return 10_000
+        return max(1, round(0.25 * self.speed / self.session.config.control_dt))
+
+    def run(self) -> None:
+        anchor = (time.perf_counter(), self.session.time)
+        while not self._stop_event.is_set():
+            running = self.playing and self.error is None
+            if self._apply_commands(wait=0.0 if running else 0.05) or not running:
+                anchor = (time.perf_counter(), self.session.time)
+                self._rate.clear()
+                self._publish()
+                continue
+            steps = self._steps_due(anchor)
+            if steps <= 0:
+                time.sleep(min(0.005, self.session.config.control_dt / self.speed))
+                continue
+            cap = self._backlog_cap()
+            if steps > cap:  # cannot keep up: drop the backlog instead of racing after it
+                anchor = (time.perf_counter(), self.session.time)
+                steps = cap
+            self._advance(steps)
+            self._publish()

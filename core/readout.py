@@ -1,0 +1,52 @@
+"""Read-only snapshots of a session for viewers: where everything is and how learning goes.
+
+They are copies, so a viewer in another thread can hold them while the session runs on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+PUSH_SPEED = 2.0  # diameters per second added by one push
+
+
+@dataclass(frozen=True)
+class Poses:
+    """Every robot's pose: sphere centres (R, 3), orientations wxyz (R, 4), masses (R, 3, 3)."""
+
+    centre: Array
+    wxyz: Array
+    masses: Array  # world positions of the x, y and z mass of each robot
+
+
+@dataclass(frozen=True)
+class Status:
+    """The session at one moment: time, and per robot speed, |xi|, E, C, A and eigenvalues."""
+
+    time: float
+    step_count: int
+    speed: Array  # (R,) rolling speed in the x-y plane, diameters per second
+    xi_norm: Array  # (R,)
+    error: Array  # (R,)
+    C: Array  # (R, m, n)
+    A: Array  # (R, n, m)
+    eigenvalues: NDArray[np.complex128]  # (R, m) of R = C A, sorted by modulus, largest first
+    reinitialisations: NDArray[np.int64]  # (R,)
+
+
+def sorted_eigenvalues(C: Array, A: Array) -> NDArray[np.complex128]:
+    """Eigenvalues of C A for each robot (R, m), largest modulus first, for stable plot lines."""
+    values = np.linalg.eigvals(C @ A).astype(np.complex128)
+    order = np.argsort(-np.abs(values), axis=-1, kind="stable")
+    return np.take_along_axis(values, order, axis=-1)
+
+
+def push_velocity(rng: np.random.Generator, diameter: float) -> Array:
+    """A random horizontal kick: PUSH_SPEED diameters per second in a random direction."""
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    return PUSH_SPEED * diameter * np.array([np.cos(angle), np.sin(angle), 0.0])
