@@ -60,9 +60,16 @@ class Binding:
 class Controls:
     """Builds the panel and turns its events into queued commands."""
 
-    def __init__(self, server: viser.ViserServer, sim: SimulationThread, scene_names: list[str]):
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        sim: SimulationThread,
+        scene_names: list[str],
+        studio_lighting: bool = True,
+    ) -> None:
         self.server, self.sim, self.gui = server, sim, server.gui
         self.bindings: list[Binding] = []
+        self.inputs: dict[str, Any] = {}  # every control by a short name, for tests and tools
         self.message = ""
         config = sim.session.config
         self.status = self.gui.add_markdown("Starting...")
@@ -76,6 +83,10 @@ class Controls:
                 "Follow the sphere", False, hint="Keep the camera on the shown sphere"
             )
             self.show_trails = self.gui.add_checkbox("Trails", True)
+            self.studio_lighting = self.gui.add_checkbox(
+                "Studio lighting", studio_lighting,
+                hint="Environment light and shadows: nice with a GPU, slow without one",
+            )  # fmt: skip
             self.robot_shown = self.gui.add_slider(
                 "Sphere shown", 0, max(config.robots - 1, 1), 1, 0,
                 hint="The sphere the plots, matrices and camera follow",
@@ -89,6 +100,7 @@ class Controls:
         step = gui.add_button("Single step", icon=viser.Icon.PLAYER_TRACK_NEXT)
         self.play.on_click(lambda event: sim.set_playing(not sim.frame.playing))
         step.on_click(lambda event: sim.step_once())
+        self.inputs |= {"play": self.play, "step": step}
         self.speed = gui.add_dropdown(
             "Speed", tuple(SPEEDS), initial_value="1x", hint="Target simulated s per wall s"
         )
@@ -104,6 +116,7 @@ class Controls:
         reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
         reset.on_click(lambda event: sim.reset(int(seed.value)))
         reseed.on_click(lambda event: sim.reset(random.randrange(2**31)))
+        self.inputs |= {"speed": self.speed, "seed": seed, "reset": reset, "reseed": reseed}
 
         names = list(scene_names)
         if config.scene not in names:
@@ -121,6 +134,7 @@ class Controls:
         )  # fmt: skip
         self.bindings.append(Binding(spheres, lambda c: c.robots))
         spheres.on_update(lambda e: from_user(e) and sim.rebuild(robots=int(e.target.value)))
+        self.inputs |= {"scene": scene, "robots": spheres}
 
     def _controller_tab(self, config: SessionConfig) -> None:
         gui, sim = self.gui, self.sim
@@ -150,6 +164,8 @@ class Controls:
         know_nothing.on_click(lambda event: sim.submit(Session.know_nothing, "know nothing"))
         push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick")
         push.on_click(lambda event: sim.submit(lambda s: s.push(), "push"))
+        self.inputs |= {"noise": noise, "sensors": sensors, "know_nothing": know_nothing}
+        self.inputs["push"] = push
 
     def _log_control(
         self,
@@ -177,6 +193,7 @@ class Controls:
         exact = self.gui.add_number(
             label, value, min=low, max=high, step=floor, hint=describe_field(model, name)
         )
+        self.inputs |= {f"{name}_log10": slider, name: exact}
         self.bindings += [
             Binding(slider, exponent),
             Binding(exact, lambda c: getattr(owner(c), name)),

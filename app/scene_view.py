@@ -61,6 +61,20 @@ class SceneView:
         self.ground_rgb = (200, 200, 200)
         self.radius = 0.5
         self.look_at = np.zeros(3)
+        self.trails_visible = True
+        self.fill_light = server.scene.add_light_hemisphere(
+            "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
+        )
+
+    def set_lighting(self, studio: bool) -> None:
+        """Studio: image-based light and shadows (best with a GPU); else plain, cheap lights.
+
+        Without a GPU the browser renders in software, where the environment map and shadow
+        maps cost about ten times the rest of the scene."""
+        scene = self.server.scene
+        scene.configure_environment_map("warehouse" if studio else None)
+        scene.configure_default_lights(True, cast_shadow=studio)
+        self.fill_light.visible = not studio
 
     def build(self, world: World, radius: float) -> None:
         """Replace the scene with ``world``: terrain, ground grid, spheres; aim new clients."""
@@ -144,7 +158,11 @@ class SceneView:
             for i, axis in enumerate(AXES)
         )
         trail = scene.add_line_segments(
-            f"/trail{r}", np.zeros((1, 2, 3)), TRAIL_COLOURS[r % len(TRAIL_COLOURS)], thickness=0.04
+            f"/trail{r}",
+            np.zeros((1, 2, 3)),
+            TRAIL_COLOURS[r % len(TRAIL_COLOURS)],
+            thickness=0.04,
+            visible=self.trails_visible,
         )
         self.handles += [body, shell, *masses, trail]
         return RobotNodes(body, masses, trail)
@@ -173,6 +191,12 @@ class SceneView:
                 colours = ground + (colour - ground) * np.broadcast_to(age, segments.shape)
                 nodes.trail.points = segments
                 nodes.trail.colors = colours.astype(np.uint8)
+
+    def show_trails(self, visible: bool) -> None:
+        """Show or hide every trail."""
+        self.trails_visible = visible
+        for nodes in self.robots:
+            nodes.trail.visible = visible
 
     def follow(self, clients: dict[int, viser.ClientHandle], target: NDArray[np.float64]) -> None:
         """Keep each client's camera offset but move its look-at point onto ``target``."""

@@ -30,13 +30,27 @@ MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
 class Lab:
     """A running lab: viser server, simulation thread and the publisher between them."""
 
-    def __init__(self, config: SessionConfig, host: str = "127.0.0.1", port: int = 8080) -> None:
+    def __init__(
+        self,
+        config: SessionConfig,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        studio_lighting: bool = True,
+    ) -> None:
         self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
         self.sim = SimulationThread(config, on_message=self._message)
         self.server.scene.set_up_direction("+z")
         self.scene = SceneView(self.server)
-        self.controls = Controls(self.server, self.sim, available_scenes())
+        self.controls = Controls(self.server, self.sim, available_scenes(), studio_lighting)
+        self.scene.set_lighting(studio_lighting)
+        self.controls.studio_lighting.on_update(
+            lambda event: self.scene.set_lighting(event.target.value)
+        )
+        self.controls.show_trails.on_update(
+            lambda event: self.scene.show_trails(event.target.value)
+        )
+        self.server.gui.main_panel.dock_right()
         panel = self.server.gui.add_panel()
         plots_tab = panel.add_tab("Plots", viser.Icon.CHART_LINE)
         matrices_tab = panel.add_tab("C and A", viser.Icon.TABLE)

@@ -1,0 +1,188 @@
+"""The lab in a real browser: Debian's chromium driven by Playwright against the real server.
+
+One lab and one browser serve the whole module (a few tens of seconds in all). Skipped only when
+chromium is missing and we are not in CI; in CI a missing browser is a failure.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from app.server import Lab
+from core.config import SessionConfig
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+if not os.path.exists(CHROMIUM):
+    if os.environ.get("CI"):
+        pytest.fail(f"CI needs chromium for the browser tests ({CHROMIUM} missing)")
+    pytest.skip("chromium is not installed (apt-get install chromium)", allow_module_level=True)
+
+playwright_api = pytest.importorskip("playwright.sync_api")
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def wait_for(condition: Callable[[], bool], timeout: float = 10.0, what: str = "") -> None:
+    """Poll ``condition`` until true; fail with ``what`` after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.05)
+    pytest.fail(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def lab() -> Iterator[Lab]:
+    lab = Lab(SessionConfig(seed=3), port=free_port(), studio_lighting=False).start()
+    yield lab
+    lab.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+def open_lab(browser, lab: Lab):
+    page = browser.new_page(viewport={"width": 1200, "height": 800})
+    page.goto(f"http://127.0.0.1:{lab.port}")
+    page.get_by_text("Reset (this seed)").wait_for(timeout=20_000)
+    return page
+
+
+@pytest.fixture(scope="module")
+def page(browser, lab: Lab):
+    page = open_lab(browser, lab)
+    yield page
+    page.close()
+
+
+def control(page, lab: Lab, name: str):
+    """The DOM element viser made for the lab control ``name`` (its id is the handle uuid)."""
+    return page.locator(f"[id='{lab.controls.inputs[name]._impl.uuid}']")
+
+
+def show_tab(page, name: str) -> None:
+    page.get_by_role("tab", name=name).first.click()
+
+
+def test_page_loads_with_panels_and_status(page, lab: Lab):
+    assert page.title() == "Viser"
+    status = page.get_by_text("speed target")
+    status.wait_for()
+    assert "t =" in status.inner_text()
+    assert page.get_by_role("tab", name="Plots").count() == 1
+
+
+def test_canvas_draws_and_the_sphere_moves(page, lab: Lab):
+    canvas = page.locator("canvas").first
+    canvas.wait_for()
+    show_tab(page, "Controller")
+    control(page, lab, "push").click()  # a kick, so the sphere surely rolls visibly
+    time.sleep(0.3)
+    before = canvas.screenshot()
+    time.sleep(1.0)
+    after = canvas.screenshot()
+    assert len(before) > 10_000  # a drawn scene, not a blank canvas
+    assert before != after
+
+
+def test_eps_c_slider_changes_the_controller(page, lab: Lab):
+    show_tab(page, "Controller")
+    track = control(page, lab, "eps_c_log10")
+    box = track.bounding_box()
+    assert box is not None
+    # The slider spans log10 eps_C from -4 to 0: a quarter of the way is 1e-3.
+    assert lab.session.config.controller.eps_c == pytest.approx(0.1)
+    track.click(position={"x": box["width"] * 0.25, "y": box["height"] / 2})
+    thumb = track.get_by_role("slider")
+    wait_for(lambda: float(thumb.get_attribute("aria-valuenow")) < -2.5, what="slider moved")
+    shown = float(thumb.get_attribute("aria-valuenow"))
+    assert shown == pytest.approx(-3.0, abs=0.2)
+    wait_for(
+        lambda: lab.session.config.controller.eps_c == pytest.approx(10**shown, rel=1e-6),
+        what="eps_C on the server to follow the slider",
+    )
+    # The exact number box beside it follows (pulled back from the session's config).
+    number = control(page, lab, "eps_c")
+    wait_for(lambda: float(number.input_value()) == pytest.approx(10**shown, abs=1e-4), what="box")
+
+
+def test_sensor_dropdown_switches_sensors(page, lab: Lab):
+    show_tab(page, "Controller")
+    control(page, lab, "sensors").click()
+    page.get_by_role("option", name="axis+ir", exact=True).click()
+    wait_for(lambda: lab.session.config.sensors.kind == "axis+ir", what="sensor switch")
+    wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 9), what="controller reshaped")
+    control(page, lab, "sensors").click()
+    page.get_by_role("option", name="axis", exact=True).click()
+    wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 3), what="back to axis sensors")
+
+
+def test_plots_receive_data(page, lab: Lab):
+    show_tab(page, "Plots")
+    charts = page.locator(".uplot")
+    wait_for(lambda: charts.count() == 5, what="five uPlot charts")
+    wait_for(lambda: len(lab.plots.c_plot.data[0]) > 3, what="points in the C plot")
+    first = charts.first.screenshot()
+    time.sleep(1.5)
+    assert charts.first.screenshot() != first  # the C plot is redrawn with new points
+
+
+def test_pause_stops_simulated_time(page, lab: Lab):
+    show_tab(page, "Simulation")
+    page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not lab.sim.frame.playing, what="paused")
+    paused_at = lab.session.time
+    time.sleep(0.7)
+    assert lab.session.time == paused_at
+    page.get_by_text("(paused)").wait_for(timeout=5_000)
+    page.get_by_role("button", name="Play").click()
+    wait_for(lambda: lab.session.time > paused_at, what="running again")
+
+
+def test_a_second_page_sees_the_same_session(browser, page, lab: Lab):
+    other = open_lab(browser, lab)
+    try:
+        show_tab(other, "Controller")
+        show_tab(page, "Controller")
+        box = control(other, lab, "eps_a")
+        box.fill("0.02")
+        box.press("Enter")
+        wait_for(lambda: lab.session.config.controller.eps_a == pytest.approx(0.02), what="eps_A")
+        # The first page shows the value set in the second one.
+        mirror = control(page, lab, "eps_a")
+        wait_for(lambda: float(mirror.input_value()) == pytest.approx(0.02), what="mirrored")
+        # Both show the same simulated time (to within the status refresh).
+        times = []
+        for p in (page, other):
+            text = p.get_by_text("speed target").inner_text()
+            times.append(float(text.split("t =")[1].split("s")[0]))
+        assert abs(times[0] - times[1]) < 1.0
+    finally:
+        other.close()
