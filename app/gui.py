@@ -80,7 +80,7 @@ class Controls:
             self._controller_tab(config)
         with tabs.add_tab("View", viser.Icon.EYE):
             self.follow = self.gui.add_checkbox(
-                "Follow the sphere", False, hint="Keep the camera on the shown sphere"
+                "Follow the sphere", True, hint="Keep the camera on the shown sphere"
             )
             self.show_trails = self.gui.add_checkbox("Trails", True)
             self.studio_lighting = self.gui.add_checkbox(

@@ -20,6 +20,9 @@ from app.history import PlotData
 MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
 ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)
 X_SCALE = {"x": uplot.Scale(time=False, auto=True)}  # viser 1.1: seconds, not dates
+# viser 1.1's client never draws a chart that was created without points, whatever data comes
+# later; so every chart starts with one point.
+START = np.zeros(1)
 
 
 def colour(hue: float, lightness: float = 0.45) -> str:
@@ -83,7 +86,6 @@ class Plots:
         self.shape = (robots, n_sensors, n_motors)
         self.c_count = n_sensors * n_motors
         n, m = n_sensors, n_motors
-        empty = np.zeros(0)
         c_series = [
             line(f"C{i}{j}", colour(MOTOR_HUES[i], shade(j, n))) for i in range(m) for j in range(n)
         ]
@@ -102,7 +104,7 @@ class Plots:
             self.a_plot = self._plot("A (world model); colour = motor x/y/z", a_series, compact)
             self.eig_plot = self._plot("Eigenvalues of R = C A", eig_series)
             self.error_plot = self.gui.add_uplot(
-                (empty, empty, empty),
+                (START, START, START),
                 (time_series(), line("|ξ|", colour(0.6)), line("E", colour(0.0), scale="E")),
                 title="|ξ| (left) and E (right)",
                 scales=X_SCALE | {"y": uplot.Scale(auto=True), "E": uplot.Scale(auto=True)},
@@ -122,9 +124,8 @@ class Plots:
         ]
 
     def _plot(self, title: str, series: list, legend: uplot.Legend | None = None):
-        empty = np.zeros(0)
         return self.gui.add_uplot(
-            tuple(empty for _ in range(len(series) + 1)),
+            tuple(START for _ in range(len(series) + 1)),
             (time_series(), *series),
             title=title,
             scales=X_SCALE,

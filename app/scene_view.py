@@ -18,9 +18,9 @@ from core.readout import Poses
 from core.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
 from core.world import World
 
-TRAIL_COLOURS = ((235, 120, 20), (150, 60, 200), (20, 160, 160), (200, 40, 120))
+TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
-CAMERA_DIRECTION = np.array([-0.55, -0.75, 0.45])  # from the looked-at point, south-west, up
+CAMERA_DIRECTION = np.array([-0.5, -0.7, 0.65])  # from the looked-at point, south-west, up
 
 
 def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:
@@ -46,7 +46,7 @@ def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
     low, high = box.min(axis=0), box.max(axis=0)
     centre = world.start_positions.mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
-    distance = float(np.clip(1.1 * np.linalg.norm(high - low), 6.0, 60.0))
+    distance = float(np.clip(1.1 * np.linalg.norm(high - low), 5.0, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     return centre + distance * direction, centre
 
@@ -105,9 +105,9 @@ class SceneView:
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in self.server.get_clients().values():
-            with client.atomic():
-                client.camera.look_at = look_at
+            with client.atomic():  # position first: the client moves the look-at point with it
                 client.camera.position = position
+                client.camera.look_at = look_at
 
     def _add_grid(self, meshes: list[GeomMesh]) -> None:
         """A ground grid on the lowest plane (or under the terrain), one line per diameter."""
@@ -119,7 +119,7 @@ class SceneView:
             self.ground_rgb = rgb255(ground[0].rgba)
         else:
             low, high = np.array([-20.0, -20.0, 0.0]), np.array([20.0, 20.0, 0.0])
-        size = np.minimum(high[:2] - low[:2], 100.0)
+        size = np.minimum(high[:2] - low[:2], 200.0)
         centre = (low[:2] + high[:2]) / 2
         self.handles.append(
             self.server.scene.add_grid(
@@ -161,7 +161,8 @@ class SceneView:
             f"/trail{r}",
             np.zeros((1, 2, 3)),
             TRAIL_COLOURS[r % len(TRAIL_COLOURS)],
-            thickness=0.04,
+            thickness=4.0,
+            thickness_units="screen",
             visible=self.trails_visible,
         )
         self.handles += [body, shell, *masses, trail]
@@ -181,7 +182,8 @@ class SceneView:
         if len(trail) < 2:
             return
         ground = np.array(self.ground_rgb, dtype=float)
-        age = np.linspace(0.0, 1.0, len(trail) - 1)[:, None, None]  # 0 oldest, 1 newest
+        # Colour strength from 0.15 for the oldest segment up to 1 for the newest.
+        age = 0.15 + 0.85 * np.linspace(0.0, 1.0, len(trail) - 1)[:, None, None] ** 0.7
         with self.server.atomic():
             for r, nodes in enumerate(self.robots[: trail.shape[1]]):
                 path = trail[:, r].copy()
@@ -205,6 +207,6 @@ class SceneView:
             if np.allclose(camera.look_at, target, atol=1e-3):
                 continue
             offset = camera.position - camera.look_at
-            with client.atomic():
-                camera.look_at = target
+            with client.atomic():  # position first: the client moves the look-at point with it
                 camera.position = target + offset
+                camera.look_at = target

@@ -150,7 +150,7 @@ def test_plots_receive_data(page, lab: Lab):
     wait_for(lambda: charts.count() == 5, what="five uPlot charts")
     wait_for(lambda: len(lab.plots.c_plot.data[0]) > 3, what="points in the C plot")
     first = charts.first.screenshot()
-    time.sleep(1.5)
+    time.sleep(2.0)
     assert charts.first.screenshot() != first  # the C plot is redrawn with new points
 
 

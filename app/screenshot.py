@@ -1,0 +1,57 @@
+"""``python -m app.screenshot [PATH]``: a picture of the running lab for the README.
+
+Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headless chromium.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from app.server import Lab
+from core.config import SessionConfig
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 45.0) -> None:
+    """Run ``config`` for ``warmup_s`` simulated seconds, then save a 1600x1000 screenshot."""
+    from playwright.sync_api import sync_playwright  # a test dependency, needed only here
+
+    lab = Lab(config, port=8765).start()
+    try:
+        lab.sim.set_speed(20.0)
+        while lab.session.time < warmup_s:
+            time.sleep(0.2)
+        lab.sim.set_speed(1.0)
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 1600, "height": 1000})
+            page.goto(f"http://127.0.0.1:{lab.port}")
+            page.get_by_text("Reset (this seed)").wait_for(timeout=30_000)
+            time.sleep(6.0)  # let the software renderer settle and the plots fill
+            for close in page.locator(".mantine-Notification-closeButton").all():
+                close.click()
+            time.sleep(1.0)
+            page.screenshot(path=str(path))
+            browser.close()
+    finally:
+        lab.stop()
+
+
+if __name__ == "__main__":
+    target = Path(sys.argv[1] if len(sys.argv) > 1 else "static/lab.png")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    take_screenshot(target, SessionConfig(seed=1))
+    print(f"wrote {target}")
