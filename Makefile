@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: serve test lint format bench clean
+.PHONY: serve test lint format bench screenshot clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/letitroll bench
+
+# static/lab.png for the README: the running lab photographed in headless chromium.
+screenshot: $(STAMP)
+	$(BIN)/python -m app.screenshot static/lab.png
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -93,6 +93,7 @@ class SceneView:
                     color=rgb255(geom.rgba),
                     opacity=None if opaque else geom.rgba[3],
                     side="double" if geom.is_plane else "front",
+                    flat_shading=geom.kind in ("hfield", "mesh"),  # facets show the slopes
                     cast_shadow=not geom.is_plane,
                     receive_shadow=True,
                 )

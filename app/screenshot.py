@@ -1,6 +1,7 @@
 """``python -m app.screenshot [PATH]``: a picture of the running lab for the README.
 
-Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headless chromium.
+Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headless chromium
+while the sphere rolls.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from app.server import Lab
 from core.config import SessionConfig
 
 CHROMIUM = "/usr/bin/chromium"
+ROLLING = 0.5  # diameters per second: wait for this speed before taking the picture
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
@@ -43,7 +45,9 @@ def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 45.0) -
             time.sleep(6.0)  # let the software renderer settle and the plots fill
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()
-            time.sleep(1.0)
+            deadline = time.monotonic() + 30.0  # a moment when the sphere is rolling
+            while time.monotonic() < deadline and lab.sim.frame.status.speed[0] < ROLLING:
+                time.sleep(0.1)
             page.screenshot(path=str(path))
             browser.close()
     finally:

@@ -146,6 +146,11 @@ def command_run(args: argparse.Namespace) -> int:
 
 
 def command_bench(args: argparse.Namespace) -> int:
+    if args.lab:
+        from app.bench import run_lab_benchmark  # the app is a layer over core
+
+        print(json.dumps(run_lab_benchmark()))
+        return 0
     from core.bench import run_benchmarks
 
     result = run_benchmarks(seconds=args.seconds, emergence_seeds=args.emergence_seeds)
@@ -176,6 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seconds", type=float, default=300.0, help="simulated s per measurement")
     bench.add_argument(
         "--emergence-seeds", type=int, default=5, help="seeds of the 120 s emergence check"
+    )
+    bench.add_argument(
+        "--lab", action="store_true", help="cost of serving the lab to a headless chromium"
     )
     bench.set_defaults(handler=command_bench)
 

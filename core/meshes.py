@@ -26,7 +26,11 @@ class GeomMesh:
     name: str
     mesh: trimesh.Trimesh
     rgba: tuple[float, float, float, float]
-    is_plane: bool
+    kind: str  # MuJoCo's geom type name without the prefix: "plane", "hfield", "box", ...
+
+    @property
+    def is_plane(self) -> bool:
+        return self.kind == "plane"
 
 
 def _plane(size: NDArray[np.float64]) -> trimesh.Trimesh:
@@ -121,6 +125,6 @@ def static_geom_meshes(model: mujoco.MjModel) -> list[GeomMesh]:
         transform[:3, 3] = data.geom_xpos[geom]
         local.apply_transform(transform)
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"geom{geom}"
-        is_plane = int(model.geom_type[geom]) == int(mujoco.mjtGeom.mjGEOM_PLANE)
-        meshes.append(GeomMesh(name, local, rgba, is_plane))
+        kind = mujoco.mjtGeom(int(model.geom_type[geom])).name.removeprefix("mjGEOM_").lower()
+        meshes.append(GeomMesh(name, local, rgba, kind))
     return meshes

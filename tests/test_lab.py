@@ -59,6 +59,7 @@ def test_every_static_geom_becomes_a_world_mesh(scene_file):
     assert meshes["block"].rgba == (1.0, 0.0, 0.0, 1.0)
     assert np.allclose(meshes["floor"].mesh.bounds, [[-10, -8, 0], [10, 8, 0]])
     assert meshes["floor"].is_plane and not meshes["block"].is_plane
+    assert meshes["bowl"].kind == "hfield" and meshes["pill"].kind == "capsule"
     assert np.allclose(meshes["ball"].mesh.bounds, [[-3.4, -0.4, 0.6], [-2.6, 0.4, 1.4]], atol=1e-6)
     assert np.allclose(meshes["pill"].mesh.bounds[:, 2], [1 - 0.7, 1 + 0.7])
     assert np.allclose(meshes["can"].mesh.bounds[:, 2], [0.6, 1.4])

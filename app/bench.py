@@ -1,0 +1,132 @@
+"""``letitroll bench --lab``: what serving the lab costs, as ratios measured in one run.
+
+At "as fast as it goes", simulated seconds per wall second with the lab running and one headless
+chromium connected, over the same session stepped headless in the same process (measured in
+turns, so drift on a shared machine hits both). At 1x, the CPU the server process uses (all its
+threads) and the browser's processes use, in cores.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from pathlib import Path
+from typing import Any
+
+from app.screenshot import CHROMIUM, CHROMIUM_ARGS
+from app.server import Lab
+from app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
+from core.config import SessionConfig
+from core.session import Session
+
+TURNS = 3
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def tree_cpu_seconds(root: int) -> float:
+    """User + system CPU seconds of every live descendant of process ``root`` (from /proc)."""
+    parents, cpu = {}, {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(entry.name)] = int(fields[1])
+        cpu[int(entry.name)] = (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
+    total = 0.0
+    for pid in cpu:
+        ancestor = parents.get(pid)
+        while ancestor and ancestor != root:
+            ancestor = parents.get(ancestor)
+        if ancestor == root:
+            total += cpu[pid]
+    return total
+
+
+def headless_rate(config: SessionConfig, wall: float) -> float:
+    """Simulated s per wall s of a session advanced in the sim thread's own chunk size."""
+    session = Session(config.model_copy(deep=True))
+    began = time.perf_counter()
+    session.advance(1000)  # warm up (compiled kernel, caches) and time a step
+    steps = max(1, int(MAX_WALL_PER_ADVANCE / ((time.perf_counter() - began) / 1000)))
+    began, start = time.perf_counter(), session.time
+    while time.perf_counter() - began < wall:
+        session.advance(steps)
+        session.recorder.take()  # the lab keeps no unbounded recording either
+    return (session.time - start) / (time.perf_counter() - began)
+
+
+def lab_rate(lab: Lab, wall: float) -> float:
+    """Simulated s per wall s of the lab running at full speed for ``wall`` s."""
+    lab.sim.set_speed(MAX_SPEED)
+    lab.sim.set_playing(True)
+    time.sleep(0.5)  # let the speed change land and the pace settle
+    began, start = time.perf_counter(), lab.session.time
+    time.sleep(wall)
+    rate = (lab.session.time - start) / (time.perf_counter() - began)
+    lab.sim.set_playing(False)
+    time.sleep(0.3)
+    return rate
+
+
+def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
+    """The JSON line of ``letitroll bench --lab``."""
+    from playwright.sync_api import sync_playwright  # a test dependency, needed only here
+
+    config = SessionConfig()
+    lab = Lab(config.model_copy(deep=True), port=free_port(), studio_lighting=False).start()
+    result: dict[str, Any] = {
+        "lab_settings": "plane, 1 sphere, axis sensors; chromium headless 1200x800, plain light"
+    }
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page(viewport={"width": 1200, "height": 800})
+            page.goto(f"http://127.0.0.1:{lab.port}")
+            page.get_by_text("Reset (this seed)").wait_for(timeout=30_000)
+            time.sleep(2.0)
+            headless, served = [], []
+            for _ in range(TURNS):
+                lab.sim.set_playing(False)
+                time.sleep(0.3)
+                headless.append(headless_rate(config, wall))
+                served.append(lab_rate(lab, wall))
+            # 1x: CPU of this process (all its threads) and of the browser, in cores.
+            lab.sim.reset()
+            lab.sim.set_speed(1.0)
+            lab.sim.set_playing(True)
+            time.sleep(1.0)
+            began, cpu0 = time.perf_counter(), time.process_time()
+            browser0, sim0 = tree_cpu_seconds(os.getpid()), lab.session.time
+            time.sleep(2 * wall)
+            elapsed = time.perf_counter() - began
+            server_cores = (time.process_time() - cpu0) / elapsed
+            browser_cores = (tree_cpu_seconds(os.getpid()) - browser0) / elapsed
+            achieved = (lab.session.time - sim0) / elapsed
+            browser.close()
+    finally:
+        lab.stop()
+    best_headless, best_served = max(headless), max(served)
+    paired = sorted(s / h for s, h in zip(served, headless, strict=True))
+    result |= {
+        "headless_sim_seconds_per_wall_second": round(best_headless, 1),
+        "lab_sim_seconds_per_wall_second": round(best_served, 1),
+        "lab_over_headless_ratio": round(best_served / best_headless, 3),
+        "lab_cost_share_of_headless_speed": round(1 - best_served / best_headless, 3),
+        "lab_over_headless_ratio_median_of_turns": round(paired[len(paired) // 2], 3),
+        "lab_server_cpu_cores_at_1x": round(server_cores, 3),
+        "lab_browser_cpu_cores_at_1x": round(browser_cores, 3),
+        "lab_achieved_real_time_factor_at_1x": round(achieved, 3),
+        "lab_turns_headless": [round(v, 1) for v in headless],
+        "lab_turns_served": [round(v, 1) for v in served],
+    }
+    return result
