@@ -51,10 +51,11 @@ def from_user(event: viser.GuiEvent) -> bool:
 
 @dataclass
 class Binding:
-    """A control that shows ``read(config)``: the sync loop keeps it up to date."""
+    """A control that shows ``read(config)``; ``shown`` is the config value it last showed."""
 
     handle: Any
     read: Callable[[SessionConfig], Any]
+    shown: Any = None
 
 
 class Controls:
@@ -71,6 +72,7 @@ class Controls:
         self.bindings: list[Binding] = []
         self.inputs: dict[str, Any] = {}  # every control by a short name, for tests and tools
         self.message = ""
+        self._resync = False
         config = sim.session.config
         self.status = self.gui.add_markdown("Starting...")
         tabs = self.gui.add_tab_group()
@@ -219,18 +221,26 @@ class Controls:
     def note(self, message: str) -> None:
         """Show a message (a rejected value, a failed command) to every client."""
         self.message = message
+        self._resync = True  # a rejected value must snap back to what the session has
         for client in self.server.get_clients().values():
             client.add_notification("letitroll", message, auto_close_seconds=8.0, color="red")
 
     def sync(self) -> None:
-        """Show the session's config in every control a user has not just touched."""
+        """Show config values that changed in the session (reset, new seed, the other control
+        of a pair) and, after a rejection, every value; a control a user is typing into or
+        has just touched is left alone. (Clients' own changes reach other clients via viser.)"""
         if self.sim.pending:
             return
         config, now = self.sim.session.config, time.time()
+        resync, self._resync = self._resync, False
         for binding in self.bindings:
-            if now - binding.handle.update_timestamp < SYNC_QUIET_S:
-                continue
             value = binding.read(config)
+            if value == binding.shown and not resync:
+                continue
+            if now - binding.handle.update_timestamp < SYNC_QUIET_S:
+                self._resync = resync  # try again next time
+                continue
+            binding.shown = value
             if binding.handle.value != value:
                 binding.handle.value = value
 
@@ -265,7 +275,7 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
     when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"
     lines.append(f"rolling emerged {when} · re-initialisations {s.reinitialisations[robot]}")
     if frame.error:
-        lines.append(f"**Stopped:** {frame.error} (Reset to go on)")
-    if message:
+        lines.append(f"**Stopped:** {frame.error} (a Reset starts it again)")
+    if message and not (frame.error and frame.error in message):
         lines.append(f"*{message}*")
     return "  \n".join(lines)

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 import queue
+import sys
 import threading
 import time
-import traceback
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -109,7 +109,8 @@ class SimulationThread(threading.Thread):
 
         def do_reset(session: Session) -> None:
             session.reset(seed)
-            self.error = None
+            if self.error is not None:  # stopped by an error: a reset starts it again
+                self.error, self.playing = None, True
             self._new_history()
 
         self.submit(do_reset, "reset")
@@ -196,7 +197,7 @@ class SimulationThread(threading.Thread):
             self.error = describe(error)
             self.playing = False
             self.on_message(f"the simulation stopped: {self.error}")
-            traceback.print_exc()
+            print(f"letitroll serve: the simulation stopped: {self.error}", file=sys.stderr)
             return
         now = time.perf_counter()
         self.wall_per_step = 0.8 * self.wall_per_step + 0.2 * (now - began) / max(steps, 1)

@@ -186,3 +186,26 @@ def test_a_second_page_sees_the_same_session(browser, page, lab: Lab):
         assert abs(times[0] - times[1]) < 1.0
     finally:
         other.close()
+
+
+def test_a_failing_step_shows_its_message_and_reset_recovers(page, lab: Lab):
+    show_tab(page, "Controller")
+    regularization = control(page, lab, "regularization")
+    regularization.fill("0")
+    regularization.press("Enter")
+    wait_for(lambda: lab.session.config.controller.regularization == 0.0, what="lambda = 0")
+    control(page, lab, "sensors").click()
+    page.get_by_role("option", name="axis+ir", exact=True).click()
+    # Nine sensors, three motors and lambda = 0: the session refuses to step.
+    stopped = page.get_by_text("Stopped:", exact=True)
+    stopped.wait_for(timeout=10_000)
+    assert "regularization must be > 0" in stopped.locator("xpath=..").inner_text()
+    assert not lab.sim.frame.playing
+    regularization.fill("0.001")
+    regularization.press("Enter")
+    wait_for(lambda: lab.session.config.controller.regularization == 0.001, what="lambda back")
+    show_tab(page, "Simulation")
+    page.get_by_role("button", name="Reset (this seed)").click()
+    wait_for(lambda: lab.sim.frame.playing and lab.sim.frame.error is None, what="running")
+    wait_for(lambda: lab.session.time > 0.3, what="time going on")
+    assert lab.session.arrays.C.shape == (1, 3, 9)  # the sensors chosen are kept
