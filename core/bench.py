@@ -6,12 +6,14 @@ Absolute times drift on shared machines, so every speed is reported next to bare
 
 from __future__ import annotations
 
+import copy
 import time
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from core import closed_loop
 from core.config import SessionConfig
 from core.experiment import summarise
 from core.session import Session
@@ -30,32 +32,58 @@ def peer_config(sensors: str = "axis") -> SessionConfig:
 
 
 def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
-    """Closed loop vs bare mj_step, same model and state, best of REPEATS each."""
+    """Closed loop against physics alone, same model and start state, best of REPEATS each.
+
+    Two references: bare ``mj_step`` with the motor targets held still, and physics replaying
+    the closed loop's own motor targets (moving masses make every physics step dearer); the
+    gap to the latter is what sensing and learning cost.
+    """
     session = Session(config)
     session.run(WARMUP_SECONDS)
     model, data = session.model, session.data
     steps = round(seconds / config.control_dt)
     physics_steps = steps * config.control_every
-    start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
-    mujoco.mj_getState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
-    closed, bare = [], []
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    start = np.empty(mujoco.mj_stateSize(model, kind))
+    mujoco.mj_getState(model, data, start, kind)
+    arrays = copy.deepcopy(session.arrays)
+
+    def restart() -> None:
+        mujoco.mj_setState(model, data, start, kind)
+        session.arrays = copy.deepcopy(arrays)
+
+    restart()  # one pass recording every step's motor targets for the replay
+    session.config.record_hz = 1.0 / config.control_dt
+    session.recorder.clear()
+    session.advance(steps)
+    targets = np.ascontiguousarray(session.recorder.trajectory().motors * config.robot.travel)
+    session.config.record_hz = config.record_hz
+    closed, replay, bare = [], [], []
     for _ in range(REPEATS):
-        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        restart()
         began = time.perf_counter()
         session.advance(steps)
         closed.append(time.perf_counter() - began)
-        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        restart()
+        began = time.perf_counter()
+        closed_loop.replay_controls(
+            model._address, data._address, config.control_every, data.ctrl,
+            session.world.ctrl_adr, targets,
+        )  # fmt: skip
+        replay.append(time.perf_counter() - began)
+        restart()
         began = time.perf_counter()
         mujoco.mj_step(model, data, physics_steps)
         bare.append(time.perf_counter() - began)
-    closed_s, bare_s = min(closed), min(bare)
+    closed_s, replay_s, bare_s = min(closed), min(replay), min(bare)
     return {
         "bare_steps_per_second": physics_steps / bare_s,
         "closed_loop_steps_per_second": physics_steps / closed_s,
         "closed_loop_over_bare_ratio": bare_s / closed_s,
+        "closed_loop_over_replayed_physics_ratio": replay_s / closed_s,
         "sim_seconds_per_wall_second": seconds / closed_s,
         "bare_sim_seconds_per_wall_second": seconds / bare_s,
-        "controller_and_sensor_us_per_control_step": (closed_s - bare_s) / steps * 1e6,
+        "sensing_and_learning_us_per_control_step": (closed_s - replay_s) / steps * 1e6,
     }
 
 

@@ -376,3 +376,22 @@ def run_control_steps(
         if any_diverged:
             return step + 1, rows
     return n_steps, rows
+
+
+@numba.njit(cache=True, nogil=True)
+def replay_controls(
+    model_ptr: int,
+    data_ptr: int,
+    physics_per_control: int,
+    ctrl: np.ndarray,
+    ctrl_adr: np.ndarray,
+    targets: np.ndarray,
+) -> None:
+    """Physics alone, driven by recorded motor targets (T, R, 3): what the loop costs minus
+    sensing and learning (bench only)."""
+    for step in range(targets.shape[0]):
+        for r in range(targets.shape[1]):
+            for k in range(targets.shape[2]):
+                ctrl[ctrl_adr[r, k]] = targets[step, r, k]
+        for _ in range(physics_per_control):
+            mj_step(model_ptr, data_ptr)

@@ -17,6 +17,9 @@ from core.config import RobotConfig
 AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
 MASS_VISUAL_RADIUS = 0.06
+# Hard stops a little beyond the servo travel: a mass held at +-travel then rests on its servo,
+# not on a joint-limit constraint, which would cost solver work at every saturated step.
+SLIDER_STOP = 1.2
 SHELL_RGBA = (0.55, 0.75, 0.95, 0.35)
 MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0))
 
@@ -98,7 +101,7 @@ def add_robot(
             name=names.slider_joint(axis),
             type=mujoco.mjtJoint.mjJNT_SLIDE,
             axis=direction,
-            range=[-config.travel, config.travel],
+            range=[-SLIDER_STOP * config.travel, SLIDER_STOP * config.travel],
             limited=mujoco.mjtLimited.mjLIMITED_TRUE,
         )
         mass_body.add_geom(

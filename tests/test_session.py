@@ -88,12 +88,37 @@ def test_robot_masses_collide_with_nothing_and_servos_are_force_limited():
 
 
 def test_motor_value_one_moves_a_mass_to_the_end_of_its_travel():
+    """y = +1 puts a mass at +travel, give or take the servo's sag under gravity (g / kp)."""
     session = Session(SessionConfig())
     model, data = session.model, session.data
-    data.ctrl[:] = session.config.robot.travel  # what y = +1 writes
-    mujoco.mj_step(model, data, 300)
-    names = session.world.robots[0]
-    travel = session.config.robot.travel
-    for axis in "xy":  # horizontal sliders; the vertical one sags under gravity a little
+    robot, names = session.config.robot, session.world.robots[0]
+    sag = 9.81 / robot.servo_kp
+    for axis_index, axis in enumerate("xyz"):
+        session.reset()
+        data.ctrl[:] = 0.0
+        data.ctrl[axis_index] = robot.travel  # what y = +1 on this axis writes
+        mujoco.mj_step(model, data, 300)
         position = data.joint(names.slider_joint(axis)).qpos[0]
-        assert position == pytest.approx(travel, abs=0.02)
+        assert position == pytest.approx(robot.travel, abs=sag + 0.005)
+        others = [data.joint(names.slider_joint(a)).qpos[0] for a in "xyz" if a != axis]
+        assert max(abs(p) for p in others) <= sag + 0.005
+
+
+def sensor_noise(correlation: float, seconds: float = 60.0) -> np.ndarray:
+    """The noise the controller sees on a sphere held still (motors off, nothing learned)."""
+    config = SessionConfig(seed=0, record_hz=100.0)
+    config.sensors.noise = 0.05
+    config.sensors.noise_correlation = correlation
+    config.controller.eps_c = 0.0
+    config.controller.eps_a = 0.0
+    config.controller.init_scale = 0.0
+    trajectory = Session(config).run(seconds)
+    return trajectory.sensors[:, 0, :] - np.array([0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("correlation", [0.0, 0.9])
+def test_noise_has_the_set_strength_and_colour(correlation):
+    noise = sensor_noise(correlation)
+    assert noise.std() == pytest.approx(0.05, rel=0.1)
+    lag_one = np.mean([np.corrcoef(noise[1:, i], noise[:-1, i])[0, 1] for i in range(3)])
+    assert lag_one == pytest.approx(correlation, abs=0.05)
