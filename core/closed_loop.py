@@ -33,18 +33,21 @@ def _load_mujoco_library() -> None:
 _load_mujoco_library()
 
 mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
-mj_ray = types.ExternalFunction(
-    "mj_ray",
-    types.float64(
+mj_multiRay = types.ExternalFunction(  # noqa: N816 - MuJoCo's own name
+    "mj_multiRay",
+    types.void(
         types.voidptr,  # model
         types.voidptr,  # data
         types.voidptr,  # pnt[3]
-        types.voidptr,  # vec[3]
+        types.voidptr,  # vec[3 * nray]
         types.voidptr,  # geomgroup[6] (nullable)
         types.uint8,  # flg_static
         types.int32,  # bodyexclude
-        types.voidptr,  # geomid[1] (nullable)
-        types.voidptr,  # normal[3] (nullable)
+        types.voidptr,  # geomid[nray] (nullable)
+        types.voidptr,  # dist[nray]
+        types.voidptr,  # normal[3 * nray] (nullable)
+        types.int32,  # nray
+        types.float64,  # cutoff
     ),
 )
 
@@ -53,9 +56,9 @@ SENSOR_COUNTS = {"axis": 3, "ir": 6, "axis+ir": 9}
 
 # Indices into the float parameter vector of ``run_control_steps``.
 P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP = 0, 1, 2, 3
-P_RADIUS, P_INSET, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7, 8
-P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 9, 10, 11, 12
-N_PARAMS = 13
+P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7
+P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 8, 9, 10, 11
+N_PARAMS = 12
 
 # Return codes of ``controller_update``.
 UPDATE_OK, UPDATE_DIVERGED = 0, 1
@@ -216,15 +219,18 @@ def read_sensors(
     mode: int,
     params: np.ndarray,
     geomgroup: np.ndarray,
-    ray_point: np.ndarray,
-    ray_direction: np.ndarray,
+    ray_directions: np.ndarray,
+    ray_distances: np.ndarray,
     out: np.ndarray,
 ) -> None:
     """Noise-free sensor values of one sphere into ``out`` (3, 6 or 9 values).
 
     axis: row 2 of the body's rotation matrix (z-components of its axes in world frame).
-    ir: a ray per axis end, cast from ``inset`` inside the shell outward along the axis, so
-    the ground the sphere touches reads 1; value s**exponent, s = 1 - distance/range, 0 if none.
+    ir: one ray per axis end (x+, x-, y+, y-, z+, z-), cast from the centre (inside the shell,
+    whose own geoms rays ignore) outward along the axis; the distance beyond the shell gives
+    s = 1 - distance/range and the value s**exponent, 0 when nothing is in range. A floor the
+    sphere touches reads 1. Geoms beyond the range are skipped, which keeps rays cheap on a
+    tiled heightfield.
     """
     offset = 0
     if mode != 1:
@@ -234,32 +240,35 @@ def read_sensors(
         offset = 3
     if mode == 0:
         return
-    radius, inset = params[P_RADIUS], params[P_INSET]
-    ir_range, exponent = params[P_IR_RANGE], params[P_IR_EXPONENT]
-    start = radius - inset
+    radius, ir_range = params[P_RADIUS], params[P_IR_RANGE]
+    exponent = params[P_IR_EXPONENT]
     for axis in range(3):
         for side in range(2):
             sign = 1.0 if side == 0 else -1.0
             for row in range(3):  # column ``axis`` of the rotation matrix: body axis in world
-                ray_direction[row] = sign * xmat[body, 3 * row + axis]
-                ray_point[row] = xpos[body, row] + start * ray_direction[row]
-            distance = mj_ray(
-                model_ptr,
-                data_ptr,
-                ray_point.ctypes.data,
-                ray_direction.ctypes.data,
-                geomgroup.ctypes.data,
-                1,
-                body,
-                0,
-                0,
-            )
-            value = 0.0
-            if distance >= 0.0:
-                s = 1.0 - max(distance - inset, 0.0) / ir_range
-                if s > 0.0:
-                    value = s**exponent
-            out[offset + 2 * axis + side] = value
+                ray_directions[2 * axis + side, row] = sign * xmat[body, 3 * row + axis]
+    mj_multiRay(
+        model_ptr,
+        data_ptr,
+        xpos[body].ctypes.data,
+        ray_directions.ctypes.data,
+        geomgroup.ctypes.data,
+        1,
+        body,
+        0,
+        ray_distances.ctypes.data,
+        0,
+        6,
+        radius + ir_range,
+    )
+    for ray in range(6):
+        distance = ray_distances[ray]
+        value = 0.0
+        if distance >= 0.0:
+            s = 1.0 - max(distance - radius, 0.0) / ir_range
+            if s > 0.0:
+                value = s**exponent
+        out[offset + ray] = value
 
 
 @numba.njit(cache=True, nogil=True)
@@ -318,8 +327,8 @@ def run_control_steps(
     work_nn = np.empty((3, n, n))
     width = max(n, m)
     work_vectors = np.empty((5, width))
-    ray_point = np.empty(3)
-    ray_direction = np.empty(3)
+    ray_directions = np.empty((6, 3))
+    ray_distances = np.empty(6)
     x = np.empty(n)
     y = np.empty(m)
     rows = 0
@@ -328,7 +337,7 @@ def run_control_steps(
         for r in range(robots):
             read_sensors(
                 model_ptr, data_ptr, body_ids[r], xpos, xmat, sensor_mode, params, geomgroup,
-                ray_point, ray_direction, x,
+                ray_directions, ray_distances, x,
             )  # fmt: skip
             for i in range(n):
                 noise_state[r, i] = (

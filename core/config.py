@@ -63,10 +63,13 @@ class RobotConfig(_Model):
         1.0, ge=0.0, le=5.0, description="Sliding friction shell-ground: rubber on floor."
     )
     rolling_friction: float = Field(
-        0.02,
+        0.015,
         ge=0.0,
         le=0.5,
         description="Rolling resistance (length): no drift at rest, no run-away.",
+    )
+    air_drag: float = Field(
+        0.1, ge=0.0, le=10.0, description="Free-joint damping, drag on speed and spin: no run-away."
     )
     torsional_friction: float = Field(
         0.005, ge=0.0, le=0.5, description="Spinning resistance about the contact normal."
@@ -92,12 +95,6 @@ class SensorConfig(_Model):
     ir_exponent: float = Field(
         1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range."
     )
-    ir_inset: float = Field(
-        0.02,
-        ge=0.0,
-        lt=0.2,
-        description="Rays start this far inside the shell, so touching ground reads 1.",
-    )
 
 
 class ControllerConfig(_Model):
@@ -109,7 +106,7 @@ class ControllerConfig(_Model):
         1e-3, ge=0.0, le=1.0, description="lambda in Q = L L^T + lambda I; needed when n > m."
     )
     update_clip: float | None = Field(
-        0.001,
+        0.002,
         gt=0.0,
         le=10.0,
         description="Per-element bound on each C, H update (None: unbounded).",

@@ -105,7 +105,6 @@ class Session:
         p[closed_loop.P_CLIP] = np.inf if c.update_clip is None else c.update_clip
         p[closed_loop.P_MODEL_CLIP] = np.inf if c.model_update_clip is None else c.model_update_clip
         p[closed_loop.P_RADIUS] = r.radius
-        p[closed_loop.P_INSET] = s.ir_inset
         p[closed_loop.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
         p[closed_loop.P_IR_EXPONENT] = s.ir_exponent
         p[closed_loop.P_TRAVEL] = r.travel
@@ -179,7 +178,7 @@ class Session:
             closed_loop.read_sensors(
                 self.model._address, self.data._address, int(self.world.body_ids[r]),
                 self.data.xpos, self.data.xmat, mode, params, self._geomgroup,
-                np.empty(3), np.empty(3), out[r],
+                np.empty((6, 3)), np.empty(6), out[r],
             )  # fmt: skip
         return out
 

@@ -82,7 +82,9 @@ def test_robot_masses_collide_with_nothing_and_servos_are_force_limited():
         assert model.geom_contype[geoms[0]] == 0 and model.geom_conaffinity[geoms[0]] == 0
         actuator = model.actuator(names.servo(axis))
         assert actuator.forcelimited[0]
-    total = model.body_subtreemass[session.world.body_ids[0]]
+    sphere = session.world.body_ids[0]
+    assert np.array_equal(model.body_ipos[sphere], np.zeros(3)), "shell mass at the centre"
+    total = model.body_subtreemass[sphere]
     config = session.config.robot
     assert total == pytest.approx(config.shell_mass + 3 * config.slider_mass)
 
