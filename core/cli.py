@@ -153,6 +153,22 @@ def command_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def command_reproduce(args: argparse.Namespace) -> int:
+    try:
+        from core.reproduce import reproduce
+    except ImportError as error:  # matplotlib lives in the optional `report` extra
+        raise UserError(f"{error.name} is missing: pip install 'letitroll[report]'") from None
+    if args.seeds < 1:
+        raise UserError(f"--seeds {args.seeds}: must be at least 1")
+
+    def progress(done: int, total: int) -> None:
+        print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
+
+    report = reproduce(Path(args.out), seeds=args.seeds, quick=args.quick, progress=progress)
+    print(f"wrote {report}")
+    return 0
+
+
 def command_serve(args: argparse.Namespace) -> int:
     from app.demo import serve_headless_demo
 
@@ -176,6 +192,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--emergence-seeds", type=int, default=5, help="seeds of the 120 s emergence check"
     )
     bench.set_defaults(handler=command_bench)
+
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's experiments over seeds: figures and report.md"
+    )
+    reproduce.add_argument("--out", default="runs/reproduce", help="output folder")
+    reproduce.add_argument("--seeds", type=int, default=5, help="seeds per experiment")
+    reproduce.add_argument("--quick", action="store_true", help="short runs: a smoke test")
+    reproduce.set_defaults(handler=command_reproduce)
 
     serve = commands.add_parser("serve", help="start the lab")
     add_session_arguments(serve)

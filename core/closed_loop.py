@@ -306,6 +306,7 @@ def run_control_steps(
     record_y: np.ndarray,
     record_xi: np.ndarray,
     record_error: np.ndarray,
+    record_response: np.ndarray,
     diverged: np.ndarray,
 ) -> tuple[int, int]:
     """Advance ``n_steps`` control steps for every robot; returns (steps done, rows recorded).
@@ -313,9 +314,9 @@ def run_control_steps(
     Per control step and robot: read sensors, add noise (AR(1) with the configured std and
     correlation, driven by ``white_noise[step]``), learn, write motor targets, then step the
     physics ``physics_per_control`` times. Every ``record_every``-th step (global count) a row
-    is recorded. A robot whose state turns non-finite gets its motors set to rest and its
-    flag in ``diverged`` set; the kernel finishes that step for all robots and returns, so the
-    caller can re-initialise it and go on.
+    is recorded (time, centre, sensors, motors, |xi|, E and R = C A). A robot whose state
+    turns non-finite gets its motors set to rest and its flag in ``diverged`` set; the kernel
+    finishes that step for all robots and returns, so the caller can re-initialise it.
     """
     robots, m, n = C.shape
     eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
@@ -381,6 +382,12 @@ def run_control_steps(
                     norm += xi[r, i] * xi[r, i]
                 record_xi[rows, r] = math.sqrt(norm)
                 record_error[rows, r] = error[r]
+                for a in range(m):  # the response matrix R = C A, whose eigenvalues tell
+                    for b in range(m):  # the feedback strength of the loop
+                        total = 0.0
+                        for j in range(n):
+                            total += C[r, a, j] * A[r, j, b]
+                        record_response[rows, r, a, b] = total
             rows += 1
         if any_diverged:
             return step + 1, rows

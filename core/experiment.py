@@ -13,6 +13,7 @@ import numpy as np
 from core import metrics
 from core.config import SessionConfig
 from core.recorder import Trajectory
+from core.scene import SceneInfo
 from core.session import Session
 
 
@@ -44,6 +45,54 @@ def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> 
         writer.writerows(table.tolist())
 
 
+SERIES_POINTS = 300  # rows kept of each time series in summary.json
+
+
+def eigenvalue_series(trajectory: Trajectory, robot: int) -> dict[str, list]:
+    """Eigenvalues of R = C A over time (thinned): real parts, moduli, largest modulus."""
+    rows = metrics.thin(np.arange(len(trajectory.t)), SERIES_POINTS)
+    eigenvalues = np.linalg.eigvals(trajectory.response[rows, robot])
+    order = np.argsort(-np.abs(eigenvalues), axis=1)
+    eigenvalues = np.take_along_axis(eigenvalues, order, axis=1)
+    return {
+        "t": trajectory.t[rows].round(3).tolist(),
+        "real": eigenvalues.real.round(4).tolist(),
+        "modulus": np.abs(eigenvalues).round(4).tolist(),
+        "max_modulus": np.abs(eigenvalues).max(axis=1).round(4).tolist(),
+    }
+
+
+def world_metrics(info: SceneInfo, trajectory: Trajectory, robot: int, radius: float) -> dict:
+    """The metrics of the scene's layout: basin circling, corridor laps, wells escaped."""
+    t, xy = trajectory.t, trajectory.position[:, robot, :2]
+    if info.layout == "basin":
+        distance, _ = metrics.polar(xy, info.centre)
+        height = trajectory.position[:, robot, 2] - radius
+        rows = metrics.thin(np.arange(len(t)), SERIES_POINTS)
+        return {
+            "circling_share": metrics.circling_share(t, xy, info.centre),
+            "mean_radius": float(distance.mean()) if len(t) else 0.0,
+            "mean_height": float(height.mean()) if len(t) else 0.0,
+            "radius_over_time": {
+                "t": t[rows].round(3).tolist(),
+                "radius": distance[rows].round(3).tolist(),
+                "height": height[rows].round(3).tolist(),
+            },
+        }
+    if info.layout == "corridor" and info.corridor_radius and info.corridor_width:
+        return {
+            "laps": metrics.laps(xy, info.centre),
+            "longest_lap_run": metrics.longest_lap_run(xy, info.centre),
+            "wall_contacts_per_minute": metrics.wall_contacts_per_minute(
+                t, xy, info.centre, info.corridor_radius, info.corridor_width, radius
+            ),
+        }
+    if info.layout == "hills" and info.wells and info.well_radius:
+        escapes = metrics.well_escape_rows(xy, info.wells, info.well_radius)
+        return {"wells_escaped": len(escapes), "well_escape_times_s": t[escapes].round(2).tolist()}
+    return {}
+
+
 def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[str, Any]:
     """The run's metrics for the first robot (and per robot when there are several)."""
     diameter = 2.0 * session.config.robot.radius
@@ -57,13 +106,17 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
             "mean_speed": path / seconds if seconds > 0 else 0.0,
             "path_length": path,
             "net_displacement": metrics.net_displacement(xy, start) / diameter,
+            "rolling_share": metrics.rolling_share(trajectory.t, xy / diameter),
             "reinitialisations": session.controllers[robot].reinitialisations,
+            **world_metrics(session.world.info, trajectory, robot, session.config.robot.radius),
+            "eigenvalues_R": eigenvalue_series(trajectory, robot),
         }
 
     summary: dict[str, Any] = robot_metrics(0)
     summary |= {"seconds": seconds, "seed": session.config.seed}
     if session.robots > 1:
         summary["robots"] = [robot_metrics(r) for r in range(session.robots)]
+    summary["scene"] = session.world.info.model_dump(mode="json")
     summary["config"] = session.config.model_dump(mode="json")
     return summary
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -47,3 +49,142 @@ def emergence_time(
     mean_speed = (travelled[ends] - travelled[starts]) / (t[ends] - t[starts])
     above = np.flatnonzero(mean_speed > speed)
     return float(t[starts[above[0]]]) if len(above) else None
+
+
+def smoothed_speed(t: Array, xy: Array, window: float = 1.0) -> Array:
+    """x-y speed per row (T,), averaged over ``window`` seconds centred on the row."""
+    if len(t) < 2:
+        return np.zeros(len(t))
+    travelled = np.concatenate([[0.0], np.cumsum(step_lengths(t, xy))])
+    low = np.searchsorted(t, t - window / 2)
+    high = np.minimum(np.searchsorted(t, t + window / 2), len(t) - 1)
+    span = np.maximum(t[high] - t[low], 1e-12)
+    return (travelled[high] - travelled[low]) / span
+
+
+def rolling_share(t: Array, xy: Array, speed: float = EMERGENCE_SPEED) -> float:
+    """Share of the run spent rolling: 1 s mean speed above ``speed`` (diameters/s, d = 1)."""
+    return float(np.mean(smoothed_speed(t, xy) > speed)) if len(t) > 1 else 0.0
+
+
+def polar(xy: Array, centre: tuple[float, float]) -> tuple[Array, Array]:
+    """Radius and unwrapped angle of each x-y point around ``centre``."""
+    offset = xy - np.asarray(centre)
+    return np.hypot(offset[:, 0], offset[:, 1]), np.unwrap(np.arctan2(offset[:, 1], offset[:, 0]))
+
+
+def laps(xy: Array, centre: tuple[float, float]) -> float:
+    """Net turns around ``centre`` (signed: counter-clockwise positive)."""
+    if len(xy) < 2:
+        return 0.0
+    _, angle = polar(xy, centre)
+    return float((angle[-1] - angle[0]) / (2 * np.pi))
+
+
+def longest_lap_run(xy: Array, centre: tuple[float, float]) -> float:
+    """The most turns made in one direction without turning back by more than a quarter turn."""
+    if len(xy) < 2:
+        return 0.0
+    _, angle = polar(xy, centre)
+    best = 0.0
+    for signed in (angle, -angle):
+        low = peak = signed[0]
+        for value in signed:
+            if value < peak - np.pi / 2:  # turned back: a new run starts here
+                low = peak = value
+            peak = max(peak, value)
+            low = min(low, value)
+            best = max(best, peak - low)
+    return float(best / (2 * np.pi))
+
+
+def circling_share(
+    t: Array,
+    xy: Array,
+    centre: tuple[float, float],
+    window: float = 10.0,
+    min_turn: float = np.pi / 2,
+    max_spread: float = 0.2,
+    min_radius: float = 1.0,
+) -> float:
+    """Share of ``window``-second stretches spent going round ``centre`` at a steady radius:
+    the angle advances by at least ``min_turn`` one way, the radius stays within
+    ``max_spread`` of its mean, and the mean radius is at least ``min_radius``."""
+    if len(t) < 2:
+        return 0.0
+    radius, angle = polar(xy, centre)
+    ends = np.searchsorted(t, t + window)
+    starts = np.flatnonzero(ends < len(t))
+    if not len(starts):
+        return 0.0
+    circling = 0
+    for start in starts:
+        stop = ends[start] + 1
+        r = radius[start:stop]
+        turned = abs(angle[stop - 1] - angle[start])
+        steady = r.std() <= max_spread * r.mean()
+        circling += turned >= min_turn and steady and r.mean() >= min_radius
+    return circling / len(starts)
+
+
+def wall_contacts_per_minute(
+    t: Array,
+    xy: Array,
+    centre: tuple[float, float],
+    corridor_radius: float,
+    corridor_width: float,
+    sphere_radius: float = 0.5,
+    tolerance: float = 0.05,
+) -> float:
+    """How often per minute the sphere comes to touch a corridor wall (entries into contact)."""
+    if len(t) < 2 or t[-1] <= t[0]:
+        return 0.0
+    radius, _ = polar(xy, centre)
+    clearance = corridor_width / 2 - sphere_radius - tolerance
+    touching = np.abs(radius - corridor_radius) >= clearance
+    entries = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + touching[0])
+    return entries / ((t[-1] - t[0]) / 60.0)
+
+
+def well_escape_rows(xy: Array, wells: list[tuple[float, float]], well_radius: float) -> Array:
+    """Rows at which the sphere reached a well other than the last one it was in (within
+    ``well_radius`` of its centre); at the start it is in the nearest well."""
+    if not len(xy) or not wells:
+        return np.zeros(0, dtype=np.int64)
+    centres = np.asarray(wells)
+    distances = np.linalg.norm(xy[:, None, :] - centres[None, :, :], axis=2)
+    nearest = np.argmin(distances, axis=1)
+    inside = distances[np.arange(len(xy)), nearest] <= well_radius
+    current = int(nearest[0])
+    rows = []
+    for row in np.flatnonzero(inside):
+        if nearest[row] != current:
+            current = int(nearest[row])
+            rows.append(row)
+    return np.array(rows, dtype=np.int64)
+
+
+def wells_escaped(xy: Array, wells: list[tuple[float, float]], well_radius: float) -> int:
+    """How many times the sphere left a well for another one."""
+    return len(well_escape_rows(xy, wells, well_radius))
+
+
+def thin(values: Array, points: int) -> Array:
+    """At most ``points`` evenly spaced rows of ``values`` (first and last kept)."""
+    if len(values) <= points:
+        return values
+    return values[np.linspace(0, len(values) - 1, points).round().astype(int)]
+
+
+def straightness(t: Array, xy: Array, window: float = 30.0, min_path: float = 3.0) -> Array:
+    """Net displacement over path length in consecutive ``window``-second stretches that
+    rolled at least ``min_path``: 1 is a straight line, near 0 a circle or a dither."""
+    if len(t) < 2:
+        return np.zeros(0)
+    edges = np.searchsorted(t, np.arange(t[0], t[-1], window))
+    ratios = []
+    for start, stop in itertools.pairwise(edges):
+        path = step_lengths(t[start : stop + 1], xy[start : stop + 1]).sum()
+        if path >= min_path:
+            ratios.append(np.linalg.norm(xy[stop] - xy[start]) / path)
+    return np.array(ratios)

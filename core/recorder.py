@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,7 +12,8 @@ Array = NDArray[np.float64]
 
 @dataclass
 class Trajectory:
-    """Recorded rows: time (T,), centre (T, R, 3), sensors (T, R, n), motors (T, R, m), |xi|, E."""
+    """Recorded rows: time (T,), centre (T, R, 3), sensors (T, R, n), motors (T, R, m), |xi|,
+    E (T, R) and the response matrix R = C A (T, R, m, m)."""
 
     t: Array
     position: Array
@@ -20,6 +21,7 @@ class Trajectory:
     motors: Array
     xi_norm: Array
     error: Array
+    response: Array
 
     def robot(self, index: int) -> Trajectory:
         """The rows of one robot, keeping a robot axis of length 1."""
@@ -31,6 +33,7 @@ class Trajectory:
             self.motors[:, pick],
             self.xi_norm[:, pick],
             self.error[:, pick],
+            self.response[:, pick],
         )
 
 
@@ -44,6 +47,7 @@ class RecordBlock:
     motors: Array
     xi_norm: Array
     error: Array
+    response: Array
 
     @classmethod
     def empty(cls, rows: int, robots: int, n_sensors: int, n_motors: int) -> RecordBlock:
@@ -54,6 +58,7 @@ class RecordBlock:
             motors=np.empty((rows, robots, n_motors)),
             xi_norm=np.empty((rows, robots)),
             error=np.empty((rows, robots)),
+            response=np.empty((rows, robots, n_motors, n_motors)),
         )
 
     def head(self, rows: int) -> Trajectory:
@@ -65,6 +70,7 @@ class RecordBlock:
             self.motors[:rows].copy(),
             self.xi_norm[:rows].copy(),
             self.error[:rows].copy(),
+            self.response[:rows].copy(),
         )
 
 
@@ -84,13 +90,13 @@ class Recorder:
     def trajectory(self) -> Trajectory:
         """All rows so far, joined (empty arrays when nothing was recorded)."""
         if not self.blocks:
-            return Trajectory(*(np.empty((0,)) for _ in range(6)))
+            return Trajectory(*(np.empty((0,)) for _ in fields(Trajectory)))
         if len(self.blocks) > 1:
             self.blocks = [
                 Trajectory(
                     *(
                         np.concatenate([getattr(b, name) for b in self.blocks])
-                        for name in ("t", "position", "sensors", "motors", "xi_norm", "error")
+                        for name in (f.name for f in fields(Trajectory))
                     )
                 )
             ]

@@ -1,16 +1,49 @@
-"""Finding and loading scene files: MJCF terrain that robots are attached to in code."""
+"""Finding and loading scene files: MJCF terrain that robots are attached to in code.
+
+A scene may have a sidecar beside it (``NAME.json``, validated by ``SceneInfo``) with its
+start poses and the geometry its metrics need; without one, spheres start around the origin.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import mujoco
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 SCENES_DIR = Path(__file__).resolve().parent.parent / "scenes"
+
+Point = tuple[float, float]
 
 
 class SceneError(ValueError):
     """A scene that cannot be found or loaded; the message says which and why."""
+
+
+class SceneInfo(BaseModel):
+    """What a scene file cannot say itself: where spheres start, what its metrics measure."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    description: str = ""
+    layout: Literal["open", "basin", "corridor", "hills"] = Field(
+        "open", description="Which world-specific metrics apply."
+    )
+    starts: list[Point] = Field(
+        default_factory=lambda: [(0.0, 0.0)], min_length=1, description="x, y of the first spheres."
+    )
+    spread: Literal["row", "ring"] = Field(
+        "row", description="Where further spheres go: a row along x, or round the centre."
+    )
+    centre: Point = (0.0, 0.0)
+    corridor_radius: float | None = Field(None, gt=0)
+    corridor_width: float | None = Field(None, gt=0)
+    wells: list[Point] = Field(default_factory=list)
+    well_radius: float | None = Field(None, gt=0)
+
+    def write(self, path: Path) -> None:
+        path.write_text(self.model_dump_json(indent=2, exclude_defaults=True) + "\n")
 
 
 def available_scenes() -> list[str]:
@@ -37,6 +70,21 @@ def load_scene_spec(scene: str) -> mujoco.MjSpec:
     path = resolve_scene(scene)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
+        spec.compile()  # parse errors and compile errors alike surface here, with the file named
     except Exception as error:  # MuJoCo raises plain ValueError with its parser message.
-        raise SceneError(f"scene file {path} is not valid MJCF: {error}") from None
+        message = " ".join(str(error).split())
+        raise SceneError(f"scene file {path} is not valid MJCF: {message}") from None
     return spec
+
+
+def load_scene_info(scene: str) -> SceneInfo:
+    """The sidecar ``NAME.json`` beside the scene file, or the defaults when there is none."""
+    sidecar = resolve_scene(scene).with_suffix(".json")
+    if not sidecar.is_file():
+        return SceneInfo()
+    try:
+        return SceneInfo.model_validate_json(sidecar.read_text())
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(part) for part in first["loc"]) or "file"
+        raise SceneError(f"scene sidecar {sidecar}: {where}: {first['msg']}") from None

@@ -144,7 +144,7 @@ class Session:
                 self.record_every,
                 block.t[rows_total:], block.position[rows_total:], block.sensors[rows_total:],
                 block.motors[rows_total:], block.xi_norm[rows_total:], block.error[rows_total:],
-                diverged,
+                block.response[rows_total:], diverged,
             )  # fmt: skip
             done_total += done
             rows_total += rows

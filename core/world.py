@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from core.config import SessionConfig
 from core.robot import AXES, RobotNames, add_robot
-from core.scene import load_scene_spec, resolve_scene
+from core.scene import SceneInfo, load_scene_info, load_scene_spec, resolve_scene
 
 ROBOT_SPACING = 2.5  # diameters between neighbouring start positions
 START_CLEARANCE = 0.002  # drop height above the ground at the start
@@ -29,12 +29,23 @@ class World:
     qvel_adr: NDArray[np.int64]  # (R,) first qvel index of each free joint
     ctrl_adr: NDArray[np.int64]  # (R, 3) actuator index of each servo
     start_positions: NDArray[np.float64]  # (R, 3) sphere centres at reset
+    info: SceneInfo  # start poses and the geometry the scene's metrics need
 
 
-def start_xy(robots: int) -> NDArray[np.float64]:
-    """Start positions in the x-y plane: a row along x centred on the origin."""
-    offsets = (np.arange(robots) - (robots - 1) / 2.0) * ROBOT_SPACING
-    return np.stack([offsets, np.zeros(robots)], axis=1)
+def start_xy(info: SceneInfo, robots: int) -> NDArray[np.float64]:
+    """Start positions in the x-y plane: the scene's own, then a row or a ring for the rest."""
+    starts = list(info.starts[:robots])
+    first = np.array(info.starts[0])
+    centre = np.array(info.centre)
+    for index in range(len(starts), robots):
+        if info.spread == "ring":
+            offset = first - centre
+            radius = float(np.linalg.norm(offset)) or ROBOT_SPACING
+            angle = np.arctan2(offset[1], offset[0]) + index * ROBOT_SPACING / radius
+            starts.append(tuple(centre + radius * np.array([np.cos(angle), np.sin(angle)])))
+        else:
+            starts.append(tuple(first + np.array([index * ROBOT_SPACING, 0.0])))
+    return np.array(starts, dtype=np.float64)
 
 
 def ground_heights(model: mujoco.MjModel, xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -66,12 +77,12 @@ def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
 def build_world(config: SessionConfig) -> World:
     """Load the scene, add ``config.robots`` spheres standing on its ground, compile."""
     scene_path = resolve_scene(config.scene)
-    terrain = load_scene_spec(config.scene).compile()
-    xy = start_xy(config.robots)
-    z = ground_heights(terrain, xy) + config.robot.radius + START_CLEARANCE
+    info = load_scene_info(config.scene)
+    spec = load_scene_spec(config.scene)
+    xy = start_xy(info, config.robots)
+    z = ground_heights(spec.compile(), xy) + config.robot.radius + START_CLEARANCE
     starts = np.column_stack([xy, z])
 
-    spec = load_scene_spec(config.scene)
     configure_physics(spec, config)
     robots = tuple(
         add_robot(spec, config.robot, f"robot{index}/", tuple(starts[index]))
@@ -91,4 +102,5 @@ def build_world(config: SessionConfig) -> World:
             [[model.actuator(r.servo(axis)).id for axis in AXES] for r in robots], dtype=np.int64
         ),
         start_positions=starts,
+        info=info,
     )

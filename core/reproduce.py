@@ -1,0 +1,197 @@
+"""``letitroll reproduce``: the paper's experiments over several seeds, in parallel.
+
+Every experiment's settings live in one ``Experiment`` model below. Each run is a plain
+headless session; the figures and the report are drawn from what the runs return.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from core import metrics
+from core.config import SensorKind, SessionConfig
+from core.experiment import summarise
+from core.session import Session
+
+
+class Experiment(BaseModel):
+    """One experiment of the paper: world, sensors, duration, settings and the claim."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    key: str
+    figure: str
+    title: str
+    scene: str
+    sensors: SensorKind
+    seconds: float = Field(gt=0)
+    quick_seconds: float = Field(gt=0)
+    claim: str
+    settings: dict[str, Any] = Field(
+        default_factory=dict, description="SessionConfig values on top of the defaults."
+    )
+
+    def config(self, seed: int) -> SessionConfig:
+        """The session config of this experiment for ``seed``."""
+        base = SessionConfig(scene=self.scene, seed=seed).model_dump()
+        base["sensors"]["kind"] = self.sensors
+        for key, value in self.settings.items():
+            if isinstance(value, dict):
+                base[key] |= value
+            else:
+                base[key] = value
+        return SessionConfig.model_validate(base)
+
+
+EXPERIMENTS: tuple[Experiment, ...] = (
+    Experiment(
+        key="free_axis",
+        figure="Fig. 2",
+        title="Free space, axis sensors",
+        scene="plane",
+        sensors="axis",
+        seconds=200 * 60.0,
+        quick_seconds=90.0,
+        claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
+        "of straight rolling as well as curvy behaviour.",
+    ),
+    Experiment(
+        key="basin_axis",
+        figure="Fig. 3",
+        title="Basin, axis sensors",
+        scene="basin",
+        sensors="axis",
+        seconds=4 * 60.0,
+        quick_seconds=90.0,
+        claim="After noise-driven random movement the sphere starts rolling, first crossing "
+        "the bottom of the basin, later repeatedly circling at a roughly constant height.",
+    ),
+    Experiment(
+        key="free_ir",
+        figure="Fig. 4",
+        title="Free space, IR sensors",
+        scene="plane",
+        sensors="ir",
+        seconds=60 * 60.0,
+        quick_seconds=90.0,
+        claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
+        "axis sensors.",
+    ),
+    Experiment(
+        key="corridor_axis",
+        figure="Fig. 5 (top)",
+        title="Circular corridor, axis sensors",
+        scene="corridor",
+        sensors="axis",
+        seconds=20 * 60.0,
+        quick_seconds=90.0,
+        claim="With axis sensors the sphere is much less successful at going round.",
+    ),
+    Experiment(
+        key="corridor_ir",
+        figure="Fig. 5 (bottom)",
+        title="Circular corridor, IR sensors",
+        scene="corridor",
+        sensors="ir",
+        seconds=20 * 60.0,
+        quick_seconds=90.0,
+        claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
+        "row smoothly.",
+    ),
+    Experiment(
+        key="hills_axis",
+        figure="Abstract",
+        title="Hilly landscape, axis sensors",
+        scene="hills",
+        sensors="axis",
+        seconds=10 * 60.0,
+        quick_seconds=90.0,
+        claim="In a hilly landscape the sphere is capable of maneuvering out of the wells.",
+    ),
+)
+
+
+@dataclass
+class CaseResult:
+    """What one run returns to the parent process: its summary and a thinned trajectory."""
+
+    experiment: str
+    seed: int
+    summary: dict[str, Any]
+    t: np.ndarray
+    position: np.ndarray  # (T, 3) of the first sphere
+    max_eigenvalue: np.ndarray  # (T,) largest |eigenvalue| of R = C A
+
+
+FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures
+
+
+def run_case(experiment: Experiment, seed: int, quick: bool) -> CaseResult:
+    """Run one experiment for one seed headless (in a worker process)."""
+    seconds = experiment.quick_seconds if quick else experiment.seconds
+    session = Session(experiment.config(seed))
+    trajectory = session.run(seconds)
+    summary = summarise(session, trajectory, seconds)
+    step = max(1, round(session.config.record_hz / FIGURE_RATE))
+    rows = slice(None, None, step)
+    eigen = np.abs(np.linalg.eigvals(trajectory.response[rows, 0])).max(axis=1)
+    xy = trajectory.position[:, 0, :2]
+    ratios = metrics.straightness(trajectory.t, xy)
+    summary["straightness"] = float(ratios.mean()) if len(ratios) else None
+    summary["straight_share"] = float(np.mean(ratios > 0.9)) if len(ratios) else 0.0
+    summary["curvy_share"] = float(np.mean(ratios < 0.5)) if len(ratios) else 0.0
+    return CaseResult(
+        experiment.key, seed, summary, trajectory.t[rows], trajectory.position[rows, 0], eigen
+    )
+
+
+def default_executor() -> Executor:
+    """A process pool over the machine's cores (spawned workers: no forked numba state)."""
+    context = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=context)
+
+
+def run_all(
+    seeds: int,
+    quick: bool,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, list[CaseResult]]:
+    """Every experiment for seeds 0..seeds-1, longest first; results by experiment key."""
+    cases = sorted(
+        ((e, s) for e in EXPERIMENTS for s in range(seeds)),
+        key=lambda case: -(case[0].quick_seconds if quick else case[0].seconds),
+    )
+    results: dict[str, list[CaseResult]] = {e.key: [] for e in EXPERIMENTS}
+    pool = executor or default_executor()
+    try:
+        futures = [pool.submit(run_case, e, s, quick) for e, s in cases]
+        for done, future in enumerate(as_completed(futures), start=1):
+            result = future.result()
+            results[result.experiment].append(result)
+            if progress is not None:
+                progress(done, len(futures))
+    finally:
+        if executor is None:
+            pool.shutdown()
+    for runs in results.values():
+        runs.sort(key=lambda r: r.seed)
+    return results
+
+
+def reproduce(out: Path, seeds: int = 5, quick: bool = False, progress=None) -> Path:
+    """Run everything, then write ``out/report.md`` and its figures; returns the report path."""
+    from core.report import write_report  # matplotlib is only needed here
+
+    results = run_all(seeds, quick, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    return write_report(out, results, {e.key: e for e in EXPERIMENTS}, quick)

@@ -1,0 +1,222 @@
+"""The paper's worlds as data: height maps and wall rings, written out as MJCF scene files.
+
+``python -m core.terrain`` regenerates ``scenes/basin.xml``, ``hills.xml`` and ``corridor.xml``
+with their sidecars (start poses and the geometry the metrics need). The files are committed,
+so a scene loads in MuJoCo's own viewer without this module.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.scene import SCENES_DIR, SceneInfo
+
+Array = NDArray[np.float64]
+
+# Walls are smooth painted boards: their own (higher-priority) friction applies, so a sphere
+# rolling along a wall is not held back as if it were rubber on rubber.
+WALL_FRICTION = 0.2
+
+FLOOR_MATERIAL = """  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.75 0.78"
+             width="512" height="512"/>
+    <material name="floor" texture="grid" texrepeat="{repeat} {repeat}" reflectance="0.05"/>
+    <material name="terrain" rgba="0.62 0.72 0.58 1"/>
+    <material name="wall" rgba="0.75 0.62 0.5 1"/>
+{extra_assets}  </asset>"""
+
+
+def bowl_heights(half_size: float, samples: int, radius: float, depth: float) -> Array:
+    """A rotationally symmetric bowl: depth * (r / radius)^2, flat beyond 1.2 radius."""
+    axis = np.linspace(-half_size, half_size, samples)
+    x, y = np.meshgrid(axis, axis)
+    r = np.minimum(np.hypot(x, y), 1.2 * radius)
+    return depth * (r / radius) ** 2
+
+
+def wells_heights(half_size: float, samples: int, period: float, amplitude: float) -> Array:
+    """An egg-box landscape: a well every ``period`` in x and y, hills and saddles between."""
+    axis = np.linspace(-half_size, half_size, samples)
+    x, y = np.meshgrid(axis, axis)
+    heights = amplitude * (np.cos(2 * np.pi * x / period) + np.cos(2 * np.pi * y / period))
+    return heights - heights.min()
+
+
+def well_centres(half_size: float, period: float) -> list[tuple[float, float]]:
+    """Centres of the wells of ``wells_heights`` (where both cosines are -1)."""
+    count = round(2 * half_size / period)
+    offsets = [(-half_size + period / 2 + k * period) for k in range(count)]
+    return [(x, y) for x in offsets for y in offsets]
+
+
+def boundary_walls(half_size: float, height: float, thickness: float = 0.5) -> str:
+    """Four boxes around a square field so a sphere cannot roll off its edge."""
+    lines = []
+    outer = half_size + thickness / 2
+    for name, (x, y, sx, sy) in {
+        "wall_east": (outer, 0.0, thickness / 2, outer + thickness / 2),
+        "wall_west": (-outer, 0.0, thickness / 2, outer + thickness / 2),
+        "wall_north": (0.0, outer, outer + thickness / 2, thickness / 2),
+        "wall_south": (0.0, -outer, outer + thickness / 2, thickness / 2),
+    }.items():
+        lines.append(
+            f'    <geom name="{name}" type="box" pos="{x:g} {y:g} {height / 2:g}" '
+            f'size="{sx:g} {sy:g} {height / 2:g}" material="wall" rgba="0.75 0.62 0.5 0.25"/>'
+        )
+    return "\n".join(lines)
+
+
+def heightfield_tiles(heights: Array, half_size: float, tiles: int) -> tuple[str, str]:
+    """Assets and geoms of ``heights`` cut into tiles x tiles heightfields sharing their edges.
+
+    One big field makes every IR ray test most of its cells; small tiles let a ray of
+    limited range skip all but the few tiles near the sphere.
+    """
+    samples = heights.shape[0]
+    cells = (samples - 1) // tiles
+    if cells * tiles != samples - 1:
+        raise ValueError("samples - 1 must be a multiple of tiles")
+    tile_half = half_size / tiles
+    assets, geoms = [], []
+    for i in range(tiles):  # rows: along +y
+        for j in range(tiles):
+            block = heights[i * cells : (i + 1) * cells + 1, j * cells : (j + 1) * cells + 1]
+            low = float(block.min())
+            span = max(float(block.max()) - low, 1e-4)
+            # MJCF lists elevation rows top (max y) first; MuJoCo stores them bottom first.
+            elevation = " ".join(f"{value:.4f}" for value in (block - low)[::-1].ravel())
+            name = f"ground_{i}_{j}"
+            assets.append(
+                f'    <hfield name="{name}" nrow="{block.shape[0]}" ncol="{block.shape[1]}" '
+                f'size="{tile_half:g} {tile_half:g} {span:.4f} 0.2"\n'
+                f'            elevation="{elevation}"/>'
+            )
+            x = -half_size + (2 * j + 1) * tile_half
+            y = -half_size + (2 * i + 1) * tile_half
+            geoms.append(
+                f'    <geom name="{name}" type="hfield" hfield="{name}" '
+                f'pos="{x:g} {y:g} {low:.4f}" material="terrain"/>'
+            )
+    return "\n".join(assets) + "\n", "\n".join(geoms)
+
+
+def heightfield_scene(
+    name: str, comment: str, heights: Array, half_size: float, wall_height: float, tiles: int
+) -> str:
+    """MJCF text of a scene whose ground is the height map ``heights`` (rows along +y)."""
+    assets, geoms = heightfield_tiles(heights, half_size, tiles)
+    return f"""<!-- {comment} Generated by `python -m core.terrain`; terrain only. -->
+<mujoco model="{name}">
+{FLOOR_MATERIAL.format(repeat=int(half_size * 2), extra_assets=assets)}
+  <worldbody>
+    <light name="sun" pos="0 0 40" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="{half_size * 3:g} {half_size * 3:g} 0.1" material="floor"
+          pos="0 0 -0.01"/>
+{geoms}
+{boundary_walls(half_size, wall_height + float(heights.max()))}
+  </worldbody>
+</mujoco>
+"""
+
+
+def ring_wall(name: str, radius: float, thickness: float, height: float, segments: int) -> str:
+    """A circular wall of ``segments`` boxes whose centres lie on a circle of ``radius``."""
+    centre_radius = radius
+    half_length = centre_radius * math.tan(math.pi / segments) + 0.01
+    lines = []
+    for index in range(segments):
+        angle = 2 * math.pi * index / segments
+        x, y = centre_radius * math.cos(angle), centre_radius * math.sin(angle)
+        degrees = math.degrees(angle)
+        lines.append(
+            f'    <geom name="{name}_{index}" type="box" pos="{x:.4f} {y:.4f} {height / 2:g}" '
+            f'euler="0 0 {degrees:.3f}" size="{thickness / 2:g} {half_length:.4f} {height / 2:g}" '
+            f'material="wall" priority="1" friction="{WALL_FRICTION} 0.005 0.0001"/>'
+        )
+    return "\n".join(lines)
+
+
+def corridor_scene(centre_radius: float, width: float, wall_height: float) -> str:
+    """MJCF text of the circular corridor: two ring walls on a floor."""
+    thickness = 0.4
+    segments = 96
+    inner = ring_wall(
+        "inner", centre_radius - width / 2 - thickness / 2, thickness, wall_height, segments
+    )
+    outer = ring_wall(
+        "outer", centre_radius + width / 2 + thickness / 2, thickness, wall_height, segments
+    )
+    diameter = 2 * centre_radius
+    return f"""<!-- The paper's circular corridor: centre line diameter {diameter:g}, clear width
+     {width:g} sphere diameters. Generated by `python -m core.terrain`; terrain only. -->
+<mujoco model="corridor">
+{FLOOR_MATERIAL.format(repeat=40, extra_assets="")}
+  <worldbody>
+    <light name="sun" pos="0 0 40" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="40 40 0.1" material="floor"/>
+{inner}
+{outer}
+  </worldbody>
+</mujoco>
+"""
+
+
+def write_scenes(folder: Path = SCENES_DIR) -> None:
+    """(Re)write the generated scene files and their sidecars."""
+    basin_half, basin_radius, basin_depth = 12.0, 10.0, 2.0
+    basin = bowl_heights(basin_half, 121, basin_radius, basin_depth)
+    (folder / "basin.xml").write_text(
+        heightfield_scene(
+            "basin",
+            f"A rotationally symmetric bowl, {2 * basin_radius:g} across and {basin_depth:g} deep.",
+            basin,
+            basin_half,
+            1.0,
+            tiles=12,
+        )
+    )
+    SceneInfo(
+        description="Bowl 20 across, 2 deep; the sphere starts at the bottom.",
+        layout="basin",
+        starts=[(0.0, 0.0)],
+        centre=(0.0, 0.0),
+    ).write(folder / "basin.json")
+
+    hills_half, period, amplitude = 20.0, 10.0, 0.2
+    hills = wells_heights(hills_half, 161, period, amplitude)
+    (folder / "hills.xml").write_text(
+        heightfield_scene(
+            "hills",
+            f"A landscape of {round(2 * hills_half / period) ** 2} wells, one every {period:g}.",
+            hills,
+            hills_half,
+            1.0,
+            tiles=16,
+        )
+    )
+    SceneInfo(
+        description="Egg-box landscape of 16 wells, 0.8 deep from hill tops, 0.4 from saddles.",
+        layout="hills",
+        starts=[(period / 2, period / 2)],
+        wells=well_centres(hills_half, period),
+        well_radius=period / 4,
+    ).write(folder / "hills.json")
+
+    (folder / "corridor.xml").write_text(corridor_scene(10.0, 2.0, 1.5))
+    SceneInfo(
+        description="Circular corridor, centre line diameter 20, clear width 2.",
+        layout="corridor",
+        starts=[(10.0, 0.0)],
+        spread="ring",
+        centre=(0.0, 0.0),
+        corridor_radius=10.0,
+        corridor_width=2.0,
+    ).write(folder / "corridor.json")
+
+
+if __name__ == "__main__":
+    write_scenes()

@@ -1,0 +1,77 @@
+"""World metrics on synthetic trajectories whose answers are known."""
+
+import numpy as np
+import pytest
+
+from core import metrics
+
+T = np.linspace(0.0, 120.0, 2401)  # 20 rows per second
+
+
+def circle(radius: float, turns: float, centre=(0.0, 0.0)) -> np.ndarray:
+    angle = np.linspace(0.0, 2 * np.pi * turns, len(T))
+    return np.column_stack([centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle)])
+
+
+def line(speed: float) -> np.ndarray:
+    return np.column_stack([speed * T, np.zeros_like(T)])
+
+
+def test_straight_line_path_speed_and_straightness():
+    xy = line(0.5)
+    assert metrics.path_length(T, xy) == pytest.approx(60.0)
+    assert metrics.net_displacement(xy, xy[0]) == pytest.approx(60.0)
+    assert metrics.rolling_share(T, xy) == pytest.approx(1.0)
+    np.testing.assert_allclose(metrics.straightness(T, xy), 1.0)
+    assert metrics.emergence_time(T, xy) == pytest.approx(0.0)
+
+
+def test_emergence_after_a_still_phase():
+    xy = np.column_stack([np.where(T < 30.0, 0.0, (T - 30.0) * 1.0), np.zeros_like(T)])
+    # The 10 s window starting at t exceeds 0.3 d/s once more than 3 of its seconds roll.
+    assert metrics.emergence_time(T, xy) == pytest.approx(23.0, abs=0.1)
+    assert metrics.emergence_time(T, np.zeros((len(T), 2))) is None
+
+
+def test_laps_on_a_circle():
+    assert metrics.laps(circle(10.0, 3.0), (0.0, 0.0)) == pytest.approx(3.0)
+    assert metrics.laps(circle(10.0, -2.5), (0.0, 0.0)) == pytest.approx(-2.5)
+    assert metrics.longest_lap_run(circle(10.0, 3.0), (0.0, 0.0)) == pytest.approx(3.0)
+
+
+def test_longest_lap_run_restarts_when_turning_back():
+    there = np.linspace(0.0, 2 * np.pi * 2.0, 1000)
+    back = np.linspace(2 * np.pi * 2.0, 2 * np.pi * 0.5, 1000)
+    angle = np.concatenate([there, back])
+    xy = np.column_stack([10 * np.cos(angle), 10 * np.sin(angle)])
+    assert metrics.longest_lap_run(xy, (0.0, 0.0)) == pytest.approx(2.0, abs=1e-3)
+    assert metrics.laps(xy, (0.0, 0.0)) == pytest.approx(0.5, abs=1e-3)
+
+
+def test_circling_share_on_a_circle_and_a_line():
+    assert metrics.circling_share(T, circle(5.0, 4.0), (0.0, 0.0)) == pytest.approx(1.0)
+    assert metrics.circling_share(T, line(0.5) - [30.0, 0.0], (0.0, 0.0)) < 0.2
+    assert metrics.circling_share(T, circle(5.0, 4.0, centre=(20, 0)), (0.0, 0.0)) == 0.0
+
+
+def test_wall_contacts_on_a_wobbling_circle():
+    angle = np.linspace(0.0, 2 * np.pi, len(T))
+    radius = 10.0 + 0.5 * np.sin(3 * angle)  # touches the outer and the inner wall 3 times each
+    xy = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+    per_minute = metrics.wall_contacts_per_minute(T, xy, (0.0, 0.0), 10.0, 2.0)
+    assert per_minute == pytest.approx(6 / 2.0)
+    assert metrics.wall_contacts_per_minute(T, circle(10.0, 1.0), (0, 0), 10.0, 2.0) == 0.0
+
+
+def test_wells_escaped_counts_moves_between_wells():
+    wells = [(0.0, 0.0), (10.0, 0.0), (20.0, 0.0)]
+    x = np.concatenate([np.linspace(0, 20, 800), np.linspace(20, 10, 800), np.full(801, 10.0)])
+    xy = np.column_stack([x, np.zeros_like(x)])
+    assert metrics.wells_escaped(xy, wells, 2.5) == 3  # 0 -> 10 -> 20 -> 10
+    assert metrics.wells_escaped(np.zeros((10, 2)), wells, 2.5) == 0
+
+
+def test_thin_keeps_ends_and_bounds_length():
+    values = np.arange(1000)
+    thinned = metrics.thin(values, 50)
+    assert len(thinned) == 50 and thinned[0] == 0 and thinned[-1] == 999
