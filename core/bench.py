@@ -24,9 +24,9 @@ EMERGENCE_SECONDS = 120.0
 EMERGENCE_LIMIT = 60.0
 
 
-def peer_config(sensors: str = "axis") -> SessionConfig:
+def peer_config(sensors: str = "axis", scene: str = "plane") -> SessionConfig:
     """The authors' simulator's settings: physics step 0.01 s, controller every step."""
-    config = SessionConfig(physics_dt=0.01, control_every=1)
+    config = SessionConfig(scene=scene, physics_dt=0.01, control_every=1)
     config.sensors.kind = sensors
     return config
 
@@ -103,11 +103,14 @@ def emergence_check(seeds: int) -> dict[str, Any]:
 
 def run_benchmarks(seconds: float = 300.0, emergence_seeds: int = 5) -> dict[str, Any]:
     """Everything ``letitroll bench`` prints, as one flat dictionary."""
-    result: dict[str, Any] = {"settings": "plane, physics_dt 0.01 s, controller every step"}
+    result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
     for key, value in measure_loop(peer_config("axis"), seconds).items():
         result[f"axis_{key}"] = round(value, 3)
     for key, value in measure_loop(peer_config("ir"), seconds).items():
         result[f"ir_{key}"] = round(value, 3)
+    # IR rays against the basin's heightfield: the dearest sensing of the paper's worlds.
+    for key, value in measure_loop(peer_config("ir", "basin"), seconds).items():
+        result[f"basin_ir_{key}"] = round(value, 3)
     # The headline keys, for the axis sensors at the peer's settings.
     for key in ("closed_loop_over_bare_ratio", "sim_seconds_per_wall_second"):
         result[key] = result[f"axis_{key}"]
