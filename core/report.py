@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -210,8 +211,9 @@ def judge_corridor_axis(runs: list[CaseResult], results: Results) -> Verdict:
     )
     axis_laps = np.mean(values(runs, "longest_lap_run"))
     ir_laps = np.mean(values(ir, "longest_lap_run")) if ir else np.nan
-    ok = ir_laps >= 1.0 and axis_laps < 0.5 * ir_laps  # IR goes round; axis much less
-    return ("reproduced" if ok else "not reproduced"), numbers
+    if ir_laps >= 1.0 and axis_laps < 0.5 * ir_laps:  # IR goes round; axis much less
+        return "reproduced", numbers
+    return ("partly reproduced" if axis_laps < ir_laps else "not reproduced"), numbers
 
 
 def judge_corridor_ir(runs: list[CaseResult], results: Results) -> Verdict:
@@ -303,18 +305,20 @@ def write_report(
         "# Reproducing 'Let it roll'",
         "",
         f"{seeds} seeds per experiment{QUICK_NOTE if quick else ''}; made {made} by "
-        "`letitroll reproduce`. Default settings everywhere (each run's full config is in its "
-        "summary); sphere diameter 1, lengths in diameters.",
+        "`letitroll reproduce`. Default settings except where an experiment says otherwise "
+        "(its `settings`, shown below); sphere diameter 1, lengths in diameters.",
         "",
         "## Verdicts",
         "",
     ]
     for key, experiment in experiments.items():
         verdict, numbers = JUDGES[key](results[key], results)
+        settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
         lines += [
             f"### {experiment.figure}: {experiment.title} ({seconds[key] / 60:g} min per seed)",
             "",
             f"- Paper: {experiment.claim}",
+            f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
             f"- Measured: {numbers}.",
             f"- Verdict: **{verdict}**.",
             "",

@@ -52,6 +52,11 @@ class Experiment(BaseModel):
         return SessionConfig.model_validate(base)
 
 
+# The controller at 50 Hz in the corridor, for both kinds of sensor: at 100 Hz the sphere mostly
+# pressed against a wall (longest run of laps 1.0 +- 0.2 with IR over three seeds, 20 min),
+# at 50 Hz it went round (2.8 +- 1.1 with IR over five seeds).
+CORRIDOR_SETTINGS: dict[str, Any] = {"control_every": 2}
+
 EXPERIMENTS: tuple[Experiment, ...] = (
     Experiment(
         key="free_axis",
@@ -74,6 +79,9 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="After noise-driven random movement the sphere starts rolling, first crossing "
         "the bottom of the basin, later repeatedly circling at a roughly constant height.",
+        # A slower controller lets the rolling mode settle on the bowl's slope: the circling
+        # share over five seeds was 0.18 at the default eps_C 0.1 and 0.50 at 0.03.
+        settings={"controller": {"eps_c": 0.03}},
     ),
     Experiment(
         key="free_ir",
@@ -95,6 +103,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         seconds=20 * 60.0,
         quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
+        settings=CORRIDOR_SETTINGS,
     ),
     Experiment(
         key="corridor_ir",
@@ -106,6 +115,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
+        settings=CORRIDOR_SETTINGS,
     ),
     Experiment(
         key="hills_axis",
