@@ -33,6 +33,8 @@ def _load_mujoco_library() -> None:
 _load_mujoco_library()
 
 mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
+mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
 mj_multiRay = types.ExternalFunction(  # noqa: N816 - MuJoCo's own name
     "mj_multiRay",
     types.void(
@@ -311,9 +313,10 @@ def run_control_steps(
 ) -> tuple[int, int]:
     """Advance ``n_steps`` control steps for every robot; returns (steps done, rows recorded).
 
-    Per control step and robot: read sensors, add noise (AR(1) with the configured std and
-    correlation, driven by ``white_noise[step]``), learn, write motor targets, then step the
-    physics ``physics_per_control`` times. Every ``record_every``-th step (global count) a row
+    Per control step: ``mj_step1`` (kinematics, collisions), then per robot read sensors, add
+    noise (AR(1) with the configured std and correlation, driven by ``white_noise[step]``),
+    learn and write motor targets, then ``mj_step2`` and ``physics_per_control - 1`` more
+    physics steps. Every ``record_every``-th step (global count) a row
     is recorded (time, centre, sensors, motors, |xi|, E and R = C A). A robot whose state
     turns non-finite gets its motors set to rest and its flag in ``diverged`` set; the kernel
     finishes that step for all robots and returns, so the caller can re-initialise it.
@@ -335,6 +338,9 @@ def run_control_steps(
     rows = 0
     any_diverged = False
     for step in range(n_steps):
+        # Kinematics and collisions of the current state first, so sensors see the present
+        # (not the state one physics step ago) and a saved state resumes bit for bit.
+        mj_step1(model_ptr, data_ptr)
         for r in range(robots):
             read_sensors(
                 model_ptr, data_ptr, body_ids[r], xpos, xmat, sensor_mode, params, geomgroup,
@@ -365,7 +371,8 @@ def run_control_steps(
                 y_prev[r, k] = y[k]
                 ctrl[ctrl_adr[r, k]] = travel * y[k]
             has_prev[r] = 1
-        for _ in range(physics_per_control):
+        mj_step2(model_ptr, data_ptr)
+        for _ in range(physics_per_control - 1):
             mj_step(model_ptr, data_ptr)
         global_step = first_step + step + 1
         if global_step % record_every == 0:

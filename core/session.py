@@ -171,6 +171,7 @@ class Session:
     # ---------------------------------------------------------------- reading
     def sensor_values(self) -> np.ndarray:
         """Noise-free sensor values of every robot now (R, n), as the kernel reads them."""
+        mujoco.mj_kinematics(self.model, self.data)  # poses of the current state
         out = np.zeros((self.robots, self.n_sensors))
         params = self._params()
         mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
