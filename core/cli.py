@@ -126,8 +126,9 @@ class Progress:
 
 def command_run(args: argparse.Namespace) -> int:
     from core.experiment import run_experiment
+    from core.session import Session
+    from core.snapshot import SnapshotError, read_snapshot, write_snapshot
 
-    config = session_config(args)
     try:
         plan = RunPlan(seconds=args.seconds)
     except ValidationError as error:
@@ -135,12 +136,25 @@ def command_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
-    summary = run_experiment(config, plan.seconds, out, Progress())
+    save = Path(args.save_snapshot) if args.save_snapshot else None
+    if save is not None and not save.parent.is_dir():
+        raise UserError(f"--save-snapshot {save}: folder {save.parent} does not exist")
+    try:
+        if args.from_snapshot:
+            session = Session.from_snapshot(read_snapshot(Path(args.from_snapshot)))
+        else:
+            session = Session(session_config(args))
+    except SnapshotError as error:
+        raise UserError(f"--from {args.from_snapshot}: {error}") from None
+    summary = run_experiment(session, plan.seconds, out, Progress())
+    if save is not None:
+        write_snapshot(session.snapshot(), save)
     emergence = summary["emergence_time_s"]
     emerged = "never" if emergence is None else f"at {emergence:.1f} s"
+    saved = f" and {save}" if save is not None else ""
     print(
-        f"{plan.seconds:g} s simulated; rolling emerged {emerged}; "
-        f"mean speed {summary['mean_speed']:.2f} diameters/s; wrote {out}/"
+        f"{plan.seconds:g} s simulated (to t = {session.time:g} s); rolling emerged {emerged}; "
+        f"mean speed {summary['mean_speed']:.2f} diameters/s; wrote {out}/{saved}"
     )
     return 0
 
@@ -184,6 +198,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_session_arguments(run)
     run.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
     run.add_argument("--out", default="runs/latest", help="output folder")
+    run.add_argument(
+        "--from", dest="from_snapshot", metavar="FILE", help="continue a saved session"
+    )
+    run.add_argument("--save-snapshot", metavar="FILE", help="save the session at the end")
     run.set_defaults(handler=command_run)
 
     bench = commands.add_parser("bench", help="speed of the closed loop over bare physics")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Callable
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from core import metrics
-from core.config import SessionConfig
 from core.recorder import Trajectory
 from core.scene import SceneInfo
 from core.session import Session
@@ -122,16 +122,24 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
 
 
 def run_experiment(
-    config: SessionConfig,
+    session: Session,
     seconds: float,
     out: Path,
     progress: Callable[[float, float], None] | None = None,
 ) -> dict[str, Any]:
-    """Run ``seconds`` of a fresh session headless and write trajectory.csv, summary.json."""
-    session = Session(config)
-    trajectory = session.run(seconds, progress)
+    """Run ``seconds`` more of ``session`` headless and write trajectory.csv, summary.json
+    (of the rows this run recorded: a resumed session's earlier rows are not repeated)."""
+    started = session.time
+    whole = session.run(seconds, progress)
+    new = whole.t > started + 1e-9
+    trajectory = Trajectory(*(getattr(whole, f.name)[new] for f in fields(Trajectory)))
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(out / "trajectory.csv", trajectory)
     summary = summarise(session, trajectory, seconds)
+    if session.emergence_time_s is not None:  # a resumed session had rolled already
+        summary["emergence_time_s"] = session.emergence_time_s
+    elif summary["emergence_time_s"] is not None:
+        session.emergence_time_s = summary["emergence_time_s"]
+    summary["start_time_s"] = started
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary

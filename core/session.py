@@ -9,15 +9,19 @@ re-initialisations from one generator per robot.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import fields
 
 import mujoco
 import numpy as np
 
-from core import closed_loop
+from core import closed_loop, metrics
+from core import snapshot as snapshot_format
 from core.config import SessionConfig
 from core.controller import ControllerArrays, HomeokineticController
 from core.recorder import RecordBlock, Recorder, Trajectory
 from core.robot import MASS_GEOM_GROUP
+from core.scene import SceneError
+from core.snapshot import Snapshot
 from core.world import World, build_world
 
 N_MOTORS = 3
@@ -41,6 +45,7 @@ class Session:
         self.data = mujoco.MjData(self.model)
         self.recorder = Recorder()
         self._geomgroup = ray_geomgroup()
+        self.emergence_time_s: float | None = None  # set by whoever detects it (lab, run)
         self.reset()
 
     # ----------------------------------------------------------------- state
@@ -70,6 +75,7 @@ class Session:
             self.data.qpos[adr : adr + 3] = self.world.start_positions[r]
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0
+        self.emergence_time_s = None
         self.recorder.clear()
         self._init_controllers()
 
@@ -186,3 +192,74 @@ class Session:
     def positions(self) -> np.ndarray:
         """Sphere centres now (R, 3)."""
         return np.stack([self.data.qpos[a : a + 3] for a in self.world.qpos_adr])
+
+    # -------------------------------------------------------------- snapshots
+    def snapshot(self) -> Snapshot:
+        """Everything needed to resume this session exactly, as a checked Snapshot."""
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, kind))
+        mujoco.mj_getState(self.model, self.data, state, kind)
+        trajectory = self.recorder.trajectory()
+        recent = (
+            trajectory.t >= self.time - snapshot_format.RECENT_SECONDS
+            if len(trajectory.t)
+            else slice(0, 0)
+        )
+        emergence = self.emergence_time_s
+        if emergence is None and len(trajectory.t):
+            emergence = metrics.emergence_time(trajectory.t, trajectory.position[:, 0, :2])
+        learning = {f.name: getattr(self.arrays, f.name).tolist() for f in fields(ControllerArrays)}
+        return snapshot_format.Snapshot(
+            format_version=snapshot_format.FORMAT_VERSION,
+            app_version=snapshot_format.app_version(),
+            created=snapshot_format.now(),
+            scene=snapshot_format.scene_copy(self.config.scene),
+            config=self.config.model_copy(deep=True),
+            physics_state=state.tolist(),
+            step_count=self.step_count,
+            controllers=snapshot_format.ControllerSnapshot(
+                **learning, noise_state=self.noise_state.tolist()
+            ),
+            noise_generator=snapshot_format.GeneratorState.of(self.noise_rng),
+            controller_generators=[
+                snapshot_format.GeneratorState.of(g) for g in self.controller_rngs
+            ],
+            emergence_time_s=emergence,
+            recording=snapshot_format.RecordingSnapshot(
+                **{f.name: getattr(trajectory, f.name)[recent].tolist() for f in fields(Trajectory)}
+            ),
+        )
+
+    @classmethod
+    def from_snapshot(cls, snapshot: Snapshot) -> Session:
+        """A new session in exactly the state ``snapshot`` holds (its scene comes along)."""
+        config = snapshot.config.model_copy(deep=True)
+        try:
+            config.scene = snapshot_format.materialise_scene(snapshot.scene)
+            session = cls(config)
+        except (SceneError, OSError) as error:
+            raise snapshot_format.SnapshotError(
+                f"snapshot's scene does not load: {error}"
+            ) from None
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        size = mujoco.mj_stateSize(session.model, kind)
+        if len(snapshot.physics_state) != size:
+            raise snapshot_format.SnapshotError(
+                f"physics_state has {len(snapshot.physics_state)} values, the scene needs {size}"
+            )
+        mujoco.mj_setState(session.model, session.data, np.array(snapshot.physics_state), kind)
+        for field in fields(ControllerArrays):
+            getattr(session.arrays, field.name)[...] = getattr(snapshot.controllers, field.name)
+        session.noise_state[...] = snapshot.controllers.noise_state
+        session.noise_rng = snapshot.noise_generator.generator()
+        session.controller_rngs = [g.generator() for g in snapshot.controller_generators]
+        for controller, generator in zip(session.controllers, session.controller_rngs, strict=True):
+            controller.rng = generator
+        session.step_count = snapshot.step_count
+        session.emergence_time_s = snapshot.emergence_time_s
+        rows = snapshot.recording
+        if rows.t:
+            session.recorder.add(
+                Trajectory(*(np.asarray(getattr(rows, f.name)) for f in fields(Trajectory)))
+            )
+        return session

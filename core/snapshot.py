@@ -1,0 +1,294 @@
+"""Session snapshots: one versioned JSON document holding everything needed to resume exactly.
+
+A snapshot can come from anyone, so it is only ever parsed as JSON through these pydantic
+models (never unpickled), with size limits (also after gunzip), finite numbers only, and
+shapes checked against the config it carries. Loading builds a new Session; nothing running
+is touched until the whole document has been checked.
+"""
+
+from __future__ import annotations
+
+import gzip
+import hashlib
+import io
+import os
+import zlib
+from datetime import UTC, datetime
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from core.config import SessionConfig
+from core.scene import SCENES_DIR, resolve_scene
+
+FORMAT_VERSION = 1
+DEFAULT_MAX_BYTES = 8 * 1024 * 1024  # on disk or uploaded, and again after gunzip
+RECENT_SECONDS = 120.0  # trajectory kept in a snapshot so plots resume where they were
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Vector = list[Finite]
+Matrix = list[Vector]
+Stack = list[Matrix]
+Stack4 = list[Stack]
+
+
+class SnapshotError(ValueError):
+    """A snapshot that cannot be read or used; the message says what is wrong, in one line."""
+
+
+def app_version() -> str:
+    try:
+        return version("letitroll")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class SceneCopy(_Strict):
+    """The scene file the session ran in, carried along so the snapshot loads anywhere."""
+
+    name: str = Field(min_length=1, max_length=4096)
+    sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    text: str
+    sidecar: str | None = None
+
+    @model_validator(mode="after")
+    def _hash_matches(self) -> SceneCopy:
+        if hashlib.sha256(self.text.encode()).hexdigest() != self.sha256:
+            raise ValueError("scene text does not match its sha256")
+        return self
+
+
+class GeneratorState(_Strict):
+    """The state of one numpy PCG64 generator."""
+
+    bit_generator: Literal["PCG64"]
+    state: int = Field(ge=0, lt=2**128)
+    inc: int = Field(ge=0, lt=2**128)
+    has_uint32: int = Field(ge=0, le=1)
+    uinteger: int = Field(ge=0, lt=2**32)
+
+    @classmethod
+    def of(cls, generator: np.random.Generator) -> GeneratorState:
+        raw = generator.bit_generator.state
+        return cls(
+            bit_generator=raw["bit_generator"],
+            state=raw["state"]["state"],
+            inc=raw["state"]["inc"],
+            has_uint32=raw["has_uint32"],
+            uinteger=raw["uinteger"],
+        )
+
+    def generator(self) -> np.random.Generator:
+        bit_generator = np.random.PCG64()
+        bit_generator.state = {
+            "bit_generator": "PCG64",
+            "state": {"state": self.state, "inc": self.inc},
+            "has_uint32": self.has_uint32,
+            "uinteger": self.uinteger,
+        }
+        return np.random.Generator(bit_generator)
+
+
+class ControllerSnapshot(_Strict):
+    """Every controller's learning state (stacked over robots) and the sensor noise filter."""
+
+    C: Stack
+    H: Matrix
+    A: Stack
+    B: Matrix
+    x_prev: Matrix
+    y_prev: Matrix
+    has_prev: list[Annotated[int, Field(ge=0, le=1)]]
+    xi: Matrix
+    error: Vector
+    reinitialisations: list[Annotated[int, Field(ge=0)]]
+    noise_state: Matrix
+
+
+class RecordingSnapshot(_Strict):
+    """The recent trajectory rows (see ``core.recorder.Trajectory``)."""
+
+    t: Vector
+    position: Stack
+    sensors: Stack
+    motors: Stack
+    xi_norm: Matrix
+    error: Matrix
+    response: Stack4
+
+
+class Snapshot(_Strict):
+    """A whole session at one moment."""
+
+    format_version: int
+    app_version: str
+    created: datetime
+    scene: SceneCopy
+    config: SessionConfig
+    physics_state: Vector  # MuJoCo's mjSTATE_INTEGRATION of the whole world
+    step_count: int = Field(ge=0)
+    controllers: ControllerSnapshot
+    noise_generator: GeneratorState
+    controller_generators: list[GeneratorState]
+    emergence_time_s: Finite | None = None
+    recording: RecordingSnapshot
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_version(cls, data: object) -> object:
+        if isinstance(data, dict) and data.get("format_version") != FORMAT_VERSION:
+            raise ValueError(
+                f"unknown format version {data.get('format_version')!r} "
+                f"(this letitroll reads version {FORMAT_VERSION})"
+            )
+        return data
+
+    @model_validator(mode="after")
+    def _shapes_fit_the_config(self) -> Snapshot:
+        from core.closed_loop import SENSOR_COUNTS
+
+        R, m = self.config.robots, 3
+        n = SENSOR_COUNTS[self.config.sensors.kind]
+        c = self.controllers
+        expected = {
+            "C": (R, m, n),
+            "H": (R, m),
+            "A": (R, n, m),
+            "B": (R, n),
+            "x_prev": (R, n),
+            "y_prev": (R, m),
+            "has_prev": (R,),
+            "xi": (R, n),
+            "error": (R,),
+            "reinitialisations": (R,),
+            "noise_state": (R, n),
+        }
+        for name, shape in expected.items():
+            check_shape(f"controllers.{name}", getattr(c, name), shape)
+        if len(self.controller_generators) != R:
+            raise ValueError(
+                f"controller_generators has {len(self.controller_generators)}, need {R}"
+            )
+        rows = len(self.recording.t)
+        rec = self.recording
+        for name, shape in {
+            "position": (rows, R, 3),
+            "sensors": (rows, R, n),
+            "motors": (rows, R, m),
+            "xi_norm": (rows, R),
+            "error": (rows, R),
+            "response": (rows, R, m, m),
+        }.items():
+            check_shape(f"recording.{name}", getattr(rec, name), shape)
+        return self
+
+
+def check_shape(name: str, values: list, shape: tuple[int, ...]) -> None:
+    """Raise if a nested list is ragged or not of ``shape``."""
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except ValueError:
+        raise ValueError(f"{name} is ragged") from None
+    if array.shape != shape and not (array.size == 0 and 0 in shape):
+        sensors = "" if len(shape) < 2 else " (does it match the sensors in the config?)"
+        raise ValueError(f"{name} has shape {array.shape}, need {shape}{sensors}")
+
+
+# ---------------------------------------------------------------- reading and writing
+def describe(error: ValidationError) -> str:
+    """The first problem of a validation error, in one line."""
+    first = error.errors()[0]
+    where = ".".join(str(part) for part in first["loc"])
+    message = first["msg"].removeprefix("Value error, ")
+    return f"{where}: {message}" if where else message
+
+
+def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
+    """Bytes of a snapshot file (JSON, or gzip of JSON) to a checked Snapshot."""
+    if len(data) > max_bytes:
+        raise SnapshotError(f"snapshot is {len(data)} bytes, over the limit of {max_bytes}")
+    if data[:2] == b"\x1f\x8b":
+        try:
+            with gzip.GzipFile(fileobj=io.BytesIO(data)) as stream:
+                data = stream.read(max_bytes + 1)
+        except (OSError, EOFError, zlib.error) as error:
+            raise SnapshotError(f"snapshot is not valid gzip: {error}") from None
+        if len(data) > max_bytes:
+            raise SnapshotError(f"snapshot unpacks to over {max_bytes} bytes")
+    try:
+        return Snapshot.model_validate_json(data)
+    except ValidationError as error:
+        raise SnapshotError(f"not a usable snapshot: {describe(error)}") from None
+
+
+def read_snapshot(path: Path, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
+    """Read and check a snapshot file."""
+    try:
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise SnapshotError(f"{path} is {size} bytes, over the limit of {max_bytes}")
+        return parse_snapshot(path.read_bytes(), max_bytes)
+    except OSError as error:
+        raise SnapshotError(f"cannot read snapshot {path}: {error.strerror}") from None
+
+
+def snapshot_bytes(snapshot: Snapshot, gzipped: bool = False) -> bytes:
+    """The file contents of a snapshot (gzip when asked; mtime 0 so equal snapshots match)."""
+    text = snapshot.model_dump_json().encode()
+    return gzip.compress(text, mtime=0) if gzipped else text
+
+
+def write_snapshot(snapshot: Snapshot, path: Path) -> None:
+    """Write a snapshot; gzip when the name ends in .gz. Written whole or not at all."""
+    temporary = path.with_name(path.name + ".part")
+    temporary.write_bytes(snapshot_bytes(snapshot, gzipped=path.suffix == ".gz"))
+    os.replace(temporary, path)
+
+
+# ------------------------------------------------------------------------- scenes
+def scene_copy(scene: str) -> SceneCopy:
+    """The scene file (and sidecar) of ``scene`` as text with its hash."""
+    path = resolve_scene(scene)
+    text = path.read_text()
+    sidecar = path.with_suffix(".json")
+    return SceneCopy(
+        name=path.stem if path.parent == SCENES_DIR else str(path),
+        sha256=hashlib.sha256(text.encode()).hexdigest(),
+        text=text,
+        sidecar=sidecar.read_text() if sidecar.is_file() else None,
+    )
+
+
+def cache_dir() -> Path:
+    """Where scenes carried by snapshots are written when they are not on this machine."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "letitroll" / "scenes"
+
+
+def materialise_scene(copy: SceneCopy) -> str:
+    """A scene reference to load ``copy``: the local file if identical, else a cached copy."""
+    try:
+        local = resolve_scene(copy.name)
+        if hashlib.sha256(local.read_bytes()).hexdigest() == copy.sha256:
+            return copy.name
+    except (ValueError, OSError):
+        pass
+    folder = cache_dir() / copy.sha256[:16]
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = Path(copy.name).stem or "scene"
+    target = folder / f"{stem}.xml"
+    target.write_text(copy.text)
+    if copy.sidecar is not None:
+        target.with_suffix(".json").write_text(copy.sidecar)
+    return str(target)
+
+
+def now() -> datetime:
+    return datetime.now(UTC)

@@ -1,0 +1,150 @@
+"""Snapshots: exact resume, round trips, and every kind of bad input rejected cleanly."""
+
+import csv
+import gzip
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from core.config import SessionConfig
+from core.session import Session
+from core.snapshot import (
+    DEFAULT_MAX_BYTES,
+    SnapshotError,
+    parse_snapshot,
+    read_snapshot,
+    snapshot_bytes,
+    write_snapshot,
+)
+
+
+def letitroll(*args: str, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "core.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
+
+
+def rows(path) -> list[list[str]]:
+    return list(csv.reader(path.open()))[1:]
+
+
+def test_resuming_in_a_new_process_continues_to_the_bit(tmp_path):
+    """T1 + T2 straight equals T1, save, load in another process, T2."""
+    straight = letitroll("run", "--seconds", "45", "--seed", "5", "--out", "whole", cwd=tmp_path)
+    assert straight.returncode == 0, straight.stderr
+    first = letitroll(
+        "run", "--seconds", "20", "--seed", "5", "--out", "a", "--save-snapshot", "s.json.gz",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    second = letitroll("run", "--from", "s.json.gz", "--seconds", "25", "--out", "b", cwd=tmp_path)
+    assert second.returncode == 0, second.stderr
+    whole = rows(tmp_path / "whole" / "trajectory.csv")
+    assert whole == rows(tmp_path / "a" / "trajectory.csv") + rows(
+        tmp_path / "b" / "trajectory.csv"
+    )
+    assert len(whole) == 45 * 20
+
+
+@pytest.mark.parametrize("kind", ["axis", "ir"])
+def test_round_trip_keeps_every_field(tmp_path, kind):
+    config = SessionConfig(seed=2, robots=2)
+    config.sensors.kind = kind
+    config.sensors.noise_correlation = 0.5
+    session = Session(config)
+    session.run(15.0)
+    snapshot = session.snapshot()
+    path = tmp_path / "s.json"
+    write_snapshot(snapshot, path)
+    loaded = read_snapshot(path)
+    assert loaded == snapshot
+    resumed = Session.from_snapshot(loaded)
+    again = resumed.snapshot()
+    assert again.model_dump(exclude={"created"}) == snapshot.model_dump(exclude={"created"})
+    session.advance(300)
+    resumed.advance(300)
+    assert np.array_equal(session.data.qpos, resumed.data.qpos)
+    assert np.array_equal(session.arrays.C, resumed.arrays.C)
+    assert np.array_equal(resumed.recorder.trajectory().t[-1], session.recorder.trajectory().t[-1])
+
+
+def test_snapshot_of_another_scene_loads_its_scene_even_when_the_file_is_gone(tmp_path):
+    scene = tmp_path / "bowl.xml"
+    scene.write_text(
+        "<mujoco><worldbody><geom type='plane' size='30 30 0.1'/>"
+        "<geom type='box' pos='4 0 0' size='0.3 5 1'/></worldbody></mujoco>"
+    )
+    session = Session(SessionConfig(scene=str(scene)))
+    session.run(5.0)
+    data = snapshot_bytes(session.snapshot(), gzipped=True)
+    scene.unlink()
+    resumed = Session.from_snapshot(parse_snapshot(data))
+    assert resumed.model.ngeom == session.model.ngeom
+    resumed.advance(100)
+    session.advance(100)
+    assert np.array_equal(resumed.data.qpos, session.data.qpos)
+
+
+def test_a_basin_snapshot_resumes_in_the_basin():
+    session = Session(SessionConfig(scene="basin", seed=1))
+    session.run(3.0)
+    resumed = Session.from_snapshot(parse_snapshot(snapshot_bytes(session.snapshot())))
+    assert resumed.config.scene == "basin"
+    assert resumed.world.info.layout == "basin"
+
+
+@pytest.fixture(scope="module")
+def good() -> dict:
+    session = Session(SessionConfig(seed=1))
+    session.run(2.0)
+    return json.loads(snapshot_bytes(session.snapshot()))
+
+
+def spoil(document: dict, path: tuple, value) -> bytes:
+    spoilt = json.loads(json.dumps(document))
+    target = spoilt
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = value
+    return json.dumps(spoilt).encode()
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda g: spoil(g, ("format_version",), 99), "unknown format version 99"),
+        (lambda g: spoil(g, ("config", "sensors", "kind"), "ir"), "controllers.C has shape"),
+        (lambda g: spoil(g, ("controllers", "C", 0, 0, 0), float("nan")), "finite"),
+        (lambda g: spoil(g, ("controllers", "C", 0, 0, 0), float("inf")), "finite"),
+        (lambda g: spoil(g, ("physics_state",), [0.0, 1.0]), "physics_state has 2 values"),
+        (lambda g: spoil(g, ("scene", "text"), "<mujoco/>"), "does not match its sha256"),
+        (lambda g: spoil(g, ("controllers", "H"), [[0.0, 0.0]]), "controllers.H has shape"),
+        (lambda g: spoil(g, ("config", "controller", "eps_c"), 7), "less than or equal to 1"),
+        (lambda g: json.dumps(g).encode()[:5000], "not a usable snapshot"),
+        (lambda g: b"PK\x03\x04 certainly not json", "not a usable snapshot"),
+        (lambda g: b"\x1f\x8b\x08\x00broken gzip", "not valid gzip"),
+        (lambda g: gzip.compress(b" " * (DEFAULT_MAX_BYTES + 10)), "unpacks to over"),
+        (lambda g: b" " * (DEFAULT_MAX_BYTES + 1), "over the limit"),
+        (lambda g: b"[1, 2, 3]", "not a usable snapshot"),
+    ],
+)
+def test_bad_snapshots_are_rejected_with_one_clear_message(good, make, message):
+    with pytest.raises(SnapshotError) as raised:
+        data = make(good)
+        Session.from_snapshot(parse_snapshot(data))
+    text = str(raised.value)
+    assert message in text, text
+    assert "\n" not in text
+
+
+def test_cli_rejects_a_bad_snapshot_in_one_line(tmp_path):
+    (tmp_path / "bad.json").write_text('{"format_version": 3}')
+    result = letitroll("run", "--from", "bad.json", "--seconds", "1", cwd=tmp_path)
+    assert result.returncode != 0
+    assert "unknown format version 3" in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    missing = letitroll("run", "--from", "nowhere.json", "--seconds", "1", cwd=tmp_path)
+    assert missing.returncode != 0 and "cannot read snapshot" in missing.stderr
