@@ -7,13 +7,16 @@ Absolute times drift on shared machines, so every speed is reported next to bare
 from __future__ import annotations
 
 import copy
+import os
 import time
 from typing import Any
 
 import mujoco
+import mujoco.batch
 import numpy as np
 
 from core import closed_loop
+from core.batch import SessionBatch
 from core.config import SessionConfig
 from core.experiment import summarise
 from core.session import Session
@@ -87,6 +90,38 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     }
 
 
+BATCH_SIZES = (1, 16, 64, 256)
+BATCH_WARMUP_SECONDS = 30.0  # rolling has emerged in most runs by then
+
+
+def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dict[str, Any]:
+    """Aggregate simulated seconds per wall second of K runs at once (peer settings), and of
+    bare physics of K sphere worlds on all cores (``mujoco.batch.Batch``, masses still)."""
+    result: dict[str, Any] = {}
+    best = 0.0
+    for size in sizes:
+        configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
+        with SessionBatch(configs) as batch:
+            batch.run(BATCH_WARMUP_SECONDS)
+            steps = round(seconds / configs[0].control_dt)
+            began = time.perf_counter()
+            batch.advance(steps)
+            aggregate = size * seconds / (time.perf_counter() - began)
+        result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(aggregate, 1)
+        best = max(best, aggregate)
+    result["batched_sim_seconds_per_wall_second"] = round(best, 1)
+    model = Session(peer_config("axis")).model
+    physics = mujoco.batch.Batch(model, nsim=max(sizes), nthread=os.cpu_count() or 1)
+    physics.step(nstep=round(BATCH_WARMUP_SECONDS / model.opt.timestep))
+    steps = round(seconds / model.opt.timestep)
+    began = time.perf_counter()
+    physics.step(nstep=steps)
+    bare = max(sizes) * seconds / (time.perf_counter() - began)
+    result["bare_physics_all_cores_sim_seconds_per_wall_second"] = round(bare, 1)
+    result["batched_over_bare_all_cores_ratio"] = round(best / bare, 3)
+    return result
+
+
 def emergence_check(seeds: int) -> dict[str, Any]:
     """Default settings on the plane with axis sensors: when does rolling emerge per seed?"""
     times = []
@@ -101,7 +136,9 @@ def emergence_check(seeds: int) -> dict[str, Any]:
     }
 
 
-def run_benchmarks(seconds: float = 300.0, emergence_seeds: int = 5) -> dict[str, Any]:
+def run_benchmarks(
+    seconds: float = 300.0, emergence_seeds: int = 5, batch_seconds: float = 20.0
+) -> dict[str, Any]:
     """Everything ``letitroll bench`` prints, as one flat dictionary."""
     result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
     for key, value in measure_loop(peer_config("axis"), seconds).items():
@@ -114,6 +151,8 @@ def run_benchmarks(seconds: float = 300.0, emergence_seeds: int = 5) -> dict[str
     # The headline keys, for the axis sensors at the peer's settings.
     for key in ("closed_loop_over_bare_ratio", "sim_seconds_per_wall_second"):
         result[key] = result[f"axis_{key}"]
+    if batch_seconds > 0:
+        result |= measure_batches(batch_seconds)
     if emergence_seeds > 0:
         result |= emergence_check(emergence_seeds)
     return result

@@ -32,6 +32,10 @@ FLAGS = {
     ("physics_dt",): "--physics-dt",
     ("control_every",): "--control-every",
     ("seconds",): "--seconds",
+    ("sensors",): "--sensors",
+    ("eps_c",): "--eps-c",
+    ("noise",): "--noise",
+    ("seeds",): "--seeds",
 }
 
 
@@ -162,7 +166,11 @@ def command_run(args: argparse.Namespace) -> int:
 def command_bench(args: argparse.Namespace) -> int:
     from core.bench import run_benchmarks
 
-    result = run_benchmarks(seconds=args.seconds, emergence_seeds=args.emergence_seeds)
+    result = run_benchmarks(
+        seconds=args.seconds,
+        emergence_seeds=args.emergence_seeds,
+        batch_seconds=args.batch_seconds,
+    )
     print(json.dumps(result))
     return 0
 
@@ -180,6 +188,54 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     report = reproduce(Path(args.out), seeds=args.seeds, quick=args.quick, progress=progress)
     print(f"wrote {report}")
+    return 0
+
+
+def comma_list(text: str, kind: type, flag: str) -> list:
+    """'0.1,0.3' to [0.1, 0.3], with one clear line when an item does not parse."""
+    try:
+        return [kind(item) for item in text.split(",") if item.strip()]
+    except ValueError:
+        raise UserError(f"{flag} {text!r}: give comma-separated {kind.__name__} values") from None
+
+
+def command_sweep(args: argparse.Namespace) -> int:
+    from core.sweep import Grid, connect_cluster, run_sweep
+
+    try:
+        grid = Grid(
+            scene=args.scene,
+            sensors=comma_list(args.sensors, str, "--sensors"),
+            eps_c=comma_list(args.eps_c, float, "--eps-c"),
+            noise=comma_list(args.noise, float, "--noise"),
+            seeds=args.seeds,
+            seconds=args.seconds,
+        )
+        for spec in grid.runs()[:: max(1, len(grid.runs()) // 50)]:
+            spec.config()  # out-of-range values fail here, before any run starts
+    except ValidationError as error:
+        raise UserError(describe_validation_error(error)) from None
+    from core.scene import resolve_scene
+
+    resolve_scene(grid.scene)
+
+    def progress(done: int, total: int) -> None:
+        print(f"letitroll sweep: {done}/{total} runs done", file=sys.stderr, flush=True)
+
+    out = Path(args.out)
+    if args.cluster:
+        try:
+            client = connect_cluster(args.cluster)
+        except ImportError:
+            raise UserError("--cluster needs dask: pip install 'letitroll[cluster]'") from None
+        except OSError as error:
+            raise UserError(f"--cluster {args.cluster}: cannot connect ({error})") from None
+        with client:
+            ran = run_sweep(grid, out, client.get_executor(), progress)
+    else:
+        ran = run_sweep(grid, out, progress=progress)
+    total = len(grid.runs())
+    print(f"{ran} runs done now, {total - ran} were done before; wrote {out}/runs.csv")
     return 0
 
 
@@ -209,6 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--emergence-seeds", type=int, default=5, help="seeds of the 120 s emergence check"
     )
+    bench.add_argument(
+        "--batch-seconds", type=float, default=20.0, help="simulated s per run of the batches"
+    )
     bench.set_defaults(handler=command_bench)
 
     reproduce = commands.add_parser(
@@ -218,6 +277,17 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--seeds", type=int, default=5, help="seeds per experiment")
     reproduce.add_argument("--quick", action="store_true", help="short runs: a smoke test")
     reproduce.set_defaults(handler=command_reproduce)
+
+    sweep = commands.add_parser("sweep", help="a grid of runs: where and how soon rolling emerges")
+    sweep.add_argument("--scene", default="plane")
+    sweep.add_argument("--sensors", default="axis", help="comma-separated, e.g. axis,ir")
+    sweep.add_argument("--eps-c", default="0.01,0.03,0.1", help="comma-separated")
+    sweep.add_argument("--noise", default="0.05", help="comma-separated")
+    sweep.add_argument("--seeds", type=int, default=5)
+    sweep.add_argument("--seconds", type=float, default=120.0)
+    sweep.add_argument("--out", default="runs/sweep", help="folder of runs.csv (resumes)")
+    sweep.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://h:8786")
+    sweep.set_defaults(handler=command_sweep)
 
     serve = commands.add_parser("serve", help="start the lab")
     add_session_arguments(serve)

@@ -1,0 +1,229 @@
+"""``letitroll sweep``: a grid of runs over eps_C, noise, sensors and seeds, mapping where
+and how soon rolling emerges.
+
+Runs go to any ``concurrent.futures.Executor``: a local process pool by default, or a Dask
+cluster (``dask.distributed``'s client executor). Each finished run is appended to
+``runs.csv`` at once, so a sweep started again on the same folder redoes nothing finished.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import multiprocessing
+import os
+import traceback
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from core.config import SensorKind, SessionConfig
+
+PARAMETERS = ("scene", "sensors", "eps_c", "noise", "seed", "seconds")
+METRICS = (
+    "emergence_time_s",
+    "mean_speed",
+    "path_length",
+    "net_displacement",
+    "rolling_share",
+    "reinitialisations",
+    "circling_share",
+    "mean_radius",
+    "mean_height",
+    "laps",
+    "longest_lap_run",
+    "wall_contacts_per_minute",
+    "wells_escaped",
+)
+COLUMNS = ("key", *PARAMETERS, "status", *METRICS, "error")
+
+
+class RunSpec(BaseModel):
+    """One run of a sweep: a cell of the grid and a seed."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    scene: str
+    sensors: SensorKind
+    eps_c: float = Field(ge=0, le=1)
+    noise: float = Field(ge=0, le=1)
+    seed: int = Field(ge=0)
+    seconds: float = Field(gt=0)
+
+    @property
+    def key(self) -> str:
+        """A stable name of this run, to find it again in runs.csv."""
+        return (
+            f"{self.scene}|{self.sensors}|eps_c={self.eps_c:g}|noise={self.noise:g}"
+            f"|seed={self.seed}|seconds={self.seconds:g}"
+        )
+
+    def config(self) -> SessionConfig:
+        config = SessionConfig(scene=self.scene, seed=self.seed)
+        config.sensors.kind = self.sensors
+        config.sensors.noise = self.noise
+        config.controller.eps_c = self.eps_c
+        return config
+
+
+class Grid(BaseModel):
+    """The grid of a sweep; every combination runs once per seed."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    scene: str = "plane"
+    sensors: list[SensorKind] = Field(min_length=1)
+    eps_c: list[float] = Field(min_length=1)
+    noise: list[float] = Field(min_length=1)
+    seeds: int = Field(ge=1, le=100_000)
+    seconds: float = Field(gt=0, le=1_000_000)
+
+    def runs(self) -> list[RunSpec]:
+        return [
+            RunSpec(scene=self.scene, sensors=s, eps_c=e, noise=n, seed=seed, seconds=self.seconds)
+            for s, e, n, seed in itertools.product(
+                self.sensors, self.eps_c, self.noise, range(self.seeds)
+            )
+        ]
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
+    from core.experiment import summarise
+    from core.session import Session
+
+    row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}
+    try:
+        session = Session(spec.config())
+        trajectory = session.run(spec.seconds)
+        summary = summarise(session, trajectory, spec.seconds)
+    except Exception as error:  # a sweep records a crashed run and goes on
+        last = traceback.extract_tb(error.__traceback__)[-1]
+        row |= {"status": "crashed", "error": f"{type(error).__name__}: {error} ({last.name})"}
+        return row
+    row |= {name: summary.get(name) for name in METRICS}
+    diverged = summary["reinitialisations"] > 0
+    row["status"] = "diverged" if diverged else "ok"
+    if diverged:
+        row["error"] = f"controller re-initialised {summary['reinitialisations']} times"
+    return row
+
+
+def finished_keys(path: Path) -> set[str]:
+    """Keys of the runs already in runs.csv (crashed and diverged ones count as finished)."""
+    if not path.is_file():
+        return set()
+    with path.open(newline="") as handle:
+        return {row["key"] for row in csv.DictReader(handle) if row.get("status")}
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def default_executor() -> Executor:
+    """A process pool over the local cores (spawned workers)."""
+    context = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=context)
+
+
+def run_sweep(
+    grid: Grid,
+    out: Path,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> int:
+    """Run every run of ``grid`` not yet in ``out/runs.csv``, appending rows as they finish;
+    then draw the phase diagram. Returns how many runs this call did."""
+    out.mkdir(parents=True, exist_ok=True)
+    table = out / "runs.csv"
+    done = finished_keys(table)
+    todo = [spec for spec in grid.runs() if spec.key not in done]
+    new_file = not table.is_file()
+    pool = executor or (default_executor() if todo else None)
+    try:
+        with table.open("a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
+            if new_file:
+                writer.writeheader()
+            futures = [pool.submit(run_one, spec) for spec in todo] if todo else []
+            for count, future in enumerate(as_completed(futures), start=1):
+                writer.writerow(future.result())
+                handle.flush()
+                if progress is not None:
+                    progress(count, len(futures))
+    finally:
+        if executor is None and pool is not None:
+            pool.shutdown()
+    draw_phase_diagram(read_rows(table), out / "phase_diagram.png")
+    return len(todo)
+
+
+def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, float, float], dict]:
+    """Per (sensors, eps_c, noise): share of runs that rolled and median emergence time."""
+    cells: dict[tuple[str, float, float], list[float]] = {}
+    for row in rows:
+        if row["status"] == "crashed":
+            continue
+        key = (row["sensors"], float(row["eps_c"]), float(row["noise"]))
+        emergence = row["emergence_time_s"]
+        cells.setdefault(key, []).append(float(emergence) if emergence else math.nan)
+    statistics = {}
+    for key, times in cells.items():
+        rolled = [t for t in times if not math.isnan(t)]
+        median = sorted(rolled)[len(rolled) // 2] if rolled else math.nan
+        statistics[key] = {"share_rolled": len(rolled) / len(times), "median_emergence": median}
+    return statistics
+
+
+def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
+    """For each sensor kind: share of seeds that rolled, and median emergence time, per cell."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    statistics = cell_statistics(rows)
+    kinds = sorted({key[0] for key in statistics})
+    if not kinds:
+        return
+    figure, axes = plt.subplots(
+        len(kinds), 2, figsize=(10, 3.8 * len(kinds)), squeeze=False, constrained_layout=True
+    )
+    for row_axes, kind in zip(axes, kinds, strict=True):
+        eps = sorted({key[1] for key in statistics if key[0] == kind})
+        noise = sorted({key[2] for key in statistics if key[0] == kind})
+        for axis, name, label, cmap in (
+            (row_axes[0], "share_rolled", "share of seeds that rolled", "viridis"),
+            (row_axes[1], "median_emergence", "median emergence time (s)", "magma_r"),
+        ):
+            grid = np.full((len(noise), len(eps)), np.nan)
+            for (k, e, n), cell in statistics.items():
+                if k == kind:
+                    grid[noise.index(n), eps.index(e)] = cell[name]
+            image = axis.imshow(grid, origin="lower", cmap=cmap, aspect="auto")
+            for (i, j), value in np.ndenumerate(grid):
+                text = "-" if np.isnan(value) else f"{value:.2g}"
+                axis.text(j, i, text, ha="center", va="center", color="w", fontsize=8)
+            axis.set_xticks(range(len(eps)), [f"{e:g}" for e in eps])
+            axis.set_yticks(range(len(noise)), [f"{n:g}" for n in noise])
+            axis.set_xlabel("eps_C")
+            axis.set_ylabel("noise")
+            axis.set_title(f"{kind}: {label}", fontsize=10)
+            figure.colorbar(image, ax=axis)
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+
+
+def connect_cluster(address: str):
+    """A dask.distributed Client for the cluster at ``address`` (needs the `cluster` extra;
+    its workers need letitroll installed). Its ``get_executor()`` is an Executor."""
+    from distributed import Client
+
+    return Client(address, timeout="10s")

@@ -1,0 +1,102 @@
+"""Batched runs equal lone runs; sweeps write their rows, resume, and run on Dask too."""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from core.batch import SessionBatch
+from core.config import SessionConfig
+from core.session import Session
+from core.sweep import COLUMNS, Grid, run_one, run_sweep
+
+
+def test_batched_runs_are_bit_identical_to_the_same_runs_one_by_one():
+    """Same arithmetic (each run executes the lone session's compiled loop): to the bit."""
+    configs = [SessionConfig(seed=seed) for seed in range(5)]
+    configs[3].sensors.kind = "ir"
+    with SessionBatch(configs, threads=2) as batch:
+        batched = batch.run(10.0)
+    for config, trajectory in zip(configs, batched, strict=True):
+        alone = Session(config).run(10.0)
+        assert np.array_equal(trajectory.position, alone.position)
+        assert np.array_equal(trajectory.motors, alone.motors)
+
+
+GRID = Grid(sensors=["axis", "ir"], eps_c=[0.03, 0.1], noise=[0.0, 0.05], seeds=2, seconds=15)
+
+
+def read(path) -> list[dict[str, str]]:
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_a_sweep_writes_one_row_per_run_and_the_phase_diagram(tmp_path):
+    ran = run_sweep(GRID, tmp_path)
+    assert ran == 16
+    rows = read(tmp_path / "runs.csv")
+    assert len(rows) == 16 and list(rows[0]) == list(COLUMNS)
+    assert {r["key"] for r in rows} == {spec.key for spec in GRID.runs()}
+    assert all(r["status"] == "ok" for r in rows)
+    figure = tmp_path / "phase_diagram.png"
+    assert figure.read_bytes()[:4] == b"\x89PNG" and figure.stat().st_size > 20_000
+    # Without noise nothing drives the loop away from rest: the sphere stays put.
+    still = [r for r in rows if float(r["noise"]) == 0.0]
+    assert all(float(r["path_length"]) < 1.0 for r in still)
+
+
+def test_starting_the_same_sweep_again_redoes_nothing(tmp_path):
+    assert run_sweep(GRID, tmp_path) == 16
+    before = (tmp_path / "runs.csv").read_text()
+    assert run_sweep(GRID, tmp_path) == 0
+    assert (tmp_path / "runs.csv").read_text() == before
+    bigger = GRID.model_copy(update={"seeds": 3})
+    assert run_sweep(bigger, tmp_path) == 8  # only the new seed's runs
+
+
+def test_a_crashing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    broken = tmp_path / "broken.xml"
+    broken.write_text(
+        "<mujoco><worldbody><geom type='plane' size='10 10 .1'/></worldbody></mujoco>"
+    )
+    grid = Grid(scene=str(broken), sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=2, seconds=5)
+    spec = grid.runs()[0]
+    broken.write_text("<mujoco><nonsense")  # breaks after the grid was made
+    row = run_one(spec)
+    assert row["status"] == "crashed" and "not valid MJCF" in row["error"]
+    assert run_sweep(grid, tmp_path / "out") == 2
+    assert all(r["status"] == "crashed" for r in read(tmp_path / "out" / "runs.csv"))
+
+
+def test_the_dask_path_gives_the_same_rows_as_the_local_path(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    grid = Grid(sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=3, seconds=10)
+    run_sweep(grid, tmp_path / "local")
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as c,
+        distributed.Client(c) as client,
+    ):
+        run_sweep(grid, tmp_path / "dask", client.get_executor())
+    local = sorted(read(tmp_path / "local" / "runs.csv"), key=lambda r: r["key"])
+    remote = sorted(read(tmp_path / "dask" / "runs.csv"), key=lambda r: r["key"])
+    assert local == remote
+
+
+def test_sweep_command_line_and_its_bad_arguments(tmp_path):
+    def sweep(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "core.cli", "sweep", *args, "--out", str(tmp_path / "s")],
+            capture_output=True,
+            text=True,
+        )
+
+    ok = sweep("--sensors", "axis", "--eps-c", "0.1", "--noise", "0.05", "--seeds", "1",
+               "--seconds", "5")  # fmt: skip
+    assert ok.returncode == 0, ok.stderr
+    assert "1 runs done now" in ok.stdout
+    for bad in (("--eps-c", "fast"), ("--eps-c", "5"), ("--sensors", "sonar"), ("--seeds", "0")):
+        result = sweep(*bad)
+        assert result.returncode != 0 and "Traceback" not in result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1, result.stderr
