@@ -6,12 +6,17 @@ Absolute times drift on shared machines, so every speed is reported next to bare
 
 from __future__ import annotations
 
+import copy
+import os
 import time
 from typing import Any
 
 import mujoco
+import mujoco.batch
 import numpy as np
 
+from core import closed_loop
+from core.batch import SessionBatch
 from core.config import SessionConfig
 from core.experiment import summarise
 from core.session import Session
@@ -22,41 +27,99 @@ EMERGENCE_SECONDS = 120.0
 EMERGENCE_LIMIT = 60.0
 
 
-def peer_config(sensors: str = "axis") -> SessionConfig:
+def peer_config(sensors: str = "axis", scene: str = "plane") -> SessionConfig:
     """The authors' simulator's settings: physics step 0.01 s, controller every step."""
-    config = SessionConfig(physics_dt=0.01, control_every=1)
+    config = SessionConfig(scene=scene, physics_dt=0.01, control_every=1)
     config.sensors.kind = sensors
     return config
 
 
 def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
-    """Closed loop vs bare mj_step, same model and state, best of REPEATS each."""
+    """Closed loop against physics alone, same model and start state, best of REPEATS each.
+
+    Two references: bare ``mj_step`` with the motor targets held still, and physics replaying
+    the closed loop's own motor targets (moving masses make every physics step dearer); the
+    gap to the latter is what sensing and learning cost.
+    """
     session = Session(config)
     session.run(WARMUP_SECONDS)
     model, data = session.model, session.data
     steps = round(seconds / config.control_dt)
     physics_steps = steps * config.control_every
-    start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
-    mujoco.mj_getState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
-    closed, bare = [], []
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    start = np.empty(mujoco.mj_stateSize(model, kind))
+    mujoco.mj_getState(model, data, start, kind)
+    arrays = copy.deepcopy(session.arrays)
+
+    def restart() -> None:
+        mujoco.mj_setState(model, data, start, kind)
+        session.arrays = copy.deepcopy(arrays)
+
+    restart()  # one pass recording every step's motor targets for the replay
+    session.config.record_hz = 1.0 / config.control_dt
+    session.recorder.clear()
+    session.advance(steps)
+    targets = np.ascontiguousarray(session.recorder.trajectory().motors * config.robot.travel)
+    session.config.record_hz = config.record_hz
+    closed, replay, bare = [], [], []
     for _ in range(REPEATS):
-        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        restart()
         began = time.perf_counter()
         session.advance(steps)
         closed.append(time.perf_counter() - began)
-        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        restart()
+        began = time.perf_counter()
+        closed_loop.replay_controls(
+            model._address, data._address, config.control_every, data.ctrl,
+            session.world.ctrl_adr, targets,
+        )  # fmt: skip
+        replay.append(time.perf_counter() - began)
+        restart()
         began = time.perf_counter()
         mujoco.mj_step(model, data, physics_steps)
         bare.append(time.perf_counter() - began)
-    closed_s, bare_s = min(closed), min(bare)
+    closed_s, replay_s, bare_s = min(closed), min(replay), min(bare)
     return {
         "bare_steps_per_second": physics_steps / bare_s,
         "closed_loop_steps_per_second": physics_steps / closed_s,
         "closed_loop_over_bare_ratio": bare_s / closed_s,
+        "closed_loop_over_replayed_physics_ratio": replay_s / closed_s,
         "sim_seconds_per_wall_second": seconds / closed_s,
         "bare_sim_seconds_per_wall_second": seconds / bare_s,
-        "controller_and_sensor_us_per_control_step": (closed_s - bare_s) / steps * 1e6,
+        "sensing_and_learning_us_per_control_step": (closed_s - replay_s) / steps * 1e6,
     }
+
+
+BATCH_SIZES = (1, 16, 64, 256)
+BATCH_WARMUP_SECONDS = 30.0  # rolling has emerged in most runs by then
+
+
+def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dict[str, Any]:
+    """Aggregate simulated seconds per wall second of K runs at once (peer settings), and of
+    bare physics of K sphere worlds on all cores (``mujoco.batch.Batch``, masses still)."""
+    result: dict[str, Any] = {}
+    best = 0.0
+    for size in sizes:
+        configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
+        with SessionBatch(configs) as batch:
+            batch.run(BATCH_WARMUP_SECONDS)
+            steps = round(seconds / configs[0].control_dt)
+            began = time.perf_counter()
+            batch.advance(steps)
+            aggregate = size * seconds / (time.perf_counter() - began)
+        result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(aggregate, 1)
+        best = max(best, aggregate)
+    result["batched_sim_seconds_per_wall_second"] = round(best, 1)
+    model = Session(peer_config("axis")).model
+    physics = mujoco.batch.Batch(model, nsim=max(sizes), nthread=os.cpu_count() or 1)
+    physics.step(nstep=round(BATCH_WARMUP_SECONDS / model.opt.timestep))
+    steps = round(seconds / model.opt.timestep)
+    began = time.perf_counter()
+    physics.step(nstep=steps)
+    bare = max(sizes) * seconds / (time.perf_counter() - began)
+    result["bare_physics_all_cores_sim_seconds_per_wall_second"] = round(bare, 1)
+    result["batched_over_bare_all_cores_ratio"] = round(best / bare, 3)
+    return result
 
 
 def emergence_check(seeds: int) -> dict[str, Any]:
@@ -73,16 +136,23 @@ def emergence_check(seeds: int) -> dict[str, Any]:
     }
 
 
-def run_benchmarks(seconds: float = 300.0, emergence_seeds: int = 5) -> dict[str, Any]:
+def run_benchmarks(
+    seconds: float = 300.0, emergence_seeds: int = 5, batch_seconds: float = 20.0
+) -> dict[str, Any]:
     """Everything ``letitroll bench`` prints, as one flat dictionary."""
-    result: dict[str, Any] = {"settings": "plane, physics_dt 0.01 s, controller every step"}
+    result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
     for key, value in measure_loop(peer_config("axis"), seconds).items():
         result[f"axis_{key}"] = round(value, 3)
     for key, value in measure_loop(peer_config("ir"), seconds).items():
         result[f"ir_{key}"] = round(value, 3)
+    # IR rays against the basin's heightfield: the dearest sensing of the paper's worlds.
+    for key, value in measure_loop(peer_config("ir", "basin"), seconds).items():
+        result[f"basin_ir_{key}"] = round(value, 3)
     # The headline keys, for the axis sensors at the peer's settings.
     for key in ("closed_loop_over_bare_ratio", "sim_seconds_per_wall_second"):
         result[key] = result[f"axis_{key}"]
+    if batch_seconds > 0:
+        result |= measure_batches(batch_seconds)
     if emergence_seeds > 0:
         result |= emergence_check(emergence_seeds)
     return result

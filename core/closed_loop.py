@@ -33,18 +33,23 @@ def _load_mujoco_library() -> None:
 _load_mujoco_library()
 
 mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
-mj_ray = types.ExternalFunction(
-    "mj_ray",
-    types.float64(
+mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
+mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
+mj_multiRay = types.ExternalFunction(  # noqa: N816 - MuJoCo's own name
+    "mj_multiRay",
+    types.void(
         types.voidptr,  # model
         types.voidptr,  # data
         types.voidptr,  # pnt[3]
-        types.voidptr,  # vec[3]
+        types.voidptr,  # vec[3 * nray]
         types.voidptr,  # geomgroup[6] (nullable)
         types.uint8,  # flg_static
         types.int32,  # bodyexclude
-        types.voidptr,  # geomid[1] (nullable)
-        types.voidptr,  # normal[3] (nullable)
+        types.voidptr,  # geomid[nray] (nullable)
+        types.voidptr,  # dist[nray]
+        types.voidptr,  # normal[3 * nray] (nullable)
+        types.int32,  # nray
+        types.float64,  # cutoff
     ),
 )
 
@@ -53,9 +58,9 @@ SENSOR_COUNTS = {"axis": 3, "ir": 6, "axis+ir": 9}
 
 # Indices into the float parameter vector of ``run_control_steps``.
 P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP = 0, 1, 2, 3
-P_RADIUS, P_INSET, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7, 8
-P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 9, 10, 11, 12
-N_PARAMS = 13
+P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7
+P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 8, 9, 10, 11
+N_PARAMS = 12
 
 # Return codes of ``controller_update``.
 UPDATE_OK, UPDATE_DIVERGED = 0, 1
@@ -216,15 +221,18 @@ def read_sensors(
     mode: int,
     params: np.ndarray,
     geomgroup: np.ndarray,
-    ray_point: np.ndarray,
-    ray_direction: np.ndarray,
+    ray_directions: np.ndarray,
+    ray_distances: np.ndarray,
     out: np.ndarray,
 ) -> None:
     """Noise-free sensor values of one sphere into ``out`` (3, 6 or 9 values).
 
     axis: row 2 of the body's rotation matrix (z-components of its axes in world frame).
-    ir: a ray per axis end, cast from ``inset`` inside the shell outward along the axis, so
-    the ground the sphere touches reads 1; value s**exponent, s = 1 - distance/range, 0 if none.
+    ir: one ray per axis end (x+, x-, y+, y-, z+, z-), cast from the centre (inside the shell,
+    whose own geoms rays ignore) outward along the axis; the distance beyond the shell gives
+    s = 1 - distance/range and the value s**exponent, 0 when nothing is in range. A floor the
+    sphere touches reads 1. Geoms beyond the range are skipped, which keeps rays cheap on a
+    tiled heightfield.
     """
     offset = 0
     if mode != 1:
@@ -234,32 +242,35 @@ def read_sensors(
         offset = 3
     if mode == 0:
         return
-    radius, inset = params[P_RADIUS], params[P_INSET]
-    ir_range, exponent = params[P_IR_RANGE], params[P_IR_EXPONENT]
-    start = radius - inset
+    radius, ir_range = params[P_RADIUS], params[P_IR_RANGE]
+    exponent = params[P_IR_EXPONENT]
     for axis in range(3):
         for side in range(2):
             sign = 1.0 if side == 0 else -1.0
             for row in range(3):  # column ``axis`` of the rotation matrix: body axis in world
-                ray_direction[row] = sign * xmat[body, 3 * row + axis]
-                ray_point[row] = xpos[body, row] + start * ray_direction[row]
-            distance = mj_ray(
-                model_ptr,
-                data_ptr,
-                ray_point.ctypes.data,
-                ray_direction.ctypes.data,
-                geomgroup.ctypes.data,
-                1,
-                body,
-                0,
-                0,
-            )
-            value = 0.0
-            if distance >= 0.0:
-                s = 1.0 - max(distance - inset, 0.0) / ir_range
-                if s > 0.0:
-                    value = s**exponent
-            out[offset + 2 * axis + side] = value
+                ray_directions[2 * axis + side, row] = sign * xmat[body, 3 * row + axis]
+    mj_multiRay(
+        model_ptr,
+        data_ptr,
+        xpos[body].ctypes.data,
+        ray_directions.ctypes.data,
+        geomgroup.ctypes.data,
+        1,
+        body,
+        0,
+        ray_distances.ctypes.data,
+        0,
+        6,
+        radius + ir_range,
+    )
+    for ray in range(6):
+        distance = ray_distances[ray]
+        value = 0.0
+        if distance >= 0.0:
+            s = 1.0 - max(distance - radius, 0.0) / ir_range
+            if s > 0.0:
+                value = s**exponent
+        out[offset + ray] = value
 
 
 @numba.njit(cache=True, nogil=True)
@@ -297,16 +308,18 @@ def run_control_steps(
     record_y: np.ndarray,
     record_xi: np.ndarray,
     record_error: np.ndarray,
+    record_response: np.ndarray,
     diverged: np.ndarray,
 ) -> tuple[int, int]:
     """Advance ``n_steps`` control steps for every robot; returns (steps done, rows recorded).
 
-    Per control step and robot: read sensors, add noise (AR(1) with the configured std and
-    correlation, driven by ``white_noise[step]``), learn, write motor targets, then step the
-    physics ``physics_per_control`` times. Every ``record_every``-th step (global count) a row
-    is recorded. A robot whose state turns non-finite gets its motors set to rest and its
-    flag in ``diverged`` set; the kernel finishes that step for all robots and returns, so the
-    caller can re-initialise it and go on.
+    Per control step: ``mj_step1`` (kinematics, collisions), then per robot read sensors, add
+    noise (AR(1) with the configured std and correlation, driven by ``white_noise[step]``),
+    learn and write motor targets, then ``mj_step2`` and ``physics_per_control - 1`` more
+    physics steps. Every ``record_every``-th step (global count) a row
+    is recorded (time, centre, sensors, motors, |xi|, E and R = C A). A robot whose state
+    turns non-finite gets its motors set to rest and its flag in ``diverged`` set; the kernel
+    finishes that step for all robots and returns, so the caller can re-initialise it.
     """
     robots, m, n = C.shape
     eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
@@ -318,17 +331,20 @@ def run_control_steps(
     work_nn = np.empty((3, n, n))
     width = max(n, m)
     work_vectors = np.empty((5, width))
-    ray_point = np.empty(3)
-    ray_direction = np.empty(3)
+    ray_directions = np.empty((6, 3))
+    ray_distances = np.empty(6)
     x = np.empty(n)
     y = np.empty(m)
     rows = 0
     any_diverged = False
     for step in range(n_steps):
+        # Kinematics and collisions of the current state first, so sensors see the present
+        # (not the state one physics step ago) and a saved state resumes bit for bit.
+        mj_step1(model_ptr, data_ptr)
         for r in range(robots):
             read_sensors(
                 model_ptr, data_ptr, body_ids[r], xpos, xmat, sensor_mode, params, geomgroup,
-                ray_point, ray_direction, x,
+                ray_directions, ray_distances, x,
             )  # fmt: skip
             for i in range(n):
                 noise_state[r, i] = (
@@ -355,7 +371,8 @@ def run_control_steps(
                 y_prev[r, k] = y[k]
                 ctrl[ctrl_adr[r, k]] = travel * y[k]
             has_prev[r] = 1
-        for _ in range(physics_per_control):
+        mj_step2(model_ptr, data_ptr)
+        for _ in range(physics_per_control - 1):
             mj_step(model_ptr, data_ptr)
         global_step = first_step + step + 1
         if global_step % record_every == 0:
@@ -372,7 +389,32 @@ def run_control_steps(
                     norm += xi[r, i] * xi[r, i]
                 record_xi[rows, r] = math.sqrt(norm)
                 record_error[rows, r] = error[r]
+                for a in range(m):  # the response matrix R = C A, whose eigenvalues tell
+                    for b in range(m):  # the feedback strength of the loop
+                        total = 0.0
+                        for j in range(n):
+                            total += C[r, a, j] * A[r, j, b]
+                        record_response[rows, r, a, b] = total
             rows += 1
         if any_diverged:
             return step + 1, rows
     return n_steps, rows
+
+
+@numba.njit(cache=True, nogil=True)
+def replay_controls(
+    model_ptr: int,
+    data_ptr: int,
+    physics_per_control: int,
+    ctrl: np.ndarray,
+    ctrl_adr: np.ndarray,
+    targets: np.ndarray,
+) -> None:
+    """Physics alone, driven by recorded motor targets (T, R, 3): what the loop costs minus
+    sensing and learning (bench only)."""
+    for step in range(targets.shape[0]):
+        for r in range(targets.shape[1]):
+            for k in range(targets.shape[2]):
+                ctrl[ctrl_adr[r, k]] = targets[step, r, k]
+        for _ in range(physics_per_control):
+            mj_step(model_ptr, data_ptr)

@@ -17,6 +17,9 @@ from core.config import RobotConfig
 AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
 MASS_VISUAL_RADIUS = 0.06
+# Hard stops a little beyond the servo travel: a mass held at +-travel then rests on its servo,
+# not on a joint-limit constraint, which would cost solver work at every saturated step.
+SLIDER_STOP = 1.2
 SHELL_RGBA = (0.55, 0.75, 0.95, 0.35)
 MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0))
 
@@ -76,11 +79,16 @@ def add_robot(
     """Add one sphere robot to ``spec`` at ``position`` with element names starting ``prefix``."""
     names = RobotNames(prefix)
     sphere = spec.worldbody.add_body(name=names.body, pos=list(position))
-    sphere.add_freejoint(name=names.free_joint)
+    free = sphere.add_freejoint(name=names.free_joint)
+    free.damping = [config.air_drag, 0.0, 0.0]
     inertia = shell_inertia(config.shell_mass, config.radius)
     sphere.explicitinertial = True
     sphere.mass = config.shell_mass
     sphere.inertia = [inertia, inertia, inertia]
+    # Set the inertial frame too: left unset (NaN), MuJoCo 4.0 puts it at the body's ``pos``,
+    # i.e. the shell's centre of mass at the start position, far off the centre.
+    sphere.ipos = [0.0, 0.0, 0.0]
+    sphere.iquat = [1.0, 0.0, 0.0, 0.0]
     sphere.add_geom(
         name=names.shell_geom,
         type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -98,7 +106,7 @@ def add_robot(
             name=names.slider_joint(axis),
             type=mujoco.mjtJoint.mjJNT_SLIDE,
             axis=direction,
-            range=[-config.travel, config.travel],
+            range=[-SLIDER_STOP * config.travel, SLIDER_STOP * config.travel],
             limited=mujoco.mjtLimited.mjLIMITED_TRUE,
         )
         mass_body.add_geom(

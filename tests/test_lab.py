@@ -131,7 +131,8 @@ def test_history_speed_is_distance_over_time():
     position = np.zeros((len(t), 1, 3))
     position[:, 0, 0] = 0.7 * t  # 0.7 diameters per second along x
     rows = Trajectory(t, position, np.zeros((len(t), 1, 3)), np.zeros((len(t), 1, 3)),
-                      np.ones((len(t), 1)), np.ones((len(t), 1)))  # fmt: skip
+                      np.ones((len(t), 1)), np.ones((len(t), 1)),
+                      np.zeros((len(t), 1, 3, 3)))  # fmt: skip
     history.feed(rows, session.status())
     data = history.plot_data()
     assert np.allclose(data.speed[1:, 0], 0.7)
