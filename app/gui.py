@@ -73,7 +73,7 @@ class Controls:
         self.message = ""
         config = sim.session.config
         self.status = self.gui.add_markdown("Starting...")
-        tabs = self.gui.add_tab_group()
+        self.tabs = tabs = self.gui.add_tab_group()
         with tabs.add_tab("Simulation", viser.Icon.PLAYER_PLAY):
             self._simulation_tab(config, scene_names)
         with tabs.add_tab("Controller", viser.Icon.BRAIN):

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from core import metrics
 from core.readout import Status
 from core.recorder import Trajectory
+from core.snapshot import SeriesSnapshot, ViewerBuffers
 
 Array = NDArray[np.float64]
 
@@ -150,6 +151,41 @@ class History:
         A = learning[:, cn : 2 * cn].reshape(K, R, n, m)
         eig = learning[:, 2 * cn : 2 * cn + R * m] + 1j * learning[:, 2 * cn + R * m :]
         return PlotData(row_t, xi_norm, error, speed, learn_t, C, A, eig.reshape(K, R, m))
+
+    def buffers(self) -> ViewerBuffers:
+        """Everything plotted, as plain data for a snapshot."""
+        with self._lock:
+            series = {}
+            for name, kept in self._series().items():
+                t, values = kept.arrays()
+                series[name] = SeriesSnapshot(t=t.tolist(), values=values.tolist())
+            return ViewerBuffers(
+                series=series,
+                path=self._path.tolist(),
+                last_xy=None if self._last_xy is None else self._last_xy.tolist(),
+                emergence=list(self.emergence.times),
+            )
+
+    def restore(self, buffers: ViewerBuffers) -> None:
+        """Take back what ``buffers`` saved; raises ValueError if it does not fit this history."""
+        with self._lock:
+            kept = self._series()
+            if set(buffers.series) != set(kept):
+                raise ValueError(f"viewer series {sorted(buffers.series)} != {sorted(kept)}")
+            for name, series in buffers.series.items():
+                values = np.asarray(series.values, dtype=float).reshape(len(series.t), -1)
+                if values.shape[1] != kept[name].width and len(series.t):
+                    raise ValueError(f"viewer series {name} has {values.shape[1]} columns")
+                kept[name].clear()
+                kept[name].extend(np.asarray(series.t, dtype=float), values)
+            if len(buffers.path) != self.robots or len(buffers.emergence) != self.robots:
+                raise ValueError("viewer buffers are for another number of spheres")
+            self._path = np.asarray(buffers.path, dtype=float)
+            self._last_xy = None if buffers.last_xy is None else np.asarray(buffers.last_xy)
+            self.emergence.times = list(buffers.emergence)
+
+    def _series(self) -> dict[str, ThinnedSeries]:
+        return {"rows": self._rows, "learning": self._learning, "trail": self._trail}
 
     def trail(self) -> Array:
         """The recent path of every robot's centre, (K, R, 3) in time order."""

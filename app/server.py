@@ -12,6 +12,7 @@ import sys
 import threading
 import time
 import traceback
+from pathlib import Path
 
 import viser
 
@@ -19,8 +20,10 @@ from app.gui import Controls
 from app.plots import Plots
 from app.scene_view import SceneView
 from app.sim_thread import Frame, Layout, SimulationThread
+from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
 from core.scene import available_scenes
+from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per plot update: 10 Hz
@@ -36,6 +39,8 @@ class Lab:
         host: str = "127.0.0.1",
         port: int = 8080,
         studio_lighting: bool = True,
+        snapshots: Path = Path("snapshots"),
+        max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
     ) -> None:
         self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
@@ -50,6 +55,10 @@ class Lab:
         self.controls.show_trails.on_update(
             lambda event: self.scene.show_trails(event.target.value)
         )
+        with self.controls.tabs.add_tab("Snapshots", viser.Icon.DEVICE_FLOPPY):
+            self.snapshots = SnapshotPanel(
+                self.server.gui, self.sim, snapshots, max_snapshot_bytes, self.controls.note
+            )
         self.server.gui.main_panel.dock_right()
         panel = self.server.gui.add_panel()
         plots_tab = panel.add_tab("Plots", viser.Icon.CHART_LINE)
@@ -138,9 +147,23 @@ class Lab:
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot)
 
 
-def serve(config: SessionConfig, host: str = "127.0.0.1", port: int = 8080) -> int:
-    """Run the lab until Ctrl-C; prints where to open it (and if the port had to move)."""
-    lab = Lab(config, host, port).start()
+def serve(
+    config: SessionConfig,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    snapshot: Snapshot | None = None,
+    snapshots: Path = Path("snapshots"),
+    max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
+) -> int:
+    """Run the lab until Ctrl-C (from ``snapshot`` when given); prints where to open it."""
+    if snapshot is not None:
+        config = snapshot.config.model_copy(deep=True)
+        config.scene = materialise_scene(snapshot.scene)
+    lab = Lab(
+        config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes
+    ).start()
+    if snapshot is not None:
+        lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")
     if lab.port != port:
         print(f"letitroll serve: port {port} is in use; using port {lab.port} instead")
     where = " (on every network interface)" if host in ("0.0.0.0", "::") else ""

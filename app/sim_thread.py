@@ -24,6 +24,7 @@ from app.history import History
 from core.config import SessionConfig
 from core.readout import Poses, Status
 from core.session import N_MOTORS, Session
+from core.snapshot import Snapshot
 from core.world import World
 
 MAX_SPEED = math.inf
@@ -126,6 +127,35 @@ class SimulationThread(threading.Thread):
 
         self.submit(do_rebuild, "new world")
 
+    def save_snapshot(self, deliver: Callable[[Snapshot], None]) -> None:
+        """Take a snapshot between steps (plots included) and hand it to ``deliver``."""
+        self.submit(lambda session: deliver(session.snapshot(self.history.buffers())), "save")
+
+    def load_snapshot(self, snapshot: Snapshot, source: str) -> None:
+        """Replace the running session by ``snapshot``'s; the old one runs on if it fails."""
+
+        def do_load(session: Session) -> None:
+            new = Session.from_snapshot(snapshot)
+            rows = new.recorder.take()
+            previous = self.session, self._world, self.history
+            self.session, self._world, self.error = new, self._world + 1, None
+            self._new_history()
+            try:
+                if snapshot.viewer is not None:
+                    self.history.restore(snapshot.viewer)
+                else:
+                    self.history.feed(rows, new.status())
+            except ValueError:
+                self.session, self._world, self.history = previous
+                raise
+            c = new.config
+            self.on_message(
+                f"loaded {source}: scene {c.scene}, {c.sensors.kind} sensors, "
+                f"{c.robots} sphere(s), t = {new.time:.1f} s"
+            )
+
+        self.submit(do_load, f"loading {source}")
+
     def stop(self) -> None:
         self._stop_event.set()
         self._commands.put((lambda session: None, "stop"))
@@ -179,13 +209,13 @@ class SimulationThread(threading.Thread):
             except queue.Empty:
                 return applied
             applied = True
-            layout = self.layout
+            layout, history = self.layout, self.history
             try:
                 command(self.session)
             except Exception as error:
                 self.on_message(f"{what} failed: {describe(error)}")
-            if self.layout != layout:  # new controller shape: plots start over
-                self._new_history()
+            if self.layout != layout and self.history is history:
+                self._new_history()  # new controller shape: plots start over
 
     def _advance(self, steps: int) -> None:
         """Advance and feed the history; an exception pauses the run and keeps its message."""

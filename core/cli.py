@@ -240,12 +240,29 @@ def command_sweep(args: argparse.Namespace) -> int:
 
 
 def command_serve(args: argparse.Namespace) -> int:
+    from core.snapshot import SnapshotError, read_snapshot
+
     config = session_config(args)
     if not 0 < args.port < 65536:
         raise UserError(f"--port {args.port}: must be between 1 and 65535")
+    if not 0 < args.max_snapshot_mb <= 1024:
+        raise UserError(f"--max-snapshot-mb {args.max_snapshot_mb}: must be in (0, 1024]")
+    max_bytes = int(args.max_snapshot_mb * 1024 * 1024)
+    snapshot = None
+    if args.snapshot:
+        try:
+            snapshot = read_snapshot(Path(args.snapshot), max_bytes)
+        except SnapshotError as error:
+            raise UserError(f"--snapshot {args.snapshot}: {error}") from None
+    folder = Path(args.snapshots)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"--snapshots {folder}: exists and is not a folder")
     from app.server import serve  # the app is a layer over core; import it only to serve
 
-    return serve(config, host=args.host, port=args.port)
+    return serve(
+        config, host=args.host, port=args.port, snapshot=snapshot, snapshots=folder,
+        max_snapshot_bytes=max_bytes,
+    )  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -295,6 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
     add_session_arguments(serve)
     serve.add_argument("--host", default="127.0.0.1", help="0.0.0.0 shares it on the network")
     serve.add_argument("--port", type=int, default=8080, help="moves up when taken")
+    serve.add_argument("--snapshot", metavar="FILE", help="start from a saved session")
+    serve.add_argument(
+        "--snapshots", default="snapshots", metavar="DIR", help="server-side snapshot folder"
+    )
+    serve.add_argument(
+        "--max-snapshot-mb", type=float, default=8.0, help="largest snapshot file accepted"
+    )
     serve.set_defaults(handler=command_serve)
     return parser
 

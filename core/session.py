@@ -195,8 +195,9 @@ class Session:
         return np.stack([self.data.qpos[a : a + 3] for a in self.world.qpos_adr])
 
     # -------------------------------------------------------------- snapshots
-    def snapshot(self) -> Snapshot:
-        """Everything needed to resume this session exactly, as a checked Snapshot."""
+    def snapshot(self, viewer: snapshot_format.ViewerBuffers | None = None) -> Snapshot:
+        """Everything needed to resume this session exactly, as a checked Snapshot (with a
+        viewer's plot buffers when one gives them)."""
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, kind))
         mujoco.mj_getState(self.model, self.data, state, kind)
@@ -229,6 +230,7 @@ class Session:
             recording=snapshot_format.RecordingSnapshot(
                 **{f.name: getattr(trajectory, f.name)[recent].tolist() for f in fields(Trajectory)}
             ),
+            viewer=viewer,
         )
 
     @classmethod

@@ -124,6 +124,23 @@ class RecordingSnapshot(_Strict):
     response: Stack4
 
 
+class SeriesSnapshot(_Strict):
+    """One thinned time series of a viewer: times (K,) and rows (K, width)."""
+
+    t: Vector
+    values: Matrix
+
+
+class ViewerBuffers(_Strict):
+    """What a live viewer (the lab) plots, so its plots resume where they were: plain data
+    the viewer gives and takes back, checked for finiteness here and for shape by the viewer."""
+
+    series: dict[str, SeriesSnapshot]
+    path: Vector  # path length so far per robot, diameters
+    last_xy: Matrix | None  # last recorded x-y of every robot
+    emergence: list[Finite | None]
+
+
 class Snapshot(_Strict):
     """A whole session at one moment."""
 
@@ -139,6 +156,7 @@ class Snapshot(_Strict):
     controller_generators: list[GeneratorState]
     emergence_time_s: Finite | None = None
     recording: RecordingSnapshot
+    viewer: ViewerBuffers | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -292,3 +310,39 @@ def materialise_scene(copy: SceneCopy) -> str:
 
 def now() -> datetime:
     return datetime.now(UTC)
+
+
+SNAPSHOT_SUFFIXES = (".json", ".json.gz")
+
+
+def path_in_folder(folder: Path, name: str) -> Path:
+    """``folder/name`` for a plain snapshot file name; anything that could reach outside the
+    folder (separators, '..', hidden names) or is not a snapshot name raises SnapshotError."""
+    if (
+        not name
+        or Path(name).name != name
+        or name.startswith(".")
+        or "\\" in name
+        or not name.endswith(SNAPSHOT_SUFFIXES)
+    ):
+        raise SnapshotError(f"not a snapshot name in the folder: {name!r}")
+    path = (folder / name).resolve()
+    if path.parent != folder.resolve():
+        raise SnapshotError(f"not a snapshot name in the folder: {name!r}")
+    return path
+
+
+def list_snapshots(folder: Path) -> list[str]:
+    """Snapshot file names in ``folder``, newest first (none if it does not exist)."""
+    if not folder.is_dir():
+        return []
+    files = [p for p in folder.iterdir() if p.is_file() and p.name.endswith(SNAPSHOT_SUFFIXES)]
+    return [p.name for p in sorted(files, key=lambda p: p.stat().st_mtime, reverse=True)]
+
+
+def snapshot_name(snapshot: Snapshot) -> str:
+    """A file name that says what is inside: scene, sensors, simulated time, when it was made."""
+    scene = Path(snapshot.scene.name).stem or "scene"
+    time = snapshot.step_count * snapshot.config.control_dt
+    stamp = snapshot.created.strftime("%Y%m%d-%H%M%S")
+    return f"letitroll-{scene}-{snapshot.config.sensors.kind}-t{time:.0f}s-{stamp}.json.gz"

@@ -1,0 +1,107 @@
+"""Snapshots through the lab in a real browser: download, upload, exact continuation."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_lab_browser import CHROMIUM, CHROMIUM_ARGS, free_port, open_lab, show_tab, wait_for
+
+from app.server import Lab
+from core.config import SessionConfig
+from core.session import Session
+from core.snapshot import list_snapshots, parse_snapshot
+
+playwright_api = pytest.importorskip("playwright.sync_api")
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory) -> Iterator[Lab]:
+    folder = tmp_path_factory.mktemp("snapshots")
+    lab = Lab(SessionConfig(seed=7), port=free_port(), studio_lighting=False, snapshots=folder)
+    lab.start()
+    yield lab
+    lab.stop()
+
+
+@pytest.fixture(scope="module")
+def page(lab: Lab):
+    with playwright_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        page = open_lab(browser, lab)
+        yield page
+        browser.close()
+
+
+def pause(page, lab: Lab) -> None:
+    show_tab(page, "Simulation")
+    if lab.sim.frame.playing:
+        page.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not lab.sim.frame.playing and not lab.sim.pending, what="paused")
+
+
+def advance_on_server(lab: Lab, steps: int) -> None:
+    lab.sim.submit(lambda session: session.advance(steps), "test advance")
+    wait_for(lambda: not lab.sim.pending, what="the advance to be applied")
+    time.sleep(0.1)
+
+
+def upload(page, path: Path) -> None:
+    show_tab(page, "Snapshots")
+    page.locator("input[type=file]").set_input_files(str(path))
+
+
+def test_save_download_upload_and_continue_to_the_bit(page, lab: Lab, tmp_path):
+    wait_for(lambda: lab.session.time > 4.0, timeout=30, what="some simulated time")
+    pause(page, lab)
+    show_tab(page, "Snapshots")
+    with page.expect_download(timeout=20_000) as download:
+        page.get_by_role("button", name="Save snapshot").click()
+    saved = tmp_path / download.value.suggested_filename
+    download.value.save_as(saved)
+    assert saved.name.endswith(".json.gz") and "plane" in saved.name
+    snapshot = parse_snapshot(saved.read_bytes())
+    saved_time = snapshot.step_count * snapshot.config.control_dt
+    assert saved_time == pytest.approx(lab.session.time)
+    assert snapshot.viewer is not None and snapshot.viewer.series["rows"].t
+
+    reference = Session.from_snapshot(snapshot)
+    reference.advance(400)
+
+    advance_on_server(lab, 250)  # the lab moves on, away from the saved moment
+    assert lab.session.time > saved_time
+    upload(page, saved)
+    wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="the upload to load")
+    page.get_by_text("loaded", exact=False).first.wait_for(timeout=10_000)
+    assert len(lab.sim.history.plot_data().row_t) > 10, "plots resume where they were"
+
+    advance_on_server(lab, 400)
+    assert np.array_equal(lab.session.data.qpos, reference.data.qpos)
+    assert np.array_equal(lab.session.arrays.C, reference.arrays.C)
+
+
+def test_a_bad_upload_gives_a_message_and_changes_nothing(page, lab: Lab, tmp_path):
+    pause(page, lab)
+    before = lab.session.time
+    session = lab.session
+    junk = tmp_path / "junk.json"
+    junk.write_text('{"format_version": 1, "config": {"seed": -3}}')
+    upload(page, junk)
+    page.get_by_text("junk.json:", exact=False).first.wait_for(timeout=10_000)
+    assert lab.session is session and lab.session.time == before
+
+
+def test_save_to_the_folder_and_load_from_the_list(page, lab: Lab):
+    pause(page, lab)
+    show_tab(page, "Snapshots")
+    page.get_by_role("button", name="Save to folder").click()
+    wait_for(lambda: list_snapshots(lab.snapshots.folder), what="a file in the folder")
+    name = list_snapshots(lab.snapshots.folder)[0]
+    saved_time = lab.session.time
+    advance_on_server(lab, 100)
+    wait_for(lambda: lab.snapshots.saved.value == name, what="the list to show the file")
+    page.get_by_role("button", name="Load selected").click()
+    wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="loading from the folder")
