@@ -141,7 +141,7 @@ class SceneView:
         body = scene.add_frame(
             f"/robot{r}", axes_length=1.08 * radius, axes_radius=0.012, origin_radius=0.02
         )
-        shell = scene.add_icosphere(
+        scene.add_icosphere(
             f"/robot{r}/shell",
             radius=radius,
             color=rgb255(SHELL_RGBA),
@@ -166,7 +166,7 @@ class SceneView:
             thickness_units="screen",
             visible=self.trails_visible,
         )
-        self.handles += [body, shell, *masses, trail]
+        self.handles += [body, *masses, trail]  # the shell goes with its parent, the body
         return RobotNodes(body, masses, trail)
 
     def show(self, poses: Poses) -> None:
