@@ -82,7 +82,9 @@ class Controls:
             self._controller_tab(config)
         with tabs.add_tab("View", viser.Icon.EYE):
             self.follow = self.gui.add_checkbox(
-                "Follow the sphere", True, hint="Keep the camera on the shown sphere"
+                "Follow the sphere",
+                True,
+                hint="Keep the camera on the shown sphere (on by default in free space)",
             )
             self.show_trails = self.gui.add_checkbox("Trails", True)
             self.studio_lighting = self.gui.add_checkbox(

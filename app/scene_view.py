@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import trimesh
 import viser
 from numpy.typing import NDArray
 
@@ -20,7 +21,8 @@ from core.world import World
 
 TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
-CAMERA_DIRECTION = np.array([-0.5, -0.7, 0.65])  # from the looked-at point, south-west, up
+HFIELD_SHADE = (0.55, 1.1)  # colour factor at the lowest and the highest point of the terrain
+CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 
 
 def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:
@@ -38,6 +40,25 @@ class RobotNodes:
     trail: viser.LineSegmentsHandle
 
 
+def terrain_mesh(meshes: list[GeomMesh]) -> trimesh.Trimesh:
+    """The solid geoms joined into one mesh with vertex colours; heightfields are shaded by
+    height (darker low, lighter high), so the relief reads even under flat lighting."""
+    heights = [m.mesh.vertices[:, 2] for m in meshes if m.kind == "hfield"]
+    low = min((h.min() for h in heights), default=0.0)
+    high = max((h.max() for h in heights), default=1.0)
+    parts = []
+    for geom in meshes:
+        part = geom.mesh.copy()
+        colour = np.tile(np.array(rgb255(geom.rgba), dtype=float), (len(part.vertices), 1))
+        if geom.kind == "hfield":
+            level = (part.vertices[:, 2] - low) / max(high - low, 1e-9)
+            colour *= (HFIELD_SHADE[0] + (HFIELD_SHADE[1] - HFIELD_SHADE[0]) * level)[:, None]
+        rgb = np.clip(colour, 0, 255).astype(np.uint8)
+        part.visual = trimesh.visual.ColorVisuals(part, vertex_colors=rgb)
+        parts.append(part)
+    return trimesh.util.concatenate(parts)
+
+
 def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
     """Camera position and look-at point that show the spheres and any finite terrain."""
     points = [world.start_positions]
@@ -46,7 +67,7 @@ def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
     low, high = box.min(axis=0), box.max(axis=0)
     centre = world.start_positions.mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
-    distance = float(np.clip(1.1 * np.linalg.norm(high - low), 5.0, 60.0))
+    distance = float(np.clip(0.9 * np.linalg.norm(high - low), 5.0, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     return centre + distance * direction, centre
 
@@ -62,6 +83,7 @@ class SceneView:
         self.radius = 0.5
         self.look_at = np.zeros(3)
         self.trails_visible = True
+        self.open_world = True
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -83,17 +105,19 @@ class SceneView:
         self.handles, self.robots, self.radius = [], [], radius
         scene = self.server.scene
         meshes = static_geom_meshes(world.model)
-        for index, geom in enumerate(meshes):
-            opaque = geom.rgba[3] >= 0.999
+        solid = [g for g in meshes if not g.is_plane and g.rgba[3] >= 0.999]
+        self.open_world = not solid  # nothing but ground: following the sphere is the view
+        if solid:  # one node for all solid terrain: hundreds of tiles draw as one
+            self.handles.append(scene.add_mesh_trimesh("/world/terrain", terrain_mesh(solid)))
+        for index, geom in enumerate(g for g in meshes if g not in solid):
             self.handles.append(
                 scene.add_mesh_simple(
                     f"/world/{index}_{geom.name}",
                     geom.mesh.vertices,
                     geom.mesh.faces,
                     color=rgb255(geom.rgba),
-                    opacity=None if opaque else geom.rgba[3],
+                    opacity=None if geom.rgba[3] >= 0.999 else geom.rgba[3],
                     side="double" if geom.is_plane else "front",
-                    flat_shading=geom.kind in ("hfield", "mesh"),  # facets show the slopes
                     cast_shadow=not geom.is_plane,
                     receive_shadow=True,
                 )

@@ -123,6 +123,8 @@ class Lab:
         if frame.layout.world != self._world:
             self._world = frame.layout.world
             self.scene.build(frame.world, frame.radius)
+            # Free space: follow the sphere; a basin or corridor: keep the whole world in view.
+            self.controls.follow.value = self.scene.open_world
         if frame.layout != self._layout:
             self._layout = frame.layout
             self.plots.build(frame.layout.robots, frame.layout.n_sensors, frame.status.C.shape[1])

@@ -150,8 +150,8 @@ def test_plots_receive_data(page, lab: Lab):
     wait_for(lambda: charts.count() == 5, what="five uPlot charts")
     wait_for(lambda: len(lab.plots.c_plot.data[0]) > 3, what="points in the C plot")
     first = charts.first.screenshot()
-    time.sleep(2.0)
-    assert charts.first.screenshot() != first  # the C plot is redrawn with new points
+    # The C plot is redrawn with new points (a loaded machine may take a few seconds).
+    wait_for(lambda: charts.first.screenshot() != first, timeout=15.0, what="C plot redrawn")
 
 
 def test_pause_stops_simulated_time(page, lab: Lab):
