@@ -20,8 +20,8 @@ from app.history import PlotData
 MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
 ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)
 X_SCALE = {"x": uplot.Scale(time=False, auto=True)}  # viser 1.1: seconds, not dates
-# viser 1.1's client never draws a chart that was created without points, whatever data comes
-# later; so every chart starts with one point.
+# viser 1.1's client never draws a chart that was created, or updated, without points, whatever
+# data comes later; so every chart starts with one point and is never sent an empty series.
 START = np.zeros(1)
 
 
@@ -134,15 +134,18 @@ class Plots:
         )
 
     def show(self, data: PlotData, robot: int) -> None:
-        """Push the plotted series of ``robot``."""
+        """Push the plotted series of ``robot`` (series with no points yet are left as they
+        are: a chart once sent no points is never drawn again by viser 1.1's client)."""
         r = min(robot, self.shape[0] - 1)
         t, K = data.learn_t, len(data.learn_t)
-        self.c_plot.data = (t, *data.C[:, r].reshape(K, self.c_count).T)
-        self.a_plot.data = (t, *data.A[:, r].reshape(K, self.c_count).T)
-        eig = data.eigenvalues[:, r]
-        self.eig_plot.data = (t, *eig.real.T, *np.abs(eig).T)
-        self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
-        self.speed_plot.data = (data.row_t, *data.speed.T)
+        if K:
+            self.c_plot.data = (t, *data.C[:, r].reshape(K, self.c_count).T)
+            self.a_plot.data = (t, *data.A[:, r].reshape(K, self.c_count).T)
+            eig = data.eigenvalues[:, r]
+            self.eig_plot.data = (t, *eig.real.T, *np.abs(eig).T)
+        if len(data.row_t):
+            self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
+            self.speed_plot.data = (data.row_t, *data.speed.T)
 
     def show_matrices(self, C: NDArray[np.float64], A: NDArray[np.float64], robot: int) -> None:
         """The current C (m x n) and A (n x m) of ``robot`` as coloured tables."""
