@@ -23,6 +23,7 @@ from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
 from core.scene import available_scenes
+from core.session import Session
 from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
 
 POSE_HZ = 30.0
@@ -75,7 +76,7 @@ class Lab:
         self._publisher.daemon = True
 
     @property
-    def session(self):
+    def session(self) -> Session:
         """The session now running (it changes when the world is rebuilt)."""
         return self.sim.session
 
