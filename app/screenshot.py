@@ -5,6 +5,7 @@ Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headles
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -12,7 +13,7 @@ from pathlib import Path
 from app.server import Lab
 from core.config import SessionConfig
 
-CHROMIUM = "/usr/bin/chromium"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"  # Debian's chromium
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",

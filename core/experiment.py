@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Callable
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -132,7 +131,7 @@ def run_experiment(
     started = session.time
     whole = session.run(seconds, progress)
     new = whole.t > started + 1e-9
-    trajectory = Trajectory(*(getattr(whole, f.name)[new] for f in fields(Trajectory)))
+    trajectory = whole.select(new)
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(out / "trajectory.csv", trajectory)
     summary = summarise(session, trajectory, seconds)

@@ -23,34 +23,9 @@ class Trajectory:
     error: Array
     response: Array
 
-    def robot(self, index: int) -> Trajectory:
-        """The rows of one robot, keeping a robot axis of length 1."""
-        pick = slice(index, index + 1)
-        return Trajectory(
-            self.t,
-            self.position[:, pick],
-            self.sensors[:, pick],
-            self.motors[:, pick],
-            self.xi_norm[:, pick],
-            self.error[:, pick],
-            self.response[:, pick],
-        )
-
-
-@dataclass
-class RecordBlock:
-    """Preallocated arrays one kernel call writes its rows into."""
-
-    t: Array
-    position: Array
-    sensors: Array
-    motors: Array
-    xi_norm: Array
-    error: Array
-    response: Array
-
     @classmethod
-    def empty(cls, rows: int, robots: int, n_sensors: int, n_motors: int) -> RecordBlock:
+    def empty(cls, rows: int, robots: int, n_sensors: int, n_motors: int) -> Trajectory:
+        """Uninitialised room for ``rows`` rows, for the compiled loop to write into."""
         return cls(
             t=np.empty(rows),
             position=np.empty((rows, robots, 3)),
@@ -61,17 +36,9 @@ class RecordBlock:
             response=np.empty((rows, robots, n_motors, n_motors)),
         )
 
-    def head(self, rows: int) -> Trajectory:
-        """The first ``rows`` rows as copies."""
-        return Trajectory(
-            self.t[:rows].copy(),
-            self.position[:rows].copy(),
-            self.sensors[:rows].copy(),
-            self.motors[:rows].copy(),
-            self.xi_norm[:rows].copy(),
-            self.error[:rows].copy(),
-            self.response[:rows].copy(),
-        )
+    def select(self, rows: slice | Array) -> Trajectory:
+        """Copies of the rows picked by a slice, a boolean mask or indices."""
+        return Trajectory(*(getattr(self, f.name)[rows].copy() for f in fields(self)))
 
 
 @dataclass

@@ -321,6 +321,7 @@ def write_report(
             f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
             f"- Measured: {numbers}.",
             f"- Verdict: **{verdict}**.",
+            *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
             "",
         ]
         lines += [f"![{experiment.title}]({name})" for name in figures[key]]

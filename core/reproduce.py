@@ -6,10 +6,8 @@ headless session; the figures and the report are drawn from what the runs return
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from core import metrics
 from core.config import SensorKind, SessionConfig
 from core.experiment import summarise
+from core.parallel import process_pool
 from core.session import Session
 
 
@@ -39,6 +38,7 @@ class Experiment(BaseModel):
     settings: dict[str, Any] = Field(
         default_factory=dict, description="SessionConfig values on top of the defaults."
     )
+    tried: str = Field("", description="What else was tried for this claim, and what it gave.")
 
     def config(self, seed: int) -> SessionConfig:
         """The session config of this experiment for ``seed``."""
@@ -68,6 +68,11 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
         "of straight rolling as well as curvy behaviour.",
+        tried="Over 3 to 5 seeds of 20 to 200 min: regularization 1e-3 / 3e-3 / 1e-2 / 5e-2, "
+        "eps_A 0.1 / 0.03, eps_C 0.1 / 0.03, controller at 100 / 50 / 25 Hz. Long straight runs "
+        "come mostly in the first minutes; later the sphere rolls in curves or dithers. A larger "
+        "regularization keeps it rolling longer (rolling share 0.78 at 3e-3, 0.9 at 5e-2) but "
+        "delays emergence (300 to 1100 s at 5e-2) and still gives few straight stretches.",
     ),
     Experiment(
         key="basin_axis",
@@ -79,6 +84,9 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="After noise-driven random movement the sphere starts rolling, first crossing "
         "the bottom of the basin, later repeatedly circling at a roughly constant height.",
+        tried="eps_C 0.1 / 0.03 with eps_A 0.1 / 0.03, regularization 1e-3 / 3e-3, controller at "
+        "100 / 50 / 25 Hz: circling share 0.18 (defaults), 0.50 (eps_C 0.03), 0.15 (3e-3). The "
+        "circles are at radius 2.5 to 3 (height about 0.15), where the bowl is gentle.",
         # A slower controller lets the rolling mode settle on the bowl's slope: the circling
         # share over five seeds was 0.18 at the default eps_C 0.1 and 0.50 at 0.03.
         settings={"controller": {"eps_c": 0.03}},
@@ -93,6 +101,10 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
+        tried="Noise 0.02 / 0.05, regularization 1e-3 / 1e-2, eps_A 0.1 / 0.03, eps_C 0.1 / "
+        "0.03, controller at 100 / 50 / 25 Hz, and counting only stretches that rolled 3, 10 or "
+        "20 diameters: IR straightness stayed 0.2 to 0.4 against 0.5 to 0.9 for axis sensors. "
+        "The IR sphere rolls fast in tight curves.",
     ),
     Experiment(
         key="corridor_axis",
@@ -103,6 +115,9 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         seconds=20 * 60.0,
         quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
+        tried="Controller at 100 / 50 / 25 Hz, eps_C 0.1 / 0.03, noise 0.05 / 0.1, wall friction "
+        "1 / 0.2, regularization 1e-3 / 3e-3. At 100 Hz both kinds mostly pressed against a wall; "
+        "with regularization 3e-3 an axis-sensor sphere found a mode going round 30 times.",
         settings=CORRIDOR_SETTINGS,
     ),
     Experiment(
@@ -115,6 +130,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
+        tried="As for the axis sensors; noise 0.1 gave the IR sphere slightly longer runs of "
+        "laps (3.3 against 2.8 on average) but made the axis-sensor comparison noisier.",
         settings=CORRIDOR_SETTINGS,
     ),
     Experiment(
@@ -126,6 +143,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         seconds=10 * 60.0,
         quick_seconds=90.0,
         claim="In a hilly landscape the sphere is capable of maneuvering out of the wells.",
+        tried="Wells 0.7 deep from saddle to bottom (slopes up to 12 degrees) held the sphere "
+        "for minutes; at 0.4 deep (7 degrees, what the masses can climb) it travels between wells.",
     ),
 )
 
@@ -164,12 +183,6 @@ def run_case(experiment: Experiment, seed: int, quick: bool) -> CaseResult:
     )
 
 
-def default_executor() -> Executor:
-    """A process pool over the machine's cores (spawned workers: no forked numba state)."""
-    context = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=context)
-
-
 def run_all(
     seeds: int,
     quick: bool,
@@ -182,7 +195,7 @@ def run_all(
         key=lambda case: -(case[0].quick_seconds if quick else case[0].seconds),
     )
     results: dict[str, list[CaseResult]] = {e.key: [] for e in EXPERIMENTS}
-    pool = executor or default_executor()
+    pool = executor or process_pool()
     try:
         futures = [pool.submit(run_case, e, s, quick) for e, s in cases]
         for done, future in enumerate(as_completed(futures), start=1):

@@ -19,7 +19,7 @@ from core import snapshot as snapshot_format
 from core.config import SessionConfig
 from core.controller import ControllerArrays, HomeokineticController
 from core.readout import Poses, Status, push_velocity, sorted_eigenvalues
-from core.recorder import RecordBlock, Recorder, Trajectory
+from core.recorder import Recorder, Trajectory
 from core.robot import AXES, MASS_GEOM_GROUP
 from core.scene import SceneError
 from core.snapshot import Snapshot
@@ -134,7 +134,7 @@ class Session:
         params = self._params()
         mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
         white = self.noise_rng.standard_normal((steps, self.robots, self.n_sensors))
-        block = RecordBlock.empty(
+        block = Trajectory.empty(
             steps // self.record_every + 1, self.robots, self.n_sensors, N_MOTORS
         )
         a, w, d = self.arrays, self.world, self.data
@@ -159,7 +159,7 @@ class Session:
             for r in np.flatnonzero(diverged):
                 self.arrays.reinitialisations[r] += 1
                 self.controllers[r].know_nothing()
-        self.recorder.add(block.head(rows_total))
+        self.recorder.add(block.select(slice(0, rows_total)))
 
     def run(
         self, seconds: float, progress: Callable[[float, float], None] | None = None

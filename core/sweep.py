@@ -11,17 +11,16 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-import multiprocessing
-import os
 import traceback
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.config import SensorKind, SessionConfig
+from core.parallel import process_pool
 
 PARAMETERS = ("scene", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -126,12 +125,6 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
-def default_executor() -> Executor:
-    """A process pool over the local cores (spawned workers)."""
-    context = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=os.cpu_count() or 1, mp_context=context)
-
-
 def run_sweep(
     grid: Grid,
     out: Path,
@@ -145,7 +138,7 @@ def run_sweep(
     done = finished_keys(table)
     todo = [spec for spec in grid.runs() if spec.key not in done]
     new_file = not table.is_file()
-    pool = executor or (default_executor() if todo else None)
+    pool = executor or (process_pool() if todo else None)
     try:
         with table.open("a", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")

@@ -7,27 +7,15 @@ chromium is missing and we are not in CI; in CI a missing browser is a failure.
 from __future__ import annotations
 
 import os
-import shutil
 import socket
 import time
 from collections.abc import Callable, Iterator
 
 import pytest
 
+from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 from app.server import Lab
 from core.config import SessionConfig
-
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 if not os.path.exists(CHROMIUM):
     if os.environ.get("CI"):
