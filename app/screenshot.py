@@ -6,6 +6,7 @@ while the sphere rolls.
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -13,7 +14,7 @@ from pathlib import Path
 from app.server import Lab
 from core.config import SessionConfig
 
-CHROMIUM = "/usr/bin/chromium"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"  # Debian's chromium
 ROLLING = 0.5  # diameters per second: wait for this speed before taking the picture
 CHROMIUM_ARGS = [
     "--headless",
