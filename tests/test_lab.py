@@ -11,9 +11,12 @@ import urllib.request
 
 import numpy as np
 import pytest
+import viser
 
 from app.gui import field_bounds
 from app.history import History, ThinnedSeries
+from app.plots import Plots
+from app.scene_view import terrain_mesh
 from app.sim_thread import SimulationThread
 from core.config import ControllerConfig, SessionConfig
 from core.meshes import static_geom_meshes
@@ -24,7 +27,12 @@ from core.session import Session
 ALL_GEOMS_SCENE = """
 <mujoco>
   <asset>
-    <hfield name="bowl" nrow="5" ncol="7" size="4 3 2 0.5"/>
+    <hfield name="bowl" nrow="5" ncol="7" size="4 3 2 0.5" elevation="
+      0.00 0.03 0.06 0.09 0.12 0.15 0.18
+      0.21 0.24 0.26 0.29 0.32 0.35 0.38
+      0.41 0.44 0.47 0.50 0.53 0.56 0.59
+      0.62 0.65 0.68 0.71 0.74 0.76 0.79
+      0.82 0.85 0.88 0.91 0.94 0.97 1.00"/>
     <mesh name="tetra" vertex="0 0 0  1 0 0  0 1 0  0 0 1"/>
   </asset>
   <worldbody>
@@ -68,6 +76,7 @@ def test_every_static_geom_becomes_a_world_mesh(scene_file):
     bowl = meshes["bowl"].mesh
     assert len(bowl.vertices) == 5 * 7 and len(bowl.faces) == 2 * 4 * 6
     assert np.allclose(bowl.bounds[:, :2], [[-4, -3], [4, 3]])
+    assert np.allclose(bowl.bounds[:, 2], [-1.0, 1.0])  # elevation 0..1 times 2, at z = -1
 
 
 def test_poses_status_and_push():
@@ -260,3 +269,37 @@ def test_serve_rejects_a_bad_port_in_one_line():
     )
     assert result.returncode == 2
     assert result.stderr.strip() == "letitroll serve: --port 70000: must be between 1 and 65535"
+
+
+def test_terrain_is_one_mesh_shaded_by_height(scene_file):
+    session = Session(SessionConfig(scene=str(scene_file)))
+    meshes = [m for m in static_geom_meshes(session.model) if not m.is_plane]
+    joined = terrain_mesh(meshes)
+    assert len(joined.vertices) == sum(len(m.mesh.vertices) for m in meshes)
+    bowl = next(m for m in meshes if m.kind == "hfield")
+    start = sum(len(m.mesh.vertices) for m in meshes[: meshes.index(bowl)])
+    colours = joined.visual.vertex_colors[start : start + len(bowl.mesh.vertices), :3]
+    z = bowl.mesh.vertices[:, 2]
+    assert colours[np.argmax(z)].sum() > colours[np.argmin(z)].sum()  # high is lighter
+    block = meshes.index(next(m for m in meshes if m.name == "block"))
+    first = sum(len(m.mesh.vertices) for m in meshes[:block])
+    assert tuple(joined.visual.vertex_colors[first, :3]) == (255, 0, 0)
+
+
+def test_plots_never_send_an_empty_series():
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        tabs = server.gui.add_tab_group()
+        plots = Plots(server.gui, tabs.add_tab("Plots"), tabs.add_tab("C and A"))
+        plots.build(robots=1, n_sensors=3, n_motors=3)
+        assert all(len(h.data[0]) == 1 for h in plots.handles[:5])  # born with one point
+        history = History(robots=1, n_sensors=3, n_motors=3, diameter=1.0)
+        plots.show(history.plot_data(), robot=0)  # nothing recorded yet
+        assert all(len(h.data[0]) == 1 for h in plots.handles[:5])
+        session = Session(SessionConfig())
+        session.advance(200)
+        history.feed(session.recorder.take(), session.status())
+        plots.show(history.plot_data(), robot=0)
+        assert len(plots.c_plot.data) == 1 + 9 and len(plots.error_plot.data[0]) > 1
+    finally:
+        server.stop()
