@@ -95,31 +95,42 @@ BATCH_WARMUP_SECONDS = 30.0  # rolling has emerged in most runs by then
 
 
 def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dict[str, Any]:
-    """Aggregate simulated seconds per wall second of K runs at once (peer settings), and of
-    bare physics of K sphere worlds on all cores (``mujoco.batch.Batch``, masses still)."""
+    """Aggregate simulated seconds per wall second of K runs at once (peer settings), against
+    bare physics of the same K worlds, from the same rolling states with their motor targets
+    held, stepped by ``mujoco.batch.Batch`` on all cores."""
     result: dict[str, Any] = {}
-    best = 0.0
+    best, best_size, best_states = 0.0, 0, None
     for size in sizes:
         configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
         with SessionBatch(configs) as batch:
             batch.run(BATCH_WARMUP_SECONDS)
+            states = [session_state(s) for s in batch.sessions]
             steps = round(seconds / configs[0].control_dt)
             began = time.perf_counter()
             batch.advance(steps)
             aggregate = size * seconds / (time.perf_counter() - began)
+            model = batch.sessions[0].model
         result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(aggregate, 1)
-        best = max(best, aggregate)
+        if aggregate > best:
+            best, best_size, best_states = aggregate, size, states
     result["batched_sim_seconds_per_wall_second"] = round(best, 1)
-    model = Session(peer_config("axis")).model
-    physics = mujoco.batch.Batch(model, nsim=max(sizes), nthread=os.cpu_count() or 1)
-    physics.step(nstep=round(BATCH_WARMUP_SECONDS / model.opt.timestep))
-    steps = round(seconds / model.opt.timestep)
+    physics = mujoco.batch.Batch(model, nsim=best_size, nthread=os.cpu_count() or 1)
+    for name in STATE_FIELDS:
+        physics.bind(name)[...] = np.stack([state[name] for state in best_states])
     began = time.perf_counter()
-    physics.step(nstep=steps)
-    bare = max(sizes) * seconds / (time.perf_counter() - began)
+    physics.step(nstep=round(seconds / model.opt.timestep))
+    bare = best_size * seconds / (time.perf_counter() - began)
     result["bare_physics_all_cores_sim_seconds_per_wall_second"] = round(bare, 1)
     result["batched_over_bare_all_cores_ratio"] = round(best / bare, 3)
     return result
+
+
+STATE_FIELDS = ("time", "qpos", "qvel", "act", "qacc_warmstart", "ctrl")
+
+
+def session_state(session: Session) -> dict[str, np.ndarray]:
+    """Copies of the state fields a Batch row holds, from a session's MjData."""
+    return {name: np.array(getattr(session.data, name), copy=True) for name in STATE_FIELDS}
 
 
 def emergence_check(seeds: int) -> dict[str, Any]:
