@@ -54,7 +54,7 @@ class Experiment(BaseModel):
 
 # The controller at 50 Hz in the corridor, for both kinds of sensor: at 100 Hz the sphere mostly
 # pressed against a wall (longest run of laps 1.0 +- 0.2 with IR over three seeds, 20 min),
-# at 50 Hz it went round (2.8 +- 1.1 with IR over five seeds).
+# at 50 Hz it went round (2.5 +- 2.2 with IR over five seeds, see the report).
 CORRIDOR_SETTINGS: dict[str, Any] = {"control_every": 2}
 
 EXPERIMENTS: tuple[Experiment, ...] = (
