@@ -7,6 +7,7 @@ and exits non-zero; no traceback reaches the user.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -167,7 +168,9 @@ def command_bench(args: argparse.Namespace) -> int:
     if args.lab:
         from app.bench import run_lab_benchmark  # the app is a layer over core
 
-        print(json.dumps(run_lab_benchmark()))
+        with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout is the JSON line
+            result = run_lab_benchmark()
+        print(json.dumps(result))
         return 0
     from core.bench import run_benchmarks
 
