@@ -1,4 +1,4 @@
-"""The ``letitroll`` command line: run, bench and serve.
+"""The ``letitroll`` command line: run, bench, reproduce, sweep and serve.
 
 A user's mistake (unknown scene, out-of-range value, a port in use) prints one line on stderr
 and exits non-zero; no traceback reaches the user.
@@ -60,10 +60,12 @@ class OneLineParser(argparse.ArgumentParser):
 def describe_validation_error(error: ValidationError) -> str:
     """The first problem of a pydantic error, named by its CLI flag."""
     first = error.errors()[0]
+    message = first["msg"].removeprefix("Value error, ")
     location = tuple(str(part) for part in first["loc"])
+    if not location:  # a rule across several fields
+        return message
     flag = FLAGS.get(location, ".".join(location))
-    value = first.get("input")
-    return f"{flag} {value!r}: {first['msg']}"
+    return f"{flag} {first.get('input')!r}: {message}"
 
 
 def add_session_arguments(parser: argparse.ArgumentParser) -> None:
@@ -342,6 +344,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UserError, SceneError) as error:
         print(f"letitroll {args.command}: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a folder or file the user named cannot be written or read
+        where = f": {error.filename}" if error.filename else ""
+        print(f"letitroll {args.command}: {error.strerror or error}{where}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("letitroll: interrupted", file=sys.stderr)
         return 130

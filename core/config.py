@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
@@ -147,6 +147,14 @@ class SessionConfig(_Model):
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
+
+    @model_validator(mode="after")
+    def _invertible_sensitivity(self) -> SessionConfig:
+        if self.controller.regularization <= 0 and self.sensors.kind != "axis":
+            raise ValueError(
+                "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
+            )
+        return self
 
     @property
     def control_dt(self) -> float:

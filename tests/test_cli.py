@@ -50,6 +50,7 @@ def test_run_writes_trajectory_and_summary(tmp_path):
         ("run", "--noise", "-1"),
         ("run", "--seed", "many"),
         ("run", "--scene", "/no/such/file.xml"),
+        ("run", "--sensors", "ir", "--regularization", "0"),
     ],
 )
 def test_bad_arguments_give_one_line_and_a_non_zero_exit(args):
@@ -57,6 +58,12 @@ def test_bad_arguments_give_one_line_and_a_non_zero_exit(args):
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_an_output_folder_that_cannot_be_made_gives_one_line():
+    result = letitroll("run", "--seconds", "1", "--out", "/proc/letitroll-cannot-be-here")
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
 def test_broken_scene_file_gives_one_clear_line(tmp_path):
