@@ -148,3 +148,27 @@ def test_cli_rejects_a_bad_snapshot_in_one_line(tmp_path):
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
     missing = letitroll("run", "--from", "nowhere.json", "--seconds", "1", cwd=tmp_path)
     assert missing.returncode != 0 and "cannot read snapshot" in missing.stderr
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../outside.json", "/etc/passwd", "sub/inner.json", ".hidden.json", "notes.txt", "", "..",
+     "a\\b.json"],
+)  # fmt: skip
+def test_server_side_names_cannot_escape_their_folder(tmp_path, name):
+    from core.snapshot import path_in_folder
+
+    with pytest.raises(SnapshotError):
+        path_in_folder(tmp_path, name)
+
+
+def test_server_side_listing_and_plain_names(tmp_path):
+    from core.snapshot import list_snapshots, path_in_folder
+
+    session = Session(SessionConfig(seed=1))
+    session.run(1.0)
+    write_snapshot(session.snapshot(), tmp_path / "one.json.gz")
+    (tmp_path / "other.txt").write_text("not a snapshot")
+    assert list_snapshots(tmp_path) == ["one.json.gz"]
+    assert path_in_folder(tmp_path, "one.json.gz") == (tmp_path / "one.json.gz").resolve()
+    assert list_snapshots(tmp_path / "missing") == []
