@@ -65,7 +65,7 @@ def boundary_walls(half_size: float, height: float, thickness: float = 0.5) -> s
     }.items():
         lines.append(
             f'    <geom name="{name}" type="box" pos="{x:g} {y:g} {height / 2:g}" '
-            f'size="{sx:g} {sy:g} {height / 2:g}" material="wall" rgba="0.75 0.62 0.5 0.25"/>'
+            f'size="{sx:g} {sy:g} {height / 2:g}" rgba="0.75 0.62 0.5 0.25"/>'
         )
     return "\n".join(lines)
 

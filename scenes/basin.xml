@@ -443,9 +443,9 @@
     <geom name="ground_11_9" type="hfield" hfield="ground_11_9" pos="7 11 2.7200" material="terrain"/>
     <geom name="ground_11_10" type="hfield" hfield="ground_11_10" pos="9 11 2.8800" material="terrain"/>
     <geom name="ground_11_11" type="hfield" hfield="ground_11_11" pos="11 11 2.8800" material="terrain"/>
-    <geom name="wall_east" type="box" pos="12.25 0 1.94" size="0.25 12.5 1.94" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_west" type="box" pos="-12.25 0 1.94" size="0.25 12.5 1.94" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_north" type="box" pos="0 12.25 1.94" size="12.5 0.25 1.94" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_south" type="box" pos="0 -12.25 1.94" size="12.5 0.25 1.94" material="wall" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_east" type="box" pos="12.25 0 1.94" size="0.25 12.5 1.94" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_west" type="box" pos="-12.25 0 1.94" size="0.25 12.5 1.94" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_north" type="box" pos="0 12.25 1.94" size="12.5 0.25 1.94" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_south" type="box" pos="0 -12.25 1.94" size="12.5 0.25 1.94" rgba="0.75 0.62 0.5 0.25"/>
   </worldbody>
 </mujoco>

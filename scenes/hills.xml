@@ -779,9 +779,9 @@
     <geom name="ground_15_13" type="hfield" hfield="ground_15_13" pos="13.75 18.75 0.2000" material="terrain"/>
     <geom name="ground_15_14" type="hfield" hfield="ground_15_14" pos="16.25 18.75 0.2000" material="terrain"/>
     <geom name="ground_15_15" type="hfield" hfield="ground_15_15" pos="18.75 18.75 0.4000" material="terrain"/>
-    <geom name="wall_east" type="box" pos="20.25 0 0.9" size="0.25 20.5 0.9" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_west" type="box" pos="-20.25 0 0.9" size="0.25 20.5 0.9" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_north" type="box" pos="0 20.25 0.9" size="20.5 0.25 0.9" material="wall" rgba="0.75 0.62 0.5 0.25"/>
-    <geom name="wall_south" type="box" pos="0 -20.25 0.9" size="20.5 0.25 0.9" material="wall" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_east" type="box" pos="20.25 0 0.9" size="0.25 20.5 0.9" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_west" type="box" pos="-20.25 0 0.9" size="0.25 20.5 0.9" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_north" type="box" pos="0 20.25 0.9" size="20.5 0.25 0.9" rgba="0.75 0.62 0.5 0.25"/>
+    <geom name="wall_south" type="box" pos="0 -20.25 0.9" size="20.5 0.25 0.9" rgba="0.75 0.62 0.5 0.25"/>
   </worldbody>
 </mujoco>
