@@ -165,7 +165,7 @@ class SceneView:
         body = scene.add_frame(
             f"/robot{r}", axes_length=1.08 * radius, axes_radius=0.012, origin_radius=0.02
         )
-        scene.add_icosphere(
+        shell = scene.add_icosphere(
             f"/robot{r}/shell",
             radius=radius,
             color=rgb255(SHELL_RGBA),
@@ -190,7 +190,7 @@ class SceneView:
             thickness_units="screen",
             visible=self.trails_visible,
         )
-        self.handles += [body, *masses, trail]  # the shell goes with its parent, the body
+        self.handles += [shell, body, *masses, trail]  # the child before its parent
         return RobotNodes(body, masses, trail)
 
     def show(self, poses: Poses) -> None:
