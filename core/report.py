@@ -6,7 +6,6 @@ import json
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
 
 import matplotlib
 
@@ -330,8 +329,3 @@ def write_report(
     report = out / "report.md"
     report.write_text("\n".join(lines) + "\n")
     return report
-
-
-def verdicts(results: Results, experiments: dict[str, Experiment]) -> dict[str, Any]:
-    """Verdict per experiment key (for tests and scripts)."""
-    return {key: JUDGES[key](results[key], results)[0] for key in experiments}
