@@ -56,6 +56,9 @@ class Experiment(BaseModel):
 # pressed against a wall (longest run of laps 1.0 +- 0.2 with IR over three seeds, 20 min),
 # at 50 Hz it went round (2.5 +- 2.2 with IR over five seeds, see the report).
 CORRIDOR_SETTINGS: dict[str, Any] = {"control_every": 2}
+# A faster world model in free space: with eps_A 0.1 long runs drift from rolling into
+# dithering; with 0.5 five 200 min runs kept rolling with straight passages (see the report).
+FREE_SPACE_SETTINGS: dict[str, Any] = {"controller": {"eps_a": 0.5}}
 
 EXPERIMENTS: tuple[Experiment, ...] = (
     Experiment(
@@ -69,10 +72,14 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
         "of straight rolling as well as curvy behaviour.",
         tried="Over 3 to 5 seeds of 20 to 200 min: regularization 1e-3 / 3e-3 / 1e-2 / 5e-2, "
-        "eps_A 0.1 / 0.03, eps_C 0.1 / 0.03, controller at 100 / 50 / 25 Hz. Long straight runs "
-        "come mostly in the first minutes; later the sphere rolls in curves or dithers. A larger "
-        "regularization keeps it rolling longer (rolling share 0.78 at 3e-3, 0.9 at 5e-2) but "
-        "delays emergence (300 to 1100 s at 5e-2) and still gives few straight stretches.",
+        "eps_A 0.03 / 0.1 / 0.3 / 0.5, eps_C 0.1 / 0.03, C/H update clip 0.0005 to 0.003, "
+        "controller at 100 / 50 / 25 Hz. With the defaults (eps_A 0.1) long straight runs come "
+        "mostly in the first minutes, then the sphere curves or dithers (rolling share 0.53, "
+        "1 to 4% of stretches straight over 200 min). A larger regularization keeps it rolling "
+        "but delays emergence (300 to 1100 s at 5e-2). A faster world model (eps_A 0.5) keeps it "
+        "rolling with straight passages (16 to 23% of stretches) and is used here; its "
+        "emergence is less regular (0 to 90 s).",
+        settings=FREE_SPACE_SETTINGS,
     ),
     Experiment(
         key="basin_axis",
@@ -101,10 +108,11 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
-        tried="Noise 0.02 / 0.05, regularization 1e-3 / 1e-2, eps_A 0.1 / 0.03, eps_C 0.1 / "
+        tried="Noise 0.02 / 0.05, regularization 1e-3 / 1e-2, eps_A 0.03 / 0.1 / 0.5, eps_C 0.1 / "
         "0.03, controller at 100 / 50 / 25 Hz, and counting only stretches that rolled 3, 10 or "
-        "20 diameters: IR straightness stayed 0.2 to 0.4 against 0.5 to 0.9 for axis sensors. "
-        "The IR sphere rolls fast in tight curves.",
+        "20 diameters: IR straightness stayed 0.15 to 0.4 against 0.5 to 0.9 for axis sensors. "
+        "The IR sphere rolls fast in tight curves. Same settings as Fig. 2, for a fair match.",
+        settings=FREE_SPACE_SETTINGS,
     ),
     Experiment(
         key="corridor_axis",
