@@ -80,6 +80,8 @@ class SimulationThread(threading.Thread):
         self.wall_per_step = 1e-4
         self._world = 0
         self._commands: queue.SimpleQueue[tuple[Command, str]] = queue.SimpleQueue()
+        self._rebuild_lock = threading.Lock()
+        self._rebuild_changes: dict[str, object] = {}
         self._stop_event = threading.Event()
         self._rate: deque[tuple[float, float]] = deque()
         self._new_history()
@@ -118,10 +120,17 @@ class SimulationThread(threading.Thread):
 
     def rebuild(self, **changes: object) -> None:
         """A new world with some session settings changed (scene, robots); keeps the old one
-        running if the new one cannot be built."""
+        running if the new one cannot be built. Requests queued together (a slider dragged
+        over many values) build one world, with the latest values."""
+        with self._rebuild_lock:
+            self._rebuild_changes |= changes
 
         def do_rebuild(session: Session) -> None:
-            settings = session.config.model_dump() | changes
+            with self._rebuild_lock:
+                pending, self._rebuild_changes = self._rebuild_changes, {}
+            if not pending:  # an earlier queued request built it already
+                return
+            settings = session.config.model_dump() | pending
             new = Session(SessionConfig.model_validate(settings))
             self.session, self._world, self.error = new, self._world + 1, None
             self._new_history()

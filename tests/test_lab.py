@@ -6,6 +6,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 
@@ -228,6 +229,18 @@ def test_rebuild_makes_a_new_world(sim):
     assert wait_until(lambda: sim.frame.layout.robots == 3)
     assert sim.frame.layout.world == world + 1
     assert sim.frame.poses.centre.shape == (3, 3)
+
+
+def test_rebuild_requests_queued_together_build_one_world(sim):
+    release = threading.Event()
+    sim.submit(lambda session: release.wait(5), "hold")  # the requests below queue up behind
+    world = sim.frame.layout.world
+    for robots in range(2, 9):  # a slider dragged from 2 to 8
+        sim.rebuild(robots=robots)
+    release.set()
+    assert wait_until(lambda: sim.frame.layout.robots == 8)
+    time.sleep(0.3)
+    assert sim.frame.layout.world == world + 1
 
 
 def test_serve_moves_off_a_taken_port_and_stops_on_ctrl_c():
