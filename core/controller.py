@@ -7,7 +7,7 @@ robot axis) so the compiled closed loop can update every robot in place; a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,11 +74,8 @@ class ControllerArrays:
 
     def is_finite(self, robot: int) -> bool:
         """True when no learning state of ``robot`` holds NaN or Inf."""
-        return all(
-            np.isfinite(getattr(self, f.name)[robot]).all()
-            for f in fields(self)
-            if f.name in ("C", "H", "A", "B", "x_prev", "y_prev")
-        )
+        names = ("C", "H", "A", "B", "x_prev", "y_prev")
+        return all(np.isfinite(getattr(self, name)[robot]).all() for name in names)
 
 
 def clip_update(update: Array, bound: float | None) -> Array:
@@ -156,7 +153,7 @@ class HomeokineticController:
                 error = homeokinetic_error(self.C, self.H, self.A, x_prev, xi, cfg.regularization)
                 dC, dH = learning_gradients(self.C, self.H, self.A, x_prev, xi, cfg.regularization)
             except np.linalg.LinAlgError:  # singular Q: treat like any other divergence
-                return self._recover()
+                return self.recover()
             self.C[...] += clip_update(cfg.eps_c * dC, cfg.update_clip)
             self.H[...] += clip_update(cfg.eps_c * dH, cfg.update_clip)
             self.A[...] += clip_update(cfg.eps_a * np.outer(xi, y_prev), cfg.model_update_clip)
@@ -168,11 +165,12 @@ class HomeokineticController:
         s.y_prev[r] = y
         s.has_prev[r] = 1
         if not (s.is_finite(r) and np.isfinite(s.error[r])):
-            return self._recover()
+            return self.recover()
         return y.copy()
 
-    def _recover(self) -> Array:
-        """The divergence guard: count it, start knowing nothing, keep the motors at rest."""
+    def recover(self) -> Array:
+        """The divergence guard: count it, start knowing nothing, keep the motors at rest
+        (the zero motor values returned)."""
         self.arrays.reinitialisations[self.robot] += 1
         self.know_nothing()
         return np.zeros(self.arrays.n_motors)

@@ -157,8 +157,7 @@ class Session:
             rows_total += rows
             self.step_count += done
             for r in np.flatnonzero(diverged):
-                self.arrays.reinitialisations[r] += 1
-                self.controllers[r].know_nothing()
+                self.controllers[r].recover()  # the kernel already put its motors at rest
         self.recorder.add(block.select(slice(0, rows_total)))
 
     def run(
