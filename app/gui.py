@@ -21,7 +21,7 @@ from pydantic import BaseModel
 
 from app.sim_thread import MAX_SPEED, Frame, SimulationThread
 from core.config import SENSOR_KINDS, ControllerConfig, SensorConfig, SessionConfig
-from core.session import Session
+from core.loop.session import Session
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}

@@ -14,8 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core import metrics
-from core.readout import Status
-from core.recorder import Trajectory
+from core.loop.readout import Status
+from core.loop.recorder import Trajectory
 from core.snapshot import SeriesSnapshot, ViewerBuffers
 
 Array = NDArray[np.float64]

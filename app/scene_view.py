@@ -1,6 +1,6 @@
 """The 3D view: the world's static geoms as viser meshes, the spheres, their masses and trails.
 
-The terrain comes from ``core.meshes`` (the compiled MuJoCo model itself), so any scene file shows
+The terrain comes from ``app.meshes`` (the compiled MuJoCo model itself), so any scene file shows
 as MuJoCo sees it. Each sphere is a see-through shell on a frame whose axes are the slider rails,
 with its three coloured masses inside; poses are pushed as one atomic update per frame.
 """
@@ -14,10 +14,10 @@ import trimesh
 import viser
 from numpy.typing import NDArray
 
-from core.meshes import GeomMesh, static_geom_meshes
-from core.readout import Poses
-from core.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
-from core.world import World
+from app.meshes import GeomMesh, static_geom_meshes
+from core.loop.readout import Poses
+from core.world.build import World
+from core.world.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
 
 TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius

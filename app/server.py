@@ -22,9 +22,9 @@ from app.scene_view import SceneView
 from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
-from core.scene import available_scenes
-from core.session import Session
+from core.loop.session import Session
 from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
+from core.world.scene import available_scenes
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per plot update: 10 Hz

@@ -22,10 +22,10 @@ from pydantic import ValidationError
 
 from app.history import History
 from core.config import SessionConfig
-from core.readout import Poses, Status
-from core.session import N_MOTORS, Session
+from core.loop.readout import Poses, Status
+from core.loop.session import N_MOTORS, Session
 from core.snapshot import Snapshot
-from core.world import World
+from core.world.build import World
 
 MAX_SPEED = math.inf
 MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long

@@ -18,7 +18,7 @@ from typing import NoReturn
 from pydantic import BaseModel, Field, ValidationError
 
 from core.config import SENSOR_KINDS, SessionConfig
-from core.scene import SceneError
+from core.world.scene import SceneError
 
 # CLI flag for each config field a user can set from the command line.
 FLAGS = {
@@ -132,8 +132,8 @@ class Progress:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from core.experiment import run_experiment
-    from core.session import Session
+    from core.experiments.headless_run import run_experiment
+    from core.loop.session import Session
     from core.snapshot import SnapshotError, read_snapshot, write_snapshot
 
     try:
@@ -168,13 +168,13 @@ def command_run(args: argparse.Namespace) -> int:
 
 def command_bench(args: argparse.Namespace) -> int:
     if args.lab:
-        from app.bench import run_lab_benchmark  # the app is a layer over core
+        from app.lab_benchmark import run_lab_benchmark  # the app is a layer over core
 
         with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout is the JSON line
             result = run_lab_benchmark()
         print(json.dumps(result))
         return 0
-    from core.bench import run_benchmarks
+    from core.experiments.benchmark import run_benchmarks
 
     result = run_benchmarks(
         seconds=args.seconds,
@@ -187,7 +187,7 @@ def command_bench(args: argparse.Namespace) -> int:
 
 def command_reproduce(args: argparse.Namespace) -> int:
     try:
-        from core.reproduce import reproduce
+        from core.experiments.reproduce import reproduce
     except ImportError as error:  # matplotlib lives in the optional `report` extra
         raise UserError(f"{error.name} is missing: pip install 'letitroll[report]'") from None
     if args.seeds < 1:
@@ -210,7 +210,7 @@ def comma_list(text: str, kind: type, flag: str) -> list:
 
 
 def command_sweep(args: argparse.Namespace) -> int:
-    from core.sweep import Grid, connect_cluster, run_sweep
+    from core.experiments.sweep import Grid, connect_cluster, run_sweep
 
     try:
         grid = Grid(
@@ -225,7 +225,7 @@ def command_sweep(args: argparse.Namespace) -> int:
             spec.config()  # out-of-range values fail here, before any run starts
     except ValidationError as error:
         raise UserError(describe_validation_error(error)) from None
-    from core.scene import resolve_scene
+    from core.world.scene import resolve_scene
 
     resolve_scene(grid.scene)
 

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from core.config import SessionConfig
-from core.scene import SCENES_DIR, resolve_scene
+from core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024  # on disk or uploaded, and again after gunzip
@@ -113,7 +113,7 @@ class ControllerSnapshot(_Strict):
 
 
 class RecordingSnapshot(_Strict):
-    """The recent trajectory rows (see ``core.recorder.Trajectory``)."""
+    """The recent trajectory rows (see ``core.loop.recorder.Trajectory``)."""
 
     t: Vector
     position: Stack
@@ -170,7 +170,7 @@ class Snapshot(_Strict):
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:
-        from core.closed_loop import SENSOR_COUNTS
+        from core.loop.kernel import SENSOR_COUNTS
 
         R, m = self.config.robots, 3
         n = SENSOR_COUNTS[self.config.sensors.kind]

@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from core.batch import SessionBatch
 from core.config import SessionConfig
-from core.session import Session
-from core.sweep import COLUMNS, Grid, run_one, run_sweep
+from core.experiments.sweep import COLUMNS, Grid, run_one, run_sweep
+from core.loop.batch import SessionBatch
+from core.loop.session import Session
 
 
 def test_batched_runs_are_bit_identical_to_the_same_runs_one_by_one():

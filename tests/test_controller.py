@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from core import closed_loop
 from core.config import ControllerConfig, SessionConfig
-from core.controller import ControllerArrays, HomeokineticController
-from core.session import Session
+from core.controllers.homeokinetic import ControllerArrays, HomeokineticController
+from core.loop import kernel
+from core.loop.session import Session
 
 
 def make_controller(n: int, config: ControllerConfig, seed: int = 0) -> HomeokineticController:
@@ -39,14 +39,14 @@ def test_compiled_update_matches_reference_step(n):
         x = np.sin(0.05 * step + np.arange(n)) + 0.05 * rng.standard_normal(n)
         expected = reference.step(x)
         if step > 0:
-            status, error = closed_loop.controller_update(
+            status, error = kernel.controller_update(
                 twin.C[0], twin.H[0], twin.A[0], twin.B[0], twin.x_prev[0], twin.y_prev[0], x,
                 config.eps_c, config.eps_a, config.regularization, config.update_clip, np.inf,
                 twin.xi[0], work_nn, work_vectors,
             )  # fmt: skip
-            assert status == closed_loop.UPDATE_OK
+            assert status == kernel.UPDATE_OK
             assert error == pytest.approx(reference.error, rel=1e-9)
-        assert closed_loop.controller_output(twin.C[0], twin.H[0], x, y)
+        assert kernel.controller_output(twin.C[0], twin.H[0], x, y)
         twin.x_prev[0], twin.y_prev[0] = x, y
         np.testing.assert_allclose(y, expected, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(twin.C, reference.arrays.C, rtol=1e-10, atol=1e-12)

@@ -16,14 +16,14 @@ import viser
 
 from app.gui import field_bounds
 from app.history import History, ThinnedSeries
+from app.meshes import static_geom_meshes
 from app.plots import Plots
 from app.scene_view import terrain_mesh
 from app.sim_thread import SimulationThread
 from core.config import ControllerConfig, SessionConfig
-from core.meshes import static_geom_meshes
-from core.readout import PUSH_SPEED
-from core.recorder import Trajectory
-from core.session import Session
+from core.loop.readout import PUSH_SPEED
+from core.loop.recorder import Trajectory
+from core.loop.session import Session
 
 ALL_GEOMS_SCENE = """
 <mujoco>

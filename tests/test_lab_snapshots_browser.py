@@ -12,7 +12,7 @@ from test_lab_browser import CHROMIUM, CHROMIUM_ARGS, free_port, open_lab, show_
 
 from app.server import Lab
 from core.config import SessionConfig
-from core.session import Session
+from core.loop.session import Session
 from core.snapshot import list_snapshots, parse_snapshot
 
 playwright_api = pytest.importorskip("playwright.sync_api")

@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-from core.reproduce import EXPERIMENTS
+from core.experiments.reproduce import EXPERIMENTS
 
 
 def test_quick_reproduction_writes_report_and_figures(tmp_path):

@@ -3,8 +3,8 @@
 import numpy as np
 
 from core.config import SessionConfig
-from core.experiment import summarise
-from core.session import Session
+from core.experiments.headless_run import summarise
+from core.loop.session import Session
 
 SEEDS = 5
 SECONDS = 120.0

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.session import Session
+from core.loop.session import Session
 
 
 def session_with(kind: str, height: float | None = None, quat=None) -> Session:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.session import Session
+from core.loop.session import Session
 
 
 def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:

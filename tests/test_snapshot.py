@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.session import Session
+from core.loop.session import Session
 from core.snapshot import (
     DEFAULT_MAX_BYTES,
     SnapshotError,

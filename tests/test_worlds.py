@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.scene import SceneError, available_scenes, load_scene_info
-from core.session import Session
+from core.loop.session import Session
+from core.world.scene import SceneError, available_scenes, load_scene_info
 
 WORLDS = ["plane", "basin", "corridor", "hills"]
 

@@ -13,8 +13,8 @@ from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 
 from core.config import SessionConfig
-from core.recorder import Trajectory
-from core.session import CHUNK_STEPS, Session
+from core.loop.recorder import Trajectory
+from core.loop.session import CHUNK_STEPS, Session
 
 
 class SessionBatch:

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from core import metrics
-from core.recorder import Trajectory
-from core.scene import SceneInfo
-from core.session import Session
+from core.loop.recorder import Trajectory
+from core.loop.session import Session
+from core.world.scene import SceneInfo
 
 
 def trajectory_header(n_sensors: int, n_motors: int) -> list[str]:

@@ -15,11 +15,11 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from core import closed_loop
-from core.batch import SessionBatch
 from core.config import SessionConfig
-from core.experiment import summarise
-from core.session import Session
+from core.experiments.headless_run import summarise
+from core.loop import kernel
+from core.loop.batch import SessionBatch
+from core.loop.session import Session
 
 WARMUP_SECONDS = 20.0  # let rolling emerge first, so both loops step a rolling sphere
 REPEATS = 3
@@ -69,7 +69,7 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
         closed.append(time.perf_counter() - began)
         restart()
         began = time.perf_counter()
-        closed_loop.replay_controls(
+        kernel.replay_controls(
             model._address, data._address, config.control_every, data.ctrl,
             session.world.ctrl_adr, targets,
         )  # fmt: skip

@@ -13,8 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from core.reproduce import CaseResult, Experiment
-from core.scene import load_scene_info
+from core.experiments.reproduce import CaseResult, Experiment
+from core.world.scene import load_scene_info
 
 Results = dict[str, list[CaseResult]]
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"

@@ -20,7 +20,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.config import SensorKind, SessionConfig
-from core.parallel import process_pool
+from core.experiments.parallel import process_pool
 
 PARAMETERS = ("scene", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -92,8 +92,8 @@ class Grid(BaseModel):
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
-    from core.experiment import summarise
-    from core.session import Session
+    from core.experiments.headless_run import summarise
+    from core.loop.session import Session
 
     row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}
     try:

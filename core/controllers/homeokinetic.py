@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.config import ControllerConfig
-from core.homeokinesis import homeokinetic_error, learning_gradients
+from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
 
 Array = NDArray[np.float64]
 

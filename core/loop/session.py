@@ -14,16 +14,17 @@ from dataclasses import fields
 import mujoco
 import numpy as np
 
-from core import closed_loop, metrics
+from core import metrics
 from core import snapshot as snapshot_format
 from core.config import SessionConfig
-from core.controller import ControllerArrays, HomeokineticController
-from core.readout import Poses, Status, push_velocity, sorted_eigenvalues
-from core.recorder import Recorder, Trajectory
-from core.robot import AXES, MASS_GEOM_GROUP
-from core.scene import SceneError
+from core.controllers.homeokinetic import ControllerArrays, HomeokineticController
+from core.loop import kernel
+from core.loop.readout import Poses, Status, push_velocity, sorted_eigenvalues
+from core.loop.recorder import Recorder, Trajectory
 from core.snapshot import Snapshot
-from core.world import World, build_world
+from core.world.build import World, build_world
+from core.world.robot import AXES, MASS_GEOM_GROUP
+from core.world.scene import SceneError
 
 N_MOTORS = 3
 CHUNK_STEPS = 1000  # control steps per kernel call when running long stretches
@@ -52,7 +53,7 @@ class Session:
     # ----------------------------------------------------------------- state
     @property
     def n_sensors(self) -> int:
-        return closed_loop.SENSOR_COUNTS[self.config.sensors.kind]
+        return kernel.SENSOR_COUNTS[self.config.sensors.kind]
 
     @property
     def robots(self) -> int:
@@ -105,19 +106,19 @@ class Session:
     def _params(self) -> np.ndarray:
         """The kernel's parameter vector, read from the configs at every call."""
         c, s, r = self.config.controller, self.config.sensors, self.config.robot
-        p = np.zeros(closed_loop.N_PARAMS)
-        p[closed_loop.P_EPS_C] = c.eps_c
-        p[closed_loop.P_EPS_A] = c.eps_a
-        p[closed_loop.P_REGULARIZATION] = c.regularization
-        p[closed_loop.P_CLIP] = np.inf if c.update_clip is None else c.update_clip
-        p[closed_loop.P_MODEL_CLIP] = np.inf if c.model_update_clip is None else c.model_update_clip
-        p[closed_loop.P_RADIUS] = r.radius
-        p[closed_loop.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
-        p[closed_loop.P_IR_EXPONENT] = s.ir_exponent
-        p[closed_loop.P_TRAVEL] = r.travel
-        p[closed_loop.P_NOISE_STD] = s.noise
-        p[closed_loop.P_NOISE_CORRELATION] = s.noise_correlation
-        p[closed_loop.P_CONTROL_DT] = self.config.control_dt
+        p = np.zeros(kernel.N_PARAMS)
+        p[kernel.P_EPS_C] = c.eps_c
+        p[kernel.P_EPS_A] = c.eps_a
+        p[kernel.P_REGULARIZATION] = c.regularization
+        p[kernel.P_CLIP] = np.inf if c.update_clip is None else c.update_clip
+        p[kernel.P_MODEL_CLIP] = np.inf if c.model_update_clip is None else c.model_update_clip
+        p[kernel.P_RADIUS] = r.radius
+        p[kernel.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
+        p[kernel.P_IR_EXPONENT] = s.ir_exponent
+        p[kernel.P_TRAVEL] = r.travel
+        p[kernel.P_NOISE_STD] = s.noise
+        p[kernel.P_NOISE_CORRELATION] = s.noise_correlation
+        p[kernel.P_CONTROL_DT] = self.config.control_dt
         return p
 
     @property
@@ -132,7 +133,7 @@ class Session:
         if self.config.controller.regularization <= 0 and self.n_sensors > N_MOTORS:
             raise ValueError("regularization must be > 0 when there are more sensors than motors")
         params = self._params()
-        mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
+        mode = kernel.SENSOR_MODES[self.config.sensors.kind]
         white = self.noise_rng.standard_normal((steps, self.robots, self.n_sensors))
         block = Trajectory.empty(
             steps // self.record_every + 1, self.robots, self.n_sensors, N_MOTORS
@@ -141,7 +142,7 @@ class Session:
         done_total, rows_total = 0, 0
         while done_total < steps:
             diverged = np.zeros(self.robots, dtype=np.uint8)
-            done, rows = closed_loop.run_control_steps(
+            done, rows = kernel.run_control_steps(
                 self.model._address, d._address, steps - done_total,
                 self.config.control_every, self.step_count,
                 d.xpos, d.xmat, d.qpos, d.ctrl,
@@ -180,9 +181,9 @@ class Session:
         mujoco.mj_kinematics(self.model, self.data)  # poses of the current state
         out = np.zeros((self.robots, self.n_sensors))
         params = self._params()
-        mode = closed_loop.SENSOR_MODES[self.config.sensors.kind]
+        mode = kernel.SENSOR_MODES[self.config.sensors.kind]
         for r in range(self.robots):
-            closed_loop.read_sensors(
+            kernel.read_sensors(
                 self.model._address, self.data._address, int(self.world.body_ids[r]),
                 self.data.xpos, self.data.xmat, mode, params, self._geomgroup,
                 np.empty((6, 3)), np.empty(6), out[r],

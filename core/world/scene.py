@@ -6,13 +6,16 @@ start poses and the geometry its metrics need; without one, spheres start around
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 from typing import Literal
 
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-SCENES_DIR = Path(__file__).resolve().parent.parent / "scenes"
+# The shipped scenes are package data of the ``scenes`` package, so they are found the same way
+# from a source checkout, an editable install and a wheel (which pip always unpacks to files).
+SCENES_DIR = Path(str(resources.files("scenes")))
 
 Point = tuple[float, float]
 

@@ -3,7 +3,7 @@
 A numpy controller step costs about ten physics steps, so the whole control loop runs in
 numba and calls MuJoCo's C API (``mj_step``, ``mj_ray``) directly, by symbol name, so the
 compiled kernel is cached on disk. The learning arithmetic is the same as
-``core.homeokinesis`` (tests compare the two); this module only makes it fast.
+``core.controllers.homeokinesis`` (tests compare the two); this module only makes it fast.
 """
 
 from __future__ import annotations

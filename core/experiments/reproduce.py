@@ -17,9 +17,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from core import metrics
 from core.config import SensorKind, SessionConfig
-from core.experiment import summarise
-from core.parallel import process_pool
-from core.session import Session
+from core.experiments.headless_run import summarise
+from core.experiments.parallel import process_pool
+from core.loop.session import Session
 
 
 class Experiment(BaseModel):
@@ -221,7 +221,7 @@ def run_all(
 
 def reproduce(out: Path, seeds: int = 5, quick: bool = False, progress=None) -> Path:
     """Run everything, then write ``out/report.md`` and its figures; returns the report path."""
-    from core.report import write_report  # matplotlib is only needed here
+    from core.experiments.report import write_report  # matplotlib is only needed here
 
     results = run_all(seeds, quick, progress=progress)
     out.mkdir(parents=True, exist_ok=True)

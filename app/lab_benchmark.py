@@ -18,7 +18,7 @@ from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 from app.server import Lab
 from app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
 from core.config import SessionConfig
-from core.session import Session
+from core.loop.session import Session
 
 TURNS = 3
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")

@@ -1,0 +1,1 @@
+"""Self-organising controllers: one module per learning rule, each a pure rule plus its state."""

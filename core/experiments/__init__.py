@@ -1,0 +1,1 @@
+"""Experiments on top of sessions: headless runs, the paper's claims, sweeps and benchmarks."""

@@ -1,0 +1,1 @@
+"""The running loop: a session, its compiled closed-loop kernel, batches and recording."""

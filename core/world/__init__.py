@@ -1,0 +1,1 @@
+"""The physical world: the sphere robot, terrain generation, scene files and the compiled model."""
