@@ -250,7 +250,7 @@ class Controls:
         """Status text, play/pause label and the 'sphere shown' slider for ``frame``."""
         self.play.label = "Pause" if frame.playing else "Play"
         self.play.icon = viser.Icon.PLAYER_PAUSE if frame.playing else viser.Icon.PLAYER_PLAY
-        robots = frame.layout.robots
+        robots = frame.layout.robot_count
         self.robot_shown.visible = robots > 1
         if self.robot_shown.max != max(robots - 1, 1):
             self.robot_shown.max = max(robots - 1, 1)

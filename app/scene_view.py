@@ -123,7 +123,7 @@ class SceneView:
                 )
             )
         self._add_grid(meshes)
-        for r in range(len(world.robots)):
+        for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
         position, look_at = start_view(world, meshes)
         self.look_at = look_at

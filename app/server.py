@@ -68,7 +68,7 @@ class Lab:
         panel.set_width(430)
         self.plots = Plots(self.server.gui, plots_tab, matrices_tab)
         self.published_frames = 0
-        self._world = -1
+        self._world_version = -1
         self._layout: Layout | None = None
         self._plotted_step = -1
         self._stop = threading.Event()
@@ -121,16 +121,18 @@ class Lab:
 
     def _publish(self, frame: Frame, tick: int) -> None:
         """Push whatever is due at ``tick`` for ``frame``."""
-        if frame.layout.world != self._world:
-            self._world = frame.layout.world
+        if frame.layout.world_version != self._world_version:
+            self._world_version = frame.layout.world_version
             self.scene.build(frame.world, frame.radius)
             # Free space: follow the sphere; a basin or corridor: keep the whole world in view.
             self.controls.follow.value = self.scene.open_world
         if frame.layout != self._layout:
             self._layout = frame.layout
-            self.plots.build(frame.layout.robots, frame.layout.n_sensors, frame.status.C.shape[1])
+            self.plots.build(
+                frame.layout.robot_count, frame.layout.n_sensors, frame.status.C.shape[1]
+            )
             self._plotted_step = -1
-        robot = self.controls.shown_robot(frame.layout.robots)
+        robot = self.controls.shown_robot(frame.layout.robot_count)
         self.scene.show(frame.poses)
         if self.controls.follow.value:
             self.scene.follow(self.server.get_clients(), frame.poses.centre[robot])

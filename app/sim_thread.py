@@ -38,8 +38,8 @@ Command = Callable[[Session], None]
 class Layout:
     """What the drawing depends on: a new world (scene, spheres) or a new controller shape."""
 
-    world: int  # increases every time a new Session (world) is built
-    robots: int
+    world_version: int  # increases every time a new Session (world) is built
+    robot_count: int
     n_sensors: int
 
 
@@ -78,7 +78,7 @@ class SimulationThread(threading.Thread):
         self.speed = 1.0
         self.error: str | None = None
         self.wall_per_step = 1e-4
-        self._world = 0
+        self._world_version = 0
         self._commands: queue.SimpleQueue[tuple[Command, str]] = queue.SimpleQueue()
         self._rebuild_lock = threading.Lock()
         self._rebuild_changes: dict[str, object] = {}
@@ -132,7 +132,7 @@ class SimulationThread(threading.Thread):
                 return
             settings = session.config.model_dump() | pending
             new = Session(SessionConfig.model_validate(settings))
-            self.session, self._world, self.error = new, self._world + 1, None
+            self.session, self._world_version, self.error = new, self._world_version + 1, None
             self._new_history()
 
         self.submit(do_rebuild, "new world")
@@ -147,8 +147,8 @@ class SimulationThread(threading.Thread):
         def do_load(session: Session) -> None:
             new = Session.from_snapshot(snapshot)
             rows = new.recorder.take()
-            previous = self.session, self._world, self.history
-            self.session, self._world, self.error = new, self._world + 1, None
+            previous = self.session, self._world_version, self.history
+            self.session, self._world_version, self.error = new, self._world_version + 1, None
             self._new_history()
             try:
                 if snapshot.viewer is not None:
@@ -156,7 +156,7 @@ class SimulationThread(threading.Thread):
                 else:
                     self.history.feed(rows, new.status())
             except ValueError:
-                self.session, self._world, self.history = previous
+                self.session, self._world_version, self.history = previous
                 raise
             c = new.config
             self.on_message(
@@ -178,11 +178,11 @@ class SimulationThread(threading.Thread):
     # ---------------------------------------------------------------- state
     @property
     def layout(self) -> Layout:
-        return Layout(self._world, self.session.robots, self.session.n_sensors)
+        return Layout(self._world_version, self.session.robot_count, self.session.n_sensors)
 
     def _new_history(self) -> None:
         s = self.session
-        self.history = History(s.robots, s.n_sensors, N_MOTORS, 2.0 * s.config.robot.radius)
+        self.history = History(s.robot_count, s.n_sensors, N_MOTORS, 2.0 * s.config.robot.radius)
         self.session.recorder.clear()
         self._rate.clear()
 

@@ -224,23 +224,23 @@ def test_an_exception_in_a_step_pauses_and_is_shown(sim):
 
 
 def test_rebuild_makes_a_new_world(sim):
-    world = sim.frame.layout.world
+    world = sim.frame.layout.world_version
     sim.rebuild(robots=3)
-    assert wait_until(lambda: sim.frame.layout.robots == 3)
-    assert sim.frame.layout.world == world + 1
+    assert wait_until(lambda: sim.frame.layout.robot_count == 3)
+    assert sim.frame.layout.world_version == world + 1
     assert sim.frame.poses.centre.shape == (3, 3)
 
 
 def test_rebuild_requests_queued_together_build_one_world(sim):
     release = threading.Event()
     sim.submit(lambda session: release.wait(5), "hold")  # the requests below queue up behind
-    world = sim.frame.layout.world
+    world = sim.frame.layout.world_version
     for robots in range(2, 9):  # a slider dragged from 2 to 8
         sim.rebuild(robots=robots)
     release.set()
-    assert wait_until(lambda: sim.frame.layout.robots == 8)
+    assert wait_until(lambda: sim.frame.layout.robot_count == 8)
     time.sleep(0.3)
-    assert sim.frame.layout.world == world + 1
+    assert sim.frame.layout.world_version == world + 1
 
 
 def test_serve_moves_off_a_taken_port_and_stops_on_ctrl_c():

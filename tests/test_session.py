@@ -74,7 +74,7 @@ def test_recording_rate_is_at_least_ten_rows_per_second():
 def test_robot_masses_collide_with_nothing_and_servos_are_force_limited():
     session = Session(SessionConfig())
     model = session.model
-    names = session.world.robots[0]
+    names = session.world.robot_names[0]
     for axis in "xyz":
         body = model.body(names.mass_body(axis))
         geoms = np.flatnonzero(model.geom_bodyid == body.id)
@@ -93,7 +93,7 @@ def test_motor_value_one_moves_a_mass_to_the_end_of_its_travel():
     """y = +1 puts a mass at +travel, give or take the servo's sag under gravity (g / kp)."""
     session = Session(SessionConfig())
     model, data = session.model, session.data
-    robot, names = session.config.robot, session.world.robots[0]
+    robot, names = session.config.robot, session.world.robot_names[0]
     sag = 9.81 / robot.servo_kp
     for axis_index, axis in enumerate("xyz"):
         session.reset()

@@ -113,8 +113,8 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
 
     summary: dict[str, Any] = robot_metrics(0)
     summary |= {"seconds": seconds, "seed": session.config.seed}
-    if session.robots > 1:
-        summary["robots"] = [robot_metrics(r) for r in range(session.robots)]
+    if session.robot_count > 1:
+        summary["robots"] = [robot_metrics(r) for r in range(session.robot_count)]
     summary["scene"] = session.world.info.model_dump(mode="json")
     summary["config"] = session.config.model_dump(mode="json")
     return summary

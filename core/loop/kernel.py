@@ -11,6 +11,7 @@ from __future__ import annotations
 import glob
 import math
 import os
+from typing import NamedTuple
 
 import llvmlite.binding as llvm
 import mujoco
@@ -273,132 +274,177 @@ def read_sensors(
         out[offset + ray] = value
 
 
+class Physics(NamedTuple):
+    """MuJoCo's model and data as the kernel sees them: raw pointers and live data arrays."""
+
+    model_ptr: int
+    data_ptr: int
+    xpos: np.ndarray  # (nbody, 3)
+    xmat: np.ndarray  # (nbody, 9)
+    qpos: np.ndarray
+    ctrl: np.ndarray
+
+
+class Robots(NamedTuple):
+    """Where each robot lives in the model and what its sensors see."""
+
+    body_ids: np.ndarray  # (R,) the shell bodies
+    qpos_adr: np.ndarray  # (R,) first qpos index of each free joint
+    ctrl_adr: np.ndarray  # (R, 3) actuator index of each servo
+    sensor_mode: int  # a value of SENSOR_MODES
+    geomgroup: np.ndarray  # (6,) uint8: the geom groups the IR rays see
+
+
+class Timing(NamedTuple):
+    """How the loop steps and records, and the float parameters (indexed by ``P_*``)."""
+
+    physics_per_control: int
+    first_step: int  # global count of control steps done before this call
+    record_every: int  # record a row every this many control steps (global count)
+    params: np.ndarray  # (N_PARAMS,)
+
+
+class Noise(NamedTuple):
+    """Sensor noise: standard normal draws for this call and each robot's AR(1) state."""
+
+    white: np.ndarray  # (steps, R, n)
+    state: np.ndarray  # (R, n)
+
+
+class Learning(NamedTuple):
+    """Every robot's controller state, updated in place (see ``ControllerArrays``)."""
+
+    C: np.ndarray  # (R, m, n)
+    H: np.ndarray  # (R, m)
+    A: np.ndarray  # (R, n, m)
+    B: np.ndarray  # (R, n)
+    x_prev: np.ndarray  # (R, n)
+    y_prev: np.ndarray  # (R, m)
+    has_prev: np.ndarray  # (R,) uint8
+    xi: np.ndarray  # (R, n)
+    error: np.ndarray  # (R,)
+    diverged: np.ndarray  # (R,) uint8, set by the kernel for a robot whose state went non-finite
+
+
+class Rows(NamedTuple):
+    """Room for the recorded rows of this call (see ``Trajectory``)."""
+
+    t: np.ndarray  # (rows,)
+    position: np.ndarray  # (rows, R, 3)
+    sensors: np.ndarray  # (rows, R, n)
+    motors: np.ndarray  # (rows, R, m)
+    xi_norm: np.ndarray  # (rows, R)
+    error: np.ndarray  # (rows, R)
+    response: np.ndarray  # (rows, R, m, m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _record_row(
+    row: int, global_step: int, physics: Physics, robots: Robots, timing: Timing,
+    learning: Learning, rows: Rows,
+) -> None:  # fmt: skip
+    """Row ``row``: time, centres, sensors, motors, |xi|, E and R = C A of every robot."""
+    C, A = learning.C, learning.A
+    _, m, n = C.shape
+    rows.t[row] = global_step * timing.params[P_CONTROL_DT]
+    for r in range(C.shape[0]):
+        for c in range(3):
+            rows.position[row, r, c] = physics.qpos[robots.qpos_adr[r] + c]
+        for i in range(n):
+            rows.sensors[row, r, i] = learning.x_prev[r, i]
+        for k in range(m):
+            rows.motors[row, r, k] = learning.y_prev[r, k]
+        norm = 0.0
+        for i in range(n):
+            norm += learning.xi[r, i] * learning.xi[r, i]
+        rows.xi_norm[row, r] = math.sqrt(norm)
+        rows.error[row, r] = learning.error[r]
+        for a in range(m):  # the response matrix R = C A, whose eigenvalues tell
+            for b in range(m):  # the feedback strength of the loop
+                total = 0.0
+                for j in range(n):
+                    total += C[r, a, j] * A[r, j, b]
+                rows.response[row, r, a, b] = total
+
+
 @numba.njit(cache=True, nogil=True)
 def run_control_steps(
-    model_ptr: int,
-    data_ptr: int,
-    n_steps: int,
-    physics_per_control: int,
-    first_step: int,
-    xpos: np.ndarray,
-    xmat: np.ndarray,
-    qpos: np.ndarray,
-    ctrl: np.ndarray,
-    body_ids: np.ndarray,
-    qpos_adr: np.ndarray,
-    ctrl_adr: np.ndarray,
-    sensor_mode: int,
-    geomgroup: np.ndarray,
-    params: np.ndarray,
-    white_noise: np.ndarray,
-    noise_state: np.ndarray,
-    C: np.ndarray,
-    H: np.ndarray,
-    A: np.ndarray,
-    B: np.ndarray,
-    x_prev: np.ndarray,
-    y_prev: np.ndarray,
-    has_prev: np.ndarray,
-    xi: np.ndarray,
-    error: np.ndarray,
-    record_every: int,
-    record_t: np.ndarray,
-    record_pos: np.ndarray,
-    record_x: np.ndarray,
-    record_y: np.ndarray,
-    record_xi: np.ndarray,
-    record_error: np.ndarray,
-    record_response: np.ndarray,
-    diverged: np.ndarray,
-) -> tuple[int, int]:
+    n_steps: int, physics: Physics, robots: Robots, timing: Timing, noise: Noise,
+    learning: Learning, rows: Rows,
+) -> tuple[int, int]:  # fmt: skip
     """Advance ``n_steps`` control steps for every robot; returns (steps done, rows recorded).
 
     Per control step: ``mj_step1`` (kinematics, collisions), then per robot read sensors, add
-    noise (AR(1) with the configured std and correlation, driven by ``white_noise[step]``),
+    noise (AR(1) with the configured std and correlation, driven by ``noise.white[step]``),
     learn and write motor targets, then ``mj_step2`` and ``physics_per_control - 1`` more
-    physics steps. Every ``record_every``-th step (global count) a row
-    is recorded (time, centre, sensors, motors, |xi|, E and R = C A). A robot whose state
-    turns non-finite gets its motors set to rest and its flag in ``diverged`` set; the kernel
-    finishes that step for all robots and returns, so the caller can re-initialise it.
+    physics steps. Every ``record_every``-th step (global count) a row is recorded. A robot
+    whose state turns non-finite gets its motors set to rest and its flag in
+    ``learning.diverged`` set; the kernel finishes that step for all robots and returns, so
+    the caller can re-initialise it.
     """
-    robots, m, n = C.shape
+    model_ptr, data_ptr, ctrl = physics.model_ptr, physics.data_ptr, physics.ctrl
+    params = timing.params
+    C, H, A, B = learning.C, learning.H, learning.A, learning.B
+    x_prev, y_prev, has_prev = learning.x_prev, learning.y_prev, learning.has_prev
+    n_robots, m, n = C.shape
     eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
     regularization, clip = params[P_REGULARIZATION], params[P_CLIP]
-    model_clip = params[P_MODEL_CLIP]
-    travel, control_dt = params[P_TRAVEL], params[P_CONTROL_DT]
+    model_clip, travel = params[P_MODEL_CLIP], params[P_TRAVEL]
     noise_std, correlation = params[P_NOISE_STD], params[P_NOISE_CORRELATION]
     innovation = noise_std * math.sqrt(1.0 - correlation * correlation)
     work_nn = np.empty((3, n, n))
-    width = max(n, m)
-    work_vectors = np.empty((5, width))
+    work_vectors = np.empty((5, max(n, m)))
     ray_directions = np.empty((6, 3))
     ray_distances = np.empty(6)
     x = np.empty(n)
     y = np.empty(m)
-    rows = 0
+    recorded = 0
     any_diverged = False
     for step in range(n_steps):
         # Kinematics and collisions of the current state first, so sensors see the present
         # (not the state one physics step ago) and a saved state resumes bit for bit.
         mj_step1(model_ptr, data_ptr)
-        for r in range(robots):
+        for r in range(n_robots):
             read_sensors(
-                model_ptr, data_ptr, body_ids[r], xpos, xmat, sensor_mode, params, geomgroup,
-                ray_directions, ray_distances, x,
+                model_ptr, data_ptr, robots.body_ids[r], physics.xpos, physics.xmat,
+                robots.sensor_mode, params, robots.geomgroup, ray_directions, ray_distances, x,
             )  # fmt: skip
             for i in range(n):
-                noise_state[r, i] = (
-                    correlation * noise_state[r, i] + innovation * white_noise[step, r, i]
+                noise.state[r, i] = (
+                    correlation * noise.state[r, i] + innovation * noise.white[step, r, i]
                 )
-                x[i] += noise_state[r, i]
+                x[i] += noise.state[r, i]
             status = UPDATE_OK
             if has_prev[r]:
-                status, error[r] = controller_update(
+                status, learning.error[r] = controller_update(
                     C[r], H[r], A[r], B[r], x_prev[r], y_prev[r], x,
-                    eps_c, eps_a, regularization, clip, model_clip, xi[r], work_nn, work_vectors,
+                    eps_c, eps_a, regularization, clip, model_clip, learning.xi[r],
+                    work_nn, work_vectors,
                 )  # fmt: skip
             finite = status == UPDATE_OK and controller_output(C[r], H[r], x, y)
             finite = finite and _all_finite(x) and _all_finite(A[r]) and _all_finite(B[r])
             if not finite:  # nothing non-finite reaches the actuators
-                diverged[r] = 1
+                learning.diverged[r] = 1
                 any_diverged = True
                 for k in range(m):
-                    ctrl[ctrl_adr[r, k]] = 0.0
+                    ctrl[robots.ctrl_adr[r, k]] = 0.0
                 continue
             for i in range(n):
                 x_prev[r, i] = x[i]
             for k in range(m):
                 y_prev[r, k] = y[k]
-                ctrl[ctrl_adr[r, k]] = travel * y[k]
+                ctrl[robots.ctrl_adr[r, k]] = travel * y[k]
             has_prev[r] = 1
         mj_step2(model_ptr, data_ptr)
-        for _ in range(physics_per_control - 1):
+        for _ in range(timing.physics_per_control - 1):
             mj_step(model_ptr, data_ptr)
-        global_step = first_step + step + 1
-        if global_step % record_every == 0:
-            record_t[rows] = global_step * control_dt
-            for r in range(robots):
-                for c in range(3):
-                    record_pos[rows, r, c] = qpos[qpos_adr[r] + c]
-                for i in range(n):
-                    record_x[rows, r, i] = x_prev[r, i]
-                for k in range(m):
-                    record_y[rows, r, k] = y_prev[r, k]
-                norm = 0.0
-                for i in range(n):
-                    norm += xi[r, i] * xi[r, i]
-                record_xi[rows, r] = math.sqrt(norm)
-                record_error[rows, r] = error[r]
-                for a in range(m):  # the response matrix R = C A, whose eigenvalues tell
-                    for b in range(m):  # the feedback strength of the loop
-                        total = 0.0
-                        for j in range(n):
-                            total += C[r, a, j] * A[r, j, b]
-                        record_response[rows, r, a, b] = total
-            rows += 1
+        global_step = timing.first_step + step + 1
+        if global_step % timing.record_every == 0:
+            _record_row(recorded, global_step, physics, robots, timing, learning, rows)
+            recorded += 1
         if any_diverged:
-            return step + 1, rows
-    return n_steps, rows
+            return step + 1, recorded
+    return n_steps, recorded
 
 
 @numba.njit(cache=True, nogil=True)

@@ -56,7 +56,8 @@ class Session:
         return kernel.SENSOR_COUNTS[self.config.sensors.kind]
 
     @property
-    def robots(self) -> int:
+    def robot_count(self) -> int:
+        """Number of spheres in the world."""
         return self.config.robots
 
     @property
@@ -68,11 +69,11 @@ class Session:
         """Back to the start: physics at the start poses, controllers knowing nothing."""
         if seed is not None:
             self.config.seed = seed
-        seeds = np.random.SeedSequence(self.config.seed).spawn(1 + self.robots)
+        seeds = np.random.SeedSequence(self.config.seed).spawn(1 + self.robot_count)
         self.noise_rng = np.random.Generator(np.random.PCG64(seeds[0]))
         self.controller_rngs = [np.random.Generator(np.random.PCG64(s)) for s in seeds[1:]]
         mujoco.mj_resetData(self.model, self.data)
-        for r in range(self.robots):
+        for r in range(self.robot_count):
             adr = self.world.qpos_adr[r]
             self.data.qpos[adr : adr + 3] = self.world.start_positions[r]
         mujoco.mj_forward(self.model, self.data)
@@ -83,8 +84,8 @@ class Session:
 
     def _init_controllers(self) -> None:
         """Fresh 'know nothing' controllers sized for the current sensors."""
-        self.arrays = ControllerArrays.zeros(self.robots, self.n_sensors, N_MOTORS)
-        self.noise_state = np.zeros((self.robots, self.n_sensors))
+        self.arrays = ControllerArrays.zeros(self.robot_count, self.n_sensors, N_MOTORS)
+        self.noise_state = np.zeros((self.robot_count, self.n_sensors))
         self.controllers = [
             HomeokineticController(self.arrays, r, self.config.controller, rng)
             for r, rng in enumerate(self.controller_rngs)
@@ -134,28 +135,29 @@ class Session:
             raise ValueError("regularization must be > 0 when there are more sensors than motors")
         params = self._params()
         mode = kernel.SENSOR_MODES[self.config.sensors.kind]
-        white = self.noise_rng.standard_normal((steps, self.robots, self.n_sensors))
+        white = self.noise_rng.standard_normal((steps, self.robot_count, self.n_sensors))
         block = Trajectory.empty(
-            steps // self.record_every + 1, self.robots, self.n_sensors, N_MOTORS
+            steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
         )
         a, w, d = self.arrays, self.world, self.data
+        physics = kernel.Physics(self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.ctrl)
+        robots = kernel.Robots(w.body_ids, w.qpos_adr, w.ctrl_adr, mode, self._geomgroup)
         done_total, rows_total = 0, 0
         while done_total < steps:
-            diverged = np.zeros(self.robots, dtype=np.uint8)
-            done, rows = kernel.run_control_steps(
-                self.model._address, d._address, steps - done_total,
-                self.config.control_every, self.step_count,
-                d.xpos, d.xmat, d.qpos, d.ctrl,
-                w.body_ids, w.qpos_adr, w.ctrl_adr,
-                mode, self._geomgroup, params, white[done_total:], self.noise_state,
-                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error,
-                self.record_every,
-                block.t[rows_total:], block.position[rows_total:], block.sensors[rows_total:],
-                block.motors[rows_total:], block.xi_norm[rows_total:], block.error[rows_total:],
-                block.response[rows_total:], diverged,
-            )  # fmt: skip
+            diverged = np.zeros(self.robot_count, dtype=np.uint8)
+            timing = kernel.Timing(
+                self.config.control_every, self.step_count, self.record_every, params
+            )
+            noise = kernel.Noise(white[done_total:], self.noise_state)
+            learning = kernel.Learning(
+                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error, diverged
+            )
+            rows = kernel.Rows(*(getattr(block, f.name)[rows_total:] for f in fields(Trajectory)))
+            done, recorded = kernel.run_control_steps(
+                steps - done_total, physics, robots, timing, noise, learning, rows
+            )
             done_total += done
-            rows_total += rows
+            rows_total += recorded
             self.step_count += done
             for r in np.flatnonzero(diverged):
                 self.controllers[r].recover()  # the kernel already put its motors at rest
@@ -179,10 +181,10 @@ class Session:
     def sensor_values(self) -> np.ndarray:
         """Noise-free sensor values of every robot now (R, n), as the kernel reads them."""
         mujoco.mj_kinematics(self.model, self.data)  # poses of the current state
-        out = np.zeros((self.robots, self.n_sensors))
+        out = np.zeros((self.robot_count, self.n_sensors))
         params = self._params()
         mode = kernel.SENSOR_MODES[self.config.sensors.kind]
-        for r in range(self.robots):
+        for r in range(self.robot_count):
             kernel.read_sensors(
                 self.model._address, self.data._address, int(self.world.body_ids[r]),
                 self.data.xpos, self.data.xmat, mode, params, self._geomgroup,
@@ -272,7 +274,10 @@ class Session:
         """Copies of every robot's centre, orientation and mass positions, for drawing."""
         qpos, w = self.data.qpos, self.world
         mass_ids = np.array(
-            [[self.model.body(names.mass_body(axis)).id for axis in AXES] for names in w.robots]
+            [
+                [self.model.body(names.mass_body(axis)).id for axis in AXES]
+                for names in w.robot_names
+            ]
         )
         return Poses(
             centre=np.stack([qpos[a : a + 3] for a in w.qpos_adr]).copy(),

@@ -23,7 +23,7 @@ class World:
 
     model: mujoco.MjModel
     scene_path: Path
-    robots: tuple[RobotNames, ...]
+    robot_names: tuple[RobotNames, ...]
     body_ids: NDArray[np.int64]  # (R,) sphere body ids
     qpos_adr: NDArray[np.int64]  # (R,) first qpos index of each free joint (x, y, z, quat)
     qvel_adr: NDArray[np.int64]  # (R,) first qvel index of each free joint
@@ -94,7 +94,7 @@ def build_world(config: SessionConfig) -> World:
     return World(
         model=model,
         scene_path=scene_path,
-        robots=robots,
+        robot_names=robots,
         body_ids=body_ids,
         qpos_adr=np.array([int(j.qposadr[0]) for j in joints], dtype=np.int64),
         qvel_adr=np.array([int(j.dofadr[0]) for j in joints], dtype=np.int64),
