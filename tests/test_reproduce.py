@@ -1,9 +1,11 @@
-"""`letitroll reproduce --quick` end to end: runs, figures, report."""
+"""`letitroll reproduce --quick` end to end: runs, figures, report; and the declarations."""
 
+import pickle
 import subprocess
 import sys
+from functools import partial
 
-from core.experiments.reproduce import EXPERIMENTS
+from core.experiments.paper import EXPERIMENTS
 
 
 def test_quick_reproduction_writes_report_and_figures(tmp_path):
@@ -42,3 +44,21 @@ def test_experiment_settings_build_valid_configs():
         config = experiment.config(seed=3)
         assert config.seed == 3 and config.scene == experiment.scene
         assert config.sensors.kind == experiment.sensors
+
+
+def test_experiments_are_declared_once_and_consistently():
+    keys = [e.key for e in EXPERIMENTS]
+    assert len(set(keys)) == len(keys)
+    names = [name for e in EXPERIMENTS for name, _ in e.figures]
+    assert len(set(names)) == len(names)
+    for experiment in EXPERIMENTS:  # a judge or figure comparing two names an existing one
+        for function in (experiment.judge, *(draw for _, draw in experiment.figures)):
+            if isinstance(function, partial) and "other" in function.keywords:
+                assert function.keywords["other"] in keys
+
+
+def test_experiments_pickle_for_worker_processes():
+    for experiment in EXPERIMENTS:
+        copy = pickle.loads(pickle.dumps(experiment))
+        assert copy.key == experiment.key and copy.settings == experiment.settings
+        assert [name for name, _ in copy.figures] == [name for name, _ in experiment.figures]
