@@ -19,6 +19,8 @@ import numba
 import numpy as np
 from numba import types
 
+from core.controllers.linalg import cholesky_solve
+
 
 def _load_mujoco_library() -> None:
     """Make libmujoco's symbols visible to numba-compiled code (same library mujoco uses)."""
@@ -65,36 +67,6 @@ N_PARAMS = 12
 
 # Return codes of ``controller_update``.
 UPDATE_OK, UPDATE_DIVERGED = 0, 1
-
-
-@numba.njit(cache=True, nogil=True)
-def cholesky_solve(Q: np.ndarray, b: np.ndarray, factor: np.ndarray, out: np.ndarray) -> bool:
-    """Solve Q out = b for symmetric positive definite Q; False if Q is not (numerically) SPD."""
-    n = Q.shape[0]
-    for j in range(n):
-        total = Q[j, j]
-        for k in range(j):
-            total -= factor[j, k] * factor[j, k]
-        if not total > 0.0:  # also catches NaN
-            return False
-        diagonal = math.sqrt(total)
-        factor[j, j] = diagonal
-        for i in range(j + 1, n):
-            total = Q[i, j]
-            for k in range(j):
-                total -= factor[i, k] * factor[j, k]
-            factor[i, j] = total / diagonal
-    for i in range(n):  # forward: F w = b
-        total = b[i]
-        for k in range(i):
-            total -= factor[i, k] * out[k]
-        out[i] = total / factor[i, i]
-    for i in range(n - 1, -1, -1):  # backward: F^T out = w
-        total = out[i]
-        for k in range(i + 1, n):
-            total -= factor[k, i] * out[k]
-        out[i] = total / factor[i, i]
-    return True
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
