@@ -21,9 +21,9 @@ import numpy as np
 from pydantic import ValidationError
 
 from app.history import History
-from core.config import SessionConfig
+from core.config import N_MOTORS, SessionConfig
 from core.loop.readout import Poses, Status
-from core.loop.session import N_MOTORS, Session
+from core.loop.session import Session
 from core.snapshot import Snapshot
 from core.world.build import World
 

@@ -10,8 +10,12 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from core.controllers.homeokinetic import HomeokineticConfig
+
 SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
+SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
+N_MOTORS = 3  # one servo per internal mass
 
 
 class _Model(BaseModel):
@@ -97,29 +101,8 @@ class SensorConfig(_Model):
     )
 
 
-class ControllerConfig(_Model):
-    """The homeokinetic controller y = tanh(C x + H) and its world model x' = A y + B."""
-
-    eps_c: float = Field(0.1, ge=0.0, le=1.0, description="Learning rate of the controller C, H.")
-    eps_a: float = Field(0.1, ge=0.0, le=1.0, description="Learning rate of the world model A, B.")
-    regularization: float = Field(
-        1e-3, ge=0.0, le=1.0, description="lambda in Q = L L^T + lambda I; needed when n > m."
-    )
-    update_clip: float | None = Field(
-        0.002,
-        gt=0.0,
-        le=10.0,
-        description="Per-element bound on each C, H update (None: unbounded).",
-    )
-    model_update_clip: float | None = Field(
-        None,
-        gt=0.0,
-        le=10.0,
-        description="Per-element bound on each A, B update (None: unbounded).",
-    )
-    init_scale: float = Field(
-        0.01, ge=0.0, le=1.0, description="Std of the small random C and A at 'know nothing'."
-    )
+# The paper's rule is the default; its config (and each other rule's) lives in its module.
+ControllerConfig = HomeokineticConfig
 
 
 class SessionConfig(_Model):
@@ -150,13 +133,27 @@ class SessionConfig(_Model):
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:
-        if self.controller.regularization <= 0 and self.sensors.kind != "axis":
-            raise ValueError(
-                "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
-            )
+        problem = sensitivity_problem(self)
+        if problem:
+            raise ValueError(problem)
         return self
+
+    @property
+    def n_sensors(self) -> int:
+        """Sensor values each controller sees."""
+        return SENSOR_COUNTS[self.sensors.kind]
 
     @property
     def control_dt(self) -> float:
         """Simulated seconds between two control steps."""
         return self.physics_dt * self.control_every
+
+
+def sensitivity_problem(config: SessionConfig) -> str | None:
+    """Why the paper's rule cannot run as configured, or None: with more sensors than motors
+    its L is singular, so Q = L L^T + lambda I needs lambda > 0."""
+    controller = config.controller
+    regularization = getattr(controller, "regularization", None)
+    if regularization is not None and regularization <= 0 and config.n_sensors > N_MOTORS:
+        return "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
+    return None

@@ -21,7 +21,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from core.config import SessionConfig
+from core.config import N_MOTORS, SessionConfig
 from core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
@@ -110,6 +110,9 @@ class ControllerSnapshot(_Strict):
     error: Vector
     reinitialisations: list[Annotated[int, Field(ge=0)]]
     noise_state: Matrix
+    rule_state: Matrix = Field(
+        default_factory=list, description="What the rule keeps beyond C, H, A, B (may be none)."
+    )
 
 
 class RecordingSnapshot(_Strict):
@@ -170,10 +173,10 @@ class Snapshot(_Strict):
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:
-        from core.loop.kernel import SENSOR_COUNTS
+        from core.controllers.registry import RULES
 
-        R, m = self.config.robots, 3
-        n = SENSOR_COUNTS[self.config.sensors.kind]
+        R, m, n = self.config.robots, N_MOTORS, self.config.n_sensors
+        state_size = RULES[self.config.controller.rule].state_size(n, m, self.config.controller)
         c = self.controllers
         expected = {
             "C": (R, m, n),
@@ -187,6 +190,7 @@ class Snapshot(_Strict):
             "error": (R,),
             "reinitialisations": (R,),
             "noise_state": (R, n),
+            "rule_state": (R, state_size),
         }
         for name, shape in expected.items():
             check_shape(f"controllers.{name}", getattr(c, name), shape)

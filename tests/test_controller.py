@@ -3,9 +3,12 @@
 import numpy as np
 import pytest
 
-from core.config import ControllerConfig, SessionConfig
-from core.controllers.homeokinetic import ControllerArrays, HomeokineticController
-from core.loop import kernel
+from core.config import SessionConfig
+from core.controllers import homeokinetic
+from core.controllers.arrays import ControllerArrays
+from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
+from core.controllers.homeokinetic import HomeokineticController
+from core.controllers.linalg import STEP_OK
 from core.loop.session import Session
 
 
@@ -39,14 +42,13 @@ def test_compiled_update_matches_reference_step(n):
         x = np.sin(0.05 * step + np.arange(n)) + 0.05 * rng.standard_normal(n)
         expected = reference.step(x)
         if step > 0:
-            status, error = kernel.controller_update(
+            status, error = homeokinetic.controller_update(
                 twin.C[0], twin.H[0], twin.A[0], twin.B[0], twin.x_prev[0], twin.y_prev[0], x,
-                config.eps_c, config.eps_a, config.regularization, config.update_clip, np.inf,
-                twin.xi[0], work_nn, work_vectors,
+                homeokinetic.kernel_params(config), twin.xi[0], work_nn, work_vectors,
             )  # fmt: skip
-            assert status == kernel.UPDATE_OK
+            assert status == STEP_OK
             assert error == pytest.approx(reference.error, rel=1e-9)
-        assert kernel.controller_output(twin.C[0], twin.H[0], x, y)
+        assert homeokinetic.controller_output(twin.C[0], twin.H[0], x, y)
         twin.x_prev[0], twin.y_prev[0] = x, y
         np.testing.assert_allclose(y, expected, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(twin.C, reference.arrays.C, rtol=1e-10, atol=1e-12)

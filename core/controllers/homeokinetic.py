@@ -1,81 +1,91 @@
-"""The homeokinetic controller: state (C, H, A, B and the last x, y) around the pure rule.
+"""The paper's homeokinetic controller: its config, a numpy reference step and its compiled twin.
 
-State for all robots of a session lives in one ``ControllerArrays`` (stacked along a leading
-robot axis) so the compiled closed loop can update every robot in place; a
-``HomeokineticController`` is one robot's view of it with the reference (numpy) step.
+``HomeokineticController.step`` is the rule of DESIGN.md in plain numpy, built on the pure
+functions of ``core.controllers.homeokinesis``; ``controller_update`` and
+``controller_output`` do the same arithmetic compiled, on the same arrays, for the closed
+loop (tests compare the two). State for all robots lives in one ``ControllerArrays``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from typing import Literal
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field
 
-from core.config import ControllerConfig
+from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve
 
 Array = NDArray[np.float64]
 
 
-@dataclass
-class ControllerArrays:
-    """Learning state of R controllers with n sensors and m motors, stacked on axis 0."""
+class HomeokineticConfig(BaseModel):
+    """The homeokinetic controller y = tanh(C x + H) and its world model x' = A y + B."""
 
-    C: Array  # (R, m, n) controller weights
-    H: Array  # (R, m) controller biases
-    A: Array  # (R, n, m) world model
-    B: Array  # (R, n) world model bias
-    x_prev: Array  # (R, n) sensor values of the last control step
-    y_prev: Array  # (R, m) motor values of the last control step
-    has_prev: NDArray[np.uint8]  # (R,) 1 once a step has been taken since (re)initialising
-    xi: Array  # (R, n) last model error
-    error: Array  # (R,) last homeokinetic error E
-    reinitialisations: NDArray[np.int64]  # (R,) times the divergence guard re-initialised
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
-    @classmethod
-    def zeros(cls, robots: int, n_sensors: int, n_motors: int) -> ControllerArrays:
-        """All-zero state of the right shapes (call ``know_nothing`` before use)."""
-        R, n, m = robots, n_sensors, n_motors
-        return cls(
-            C=np.zeros((R, m, n)),
-            H=np.zeros((R, m)),
-            A=np.zeros((R, n, m)),
-            B=np.zeros((R, n)),
-            x_prev=np.zeros((R, n)),
-            y_prev=np.zeros((R, m)),
-            has_prev=np.zeros(R, dtype=np.uint8),
-            xi=np.zeros((R, n)),
-            error=np.zeros(R),
-            reinitialisations=np.zeros(R, dtype=np.int64),
-        )
+    rule: Literal["homeokinetic"] = Field(
+        default="homeokinetic", description="The paper's rule: gradient descent on E."
+    )
+    eps_c: float = Field(
+        default=0.1, ge=0.0, le=1.0, description="Learning rate of the controller C, H."
+    )
+    eps_a: float = Field(
+        default=0.1, ge=0.0, le=1.0, description="Learning rate of the world model A, B."
+    )
+    regularization: float = Field(
+        default=1e-3,
+        ge=0.0,
+        le=1.0,
+        description="lambda in Q = L L^T + lambda I; needed when n > m.",
+    )
+    update_clip: float | None = Field(
+        default=0.002,
+        gt=0.0,
+        le=10.0,
+        description="Per-element bound on each C, H update (None: unbounded).",
+    )
+    model_update_clip: float | None = Field(
+        default=None,
+        gt=0.0,
+        le=10.0,
+        description="Per-element bound on each A, B update (None: unbounded).",
+    )
+    init_scale: float = Field(
+        default=0.01,
+        ge=0.0,
+        le=1.0,
+        description="Std of the small random C and A at 'know nothing'.",
+    )
 
-    @property
-    def robots(self) -> int:
-        return self.C.shape[0]
 
-    @property
-    def n_sensors(self) -> int:
-        return self.C.shape[2]
+# Indices into the parameter row that ``kernel_params`` makes for the compiled step.
+P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP, P_MODEL_CLIP = 0, 1, 2, 3, 4
+N_PARAMS = 5
 
-    @property
-    def n_motors(self) -> int:
-        return self.C.shape[1]
 
-    def know_nothing(self, robot: int, init_scale: float, rng: np.random.Generator) -> None:
-        """'Do nothing, know nothing': tiny random C and A from ``rng``, zero H, B and history."""
-        m, n = self.n_motors, self.n_sensors
-        self.C[robot] = init_scale * rng.standard_normal((m, n))
-        self.A[robot] = init_scale * rng.standard_normal((n, m))
-        for name in ("H", "B", "x_prev", "y_prev", "xi"):
-            getattr(self, name)[robot] = 0.0
-        self.error[robot] = 0.0
-        self.has_prev[robot] = 0
+def kernel_params(config: HomeokineticConfig) -> Array:
+    """The config as the compiled step reads it (no clip is an infinite bound)."""
+    p = np.zeros(N_PARAMS)
+    p[P_EPS_C], p[P_EPS_A] = config.eps_c, config.eps_a
+    p[P_REGULARIZATION] = config.regularization
+    p[P_CLIP] = np.inf if config.update_clip is None else config.update_clip
+    p[P_MODEL_CLIP] = np.inf if config.model_update_clip is None else config.model_update_clip
+    return p
 
-    def is_finite(self, robot: int) -> bool:
-        """True when no learning state of ``robot`` holds NaN or Inf."""
-        names = ("C", "H", "A", "B", "x_prev", "y_prev")
-        return all(np.isfinite(getattr(self, name)[robot]).all() for name in names)
+
+def know_nothing(
+    arrays: ControllerArrays, robot: int, init_scale: float, rng: np.random.Generator
+) -> None:
+    """'Do nothing, know nothing': tiny random C and A from ``rng``, zero H, B and history."""
+    m, n = arrays.n_motors, arrays.n_sensors
+    arrays.C[robot] = init_scale * rng.standard_normal((m, n))
+    arrays.A[robot] = init_scale * rng.standard_normal((n, m))
+    arrays.clear_history(robot)
 
 
 def clip_update(update: Array, bound: float | None) -> Array:
@@ -94,7 +104,7 @@ class HomeokineticController:
         self,
         arrays: ControllerArrays,
         robot: int,
-        config: ControllerConfig,
+        config: HomeokineticConfig,
         rng: np.random.Generator,
     ) -> None:
         self.arrays = arrays
@@ -137,7 +147,7 @@ class HomeokineticController:
 
     def know_nothing(self) -> None:
         """Re-initialise to 'do nothing, know nothing' from this controller's generator."""
-        self.arrays.know_nothing(self.robot, self.config.init_scale, self.rng)
+        know_nothing(self.arrays, self.robot, self.config.init_scale, self.rng)
 
     def step(self, x: Array) -> Array:
         """Take sensor values x_t (noise included), learn from the last step, return y_t.
@@ -174,3 +184,110 @@ class HomeokineticController:
         self.arrays.reinitialisations[self.robot] += 1
         self.know_nothing()
         return np.zeros(self.arrays.n_motors)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _clip(value: float, bound: float) -> float:
+    return min(max(value, -bound), bound)
+
+
+@numba.njit(cache=True, nogil=True)
+def controller_update(
+    C: np.ndarray,
+    H: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    x_prev: np.ndarray,
+    y_prev: np.ndarray,
+    x: np.ndarray,
+    params: np.ndarray,
+    xi: np.ndarray,
+    work_nn: np.ndarray,
+    work_vectors: np.ndarray,
+) -> tuple[int, float]:
+    """One learning step in place (DESIGN.md's rule); returns (status, E).
+
+    ``params`` is the row ``kernel_params`` makes (rates, regularization, clips).
+    ``work_nn`` is (3, n, n) and ``work_vectors`` (5, max(n, m)) scratch space, so a step
+    allocates nothing.
+    """
+    m, n = C.shape
+    eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
+    regularization, clip = params[P_REGULARIZATION], params[P_CLIP]
+    model_clip = params[P_MODEL_CLIP]
+    L, Q, factor = work_nn[0], work_nn[1], work_nn[2]
+    eta, v, zeta, rho, y = (
+        work_vectors[0, :n],
+        work_vectors[1, :n],
+        work_vectors[2, :m],
+        work_vectors[3, :m],
+        work_vectors[4, :m],
+    )
+    for i in range(n):  # model error of the last step's prediction
+        prediction = B[i]
+        for k in range(m):
+            prediction += A[i, k] * y_prev[k]
+        xi[i] = x[i] - prediction
+    for k in range(m):  # y = tanh(C x_prev + H), kept as y; slope g' goes to zeta for now
+        z = H[k]
+        for j in range(n):
+            z += C[k, j] * x_prev[j]
+        y[k] = math.tanh(z)
+        zeta[k] = 1.0 - y[k] * y[k]
+    for i in range(n):  # L = A diag(g') C
+        for j in range(n):
+            total = 0.0
+            for k in range(m):
+                total += A[i, k] * zeta[k] * C[k, j]
+            L[i, j] = total
+    for i in range(n):  # Q = L L^T + lambda I
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(n):
+                total += L[i, k] * L[j, k]
+            Q[i, j] = total
+            Q[j, i] = total
+        Q[i, i] += regularization
+    if not cholesky_solve(Q, xi, factor, eta):
+        return STEP_DIVERGED, math.nan
+    error = 0.0
+    for i in range(n):
+        error += xi[i] * eta[i]
+    for j in range(n):  # v = L^T eta
+        total = 0.0
+        for i in range(n):
+            total += L[i, j] * eta[i]
+        v[j] = total
+    for k in range(m):  # zeta = g' * (A^T eta); rho = C v
+        total = 0.0
+        for i in range(n):
+            total += A[i, k] * eta[i]
+        zeta[k] *= total
+        total = 0.0
+        for j in range(n):
+            total += C[k, j] * v[j]
+        rho[k] = total
+    for k in range(m):
+        anti_hebbian = 2.0 * zeta[k] * rho[k] * y[k]
+        for j in range(n):
+            C[k, j] += _clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), clip)
+        H[k] += _clip(-eps_c * anti_hebbian, clip)
+    for i in range(n):
+        for k in range(m):
+            A[i, k] += _clip(eps_a * xi[i] * y_prev[k], model_clip)
+        B[i] += _clip(eps_a * xi[i], model_clip)
+    return STEP_OK, error
+
+
+@numba.njit(cache=True, nogil=True)
+def controller_output(C: np.ndarray, H: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
+    """y = tanh(C x + H) in place; False if any value is not finite."""
+    m, n = C.shape
+    finite = True
+    for k in range(m):
+        z = H[k]
+        for j in range(n):
+            z += C[k, j] * x[j]
+        y[k] = math.tanh(z)
+        finite = finite and math.isfinite(y[k])
+    return finite

@@ -7,6 +7,10 @@ import math
 import numba
 import numpy as np
 
+# What a compiled rule's step returns: it learnt, or its state went non-finite or singular.
+STEP_OK = 0
+STEP_DIVERGED = 1
+
 
 @numba.njit(cache=True, nogil=True)
 def cholesky_solve(Q: np.ndarray, b: np.ndarray, factor: np.ndarray, out: np.ndarray) -> bool:

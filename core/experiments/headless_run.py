@@ -106,7 +106,7 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
             "path_length": path,
             "net_displacement": metrics.net_displacement(xy, start) / diameter,
             "rolling_share": metrics.rolling_share(trajectory.t, xy / diameter),
-            "reinitialisations": session.controllers[robot].reinitialisations,
+            "reinitialisations": int(session.arrays.reinitialisations[robot]),
             **world_metrics(session.world.info, trajectory, robot, session.config.robot.radius),
             "eigenvalues_R": eigenvalue_series(trajectory, robot),
         }

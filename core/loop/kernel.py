@@ -19,7 +19,8 @@ import numba
 import numpy as np
 from numba import types
 
-from core.controllers.linalg import cholesky_solve
+from core.controllers import homeokinetic
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK
 
 
 def _load_mujoco_library() -> None:
@@ -57,123 +58,14 @@ mj_multiRay = types.ExternalFunction(  # noqa: N816 - MuJoCo's own name
 )
 
 SENSOR_MODES = {"axis": 0, "ir": 1, "axis+ir": 2}
-SENSOR_COUNTS = {"axis": 3, "ir": 6, "axis+ir": 9}
 
-# Indices into the float parameter vector of ``run_control_steps``.
-P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP = 0, 1, 2, 3
-P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 4, 5, 6, 7
-P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT, P_MODEL_CLIP = 8, 9, 10, 11
-N_PARAMS = 12
+# Indices into the loop's float parameter vector (``Timing.params``); each rule has its own.
+P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 0, 1, 2, 3
+P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT = 4, 5, 6
+N_PARAMS = 7
 
-# Return codes of ``controller_update``.
-UPDATE_OK, UPDATE_DIVERGED = 0, 1
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _clip(value: float, bound: float) -> float:
-    return min(max(value, -bound), bound)
-
-
-@numba.njit(cache=True, nogil=True)
-def controller_update(
-    C: np.ndarray,
-    H: np.ndarray,
-    A: np.ndarray,
-    B: np.ndarray,
-    x_prev: np.ndarray,
-    y_prev: np.ndarray,
-    x: np.ndarray,
-    eps_c: float,
-    eps_a: float,
-    regularization: float,
-    clip: float,
-    model_clip: float,
-    xi: np.ndarray,
-    work_nn: np.ndarray,
-    work_vectors: np.ndarray,
-) -> tuple[int, float]:
-    """One learning step in place (DESIGN.md's rule); returns (status, E).
-
-    ``work_nn`` is (3, n, n) and ``work_vectors`` (5, max(n, m)) scratch space, so a step
-    allocates nothing.
-    """
-    m, n = C.shape
-    L, Q, factor = work_nn[0], work_nn[1], work_nn[2]
-    eta, v, zeta, rho, y = (
-        work_vectors[0, :n],
-        work_vectors[1, :n],
-        work_vectors[2, :m],
-        work_vectors[3, :m],
-        work_vectors[4, :m],
-    )
-    for i in range(n):  # model error of the last step's prediction
-        prediction = B[i]
-        for k in range(m):
-            prediction += A[i, k] * y_prev[k]
-        xi[i] = x[i] - prediction
-    for k in range(m):  # y = tanh(C x_prev + H), kept as y; slope g' goes to zeta for now
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x_prev[j]
-        y[k] = math.tanh(z)
-        zeta[k] = 1.0 - y[k] * y[k]
-    for i in range(n):  # L = A diag(g') C
-        for j in range(n):
-            total = 0.0
-            for k in range(m):
-                total += A[i, k] * zeta[k] * C[k, j]
-            L[i, j] = total
-    for i in range(n):  # Q = L L^T + lambda I
-        for j in range(i + 1):
-            total = 0.0
-            for k in range(n):
-                total += L[i, k] * L[j, k]
-            Q[i, j] = total
-            Q[j, i] = total
-        Q[i, i] += regularization
-    if not cholesky_solve(Q, xi, factor, eta):
-        return UPDATE_DIVERGED, math.nan
-    error = 0.0
-    for i in range(n):
-        error += xi[i] * eta[i]
-    for j in range(n):  # v = L^T eta
-        total = 0.0
-        for i in range(n):
-            total += L[i, j] * eta[i]
-        v[j] = total
-    for k in range(m):  # zeta = g' * (A^T eta); rho = C v
-        total = 0.0
-        for i in range(n):
-            total += A[i, k] * eta[i]
-        zeta[k] *= total
-        total = 0.0
-        for j in range(n):
-            total += C[k, j] * v[j]
-        rho[k] = total
-    for k in range(m):
-        anti_hebbian = 2.0 * zeta[k] * rho[k] * y[k]
-        for j in range(n):
-            C[k, j] += _clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), clip)
-        H[k] += _clip(-eps_c * anti_hebbian, clip)
-    for i in range(n):
-        for k in range(m):
-            A[i, k] += _clip(eps_a * xi[i] * y_prev[k], model_clip)
-        B[i] += _clip(eps_a * xi[i], model_clip)
-    return UPDATE_OK, error
-
-
-@numba.njit(cache=True, nogil=True)
-def controller_output(C: np.ndarray, H: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
-    """y = tanh(C x + H) in place; False if any value is not finite."""
-    m, n = C.shape
-    finite = True
-    for k in range(m):
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x[j]
-        y[k] = math.tanh(z)
-        finite = finite and math.isfinite(y[k])
-    return finite
+# The rules the loop can run, by their index in ``core.controllers.RULES``.
+RULE_HOMEOKINETIC = 0
 
 
 @numba.njit(cache=True, nogil=True)
@@ -277,9 +169,13 @@ class Timing(NamedTuple):
 
 
 class Noise(NamedTuple):
-    """Sensor noise: standard normal draws for this call and each robot's AR(1) state."""
+    """Standard normal draws for this call and each robot's AR(1) sensor noise state.
 
-    white: np.ndarray  # (steps, R, n)
+    The first n draws of a step and robot drive the sensor noise; a rule that needs random
+    numbers of its own reads the draws after them.
+    """
+
+    white: np.ndarray  # (steps, R, n + draws of the rule)
     state: np.ndarray  # (R, n)
 
 
@@ -296,6 +192,9 @@ class Learning(NamedTuple):
     xi: np.ndarray  # (R, n)
     error: np.ndarray  # (R,)
     diverged: np.ndarray  # (R,) uint8, set by the kernel for a robot whose state went non-finite
+    rule: np.ndarray  # (R,) int64: which rule each robot runs (``RULE_*``)
+    rule_params: np.ndarray  # (R, P) each robot's rule parameters, laid out by its module
+    rule_state: np.ndarray  # (R, K) what each rule keeps beyond the arrays above
 
 
 class Rows(NamedTuple):
@@ -359,9 +258,7 @@ def run_control_steps(
     C, H, A, B = learning.C, learning.H, learning.A, learning.B
     x_prev, y_prev, has_prev = learning.x_prev, learning.y_prev, learning.has_prev
     n_robots, m, n = C.shape
-    eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
-    regularization, clip = params[P_REGULARIZATION], params[P_CLIP]
-    model_clip, travel = params[P_MODEL_CLIP], params[P_TRAVEL]
+    travel = params[P_TRAVEL]
     noise_std, correlation = params[P_NOISE_STD], params[P_NOISE_CORRELATION]
     innovation = noise_std * math.sqrt(1.0 - correlation * correlation)
     work_nn = np.empty((3, n, n))
@@ -386,15 +283,20 @@ def run_control_steps(
                     correlation * noise.state[r, i] + innovation * noise.white[step, r, i]
                 )
                 x[i] += noise.state[r, i]
-            status = UPDATE_OK
-            if has_prev[r]:
-                status, learning.error[r] = controller_update(
-                    C[r], H[r], A[r], B[r], x_prev[r], y_prev[r], x,
-                    eps_c, eps_a, regularization, clip, model_clip, learning.xi[r],
-                    work_nn, work_vectors,
-                )  # fmt: skip
-            finite = status == UPDATE_OK and controller_output(C[r], H[r], x, y)
-            finite = finite and _all_finite(x) and _all_finite(A[r]) and _all_finite(B[r])
+            status = STEP_OK
+            rule_params = learning.rule_params[r]
+            if learning.rule[r] == RULE_HOMEOKINETIC:
+                if has_prev[r]:
+                    status, learning.error[r] = homeokinetic.controller_update(
+                        C[r], H[r], A[r], B[r], x_prev[r], y_prev[r], x, rule_params,
+                        learning.xi[r], work_nn, work_vectors,
+                    )  # fmt: skip
+                if status == STEP_OK and not homeokinetic.controller_output(C[r], H[r], x, y):
+                    status = STEP_DIVERGED
+            else:
+                status = STEP_DIVERGED  # an unknown rule: rest rather than guess
+            finite = status == STEP_OK and _all_finite(x) and _all_finite(A[r])
+            finite = finite and _all_finite(B[r]) and _all_finite(learning.rule_state[r])
             if not finite:  # nothing non-finite reaches the actuators
                 learning.diverged[r] = 1
                 any_diverged = True

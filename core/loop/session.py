@@ -16,8 +16,9 @@ import numpy as np
 
 from core import metrics
 from core import snapshot as snapshot_format
-from core.config import SessionConfig
-from core.controllers.homeokinetic import ControllerArrays, HomeokineticController
+from core.config import N_MOTORS, SessionConfig, sensitivity_problem
+from core.controllers.arrays import ControllerArrays
+from core.controllers.registry import RULES, Controller
 from core.loop import kernel
 from core.loop.readout import Poses, Status, push_velocity, sorted_eigenvalues
 from core.loop.recorder import Recorder, Trajectory
@@ -26,7 +27,6 @@ from core.world.build import World, build_world
 from core.world.robot import AXES, MASS_GEOM_GROUP
 from core.world.scene import SceneError
 
-N_MOTORS = 3
 CHUNK_STEPS = 1000  # control steps per kernel call when running long stretches
 
 
@@ -53,7 +53,7 @@ class Session:
     # ----------------------------------------------------------------- state
     @property
     def n_sensors(self) -> int:
-        return kernel.SENSOR_COUNTS[self.config.sensors.kind]
+        return self.config.n_sensors
 
     @property
     def robot_count(self) -> int:
@@ -84,10 +84,12 @@ class Session:
 
     def _init_controllers(self) -> None:
         """Fresh 'know nothing' controllers sized for the current sensors."""
-        self.arrays = ControllerArrays.zeros(self.robot_count, self.n_sensors, N_MOTORS)
-        self.noise_state = np.zeros((self.robot_count, self.n_sensors))
-        self.controllers = [
-            HomeokineticController(self.arrays, r, self.config.controller, rng)
+        rule, n = RULES[self.config.controller.rule], self.n_sensors
+        state_size = rule.state_size(n, N_MOTORS, self.config.controller)
+        self.arrays = ControllerArrays.zeros(self.robot_count, n, N_MOTORS, state_size)
+        self.noise_state = np.zeros((self.robot_count, n))
+        self.controllers: list[Controller] = [
+            rule.controller(self.arrays, r, self.config.controller, rng)
             for r, rng in enumerate(self.controller_rngs)
         ]
         for controller in self.controllers:
@@ -106,13 +108,8 @@ class Session:
     # --------------------------------------------------------------- stepping
     def _params(self) -> np.ndarray:
         """The kernel's parameter vector, read from the configs at every call."""
-        c, s, r = self.config.controller, self.config.sensors, self.config.robot
+        s, r = self.config.sensors, self.config.robot
         p = np.zeros(kernel.N_PARAMS)
-        p[kernel.P_EPS_C] = c.eps_c
-        p[kernel.P_EPS_A] = c.eps_a
-        p[kernel.P_REGULARIZATION] = c.regularization
-        p[kernel.P_CLIP] = np.inf if c.update_clip is None else c.update_clip
-        p[kernel.P_MODEL_CLIP] = np.inf if c.model_update_clip is None else c.model_update_clip
         p[kernel.P_RADIUS] = r.radius
         p[kernel.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
         p[kernel.P_IR_EXPONENT] = s.ir_exponent
@@ -121,6 +118,13 @@ class Session:
         p[kernel.P_NOISE_CORRELATION] = s.noise_correlation
         p[kernel.P_CONTROL_DT] = self.config.control_dt
         return p
+
+    def _rule_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's rule index and parameter row, read from the config at every call."""
+        rule = RULES[self.config.controller.rule]
+        params = rule.kernel_params(self.config.controller)
+        ids = np.full(self.robot_count, rule.index, dtype=np.int64)
+        return ids, np.tile(params, (self.robot_count, 1))
 
     @property
     def record_every(self) -> int:
@@ -131,15 +135,18 @@ class Session:
         """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
         if steps < 0:
             raise ValueError("steps must be >= 0")
-        if self.config.controller.regularization <= 0 and self.n_sensors > N_MOTORS:
-            raise ValueError("regularization must be > 0 when there are more sensors than motors")
+        problem = sensitivity_problem(self.config)
+        if problem:
+            raise ValueError(problem)
         params = self._params()
         mode = kernel.SENSOR_MODES[self.config.sensors.kind]
-        white = self.noise_rng.standard_normal((steps, self.robot_count, self.n_sensors))
+        draws = self.n_sensors + RULES[self.config.controller.rule].draws(self.n_sensors, N_MOTORS)
+        white = self.noise_rng.standard_normal((steps, self.robot_count, draws))
         block = Trajectory.empty(
             steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
         )
         a, w, d = self.arrays, self.world, self.data
+        rule_ids, rule_params = self._rule_rows()
         physics = kernel.Physics(self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.ctrl)
         robots = kernel.Robots(w.body_ids, w.qpos_adr, w.ctrl_adr, mode, self._geomgroup)
         done_total, rows_total = 0, 0
@@ -150,8 +157,9 @@ class Session:
             )
             noise = kernel.Noise(white[done_total:], self.noise_state)
             learning = kernel.Learning(
-                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error, diverged
-            )
+                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error, diverged,
+                rule_ids, rule_params, a.rule_state,
+            )  # fmt: skip
             rows = kernel.Rows(*(getattr(block, f.name)[rows_total:] for f in fields(Trajectory)))
             done, recorded = kernel.run_control_steps(
                 steps - done_total, physics, robots, timing, noise, learning, rows
