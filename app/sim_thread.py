@@ -22,6 +22,7 @@ from pydantic import ValidationError
 
 from app.history import History
 from core.config import SessionConfig
+from core.errors import first_error_line
 from core.loop.readout import Poses, Status
 from core.loop.session import N_MOTORS, Session
 from core.snapshot import Snapshot
@@ -61,9 +62,7 @@ class Frame:
 def describe(error: Exception) -> str:
     """One line for a user: pydantic's first complaint, or the exception's message."""
     if isinstance(error, ValidationError):
-        first = error.errors()[0]
-        where = ".".join(str(part) for part in first["loc"])
-        return f"{where}: {first['msg']} (got {first.get('input')!r})"
+        return first_error_line(error)
     return f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
 
 

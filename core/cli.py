@@ -11,33 +11,20 @@ import contextlib
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
+from typing import Literal, NoReturn, TypeVar, get_args, get_origin
 
 from pydantic import BaseModel, Field, ValidationError
+from pydantic.fields import FieldInfo
 
-from core.config import SENSOR_KINDS, SessionConfig
+from core.config import SessionConfig
+from core.errors import first_error_line
+from core.experiments.sweep import Grid
 from core.world.scene import SceneError
 
-# CLI flag for each config field a user can set from the command line.
-FLAGS = {
-    ("scene",): "--scene",
-    ("seed",): "--seed",
-    ("robots",): "--robots",
-    ("sensors", "kind"): "--sensors",
-    ("sensors", "noise"): "--noise",
-    ("controller", "eps_c"): "--eps-c",
-    ("controller", "eps_a"): "--eps-a",
-    ("controller", "regularization"): "--regularization",
-    ("physics_dt",): "--physics-dt",
-    ("control_every",): "--control-every",
-    ("seconds",): "--seconds",
-    ("sensors",): "--sensors",
-    ("eps_c",): "--eps-c",
-    ("noise",): "--noise",
-    ("seeds",): "--seeds",
-}
+M = TypeVar("M", bound=BaseModel)
 
 
 class UserError(Exception):
@@ -47,62 +34,157 @@ class UserError(Exception):
 class RunPlan(BaseModel):
     """How long to run (not part of a session's config)."""
 
-    seconds: float = Field(gt=0, le=10_000_000)
+    seconds: float = Field(300.0, gt=0, le=10_000_000, description="Simulated seconds to run.")
+
+
+@dataclass(frozen=True)
+class Option:
+    """A flag whose help, default and range come from one pydantic field."""
+
+    flag: str
+    model: type[BaseModel]
+    path: tuple[str, ...]
+    each: tuple[str, ...] | None = None  # a comma list: its items feed this SessionConfig field
+
+    @property
+    def dest(self) -> str:
+        """The attribute argparse stores the value in."""
+        return self.flag.removeprefix("--").replace("-", "_")
+
+    @property
+    def field(self) -> FieldInfo:
+        """The pydantic field behind the flag."""
+        return model_field(self.model, self.path)
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions as written; every option's help ends with its default, when it has one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = (action.help or "").strip()
+        hidden = action.default is None or isinstance(action.default, bool)
+        if hidden or action.default is argparse.SUPPRESS or not action.option_strings:
+            return text
+        return f"{text} Default: %(default)s."
 
 
 class OneLineParser(argparse.ArgumentParser):
     """argparse that reports a bad argument in one line instead of usage plus error."""
 
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def describe_validation_error(error: ValidationError) -> str:
-    """The first problem of a pydantic error, named by its CLI flag."""
-    first = error.errors()[0]
-    message = first["msg"].removeprefix("Value error, ")
-    location = tuple(str(part) for part in first["loc"])
-    if not location:  # a rule across several fields
-        return message
-    flag = FLAGS.get(location, ".".join(location))
-    return f"{flag} {first.get('input')!r}: {message}"
+def session_option(flag: str, *path: str) -> Option:
+    """A flag of a SessionConfig field."""
+    return Option(flag, SessionConfig, path)
 
 
-def add_session_arguments(parser: argparse.ArgumentParser) -> None:
-    """Flags shared by the commands that build a session."""
-    defaults = SessionConfig()
-    parser.add_argument("--scene", default=defaults.scene, help="scene name or MJCF path")
-    parser.add_argument("--sensors", default=defaults.sensors.kind, help="/".join(SENSOR_KINDS))
-    parser.add_argument("--seed", type=int, default=defaults.seed)
-    parser.add_argument("--robots", type=int, default=defaults.robots)
-    parser.add_argument("--eps-c", type=float, default=defaults.controller.eps_c)
-    parser.add_argument("--eps-a", type=float, default=defaults.controller.eps_a)
-    parser.add_argument("--noise", type=float, default=defaults.sensors.noise)
-    parser.add_argument("--regularization", type=float, default=defaults.controller.regularization)
-    parser.add_argument("--physics-dt", type=float, default=defaults.physics_dt)
-    parser.add_argument("--control-every", type=int, default=defaults.control_every)
+# The one table of flags and the fields they set: it builds the arguments and names errors.
+SESSION_OPTIONS = (
+    session_option("--scene", "scene"),
+    session_option("--sensors", "sensors", "kind"),
+    session_option("--seed", "seed"),
+    session_option("--robots", "robots"),
+    session_option("--eps-c", "controller", "eps_c"),
+    session_option("--eps-a", "controller", "eps_a"),
+    session_option("--noise", "sensors", "noise"),
+    session_option("--regularization", "controller", "regularization"),
+    session_option("--physics-dt", "physics_dt"),
+    session_option("--control-every", "control_every"),
+)
+RUN_OPTIONS = (*SESSION_OPTIONS, Option("--seconds", RunPlan, ("seconds",)))
+SWEEP_OPTIONS = (
+    session_option("--scene", "scene"),
+    Option("--sensors", Grid, ("sensors",), each=("sensors", "kind")),
+    Option("--eps-c", Grid, ("eps_c",), each=("controller", "eps_c")),
+    Option("--noise", Grid, ("noise",), each=("sensors", "noise")),
+    Option("--seeds", Grid, ("seeds",)),
+    Option("--seconds", Grid, ("seconds",)),
+)
+BOUNDS = (("gt", "<"), ("ge", "<="), ("lt", "<"), ("le", "<="))
+
+
+def model_field(model: type[BaseModel], path: tuple[str, ...]) -> FieldInfo:
+    """The field at ``path``, walking into sub-models."""
+    field = model.model_fields[path[0]]
+    for name in path[1:]:
+        inner = field.annotation
+        if not (isinstance(inner, type) and issubclass(inner, BaseModel)):
+            raise TypeError(f"{'.'.join(path)}: {inner} is not a model")
+        field = inner.model_fields[name]
+    return field
+
+
+def number(value: float) -> str:
+    """A bound as written in the config: 1.0 as 1, 0.02 as 0.02."""
+    return str(int(value)) if isinstance(value, float) and value.is_integer() else str(value)
+
+
+def value_range(field: FieldInfo) -> str:
+    """A field's allowed values: "0 <= value <= 1", "value > 0", the Literal choices, or ""."""
+    if get_origin(field.annotation) is Literal:
+        return "Choices: " + ", ".join(get_args(field.annotation)) + "."
+    bound = {k: getattr(m, k) for m in field.metadata for k, _ in BOUNDS if hasattr(m, k)}
+    ops = dict(BOUNDS)
+    low = next((f"{number(bound[k])} {ops[k]} " for k in ("gt", "ge") if k in bound), "")
+    high = next((f" {ops[k]} {number(bound[k])}" for k in ("lt", "le") if k in bound), "")
+    return f"Range: {low}value{high}." if low or high else ""
+
+
+def field_type(field: FieldInfo) -> type:
+    """The argparse type of a plain field (int, float or str)."""
+    kinds = (field.annotation, *get_args(field.annotation))
+    return next((kind for kind in (int, float) if kind in kinds), str)
+
+
+def escape(text: str) -> str:
+    """Help text safe from argparse's %-formatting."""
+    return text.replace("%", "%%")
+
+
+def add_options(parser: argparse.ArgumentParser, options: Sequence[Option]) -> None:
+    """One argument per option, its help, default and range taken from its field."""
+    for option in options:
+        field = option.field
+        default = field.get_default(call_default_factory=True)
+        if option.each:  # a comma list, its items checked by the SessionConfig field they feed
+            bounds = value_range(model_field(SessionConfig, option.each))
+            text = f"{field.description} Comma-separated. {bounds}"
+            parser.add_argument(option.flag, default=",".join(map(str, default)), help=escape(text))
+            continue
+        text = f"{field.description} {value_range(field)}"
+        parser.add_argument(option.flag, type=field_type(field), default=default, help=escape(text))
+
+
+def flag_names(options: Sequence[Option]) -> dict[tuple[str, ...], str]:
+    """Field path to flag, to name the flag in a validation error."""
+    return {option.path: option.flag for option in options}
+
+
+def validated(model: type[M], options: Sequence[Option], args: argparse.Namespace) -> M:
+    """The model built from the options of ``model``; a bad value is a UserError naming its flag."""
+    data: dict = {}
+    for option in options:
+        if option.model is model:
+            *parents, leaf = option.path
+            node = data
+            for name in parents:
+                node = node.setdefault(name, {})
+            node[leaf] = getattr(args, option.dest)
+    try:
+        return model.model_validate(data)
+    except ValidationError as error:
+        raise UserError(first_error_line(error, flag_names(options))) from None
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:
     """Build and validate the session config from the parsed flags."""
-    try:
-        return SessionConfig.model_validate(
-            {
-                "scene": args.scene,
-                "seed": args.seed,
-                "robots": args.robots,
-                "physics_dt": args.physics_dt,
-                "control_every": args.control_every,
-                "sensors": {"kind": args.sensors, "noise": args.noise},
-                "controller": {
-                    "eps_c": args.eps_c,
-                    "eps_a": args.eps_a,
-                    "regularization": args.regularization,
-                },
-            }
-        )
-    except ValidationError as error:
-        raise UserError(describe_validation_error(error)) from None
+    return validated(SessionConfig, SESSION_OPTIONS, args)
 
 
 class Progress:
@@ -136,10 +218,7 @@ def command_run(args: argparse.Namespace) -> int:
     from core.loop.session import Session
     from core.snapshot import SnapshotError, read_snapshot, write_snapshot
 
-    try:
-        plan = RunPlan(seconds=args.seconds)
-    except ValidationError as error:
-        raise UserError(describe_validation_error(error)) from None
+    plan = validated(RunPlan, RUN_OPTIONS, args)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
@@ -210,7 +289,7 @@ def comma_list(text: str, kind: type, flag: str) -> list:
 
 
 def command_sweep(args: argparse.Namespace) -> int:
-    from core.experiments.sweep import Grid, connect_cluster, run_sweep
+    from core.experiments.sweep import connect_cluster, run_sweep
 
     try:
         grid = Grid(
@@ -224,7 +303,7 @@ def command_sweep(args: argparse.Namespace) -> int:
         for spec in grid.runs()[:: max(1, len(grid.runs()) // 50)]:
             spec.config()  # out-of-range values fail here, before any run starts
     except ValidationError as error:
-        raise UserError(describe_validation_error(error)) from None
+        raise UserError(first_error_line(error, flag_names(SWEEP_OPTIONS))) from None
     from core.world.scene import resolve_scene
 
     resolve_scene(grid.scene)
@@ -275,64 +354,142 @@ def command_serve(args: argparse.Namespace) -> int:
     )  # fmt: skip
 
 
+def add_run(parser: argparse.ArgumentParser) -> None:
+    """The options of ``run``."""
+    add_options(parser, RUN_OPTIONS)
+    parser.add_argument("--out", default="runs/latest", metavar="DIR", help="Output folder.")
+    parser.add_argument(
+        "--from", dest="from_snapshot", metavar="FILE", help="Continue a saved session."
+    )
+    parser.add_argument(
+        "--save-snapshot", metavar="FILE", help="Save the session at the end (.gz compresses)."
+    )
+
+
+def add_bench(parser: argparse.ArgumentParser) -> None:
+    """The options of ``bench``."""
+    parser.add_argument(
+        "--seconds", type=float, default=300.0, help="Simulated seconds per measurement."
+    )
+    parser.add_argument(
+        "--emergence-seeds", type=int, default=5, help="Seeds of the 120 s emergence check."
+    )
+    parser.add_argument(
+        "--batch-seconds", type=float, default=20.0, help="Simulated seconds per batched run."
+    )
+    parser.add_argument(
+        "--lab", action="store_true", help="Measure serving the lab to a headless chromium."
+    )
+
+
+def add_reproduce(parser: argparse.ArgumentParser) -> None:
+    """The options of ``reproduce``."""
+    parser.add_argument("--out", default="runs/reproduce", metavar="DIR", help="Output folder.")
+    parser.add_argument("--seeds", type=int, default=5, help="Seeds per experiment, at least 1.")
+    parser.add_argument("--quick", action="store_true", help="Short runs: a smoke test.")
+
+
+def add_sweep(parser: argparse.ArgumentParser) -> None:
+    """The options of ``sweep``."""
+    add_options(parser, SWEEP_OPTIONS)
+    parser.add_argument(
+        "--out", default="runs/sweep", metavar="DIR", help="Folder of runs.csv (resumes)."
+    )
+    parser.add_argument(
+        "--cluster", metavar="ADDRESS", help="A Dask scheduler, e.g. tcp://host:8786."
+    )
+
+
+def add_serve(parser: argparse.ArgumentParser) -> None:
+    """The options of ``serve``."""
+    add_options(parser, SESSION_OPTIONS)
+    parser.add_argument(
+        "--host", default="127.0.0.1", help="Address to bind; 0.0.0.0 shares it on the network."
+    )
+    parser.add_argument(
+        "--port", type=int, default=8080, help="Port, 1 to 65535; moves up when taken."
+    )
+    parser.add_argument("--snapshot", metavar="FILE", help="Start from a saved session.")
+    parser.add_argument(
+        "--snapshots", default="snapshots", metavar="DIR", help="Server-side snapshot folder."
+    )
+    parser.add_argument(
+        "--max-snapshot-mb",
+        type=float,
+        default=8.0,
+        help="Largest snapshot file accepted, in MB (at most 1024).",
+    )
+
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand: what runs it, what adds its options, its summary line and description."""
+
+    handler: Callable[[argparse.Namespace], int]
+    add_options: Callable[[argparse.ArgumentParser], None]
+    summary: str
+    description: str
+
+
+# Each command: the line the top-level help lists it with, and the description of its help.
+COMMANDS: dict[str, Command] = {
+    "run": Command(
+        command_run,
+        add_run,
+        "run headless, write trajectory.csv and summary.json",
+        "Simulate one session headless, as fast as it goes, and write DIR/trajectory.csv\n"
+        "(20 rows per simulated second) and DIR/summary.json (emergence time, speed, the\n"
+        "metrics of the world and the full config). --save-snapshot and --from save and\n"
+        "continue a session to the bit.",
+    ),
+    "bench": Command(
+        command_bench,
+        add_bench,
+        "measure the closed loop's speed against bare physics",
+        "Print one JSON line: steps per second of bare physics and of the closed loop, their\n"
+        "ratio, batches of runs on all cores and the emergence times of short runs.\n"
+        "--lab measures what serving the browser lab costs instead.",
+    ),
+    "reproduce": Command(
+        command_reproduce,
+        add_reproduce,
+        "run the paper's experiments and write report.md",
+        "Run the paper's experiments over several seeds on all cores and write DIR/report.md:\n"
+        "for each claim our numbers, a verdict and figures like the paper's.",
+    ),
+    "sweep": Command(
+        command_sweep,
+        add_sweep,
+        "map where and how soon rolling emerges over a grid",
+        "Run every combination of sensors, eps_C and noise for each seed; append a row per\n"
+        "finished run to DIR/runs.csv (a second start resumes) and draw phase_diagram.png.\n"
+        "Runs go to a local process pool or, with --cluster, to a Dask cluster.",
+    ),
+    "serve": Command(
+        command_serve,
+        add_serve,
+        "start the lab in the browser",
+        "Serve the lab: a 3D view of the running session, its controls and plots. Every open\n"
+        "tab shows the same session; Ctrl-C stops it.",
+    ),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="letitroll", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
-
-    run = commands.add_parser("run", help="run headless and write trajectory.csv, summary.json")
-    add_session_arguments(run)
-    run.add_argument("--seconds", type=float, default=300.0, help="simulated seconds")
-    run.add_argument("--out", default="runs/latest", help="output folder")
-    run.add_argument(
-        "--from", dest="from_snapshot", metavar="FILE", help="continue a saved session"
+    """The parser of every command."""
+    parser = OneLineParser(
+        prog="letitroll",
+        description="A sphere driven by three sliding masses learns to roll by itself.",
+        epilog="Run 'letitroll COMMAND --help' for the options of a command.",
     )
-    run.add_argument("--save-snapshot", metavar="FILE", help="save the session at the end")
-    run.set_defaults(handler=command_run)
-
-    bench = commands.add_parser("bench", help="speed of the closed loop over bare physics")
-    bench.add_argument("--seconds", type=float, default=300.0, help="simulated s per measurement")
-    bench.add_argument(
-        "--emergence-seeds", type=int, default=5, help="seeds of the 120 s emergence check"
-    )
-    bench.add_argument(
-        "--batch-seconds", type=float, default=20.0, help="simulated s per run of the batches"
-    )
-    bench.add_argument(
-        "--lab", action="store_true", help="cost of serving the lab to a headless chromium"
-    )
-    bench.set_defaults(handler=command_bench)
-
-    reproduce = commands.add_parser(
-        "reproduce", help="the paper's experiments over seeds: figures and report.md"
-    )
-    reproduce.add_argument("--out", default="runs/reproduce", help="output folder")
-    reproduce.add_argument("--seeds", type=int, default=5, help="seeds per experiment")
-    reproduce.add_argument("--quick", action="store_true", help="short runs: a smoke test")
-    reproduce.set_defaults(handler=command_reproduce)
-
-    sweep = commands.add_parser("sweep", help="a grid of runs: where and how soon rolling emerges")
-    sweep.add_argument("--scene", default="plane")
-    sweep.add_argument("--sensors", default="axis", help="comma-separated, e.g. axis,ir")
-    sweep.add_argument("--eps-c", default="0.01,0.03,0.1", help="comma-separated")
-    sweep.add_argument("--noise", default="0.05", help="comma-separated")
-    sweep.add_argument("--seeds", type=int, default=5)
-    sweep.add_argument("--seconds", type=float, default=120.0)
-    sweep.add_argument("--out", default="runs/sweep", help="folder of runs.csv (resumes)")
-    sweep.add_argument("--cluster", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://h:8786")
-    sweep.set_defaults(handler=command_sweep)
-
-    serve = commands.add_parser("serve", help="start the lab in the browser")
-    add_session_arguments(serve)
-    serve.add_argument("--host", default="127.0.0.1", help="0.0.0.0 shares it on the network")
-    serve.add_argument("--port", type=int, default=8080, help="moves up when taken")
-    serve.add_argument("--snapshot", metavar="FILE", help="start from a saved session")
-    serve.add_argument(
-        "--snapshots", default="snapshots", metavar="DIR", help="server-side snapshot folder"
-    )
-    serve.add_argument(
-        "--max-snapshot-mb", type=float, default=8.0, help="largest snapshot file accepted"
-    )
-    serve.set_defaults(handler=command_serve)
+    commands = parser.add_subparsers(
+        title="commands", dest="command", required=True,
+        parser_class=OneLineParser,
+    )  # fmt: skip
+    for name, command in COMMANDS.items():
+        sub = commands.add_parser(name, help=command.summary, description=command.description)
+        sub.set_defaults(handler=command.handler)
+        command.add_options(sub)
     return parser
 
 

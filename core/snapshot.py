@@ -22,6 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from core.config import SessionConfig
+from core.errors import first_error_line
 from core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
@@ -220,14 +221,6 @@ def check_shape(name: str, values: list, shape: tuple[int, ...]) -> None:
 
 
 # ---------------------------------------------------------------- reading and writing
-def describe(error: ValidationError) -> str:
-    """The first problem of a validation error, in one line."""
-    first = error.errors()[0]
-    where = ".".join(str(part) for part in first["loc"])
-    message = first["msg"].removeprefix("Value error, ")
-    return f"{where}: {message}" if where else message
-
-
 def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
     """Bytes of a snapshot file (JSON, or gzip of JSON) to a checked Snapshot."""
     if len(data) > max_bytes:
@@ -243,7 +236,7 @@ def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
     try:
         return Snapshot.model_validate_json(data)
     except ValidationError as error:
-        raise SnapshotError(f"not a usable snapshot: {describe(error)}") from None
+        raise SnapshotError(f"not a usable snapshot: {first_error_line(error)}") from None
 
 
 def read_snapshot(path: Path, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:

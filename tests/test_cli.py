@@ -84,3 +84,62 @@ def test_bench_prints_one_json_line_with_ratios():
     assert report["sim_seconds_per_wall_second"] > 0
     assert report["axis_bare_steps_per_second"] > 0
     assert "ir_closed_loop_over_bare_ratio" in report
+
+
+def flat(text: str) -> str:
+    """Help text with argparse's line wrapping undone."""
+    return " ".join(text.split())
+
+
+def test_top_level_help_lists_every_command_in_one_line_without_markup():
+    from core.cli import COMMANDS
+
+    result = letitroll("--help")
+    assert result.returncode == 0, result.stderr
+    assert "``" not in result.stdout
+    lines = [line.strip() for line in result.stdout.splitlines()]
+    for name, command in COMMANDS.items():
+        assert f"{name} {command.summary}" in [" ".join(line.split()) for line in lines], name
+    assert set(COMMANDS) == {"run", "bench", "reproduce", "sweep", "serve"}
+
+
+@pytest.mark.parametrize("command", ["run", "bench", "reproduce", "sweep", "serve"])
+def test_every_command_help_is_plain_text(command):
+    result = letitroll(command, "--help")
+    assert result.returncode == 0, result.stderr
+    assert "``" not in result.stdout and ":class:" not in result.stdout
+
+
+def test_run_help_shows_the_field_description_default_and_range():
+    from core.config import ControllerConfig
+
+    field = ControllerConfig.model_fields["eps_c"]
+    result = letitroll("run", "--help")
+    assert result.returncode == 0, result.stderr
+    text = flat(result.stdout)
+    entry = text[text.index(f"--eps-c EPS_C {field.description}") :].split("--eps-a")[0]
+    assert entry.endswith(f" Range: 0 <= value <= 1. Default: {field.default}. ")
+
+
+def test_help_follows_a_changed_field_description(monkeypatch, capsys):
+    from core import cli
+    from core.config import ControllerConfig, SensorConfig
+
+    monkeypatch.setattr(ControllerConfig.model_fields["eps_c"], "description", "Now 100% new.")
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--help"])
+    text = flat(capsys.readouterr().out)
+    assert "--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: 0.1." in text
+    sensors = SensorConfig.model_fields["kind"].description
+    assert f"--sensors SENSORS {sensors} Choices: axis, ir, axis+ir. Default: axis." in text
+
+
+def test_every_model_flag_is_an_argument_and_names_its_errors():
+    from core import cli
+
+    parser = cli.build_parser()
+    args = parser.parse_args(["run", "--eps-c", "3", "--robots", "2"])
+    assert args.robots == 2
+    with pytest.raises(cli.UserError, match=r"^--eps-c: .*less than or equal to 1 \(got 3.0\)$"):
+        cli.session_config(args)
+    assert cli.flag_names(cli.RUN_OPTIONS)[("controller", "eps_c")] == "--eps-c"

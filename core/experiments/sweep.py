@@ -75,11 +75,13 @@ class Grid(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     scene: str = "plane"
-    sensors: list[SensorKind] = Field(min_length=1)
-    eps_c: list[float] = Field(min_length=1)
-    noise: list[float] = Field(min_length=1)
-    seeds: int = Field(ge=1, le=100_000)
-    seconds: float = Field(gt=0, le=1_000_000)
+    sensors: list[SensorKind] = Field(["axis"], min_length=1, description="Sensor kinds to try.")
+    eps_c: list[float] = Field(
+        [0.01, 0.03, 0.1], min_length=1, description="Controller learning rates eps_C to try."
+    )
+    noise: list[float] = Field([0.05], min_length=1, description="Sensor noise levels to try.")
+    seeds: int = Field(5, ge=1, le=100_000, description="Runs per cell, seeds 0 to seeds - 1.")
+    seconds: float = Field(120.0, gt=0, le=1_000_000, description="Simulated seconds of each run.")
 
     def runs(self) -> list[RunSpec]:
         return [

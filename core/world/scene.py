@@ -13,6 +13,8 @@ from typing import Literal
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from core.errors import first_error_line
+
 # The shipped scenes are package data of the ``scenes`` package, so they are found the same way
 # from a source checkout, an editable install and a wheel (which pip always unpacks to files).
 SCENES_DIR = Path(str(resources.files("scenes")))
@@ -88,6 +90,4 @@ def load_scene_info(scene: str) -> SceneInfo:
     try:
         return SceneInfo.model_validate_json(sidecar.read_text())
     except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(part) for part in first["loc"]) or "file"
-        raise SceneError(f"scene sidecar {sidecar}: {where}: {first['msg']}") from None
+        raise SceneError(f"scene sidecar {sidecar}: {first_error_line(error)}") from None

@@ -1,0 +1,34 @@
+"""One line for a user out of a pydantic validation error, the same wherever it is shown."""
+
+from __future__ import annotations
+
+import reprlib
+from collections.abc import Mapping
+
+from pydantic import ValidationError
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = 60
+
+
+def location_name(
+    location: tuple[str, ...], names: Mapping[tuple[str, ...], str] | None = None
+) -> str:
+    """The name of a field path: its longest named prefix (a CLI flag), else dotted."""
+    for end in range(len(location), 0, -1):
+        if names and location[:end] in names:
+            return names[location[:end]]
+    return ".".join(location)
+
+
+def first_error_line(
+    error: ValidationError, names: Mapping[tuple[str, ...], str] | None = None
+) -> str:
+    """The first problem of ``error`` as "where: what (got value)", or "what" for the whole."""
+    first = error.errors()[0]
+    message = first["msg"].removeprefix("Value error, ")
+    location = tuple(str(part) for part in first["loc"])
+    if not location:  # a rule across several fields, or a document that does not parse
+        return message
+    got = "" if first["type"] == "missing" else f" (got {_SHORT.repr(first.get('input'))})"
+    return f"{location_name(location, names)}: {message}{got}"
