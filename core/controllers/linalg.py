@@ -7,6 +7,10 @@ import math
 import numba
 import numpy as np
 
+# Status codes every compiled rule's step returns: learning went fine, or a solve failed.
+STEP_OK = 0
+STEP_DIVERGED = 1
+
 
 @numba.njit(cache=True, nogil=True)
 def cholesky_solve(Q: np.ndarray, b: np.ndarray, factor: np.ndarray, out: np.ndarray) -> bool:
