@@ -14,12 +14,13 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, NoReturn, TypeVar, get_args, get_origin
+from typing import Any, Literal, NoReturn, TypeVar, get_args, get_origin
 
 from pydantic import BaseModel, Field, ValidationError
 from pydantic.fields import FieldInfo
 
 from core.config import SessionConfig
+from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
 from core.errors import first_error_line
 from core.experiments.sweep import Grid
 from core.world.scene import SceneError
@@ -109,14 +110,22 @@ SWEEP_OPTIONS = (
 BOUNDS = (("gt", "<"), ("ge", "<="), ("lt", "<"), ("le", "<="))
 
 
+def member_models(annotation: object) -> list[type[BaseModel]]:
+    """The pydantic models an annotation allows: itself, or the members of a (tagged) union."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [model for arg in get_args(annotation) for model in member_models(arg)]
+
+
 def model_field(model: type[BaseModel], path: tuple[str, ...]) -> FieldInfo:
-    """The field at ``path``, walking into sub-models."""
+    """The field at ``path``, walking into sub-models; in a union of models (the controller
+    rules) the first that has the field, which is the default rule's."""
     field = model.model_fields[path[0]]
     for name in path[1:]:
-        inner = field.annotation
-        if not (isinstance(inner, type) and issubclass(inner, BaseModel)):
-            raise TypeError(f"{'.'.join(path)}: {inner} is not a model")
-        field = inner.model_fields[name]
+        members = [m for m in member_models(field.annotation) if name in m.model_fields]
+        if not members:
+            raise TypeError(f"{'.'.join(path)}: no model of {field.annotation} has {name}")
+        field = members[0].model_fields[name]
     return field
 
 
@@ -158,6 +167,9 @@ def add_options(parser: argparse.ArgumentParser, options: Sequence[Option]) -> N
             parser.add_argument(option.flag, default=",".join(map(str, default)), help=escape(text))
             continue
         text = f"{field.description} {value_range(field)}"
+        if option.path[0] == "controller":  # each rule has its own defaults: set only if given
+            text += f" Default: the rule's ({default} for {DEFAULT_RULE})."
+            default = None
         parser.add_argument(option.flag, type=field_type(field), default=default, help=escape(text))
 
 
@@ -182,9 +194,49 @@ def validated(model: type[M], options: Sequence[Option], args: argparse.Namespac
         raise UserError(first_error_line(error, flag_names(options))) from None
 
 
+def controller_settings(args: argparse.Namespace, options: Sequence[Option]) -> dict[str, Any]:
+    """The chosen rule's parameters: its preset, then the controller flags that were given
+    (a flag the rule does not have is a UserError)."""
+    try:
+        base = controller_config(args.controller, args.preset)
+    except ValueError as error:
+        raise UserError(f"--preset {args.preset}: {error}") from None
+    settings = base.model_dump()
+    for option in options:
+        value = getattr(args, option.dest, None)
+        if option.path[0] != "controller" or value is None:
+            continue
+        if option.path[1] not in settings:
+            raise UserError(f"{option.flag}: the {args.controller} rule has no such parameter")
+        settings[option.path[1]] = value
+    return settings
+
+
 def session_config(args: argparse.Namespace) -> SessionConfig:
     """Build and validate the session config from the parsed flags."""
-    return validated(SessionConfig, SESSION_OPTIONS, args)
+    general = [option for option in SESSION_OPTIONS if option.path[0] != "controller"]
+    config = validated(SessionConfig, general, args)
+    data = config.model_dump() | {"controller": controller_settings(args, SESSION_OPTIONS)}
+    try:
+        return SessionConfig.model_validate(data)
+    except ValidationError as error:
+        raise UserError(first_error_line(error, flag_names(SESSION_OPTIONS))) from None
+
+
+def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
+    """--controller (the learning rule; a comma list when ``many``) and --preset."""
+    rules = ", ".join(RULE_NAMES)
+    parser.add_argument(
+        "--controller",
+        default=DEFAULT_RULE,
+        choices=None if many else RULE_NAMES,
+        help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "
+        f"paper's, invertmotornstep the authors' LpzRobots controller. Choices: {rules}.",
+    )
+    named = "; ".join(f"{rule}: {', '.join(presets(rule))}" for rule in RULE_NAMES)
+    parser.add_argument(
+        "--preset", default="default", help=f"A named parameter set of the rule ({named})."
+    )
 
 
 class Progress:
@@ -275,7 +327,14 @@ def command_reproduce(args: argparse.Namespace) -> int:
     def progress(done: int, total: int) -> None:
         print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
 
-    report = reproduce(Path(args.out), seeds=args.seeds, quick=args.quick, progress=progress)
+    try:
+        controller = controller_config(args.controller, args.preset)
+    except ValueError as error:
+        raise UserError(f"--preset {args.preset}: {error}") from None
+    report = reproduce(
+        Path(args.out), seeds=args.seeds, quick=args.quick, progress=progress,
+        controller=controller,
+    )  # fmt: skip
     print(f"wrote {report}")
     return 0
 
@@ -297,6 +356,8 @@ def command_sweep(args: argparse.Namespace) -> int:
             sensors=comma_list(args.sensors, str, "--sensors"),
             eps_c=comma_list(args.eps_c, float, "--eps-c"),
             noise=comma_list(args.noise, float, "--noise"),
+            controller=comma_list(args.controller, str, "--controller"),
+            preset=args.preset,
             seeds=args.seeds,
             seconds=args.seconds,
         )
@@ -322,7 +383,10 @@ def command_sweep(args: argparse.Namespace) -> int:
         with client:
             ran = run_sweep(grid, out, client.get_executor(), progress)
     else:
-        ran = run_sweep(grid, out, progress=progress)
+        try:
+            ran = run_sweep(grid, out, progress=progress)
+        except ValueError as error:  # a runs.csv of another layout
+            raise UserError(str(error)) from None
     total = len(grid.runs())
     print(f"{ran} runs done now, {total - ran} were done before; wrote {out}/runs.csv")
     return 0
@@ -357,6 +421,7 @@ def command_serve(args: argparse.Namespace) -> int:
 def add_run(parser: argparse.ArgumentParser) -> None:
     """The options of ``run``."""
     add_options(parser, RUN_OPTIONS)
+    add_rule_arguments(parser)
     parser.add_argument("--out", default="runs/latest", metavar="DIR", help="Output folder.")
     parser.add_argument(
         "--from", dest="from_snapshot", metavar="FILE", help="Continue a saved session."
@@ -385,6 +450,7 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
 def add_reproduce(parser: argparse.ArgumentParser) -> None:
     """The options of ``reproduce``."""
     parser.add_argument("--out", default="runs/reproduce", metavar="DIR", help="Output folder.")
+    add_rule_arguments(parser)
     parser.add_argument("--seeds", type=int, default=5, help="Seeds per experiment, at least 1.")
     parser.add_argument("--quick", action="store_true", help="Short runs: a smoke test.")
 
@@ -392,6 +458,7 @@ def add_reproduce(parser: argparse.ArgumentParser) -> None:
 def add_sweep(parser: argparse.ArgumentParser) -> None:
     """The options of ``sweep``."""
     add_options(parser, SWEEP_OPTIONS)
+    add_rule_arguments(parser, many=True)
     parser.add_argument(
         "--out", default="runs/sweep", metavar="DIR", help="Folder of runs.csv (resumes)."
     )
@@ -403,6 +470,7 @@ def add_sweep(parser: argparse.ArgumentParser) -> None:
 def add_serve(parser: argparse.ArgumentParser) -> None:
     """The options of ``serve``."""
     add_options(parser, SESSION_OPTIONS)
+    add_rule_arguments(parser)
     parser.add_argument(
         "--host", default="127.0.0.1", help="Address to bind; 0.0.0.0 shares it on the network."
     )

@@ -6,11 +6,12 @@ constraints) and the snapshot file, so every value has exactly one home: here.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from core.controllers.homeokinetic import HomeokineticConfig
+from core.controllers.invertmotornstep import InvertMotorNStepConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
@@ -101,8 +102,21 @@ class SensorConfig(_Model):
     )
 
 
-# The paper's rule is the default; its config (and each other rule's) lives in its module.
-ControllerConfig = HomeokineticConfig
+def _rule_of(value: Any) -> str:
+    """The rule a controller config names; a config without one (older snapshots) is the
+    paper's rule."""
+    if isinstance(value, dict):
+        return value.get("rule", "homeokinetic")
+    return getattr(value, "rule", "homeokinetic")
+
+
+# The learning rule and its parameters: the paper's rule by default; each rule's config lives
+# in its module under core/controllers and names itself in its ``rule`` field.
+ControllerConfig = Annotated[
+    Annotated[HomeokineticConfig, Tag("homeokinetic")]
+    | Annotated[InvertMotorNStepConfig, Tag("invertmotornstep")],
+    Discriminator(_rule_of),
+]
 
 
 class SessionConfig(_Model):
@@ -129,7 +143,7 @@ class SessionConfig(_Model):
     )
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
-    controller: ControllerConfig = Field(default_factory=ControllerConfig)
+    controller: ControllerConfig = Field(default_factory=HomeokineticConfig)
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:

@@ -7,6 +7,10 @@ from collections.abc import Mapping
 
 from pydantic import ValidationError
 
+from core.controllers.registry import RULE_NAMES
+
+RULE_TAGS = frozenset(RULE_NAMES)
+
 _SHORT = reprlib.Repr()
 _SHORT.maxstring = _SHORT.maxother = 60
 
@@ -28,6 +32,8 @@ def first_error_line(
     first = error.errors()[0]
     message = first["msg"].removeprefix("Value error, ")
     location = tuple(str(part) for part in first["loc"])
+    # A tagged union (the controller rules) puts the tag in the path: controller.<rule>.eps_c.
+    location = tuple(part for part in location if part not in RULE_TAGS)
     if not location:  # a rule across several fields, or a document that does not parse
         return message
     got = "" if first["type"] == "missing" else f" (got {_SHORT.repr(first.get('input'))})"

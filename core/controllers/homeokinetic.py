@@ -145,6 +145,10 @@ class HomeokineticController:
         """Eigenvalues of R = C A (m x m), the feedback strength the paper reads."""
         return np.linalg.eigvals(self.C @ self.A).astype(np.complex128)
 
+    def configure(self, config: HomeokineticConfig) -> None:
+        """Take a changed config (the compiled loop reads the rates from it at every call)."""
+        self.config = config
+
     def know_nothing(self) -> None:
         """Re-initialise to 'do nothing, know nothing' from this controller's generator."""
         know_nothing(self.arrays, self.robot, self.config.init_scale, self.rng)

@@ -86,6 +86,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
+from core.controllers.arrays import ControllerArrays
 from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve
 
 Array = NDArray[np.float64]
@@ -733,6 +734,7 @@ _W_ETA, _W_RHS, _W_DH, _W_ZETA, _W_CHI, _W_G2, _W_AV = range(7)
 _W_VECTORS = 7
 
 
+@numba.njit(cache=True, nogil=True)
 def work_shape(n: int, m: int) -> tuple[int, int]:
     """Shape of the scratch array ``compiled_step`` needs: 4 (m, n) blocks and 7 vectors."""
     return 4 * m + _W_VECTORS, max(n, m)
@@ -966,3 +968,37 @@ def compiled_step(
     finite = finite and math.isfinite(E) and _all_finite(C) and _all_finite(H)
     finite = finite and _all_finite(A) and _all_finite(B)
     return (STEP_OK if finite else STEP_DIVERGED), E
+
+
+class InvertMotorNStepController:
+    """One robot's InvertMotorNStep as a session drives it outside the compiled loop: start,
+    recover from divergence and take live rate changes; the stepping is compiled."""
+
+    def __init__(
+        self,
+        arrays: ControllerArrays,
+        robot: int,
+        config: InvertMotorNStepConfig,
+        rng: np.random.Generator,
+    ) -> None:
+        self.arrays, self.robot, self.config, self.rng = arrays, robot, config, rng
+
+    def know_nothing(self) -> None:
+        """The rule's own start (C = c_init I, A = I, empty buffers); it draws no numbers."""
+        a, r = self.arrays, self.robot
+        a.clear_history(r)
+        know_nothing(a.C[r], a.H[r], a.A[r], a.B[r], a.rule_state[r], a.n_sensors,
+                     a.n_motors, self.config)  # fmt: skip
+
+    def configure(self, config: InvertMotorNStepConfig) -> None:
+        """Take a changed config: new eps_c, eps_a replace the adapted ones (as the source's
+        parameter setter does); everything else is read from the config at every step."""
+        self.config = config
+        write_rates(self.arrays.rule_state[self.robot], self.arrays.n_sensors,
+                    self.arrays.n_motors, config)  # fmt: skip
+
+    def recover(self) -> Array:
+        """The divergence guard: count it, start again, keep the motors at rest."""
+        self.arrays.reinitialisations[self.robot] += 1
+        self.know_nothing()
+        return np.zeros(self.arrays.n_motors)

@@ -7,6 +7,7 @@ a numpy reference, a compiled step and the functions below; an entry here; a bra
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -14,7 +15,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from core.controllers import homeokinetic
+from core.controllers import homeokinetic, invertmotornstep
 from core.controllers.arrays import ControllerArrays
 
 
@@ -24,6 +25,8 @@ class Controller(Protocol):
     rng: np.random.Generator
 
     def know_nothing(self) -> None: ...
+
+    def configure(self, config: Any) -> None: ...
 
     def recover(self) -> NDArray[np.float64]: ...
 
@@ -49,5 +52,33 @@ RULES: dict[str, Rule] = {
         draws=lambda n, m: 0,
         controller=homeokinetic.HomeokineticController,
     ),
+    "invertmotornstep": Rule(
+        index=1,
+        config=invertmotornstep.InvertMotorNStepConfig,
+        kernel_params=invertmotornstep.kernel_params,
+        state_size=invertmotornstep.state_size,
+        draws=lambda n, m: n,  # the model bias's noise (noise_b), uniform from normal draws
+        controller=invertmotornstep.InvertMotorNStepController,
+    ),
 }
 RULE_NAMES: tuple[str, ...] = tuple(RULES)
+DEFAULT_RULE = "homeokinetic"
+
+
+def presets(rule: str) -> dict[str, Callable[[], Any]]:
+    """Named parameter sets of a rule (its defaults are always 'default')."""
+    config = RULES[rule].config
+    named = {"default": config}
+    named |= getattr(sys.modules[config.__module__], "PRESETS", {})
+    return named
+
+
+def controller_config(rule: str, preset: str = "default") -> Any:
+    """A fresh config of ``rule`` with one of its named parameter sets; ValueError names the
+    known rules or presets when one is unknown."""
+    if rule not in RULES:
+        raise ValueError(f"unknown controller {rule!r} (known: {', '.join(RULES)})")
+    named = presets(rule)
+    if preset not in named:
+        raise ValueError(f"unknown preset {preset!r} of {rule} (known: {', '.join(named)})")
+    return named[preset]()

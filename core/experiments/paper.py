@@ -14,6 +14,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.config import SensorKind, SessionConfig
+from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.figures import (
     draw_basin,
     draw_corridor,
@@ -62,15 +63,22 @@ class Experiment(BaseModel):
         """Simulated seconds per seed: short runs for a quick smoke test."""
         return self.quick_seconds if quick else self.seconds
 
-    def config(self, seed: int) -> SessionConfig:
-        """The session config of this experiment for ``seed``."""
+    def config(self, seed: int, controller: BaseModel | None = None) -> SessionConfig:
+        """The session config of this experiment for ``seed``; a ``controller`` given replaces
+        the experiment's own controller settings (the whole study with another rule)."""
         base = SessionConfig.model_validate({"scene": self.scene, "seed": seed}).model_dump()
         base["sensors"]["kind"] = self.sensors
         for key, value in self.settings.items():
+            if key == "controller" and controller is not None:
+                continue
+            if key == "controller" and value.get("rule", DEFAULT_RULE) != DEFAULT_RULE:
+                base[key] = controller_config(value["rule"]).model_dump()  # that rule's defaults
             if isinstance(value, dict):
                 base[key] |= value
             else:
                 base[key] = value
+        if controller is not None:
+            base["controller"] = controller.model_dump()
         return SessionConfig.model_validate(base)
 
 

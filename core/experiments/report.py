@@ -11,6 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+from pydantic import BaseModel
 
 from core.experiments.paper import Experiment
 from core.experiments.results import Outcome, Results, values
@@ -82,7 +83,11 @@ def draw_figures(out: Path, experiment: Experiment, results: Results, quick: boo
 
 
 def write_report(
-    out: Path, results: Results, experiments: Sequence[Experiment], quick: bool
+    out: Path,
+    results: Results,
+    experiments: Sequence[Experiment],
+    quick: bool,
+    controller: BaseModel | None = None,
 ) -> Path:
     """Draw every figure into ``out`` and write ``out/report.md``; returns its path."""
     seeds = len(next(iter(results.values())))
@@ -93,6 +98,15 @@ def write_report(
         f"{seeds} seeds per experiment{QUICK_NOTE if quick else ''}; made {made} by "
         "`letitroll reproduce`. Default settings except where an experiment says otherwise "
         "(its `settings`, shown below); sphere diameter 1, lengths in diameters.",
+        *(
+            [
+                "",
+                f"Every experiment ran with the controller `{controller.model_dump_json()}` "
+                "in place of its own controller settings.",
+            ]
+            if controller is not None
+            else []
+        ),
         "",
         "## Verdicts",
         "",

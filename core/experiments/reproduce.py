@@ -11,8 +11,10 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 
 import numpy as np
+from pydantic import BaseModel
 
 from core import metrics
+from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.headless_run import summarise
 from core.experiments.paper import EXPERIMENTS, Experiment
 from core.experiments.parallel import process_pool
@@ -24,10 +26,12 @@ FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures
 Progress = Callable[[int, int], None]  # (runs done, runs in all)
 
 
-def run_case(experiment: Experiment, seed: int, quick: bool) -> CaseResult:
+def run_case(
+    experiment: Experiment, seed: int, quick: bool, controller: BaseModel | None = None
+) -> CaseResult:
     """Run one experiment for one seed headless (in a worker process)."""
     seconds = experiment.duration(quick)
-    session = Session(experiment.config(seed))
+    session = Session(experiment.config(seed, controller))
     trajectory = session.run(seconds)
     summary = summarise(session, trajectory, seconds)
     step = max(1, round(session.config.record_hz / FIGURE_RATE))
@@ -49,6 +53,7 @@ def run_all(
     executor: Executor | None = None,
     progress: Progress | None = None,
     experiments: tuple[Experiment, ...] = EXPERIMENTS,
+    controller: BaseModel | None = None,
 ) -> Results:
     """Every experiment for seeds 0..seeds-1, longest first; results by experiment key."""
     cases = [(e, s) for e in experiments for s in range(seeds)]
@@ -56,7 +61,7 @@ def run_all(
     results: Results = {e.key: [] for e in experiments}
     pool = executor or process_pool()
     try:
-        futures = [pool.submit(run_case, e, s, quick) for e, s in cases]
+        futures = [pool.submit(run_case, e, s, quick, controller) for e, s in cases]
         for done, future in enumerate(as_completed(futures), start=1):
             result = future.result()
             results[result.experiment].append(result)
@@ -71,9 +76,16 @@ def run_all(
 
 
 def reproduce(
-    out: Path, seeds: int = 5, quick: bool = False, progress: Progress | None = None
+    out: Path,
+    seeds: int = 5,
+    quick: bool = False,
+    progress: Progress | None = None,
+    controller: BaseModel | None = None,
 ) -> Path:
-    """Run everything, then write ``out/report.md`` and its figures; returns the report path."""
-    results = run_all(seeds, quick, progress=progress)
+    """Run everything, then write ``out/report.md`` and its figures; returns the report path.
+    A ``controller`` other than the default rule's defaults runs every experiment with it."""
+    if controller is not None and controller == controller_config(DEFAULT_RULE):
+        controller = None  # the defaults: each experiment keeps its own settings
+    results = run_all(seeds, quick, progress=progress, controller=controller)
     out.mkdir(parents=True, exist_ok=True)
-    return write_report(out, results, EXPERIMENTS, quick)
+    return write_report(out, results, EXPERIMENTS, quick, controller)

@@ -17,12 +17,13 @@ from concurrent.futures import Executor, as_completed
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from core.config import SensorKind, SessionConfig
+from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.parallel import process_pool
 
-PARAMETERS = ("scene", "sensors", "eps_c", "noise", "seed", "seconds")
+PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
     "emergence_time_s",
     "mean_speed",
@@ -47,22 +48,32 @@ class RunSpec(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     scene: str
+    controller: str = DEFAULT_RULE
+    preset: str = "default"
     sensors: SensorKind
     eps_c: float = Field(ge=0, le=1)
     noise: float = Field(ge=0, le=1)
     seed: int = Field(ge=0)
     seconds: float = Field(gt=0)
 
+    @model_validator(mode="after")
+    def _known_rule_and_preset(self) -> RunSpec:
+        controller_config(self.controller, self.preset)  # ValueError naming the known ones
+        return self
+
     @property
     def key(self) -> str:
         """A stable name of this run, to find it again in runs.csv."""
+        rule = "" if self.controller == DEFAULT_RULE else f"{self.controller}|"
+        preset = "" if self.preset == "default" else f"preset={self.preset}|"
         return (
-            f"{self.scene}|{self.sensors}|eps_c={self.eps_c:g}|noise={self.noise:g}"
+            f"{self.scene}|{rule}{preset}{self.sensors}|eps_c={self.eps_c:g}|noise={self.noise:g}"
             f"|seed={self.seed}|seconds={self.seconds:g}"
         )
 
     def config(self) -> SessionConfig:
         config = SessionConfig(scene=self.scene, seed=self.seed)
+        config.controller = controller_config(self.controller, self.preset)
         config.sensors.kind = self.sensors
         config.sensors.noise = self.noise
         config.controller.eps_c = self.eps_c
@@ -80,14 +91,27 @@ class Grid(BaseModel):
         [0.01, 0.03, 0.1], min_length=1, description="Controller learning rates eps_C to try."
     )
     noise: list[float] = Field([0.05], min_length=1, description="Sensor noise levels to try.")
+    controller: list[str] = Field(
+        default=[DEFAULT_RULE], min_length=1, description="Learning rules to try."
+    )
+    preset: str = Field(default="default", description="The rules' named parameter set.")
     seeds: int = Field(5, ge=1, le=100_000, description="Runs per cell, seeds 0 to seeds - 1.")
     seconds: float = Field(120.0, gt=0, le=1_000_000, description="Simulated seconds of each run.")
 
     def runs(self) -> list[RunSpec]:
         return [
-            RunSpec(scene=self.scene, sensors=s, eps_c=e, noise=n, seed=seed, seconds=self.seconds)
-            for s, e, n, seed in itertools.product(
-                self.sensors, self.eps_c, self.noise, range(self.seeds)
+            RunSpec(
+                scene=self.scene,
+                controller=c,
+                preset=self.preset,
+                sensors=s,
+                eps_c=e,
+                noise=n,
+                seed=seed,
+                seconds=self.seconds,
+            )
+            for c, s, e, n, seed in itertools.product(
+                self.controller, self.sensors, self.eps_c, self.noise, range(self.seeds)
             )
         ]
 
@@ -122,6 +146,11 @@ def finished_keys(path: Path) -> set[str]:
         return {row["key"] for row in csv.DictReader(handle) if row.get("status")}
 
 
+def read_header(path: Path) -> list[str]:
+    with path.open(newline="") as handle:
+        return next(csv.reader(handle), [])
+
+
 def read_rows(path: Path) -> list[dict[str, str]]:
     with path.open(newline="") as handle:
         return list(csv.DictReader(handle))
@@ -137,6 +166,8 @@ def run_sweep(
     then draw the phase diagram. Returns how many runs this call did."""
     out.mkdir(parents=True, exist_ok=True)
     table = out / "runs.csv"
+    if table.is_file() and read_header(table) != list(COLUMNS):
+        raise ValueError(f"{table} has other columns (an older letitroll?): use a new folder")
     done = finished_keys(table)
     todo = [spec for spec in grid.runs() if spec.key not in done]
     new_file = not table.is_file()
@@ -160,12 +191,13 @@ def run_sweep(
 
 
 def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, float, float], dict]:
-    """Per (sensors, eps_c, noise): share of runs that rolled and median emergence time."""
+    """Per (rule and sensors, eps_c, noise): share of runs that rolled and median emergence time."""
     cells: dict[tuple[str, float, float], list[float]] = {}
     for row in rows:
         if row["status"] == "crashed":
             continue
-        key = (row["sensors"], float(row["eps_c"]), float(row["noise"]))
+        kind = f"{row.get('controller') or DEFAULT_RULE} {row['sensors']}"
+        key = (kind, float(row["eps_c"]), float(row["noise"]))
         emergence = row["emergence_time_s"]
         cells.setdefault(key, []).append(float(emergence) if emergence else math.nan)
     statistics = {}

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from numba import types
 
-from core.controllers import homeokinetic
+from core.controllers import homeokinetic, invertmotornstep
 from core.controllers.linalg import STEP_DIVERGED, STEP_OK
 
 
@@ -66,6 +66,7 @@ N_PARAMS = 7
 
 # The rules the loop can run, by their index in ``core.controllers.RULES``.
 RULE_HOMEOKINETIC = 0
+RULE_INVERTMOTORNSTEP = 1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -265,6 +266,9 @@ def run_control_steps(
     work_vectors = np.empty((5, max(n, m)))
     ray_directions = np.empty((6, 3))
     ray_distances = np.empty(6)
+    rows_w, cols_w = invertmotornstep.work_shape(n, m)
+    work = np.empty((rows_w, cols_w))
+    uniform = np.empty(n)
     x = np.empty(n)
     y = np.empty(m)
     recorded = 0
@@ -293,6 +297,13 @@ def run_control_steps(
                     )  # fmt: skip
                 if status == STEP_OK and not homeokinetic.controller_output(C[r], H[r], x, y):
                     status = STEP_DIVERGED
+            elif learning.rule[r] == RULE_INVERTMOTORNSTEP:
+                for i in range(n):  # uniform on [-1, 1) from the draws after the sensor noise
+                    uniform[i] = math.erf(noise.white[step, r, n + i] / math.sqrt(2.0))
+                status, learning.error[r] = invertmotornstep.compiled_step(
+                    C[r], H[r], A[r], B[r], learning.rule_state[r], rule_params, x, uniform, y,
+                    learning.xi[r], work,
+                )  # fmt: skip
             else:
                 status = STEP_DIVERGED  # an unknown rule: rest rather than guess
             finite = status == STEP_OK and _all_finite(x) and _all_finite(A[r])

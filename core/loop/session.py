@@ -18,7 +18,7 @@ from core import metrics
 from core import snapshot as snapshot_format
 from core.config import N_MOTORS, SessionConfig, sensitivity_problem
 from core.controllers.arrays import ControllerArrays
-from core.controllers.registry import RULES, Controller
+from core.controllers.registry import RULES, Controller, controller_config
 from core.loop import kernel
 from core.loop.readout import Poses, Status, push_velocity, sorted_eigenvalues
 from core.loop.recorder import Recorder, Trajectory
@@ -94,6 +94,26 @@ class Session:
         ]
         for controller in self.controllers:
             controller.know_nothing()
+        self._applied_controller = self.config.controller.model_copy()
+
+    def _sync_controllers(self) -> None:
+        """Let the controllers take a config changed since the last step (a new rate from the
+        lab); a different rule altogether starts new controllers knowing nothing."""
+        config = self.config.controller
+        if config == self._applied_controller:
+            return
+        if config.rule != self._applied_controller.rule:
+            self._init_controllers()
+            return
+        for controller in self.controllers:
+            controller.configure(config)
+        self._applied_controller = config.model_copy()
+
+    def set_controller(self, rule: str, preset: str = "default") -> None:
+        """Switch to ``rule`` with one of its named parameter sets; controllers start knowing
+        nothing. An unknown rule or preset is a ValueError naming the known ones."""
+        self.config.controller = controller_config(rule, preset)
+        self._init_controllers()
 
     def set_sensors(self, kind: str) -> None:
         """Switch the sensors; the controllers change shape and start knowing nothing."""
@@ -138,6 +158,7 @@ class Session:
         problem = sensitivity_problem(self.config)
         if problem:
             raise ValueError(problem)
+        self._sync_controllers()
         params = self._params()
         mode = kernel.SENSOR_MODES[self.config.sensors.kind]
         draws = self.n_sensors + RULES[self.config.controller.rule].draws(self.n_sensors, N_MOTORS)
