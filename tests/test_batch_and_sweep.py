@@ -1,8 +1,11 @@
 """Batched runs equal lone runs; sweeps write their rows, resume, and run on Dask too."""
 
+from __future__ import annotations
+
 import csv
 import subprocess
-import sys
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,7 +31,7 @@ def test_batched_runs_are_bit_identical_to_the_same_runs_one_by_one():
 GRID = Grid(sensors=["axis", "ir"], eps_c=[0.03, 0.1], noise=[0.0, 0.05], seeds=2, seconds=15)
 
 
-def read(path) -> list[dict[str, str]]:
+def read(path: Path) -> list[dict[str, str]]:
     with path.open() as handle:
         return list(csv.DictReader(handle))
 
@@ -56,14 +59,12 @@ def test_starting_the_same_sweep_again_redoes_nothing(tmp_path):
     assert run_sweep(bigger, tmp_path) == 8  # only the new seed's runs
 
 
-def test_a_crashing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
-    broken = tmp_path / "broken.xml"
-    broken.write_text(
-        "<mujoco><worldbody><geom type='plane' size='10 10 .1'/></worldbody></mujoco>"
+def test_a_crashing_run_is_recorded_and_the_sweep_goes_on(plane_scene: Path, tmp_path: Path):
+    grid = Grid(
+        scene=str(plane_scene), sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=2, seconds=5
     )
-    grid = Grid(scene=str(broken), sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=2, seconds=5)
     spec = grid.runs()[0]
-    broken.write_text("<mujoco><nonsense")  # breaks after the grid was made
+    plane_scene.write_text("<mujoco><nonsense")  # breaks after the grid was made
     row = run_one(spec)
     assert row["status"] == "crashed" and "not valid MJCF" in row["error"]
     assert run_sweep(grid, tmp_path / "out") == 2
@@ -72,9 +73,12 @@ def test_a_crashing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 def test_the_dask_path_gives_the_same_rows_as_the_local_path(tmp_path):
     distributed = pytest.importorskip("distributed")
+    import dask  # distributed's own dependency
+
     grid = Grid(sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=3, seconds=10)
     run_sweep(grid, tmp_path / "local")
     with (
+        dask.config.set({"temporary-directory": str(tmp_path / "dask")}),  # not /tmp/dask-...
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as c,
         distributed.Client(c) as client,
     ):
@@ -84,13 +88,11 @@ def test_the_dask_path_gives_the_same_rows_as_the_local_path(tmp_path):
     assert local == remote
 
 
-def test_sweep_command_line_and_its_bad_arguments(tmp_path):
-    def sweep(*args):
-        return subprocess.run(
-            [sys.executable, "-m", "core.cli", "sweep", *args, "--out", str(tmp_path / "s")],
-            capture_output=True,
-            text=True,
-        )
+def test_sweep_command_line_and_its_bad_arguments(
+    letitroll: Callable[..., subprocess.CompletedProcess[str]], tmp_path: Path
+) -> None:
+    def sweep(*args: str) -> subprocess.CompletedProcess[str]:
+        return letitroll("sweep", *args, "--out", str(tmp_path / "s"))
 
     ok = sweep("--sensors", "axis", "--eps-c", "0.1", "--noise", "0.05", "--seeds", "1",
                "--seconds", "5")  # fmt: skip

@@ -1,23 +1,18 @@
 """The command line, as a user runs it."""
 
+from __future__ import annotations
+
 import json
 import subprocess
-import sys
+from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
-
-def letitroll(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "core.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
+Cli = Callable[..., subprocess.CompletedProcess[str]]
 
 
-def test_run_writes_trajectory_and_summary(tmp_path):
+def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = letitroll("run", "--seconds", "30", "--seed", "2", "--out", str(out))
     assert result.returncode == 0, result.stderr
@@ -53,28 +48,31 @@ def test_run_writes_trajectory_and_summary(tmp_path):
         ("run", "--sensors", "ir", "--regularization", "0"),
     ],
 )
-def test_bad_arguments_give_one_line_and_a_non_zero_exit(args):
+def test_bad_arguments_give_one_line_and_a_non_zero_exit(
+    letitroll: Cli, tmp_path: Path, args: tuple[str, ...]
+) -> None:
     result = letitroll(*args, "--out", "unused")
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert not (tmp_path / "unused").exists(), "a rejected run writes nothing"
 
 
-def test_an_output_folder_that_cannot_be_made_gives_one_line():
+def test_an_output_folder_that_cannot_be_made_gives_one_line(letitroll: Cli) -> None:
     result = letitroll("run", "--seconds", "1", "--out", "/proc/letitroll-cannot-be-here")
     assert result.returncode != 0
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
-def test_broken_scene_file_gives_one_clear_line(tmp_path):
-    broken = tmp_path / "broken.xml"
-    broken.write_text("<mujoco><worldbody><geom type='plane'")
-    result = letitroll("run", "--scene", str(broken), "--out", str(tmp_path / "o"))
+def test_broken_scene_file_gives_one_clear_line(
+    letitroll: Cli, broken_scene: Path, tmp_path: Path
+) -> None:
+    result = letitroll("run", "--scene", str(broken_scene), "--out", str(tmp_path / "o"))
     assert result.returncode != 0
     assert "not valid MJCF" in result.stderr and "Traceback" not in result.stderr
 
 
-def test_bench_prints_one_json_line_with_ratios():
+def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     result = letitroll("bench", "--seconds", "5", "--emergence-seeds", "1")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.strip().splitlines()

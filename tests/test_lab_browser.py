@@ -1,85 +1,39 @@
 """The lab in a real browser: Debian's chromium driven by Playwright against the real server.
 
-One lab and one browser serve the whole module (a few tens of seconds in all). Skipped only when
-chromium is missing and we are not in CI; in CI a missing browser is a failure.
+One lab and one page serve the whole module (a few tens of seconds in all). Without chromium the
+tests skip, except in CI, where a missing browser fails them (see conftest.py).
 """
 
 from __future__ import annotations
 
-import os
-import socket
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import pytest
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 from app.server import Lab
 from core.config import SessionConfig
 
-if not os.path.exists(CHROMIUM):
-    if os.environ.get("CI"):
-        pytest.fail(f"CI needs chromium for the browser tests ({CHROMIUM} missing)")
-    pytest.skip("chromium is not installed (apt-get install chromium)", allow_module_level=True)
+if TYPE_CHECKING:
+    from playwright.sync_api import Locator, Page
 
-playwright_api = pytest.importorskip("playwright.sync_api")
-
-
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
-def wait_for(condition: Callable[[], bool], timeout: float = 10.0, what: str = "") -> None:
-    """Poll ``condition`` until true; fail with ``what`` after ``timeout`` s."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.05)
-    pytest.fail(f"timed out waiting for {what}")
+Wait = Callable[..., None]
+ShowTab = Callable[["Page", str], None]
 
 
 @pytest.fixture(scope="module")
-def lab() -> Iterator[Lab]:
-    lab = Lab(SessionConfig(seed=3), port=free_port(), studio_lighting=False).start()
-    yield lab
-    lab.stop()
+def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
+    """The lab on seed 3 that every test of this module looks at."""
+    return start_lab(SessionConfig(seed=3))
 
 
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
-
-
-def open_lab(browser, lab: Lab):
-    page = browser.new_page(viewport={"width": 1200, "height": 800})
-    page.goto(f"http://127.0.0.1:{lab.port}")
-    page.get_by_text("Reset (this seed)").wait_for(timeout=20_000)
-    return page
-
-
-@pytest.fixture(scope="module")
-def page(browser, lab: Lab):
-    page = open_lab(browser, lab)
-    yield page
-    page.close()
-
-
-def control(page, lab: Lab, name: str):
+def control(page: Page, lab: Lab, name: str) -> Locator:
     """The DOM element viser made for the lab control ``name`` (its id is the handle uuid)."""
     return page.locator(f"[id='{lab.controls.inputs[name]._impl.uuid}']")
 
 
-def show_tab(page, name: str) -> None:
-    page.get_by_role("tab", name=name).first.click()
-
-
-def test_page_loads_with_panels_and_status(page, lab: Lab):
+def test_page_loads_with_panels_and_status(page: Page, lab: Lab) -> None:
     assert page.title() == "Viser"
     status = page.get_by_text("speed target")
     status.wait_for()
@@ -87,7 +41,7 @@ def test_page_loads_with_panels_and_status(page, lab: Lab):
     assert page.get_by_role("tab", name="Plots").count() == 1
 
 
-def test_canvas_draws_and_the_sphere_moves(page, lab: Lab):
+def test_canvas_draws_and_the_sphere_moves(page: Page, lab: Lab, show_tab: ShowTab) -> None:
     canvas = page.locator("canvas").first
     canvas.wait_for()
     show_tab(page, "Controller")
@@ -100,7 +54,9 @@ def test_canvas_draws_and_the_sphere_moves(page, lab: Lab):
     assert before != after
 
 
-def test_eps_c_slider_changes_the_controller(page, lab: Lab):
+def test_eps_c_slider_changes_the_controller(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
     show_tab(page, "Controller")
     track = control(page, lab, "eps_c_log10")
     box = track.bounding_box()
@@ -121,7 +77,9 @@ def test_eps_c_slider_changes_the_controller(page, lab: Lab):
     wait_for(lambda: float(number.input_value()) == pytest.approx(10**shown, abs=1e-4), what="box")
 
 
-def test_sensor_dropdown_switches_sensors(page, lab: Lab):
+def test_sensor_dropdown_switches_sensors(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
     show_tab(page, "Controller")
     control(page, lab, "sensors").click()
     page.get_by_role("option", name="axis+ir", exact=True).click()
@@ -132,7 +90,7 @@ def test_sensor_dropdown_switches_sensors(page, lab: Lab):
     wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 3), what="back to axis sensors")
 
 
-def test_plots_receive_data(page, lab: Lab):
+def test_plots_receive_data(page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait) -> None:
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
     wait_for(lambda: charts.count() == 5, what="five uPlot charts")
@@ -142,7 +100,9 @@ def test_plots_receive_data(page, lab: Lab):
     wait_for(lambda: charts.first.screenshot() != first, timeout=15.0, what="C plot redrawn")
 
 
-def test_pause_stops_simulated_time(page, lab: Lab):
+def test_pause_stops_simulated_time(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
     show_tab(page, "Simulation")
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not lab.sim.frame.playing, what="paused")
@@ -154,8 +114,10 @@ def test_pause_stops_simulated_time(page, lab: Lab):
     wait_for(lambda: lab.session.time > paused_at, what="running again")
 
 
-def test_a_second_page_sees_the_same_session(browser, page, lab: Lab):
-    other = open_lab(browser, lab)
+def test_a_second_page_sees_the_same_session(
+    page: Page, lab: Lab, open_lab: Callable[[Lab], Page], show_tab: ShowTab, wait_for: Wait
+) -> None:
+    other = open_lab(lab)
     try:
         show_tab(other, "Controller")
         show_tab(page, "Controller")
@@ -176,7 +138,9 @@ def test_a_second_page_sees_the_same_session(browser, page, lab: Lab):
         other.close()
 
 
-def test_a_failing_step_shows_its_message_and_reset_recovers(page, lab: Lab):
+def test_a_failing_step_shows_its_message_and_reset_recovers(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
     show_tab(page, "Controller")
     regularization = control(page, lab, "regularization")
     regularization.fill("0")

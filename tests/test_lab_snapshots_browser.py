@@ -3,60 +3,79 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
-from test_lab_browser import CHROMIUM, CHROMIUM_ARGS, free_port, open_lab, show_tab, wait_for
 
 from app.server import Lab
 from core.config import SessionConfig
 from core.loop.session import Session
 from core.snapshot import list_snapshots, parse_snapshot
 
-playwright_api = pytest.importorskip("playwright.sync_api")
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
+
+Wait = Callable[..., None]
+ShowTab = Callable[["Page", str], None]
 
 
 @pytest.fixture(scope="module")
-def lab(tmp_path_factory) -> Iterator[Lab]:
-    folder = tmp_path_factory.mktemp("snapshots")
-    lab = Lab(SessionConfig(seed=7), port=free_port(), studio_lighting=False, snapshots=folder)
-    lab.start()
-    yield lab
-    lab.stop()
+def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
+    """The lab on seed 7, its snapshot folder a temporary one."""
+    return start_lab(SessionConfig(seed=7))
 
 
-@pytest.fixture(scope="module")
-def page(lab: Lab):
-    with playwright_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        page = open_lab(browser, lab)
-        yield page
-        browser.close()
+@pytest.fixture
+def pause(page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait) -> Callable[[], None]:
+    """A function pausing the lab from the page and waiting until nothing is pending."""
+
+    def pause() -> None:
+        show_tab(page, "Simulation")
+        if lab.sim.frame.playing:
+            page.get_by_role("button", name="Pause").click()
+        wait_for(lambda: not lab.sim.frame.playing and not lab.sim.pending, what="paused")
+
+    return pause
 
 
-def pause(page, lab: Lab) -> None:
-    show_tab(page, "Simulation")
-    if lab.sim.frame.playing:
-        page.get_by_role("button", name="Pause").click()
-    wait_for(lambda: not lab.sim.frame.playing and not lab.sim.pending, what="paused")
+@pytest.fixture
+def advance_on_server(lab: Lab, wait_for: Wait) -> Callable[[int], None]:
+    """A function stepping the lab's session ``steps`` control steps, behind the page's back."""
+
+    def advance_on_server(steps: int) -> None:
+        lab.sim.submit(lambda session: session.advance(steps), "test advance")
+        wait_for(lambda: not lab.sim.pending, what="the advance to be applied")
+        time.sleep(0.1)
+
+    return advance_on_server
 
 
-def advance_on_server(lab: Lab, steps: int) -> None:
-    lab.sim.submit(lambda session: session.advance(steps), "test advance")
-    wait_for(lambda: not lab.sim.pending, what="the advance to be applied")
-    time.sleep(0.1)
+@pytest.fixture
+def upload(page: Page, show_tab: ShowTab) -> Callable[[Path], None]:
+    """A function uploading ``path`` through the Snapshots tab's file input."""
+
+    def upload(path: Path) -> None:
+        show_tab(page, "Snapshots")
+        page.locator("input[type=file]").set_input_files(str(path))
+
+    return upload
 
 
-def upload(page, path: Path) -> None:
-    show_tab(page, "Snapshots")
-    page.locator("input[type=file]").set_input_files(str(path))
-
-
-def test_save_download_upload_and_continue_to_the_bit(page, lab: Lab, tmp_path):
+def test_save_download_upload_and_continue_to_the_bit(
+    page: Page,
+    lab: Lab,
+    tmp_path: Path,
+    show_tab: ShowTab,
+    wait_for: Wait,
+    pause: Callable[[], None],
+    advance_on_server: Callable[[int], None],
+    upload: Callable[[Path], None],
+) -> None:
     wait_for(lambda: lab.session.time > 4.0, timeout=30, what="some simulated time")
-    pause(page, lab)
+    pause()
     show_tab(page, "Snapshots")
     with page.expect_download(timeout=20_000) as download:
         page.get_by_role("button", name="Save snapshot").click()
@@ -71,37 +90,46 @@ def test_save_download_upload_and_continue_to_the_bit(page, lab: Lab, tmp_path):
     reference = Session.from_snapshot(snapshot)
     reference.advance(400)
 
-    advance_on_server(lab, 250)  # the lab moves on, away from the saved moment
+    advance_on_server(250)  # the lab moves on, away from the saved moment
     assert lab.session.time > saved_time
-    upload(page, saved)
+    upload(saved)
     wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="the upload to load")
     page.get_by_text("loaded", exact=False).first.wait_for(timeout=10_000)
     assert len(lab.sim.history.plot_data().row_t) > 10, "plots resume where they were"
 
-    advance_on_server(lab, 400)
+    advance_on_server(400)
     assert np.array_equal(lab.session.data.qpos, reference.data.qpos)
     assert np.array_equal(lab.session.arrays.C, reference.arrays.C)
 
 
-def test_a_bad_upload_gives_a_message_and_changes_nothing(page, lab: Lab, tmp_path):
-    pause(page, lab)
+def test_a_bad_upload_gives_a_message_and_changes_nothing(
+    page: Page, lab: Lab, tmp_path: Path, pause: Callable[[], None], upload: Callable[[Path], None]
+) -> None:
+    pause()
     before = lab.session.time
     session = lab.session
     junk = tmp_path / "junk.json"
     junk.write_text('{"format_version": 1, "config": {"seed": -3}}')
-    upload(page, junk)
+    upload(junk)
     page.get_by_text("junk.json:", exact=False).first.wait_for(timeout=10_000)
     assert lab.session is session and lab.session.time == before
 
 
-def test_save_to_the_folder_and_load_from_the_list(page, lab: Lab):
-    pause(page, lab)
+def test_save_to_the_folder_and_load_from_the_list(
+    page: Page,
+    lab: Lab,
+    show_tab: ShowTab,
+    wait_for: Wait,
+    pause: Callable[[], None],
+    advance_on_server: Callable[[int], None],
+) -> None:
+    pause()
     show_tab(page, "Snapshots")
     page.get_by_role("button", name="Save to folder").click()
     wait_for(lambda: list_snapshots(lab.snapshots.folder), what="a file in the folder")
     name = list_snapshots(lab.snapshots.folder)[0]
     saved_time = lab.session.time
-    advance_on_server(lab, 100)
+    advance_on_server(100)
     wait_for(lambda: lab.snapshots.saved.value == name, what="the list to show the file")
     page.get_by_role("button", name="Load selected").click()
     wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="loading from the folder")

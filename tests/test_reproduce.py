@@ -1,29 +1,19 @@
 """`letitroll reproduce --quick` end to end: runs, figures, report."""
 
+from __future__ import annotations
+
 import subprocess
-import sys
+from collections.abc import Callable
+from pathlib import Path
 
 from core.experiments.reproduce import EXPERIMENTS
 
+Cli = Callable[..., subprocess.CompletedProcess[str]]
 
-def test_quick_reproduction_writes_report_and_figures(tmp_path):
+
+def test_quick_reproduction_writes_report_and_figures(letitroll: Cli, tmp_path: Path) -> None:
     out = tmp_path / "repro"
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "core.cli",
-            "reproduce",
-            "--quick",
-            "--seeds",
-            "2",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    result = letitroll("reproduce", "--quick", "--seeds", "2", "--out", str(out), timeout=600)
     assert result.returncode == 0, result.stderr
     report = (out / "report.md").read_text()
     for experiment in EXPERIMENTS:

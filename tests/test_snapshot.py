@@ -1,10 +1,13 @@
 """Snapshots: exact resume, round trips, and every kind of bad input rejected cleanly."""
 
+from __future__ import annotations
+
 import csv
 import gzip
 import json
 import subprocess
-import sys
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,27 +23,22 @@ from core.snapshot import (
     write_snapshot,
 )
 
-
-def letitroll(*args: str, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "core.cli", *args], capture_output=True, text=True, cwd=cwd
-    )
+Cli = Callable[..., subprocess.CompletedProcess[str]]
 
 
-def rows(path) -> list[list[str]]:
+def rows(path: Path) -> list[list[str]]:
     return list(csv.reader(path.open()))[1:]
 
 
-def test_resuming_in_a_new_process_continues_to_the_bit(tmp_path):
-    """T1 + T2 straight equals T1, save, load in another process, T2."""
-    straight = letitroll("run", "--seconds", "45", "--seed", "5", "--out", "whole", cwd=tmp_path)
+def test_resuming_in_a_new_process_continues_to_the_bit(letitroll: Cli, tmp_path: Path) -> None:
+    """T1 + T2 straight equals T1, save, load in another process, T2 (relative paths: tmp_path)."""
+    straight = letitroll("run", "--seconds", "45", "--seed", "5", "--out", "whole")
     assert straight.returncode == 0, straight.stderr
     first = letitroll(
-        "run", "--seconds", "20", "--seed", "5", "--out", "a", "--save-snapshot", "s.json.gz",
-        cwd=tmp_path,
-    )  # fmt: skip
+        "run", "--seconds", "20", "--seed", "5", "--out", "a", "--save-snapshot", "s.json.gz"
+    )
     assert first.returncode == 0, first.stderr
-    second = letitroll("run", "--from", "s.json.gz", "--seconds", "25", "--out", "b", cwd=tmp_path)
+    second = letitroll("run", "--from", "s.json.gz", "--seconds", "25", "--out", "b")
     assert second.returncode == 0, second.stderr
     whole = rows(tmp_path / "whole" / "trajectory.csv")
     assert whole == rows(tmp_path / "a" / "trajectory.csv") + rows(
@@ -71,18 +69,19 @@ def test_round_trip_keeps_every_field(tmp_path, kind):
     assert np.array_equal(resumed.recorder.trajectory().t[-1], session.recorder.trajectory().t[-1])
 
 
-def test_snapshot_of_another_scene_loads_its_scene_even_when_the_file_is_gone(tmp_path):
-    scene = tmp_path / "bowl.xml"
-    scene.write_text(
-        "<mujoco><worldbody><geom type='plane' size='30 30 0.1'/>"
-        "<geom type='box' pos='4 0 0' size='0.3 5 1'/></worldbody></mujoco>"
-    )
-    session = Session(SessionConfig(scene=str(scene)))
+def test_snapshot_of_another_scene_loads_its_scene_even_when_the_file_is_gone(
+    wall_scene: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))  # where the carried scene is written
+    session = Session(SessionConfig(scene=str(wall_scene)))
     session.run(5.0)
     data = snapshot_bytes(session.snapshot(), gzipped=True)
-    scene.unlink()
+    wall_scene.unlink()
     resumed = Session.from_snapshot(parse_snapshot(data))
     assert resumed.model.ngeom == session.model.ngeom
+    copies = list((cache / "letitroll" / "scenes").glob("*/wall.xml"))
+    assert [str(c) for c in copies] == [resumed.config.scene]
     resumed.advance(100)
     session.advance(100)
     assert np.array_equal(resumed.data.qpos, session.data.qpos)
@@ -140,13 +139,13 @@ def test_bad_snapshots_are_rejected_with_one_clear_message(good, make, message):
     assert "\n" not in text
 
 
-def test_cli_rejects_a_bad_snapshot_in_one_line(tmp_path):
+def test_cli_rejects_a_bad_snapshot_in_one_line(letitroll: Cli, tmp_path: Path) -> None:
     (tmp_path / "bad.json").write_text('{"format_version": 3}')
-    result = letitroll("run", "--from", "bad.json", "--seconds", "1", cwd=tmp_path)
+    result = letitroll("run", "--from", "bad.json", "--seconds", "1")
     assert result.returncode != 0
     assert "unknown format version 3" in result.stderr
     assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
-    missing = letitroll("run", "--from", "nowhere.json", "--seconds", "1", cwd=tmp_path)
+    missing = letitroll("run", "--from", "nowhere.json", "--seconds", "1")
     assert missing.returncode != 0 and "cannot read snapshot" in missing.stderr
 
 

@@ -1,6 +1,9 @@
 """The paper's worlds: each loads, a sphere rolls in it; custom and broken scene files."""
 
-import json
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -66,14 +69,8 @@ def test_several_spheres_collide_and_sense_each_other():
     assert gap >= 0.98, "shells do not pass through each other"
 
 
-def test_a_custom_scene_file_with_its_sidecar_loads(tmp_path):
-    scene = tmp_path / "ramp.xml"
-    scene.write_text(
-        "<mujoco><worldbody><geom type='plane' size='20 20 0.1'/>"
-        "<geom type='box' pos='0 5 0' euler='10 0 0' size='5 3 0.2'/></worldbody></mujoco>"
-    )
-    (tmp_path / "ramp.json").write_text(json.dumps({"starts": [[3.0, -2.0]]}))
-    session = Session(SessionConfig(scene=str(scene)))
+def test_a_custom_scene_file_with_its_sidecar_loads(ramp_scene: Path) -> None:
+    session = Session(SessionConfig(scene=str(ramp_scene)))
     np.testing.assert_allclose(session.positions()[0, :2], [3.0, -2.0])
     session.run(5.0)
 
@@ -87,11 +84,10 @@ def test_a_custom_scene_file_with_its_sidecar_loads(tmp_path):
         ("<mujoco/>", "{not json", "sidecar"),
     ],
 )
-def test_broken_scene_files_give_one_clear_error(tmp_path, text, sidecar, message):
-    scene = tmp_path / "broken.xml"
-    scene.write_text(text)
-    if sidecar is not None:
-        (tmp_path / "broken.json").write_text(sidecar)
+def test_broken_scene_files_give_one_clear_error(
+    write_scene: Callable[..., Path], text: str, sidecar: str | None, message: str
+) -> None:
+    scene = write_scene(text, "broken", sidecar=sidecar)
     with pytest.raises(SceneError, match=message) as raised:
         Session(SessionConfig(scene=str(scene)))
     assert "\n" not in str(raised.value)

@@ -1,0 +1,329 @@
+"""Fixtures the test modules share: ports and waiting, the CLI, small scenes, the lab, a browser.
+
+Every fixture that writes puts its files under pytest's temporary folders, never in the working
+directory. Browser tests skip when chromium or playwright is missing, except in CI (``CI`` set
+to anything but ``false``/``0``), where a missing browser is a failure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
+
+import pytest
+
+from app import screenshot
+from app.server import Lab
+from core.config import SessionConfig
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Browser, Page
+
+ROOT = Path(__file__).resolve().parent.parent  # the checkout under test
+
+# Scenes as inline MJCF, written to a temporary file by the fixtures below (robots are added in
+# code, so a scene is terrain only).
+ALL_GEOMS_XML = """
+<mujoco>
+  <asset>
+    <hfield name="bowl" nrow="5" ncol="7" size="4 3 2 0.5" elevation="
+      0.00 0.03 0.06 0.09 0.12 0.15 0.18
+      0.21 0.24 0.26 0.29 0.32 0.35 0.38
+      0.41 0.44 0.47 0.50 0.53 0.56 0.59
+      0.62 0.65 0.68 0.71 0.74 0.76 0.79
+      0.82 0.85 0.88 0.91 0.94 0.97 1.00"/>
+    <mesh name="tetra" vertex="0 0 0  1 0 0  0 1 0  0 0 1"/>
+  </asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="10 8 0.1"/>
+    <geom name="block" type="box" pos="3 0 0.5" size="0.5 0.25 0.5" rgba="1 0 0 1"/>
+    <geom name="ball" type="sphere" pos="-3 0 1" size="0.4"/>
+    <geom name="pill" type="capsule" pos="0 3 1" size="0.2 0.5"/>
+    <geom name="can" type="cylinder" pos="0 -3 1" size="0.3 0.4"/>
+    <geom name="egg" type="ellipsoid" pos="5 5 1" size="0.3 0.2 0.1"/>
+    <geom name="tetra" type="mesh" mesh="tetra" pos="-5 -5 0"/>
+    <geom name="bowl" type="hfield" hfield="bowl" pos="0 0 -1"/>
+    <geom name="hidden" type="box" size="1 1 1" group="4"/>
+    <body name="loose" pos="8 8 1"><freejoint/><geom type="sphere" size="0.1"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+PLANE_XML = "<mujoco><worldbody><geom type='plane' size='10 10 .1'/></worldbody></mujoco>"
+
+WALL_XML = """
+<mujoco>
+  <worldbody>
+    <geom type="plane" size="30 30 0.1"/>
+    <geom type="box" pos="4 0 0" size="0.3 5 1"/>
+  </worldbody>
+</mujoco>
+"""
+
+RAMP_XML = """
+<mujoco>
+  <worldbody>
+    <geom type="plane" size="20 20 0.1"/>
+    <geom type="box" pos="0 5 0" euler="10 0 0" size="5 3 0.2"/>
+  </worldbody>
+</mujoco>
+"""
+
+BROKEN_XML = "<mujoco><worldbody><geom type='plane'"  # cut off: not valid MJCF
+
+
+# Ports and waiting.
+
+
+@pytest.fixture(scope="session")
+def free_port() -> Callable[[], int]:
+    """A function giving a TCP port on 127.0.0.1 that is free at the moment of asking."""
+
+    def free_port() -> int:
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            return probe.getsockname()[1]
+
+    return free_port
+
+
+@pytest.fixture(scope="session")
+def wait_for() -> Callable[..., None]:
+    """A function polling ``condition`` until true; the test fails naming ``what`` on timeout."""
+
+    def wait_for(condition: Callable[[], Any], timeout: float = 10.0, what: str = "") -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return
+            time.sleep(0.02)
+        pytest.fail(f"timed out after {timeout} s waiting for {what or condition}")
+
+    return wait_for
+
+
+@pytest.fixture(scope="session")
+def wait_for_server() -> Callable[..., bytes]:
+    """A function fetching ``url`` until the server answers; returns the body of the answer."""
+
+    def wait_for_server(url: str, timeout: float = 30.0) -> bytes:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                with urllib.request.urlopen(url, timeout=5) as answer:
+                    return answer.read()
+            except OSError as error:
+                if time.monotonic() > deadline:
+                    pytest.fail(f"{url} did not answer within {timeout} s: {error}")
+                time.sleep(0.1)
+
+    return wait_for_server
+
+
+# The command line.
+
+
+def cli_environment() -> dict[str, str]:
+    """This process's environment with the checkout under test first on the import path."""
+    path = os.environ.get("PYTHONPATH")
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *([path] if path else [])])}
+
+
+@pytest.fixture
+def letitroll(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
+    """A function running ``python -m core.cli ARGS`` in ``tmp_path`` (or ``cwd``), to the end."""
+
+    def letitroll(
+        *args: str, cwd: Path | None = None, timeout: float = 300
+    ) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-m", "core.cli", *args],
+            capture_output=True,
+            text=True,
+            cwd=cwd or tmp_path,
+            env=cli_environment(),
+            timeout=timeout,
+        )
+
+    return letitroll
+
+
+@pytest.fixture
+def serve(tmp_path: Path) -> Iterator[Callable[..., subprocess.Popen[str]]]:
+    """A function starting ``letitroll serve ARGS`` in ``tmp_path``; stopped after the test."""
+    processes: list[subprocess.Popen[str]] = []
+
+    def serve(*args: str) -> subprocess.Popen[str]:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "core.cli", "serve", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=tmp_path,
+            env=cli_environment(),
+        )
+        processes.append(process)
+        return process
+
+    yield serve
+    for process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            try:
+                process.communicate(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.communicate()
+
+
+# Scenes.
+
+
+@pytest.fixture
+def write_scene(tmp_path: Path) -> Callable[..., Path]:
+    """A function writing MJCF ``text`` (and a sidecar, if given) to ``tmp_path/NAME.xml``."""
+
+    def write_scene(text: str, name: str = "scene", sidecar: dict | str | None = None) -> Path:
+        path = tmp_path / f"{name}.xml"
+        path.write_text(text)
+        if sidecar is not None:
+            sidecar_text = sidecar if isinstance(sidecar, str) else json.dumps(sidecar)
+            path.with_suffix(".json").write_text(sidecar_text)
+        return path
+
+    return write_scene
+
+
+@pytest.fixture
+def all_geoms_scene(write_scene: Callable[..., Path]) -> Path:
+    """A scene with one geom of every kind MuJoCo has, a moving body and a hidden group."""
+    return write_scene(ALL_GEOMS_XML, "all_geoms")
+
+
+@pytest.fixture
+def plane_scene(write_scene: Callable[..., Path]) -> Path:
+    """A plain floor, 20 by 20."""
+    return write_scene(PLANE_XML, "plane_only")
+
+
+@pytest.fixture
+def wall_scene(write_scene: Callable[..., Path]) -> Path:
+    """A large floor with one wall beside the start."""
+    return write_scene(WALL_XML, "wall")
+
+
+@pytest.fixture
+def ramp_scene(write_scene: Callable[..., Path]) -> Path:
+    """A floor with a tilted box, and a sidecar putting the sphere at (3, -2)."""
+    return write_scene(RAMP_XML, "ramp", sidecar={"starts": [[3.0, -2.0]]})
+
+
+@pytest.fixture
+def broken_scene(write_scene: Callable[..., Path]) -> Path:
+    """A scene file cut off in the middle of a tag."""
+    return write_scene(BROKEN_XML, "broken")
+
+
+# The lab and a browser to look at it.
+
+
+@pytest.fixture(scope="module")
+def start_lab(
+    tmp_path_factory: pytest.TempPathFactory,
+    free_port: Callable[[], int],
+    wait_for_server: Callable[..., bytes],
+) -> Iterator[Callable[[SessionConfig], Lab]]:
+    """A function starting a lab in this process once it answers; stopped after the module."""
+    labs: list[Lab] = []
+
+    def start_lab(config: SessionConfig) -> Lab:
+        folder = tmp_path_factory.mktemp("snapshots")
+        lab = Lab(config, port=free_port(), studio_lighting=False, snapshots=folder)
+        labs.append(lab.start())
+        wait_for_server(f"http://127.0.0.1:{lab.port}")
+        return lab
+
+    yield start_lab
+    for lab in labs:
+        lab.stop()
+
+
+def in_ci() -> bool:
+    """Whether we run in CI, where browser tests must run."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def browser_missing(reason: str) -> NoReturn:
+    """Skip for ``reason``; in CI fail instead, since there the browser tests must run."""
+    if in_ci():
+        pytest.fail(f"CI needs the browser tests, but {reason}", pytrace=False)
+    pytest.skip(reason)
+
+
+@pytest.fixture(scope="session")
+def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
+    """Debian's headless chromium driven by playwright, shared by every browser test."""
+    if not os.path.exists(screenshot.CHROMIUM):
+        browser_missing(
+            f"chromium is not installed ({screenshot.CHROMIUM}; apt-get install chromium)"
+        )
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        browser_missing("playwright is not installed (pip install -e '.[test]')")
+    home = tmp_path_factory.mktemp("chromium")
+    # chromium's dconf and caches land here rather than in ~/.cache and ~/.config.
+    runtime = home / "runtime"
+    runtime.mkdir(mode=0o700)
+    env = {
+        **os.environ,
+        "XDG_CACHE_HOME": str(home / "cache"),
+        "XDG_CONFIG_HOME": str(home / "config"),
+        "XDG_RUNTIME_DIR": str(runtime),
+    }
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(
+            executable_path=screenshot.CHROMIUM, args=screenshot.CHROMIUM_ARGS, env=env
+        )
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="session")
+def open_lab(browser: Browser) -> Callable[[Lab], Page]:
+    """A function opening a new 1200x800 page on ``lab``, once its controls are there."""
+
+    def open_lab(lab: Lab) -> Page:
+        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        page.goto(f"http://127.0.0.1:{lab.port}")
+        page.get_by_text("Reset (this seed)").wait_for(timeout=20_000)
+        return page
+
+    return open_lab
+
+
+@pytest.fixture(scope="module")
+def page(open_lab: Callable[[Lab], Page], lab: Lab) -> Iterator[Page]:
+    """One page on the module's ``lab`` fixture, shared by the module's tests in order."""
+    page = open_lab(lab)
+    yield page
+    page.close()
+
+
+@pytest.fixture(scope="session")
+def show_tab() -> Callable[[Page, str], None]:
+    """A function clicking the tab called ``name`` on ``page``."""
+
+    def show_tab(page: Page, name: str) -> None:
+        page.get_by_role("tab", name=name).first.click()
+
+    return show_tab

@@ -1,0 +1,106 @@
+"""What the lab draws: world meshes, the shaded terrain, plots and their bounded history."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+
+from app.gui import field_bounds
+from app.history import History, ThinnedSeries
+from app.meshes import static_geom_meshes
+from app.plots import Plots
+from app.scene_view import terrain_mesh
+from core.config import ControllerConfig, SessionConfig
+from core.loop.recorder import Trajectory
+from core.loop.session import Session
+
+
+def test_every_static_geom_becomes_a_world_mesh(all_geoms_scene: Path):
+    session = Session(SessionConfig(scene=str(all_geoms_scene)))
+    meshes = {m.name: m for m in static_geom_meshes(session.model)}
+    # Robots, moving bodies and hidden groups are not terrain.
+    assert set(meshes) == {"floor", "block", "ball", "pill", "can", "egg", "tetra", "bowl"}
+    assert np.allclose(meshes["block"].mesh.bounds, [[2.5, -0.25, 0.0], [3.5, 0.25, 1.0]])
+    assert meshes["block"].rgba == (1.0, 0.0, 0.0, 1.0)
+    assert np.allclose(meshes["floor"].mesh.bounds, [[-10, -8, 0], [10, 8, 0]])
+    assert meshes["floor"].is_plane and not meshes["block"].is_plane
+    assert meshes["bowl"].kind == "hfield" and meshes["pill"].kind == "capsule"
+    assert np.allclose(meshes["ball"].mesh.bounds, [[-3.4, -0.4, 0.6], [-2.6, 0.4, 1.4]], atol=1e-6)
+    assert np.allclose(meshes["pill"].mesh.bounds[:, 2], [1 - 0.7, 1 + 0.7])
+    assert np.allclose(meshes["can"].mesh.bounds[:, 2], [0.6, 1.4])
+    assert np.allclose(meshes["egg"].mesh.bounds[1] - meshes["egg"].mesh.bounds[0], [0.6, 0.4, 0.2])
+    assert len(meshes["tetra"].mesh.faces) == 4
+    bowl = meshes["bowl"].mesh
+    assert len(bowl.vertices) == 5 * 7 and len(bowl.faces) == 2 * 4 * 6
+    assert np.allclose(bowl.bounds[:, :2], [[-4, -3], [4, 3]])
+    assert np.allclose(bowl.bounds[:, 2], [-1.0, 1.0])  # elevation 0..1 times 2, at z = -1
+
+
+def test_terrain_is_one_mesh_shaded_by_height(all_geoms_scene: Path):
+    session = Session(SessionConfig(scene=str(all_geoms_scene)))
+    meshes = [m for m in static_geom_meshes(session.model) if not m.is_plane]
+    joined = terrain_mesh(meshes)
+    assert len(joined.vertices) == sum(len(m.mesh.vertices) for m in meshes)
+    bowl = next(m for m in meshes if m.kind == "hfield")
+    start = sum(len(m.mesh.vertices) for m in meshes[: meshes.index(bowl)])
+    colours = joined.visual.vertex_colors[start : start + len(bowl.mesh.vertices), :3]
+    z = bowl.mesh.vertices[:, 2]
+    assert colours[np.argmax(z)].sum() > colours[np.argmin(z)].sum()  # high is lighter
+    block = meshes.index(next(m for m in meshes if m.name == "block"))
+    first = sum(len(m.mesh.vertices) for m in meshes[:block])
+    assert tuple(joined.visual.vertex_colors[first, :3]) == (255, 0, 0)
+
+
+def test_thinned_series_stays_bounded_and_ordered():
+    series = ThinnedSeries(width=2, window=10.0, capacity=50)
+    for start in range(0, 1000, 7):  # 1000 s at 100 rows per second, in uneven chunks
+        t = np.arange(start, start + 7, 0.01)
+        series.extend(t, np.column_stack([t, -t]))
+    t, values = series.arrays()
+    assert len(t) == 50
+    assert np.all(np.diff(t) > 0)
+    assert t[-1] > 999.0 - 0.2 and t[0] > 989.0
+    assert np.allclose(values[:, 0], t)
+
+
+def test_history_speed_is_distance_over_time():
+    history = History(robots=1, n_sensors=3, n_motors=3, diameter=1.0)
+    session = Session(SessionConfig())
+    t = np.arange(0.0, 20.0, 0.05)
+    position = np.zeros((len(t), 1, 3))
+    position[:, 0, 0] = 0.7 * t  # 0.7 diameters per second along x
+    rows = Trajectory(t, position, np.zeros((len(t), 1, 3)), np.zeros((len(t), 1, 3)),
+                      np.ones((len(t), 1)), np.ones((len(t), 1)),
+                      np.zeros((len(t), 1, 3, 3)))  # fmt: skip
+    history.feed(rows, session.status())
+    data = history.plot_data()
+    assert np.allclose(data.speed[1:, 0], 0.7)
+    assert history.emergence.times[0] == pytest.approx(0.0)
+    assert history.trail().shape[1:] == (1, 3)
+
+
+def test_field_bounds_come_from_the_pydantic_constraints():
+    assert field_bounds(ControllerConfig, "eps_c") == (0.0, 1.0)
+    assert field_bounds(SessionConfig, "robots") == (1.0, 16.0)
+
+
+def test_plots_never_send_an_empty_series():
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        tabs = server.gui.add_tab_group()
+        plots = Plots(server.gui, tabs.add_tab("Plots"), tabs.add_tab("C and A"))
+        plots.build(robots=1, n_sensors=3, n_motors=3)
+        assert all(len(h.data[0]) == 1 for h in plots.handles[:5])  # born with one point
+        history = History(robots=1, n_sensors=3, n_motors=3, diameter=1.0)
+        plots.show(history.plot_data(), robot=0)  # nothing recorded yet
+        assert all(len(h.data[0]) == 1 for h in plots.handles[:5])
+        session = Session(SessionConfig())
+        session.advance(200)
+        history.feed(session.recorder.take(), session.status())
+        plots.show(history.plot_data(), robot=0)
+        assert len(plots.c_plot.data) == 1 + 9 and len(plots.error_plot.data[0]) > 1
+    finally:
+        server.stop()

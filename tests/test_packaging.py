@@ -1,0 +1,86 @@
+"""The wheel as a user gets it: built from a copy of the checkout, installed in a fresh venv.
+
+One test pays the whole cost (about a minute, most of it pip installing the dependencies from
+the local mirror). Nothing is cached between runs, so a missing package file or dependency
+cannot hide behind an earlier install; the checkout under test is kept off the import path of
+the installed command, so it runs only what the wheel holds.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+# What a build must not see or write to: local state and earlier build output.
+NOT_SOURCE = shutil.ignore_patterns(
+    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "runs", "snapshots"
+)
+
+
+def clean_environment(tmp_path: Path) -> dict[str, str]:
+    """This environment without our import path or venv, pip writing no cache."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PIP_NO_CACHE_DIR"] = "1"
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    return env
+
+
+def run(command: list[str | Path], cwd: Path, env: dict[str, str], timeout: float = 600):
+    """Run ``command`` to the end, failing the test with its output if it exits non-zero."""
+    result = subprocess.run(
+        [str(part) for part in command],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert result.returncode == 0, f"{command} failed:\n{result.stdout}\n{result.stderr}"
+    return result
+
+
+@pytest.mark.slow
+def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) -> None:
+    env = clean_environment(tmp_path)
+    source = tmp_path / "source"  # a copy, so that the build writes nothing into the checkout
+    shutil.copytree(ROOT, source, ignore=NOT_SOURCE)
+    dist = tmp_path / "dist"
+    built = run([sys.executable, "-m", "build", "--wheel", "--outdir", dist, source], source, env)
+    (wheel,) = dist.glob("letitroll-*.whl")
+    # setuptools warns about deprecated metadata (a license table, say) while building.
+    assert "Deprecat" not in built.stdout + built.stderr, built.stdout + built.stderr
+
+    venv = tmp_path / "venv"
+    run([sys.executable, "-m", "venv", venv], tmp_path, env)
+    python, letitroll = venv / "bin" / "python", venv / "bin" / "letitroll"
+    installed = run([python, "-m", "pip", "install", wheel], tmp_path, env)
+    assert "Deprecat" not in installed.stdout + installed.stderr, installed.stderr
+
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where = run([python, "-c", "import core, scenes; print(core.__file__)"], elsewhere, env)
+    assert Path(where.stdout.strip()).is_relative_to(venv), "the venv imports its own copy"
+
+    run([letitroll, "run", "--seconds", "2", "--out", "OUT"], elsewhere, env)
+    with (elsewhere / "OUT" / "trajectory.csv").open() as handle:
+        header, *rows = list(csv.reader(handle))
+    assert header[:4] == ["t", "x", "y", "z"] and len(rows) == 2 * 20
+    summary = json.loads((elsewhere / "OUT" / "summary.json").read_text())
+    assert summary["seconds"] == 2 and summary["config"]["scene"] == "plane"
+
+    # A shipped scene other than the default, found inside the installed package.
+    run([letitroll, "run", "--scene", "corridor", "--seconds", "1"], elsewhere, env)
+    corridor = json.loads((elsewhere / "runs" / "latest" / "summary.json").read_text())
+    assert corridor["config"]["scene"] == "corridor" and "laps" in corridor
+
+    usage = run([letitroll, "--help"], elsewhere, env).stdout
+    for command in ("run", "bench", "reproduce", "sweep", "serve"):
+        assert command in usage

@@ -1,0 +1,49 @@
+"""What the lab reads from a session: poses, status copies, the push, rows handed out once."""
+
+import numpy as np
+
+from core.config import SessionConfig
+from core.loop.readout import PUSH_SPEED
+from core.loop.session import Session
+
+
+def test_poses_status_and_push():
+    session = Session(SessionConfig(robots=2, seed=5))
+    session.advance(200)
+    poses = session.poses()
+    assert poses.centre.shape == (2, 3) and poses.masses.shape == (2, 3, 3)
+    assert np.allclose(np.linalg.norm(poses.wxyz, axis=1), 1.0)
+    offsets = np.linalg.norm(poses.masses - poses.centre[:, None], axis=2)
+    assert np.all(offsets <= session.config.robot.travel + 1e-3)
+    status = session.status()
+    for r, controller in enumerate(session.controllers):
+        expected = sorted(controller.response_eigenvalues(), key=lambda v: -abs(v))
+        assert np.allclose(np.abs(status.eigenvalues[r]), np.abs(expected))
+        assert np.array_equal(status.C[r], controller.C)
+    status.C[0, 0, 0] = 99.0  # a copy: the session is unchanged
+    assert session.arrays.C[0, 0, 0] != 99.0
+    before = session.status().speed
+    session.push()
+    session.advance(1)
+    assert np.all(session.status().speed > before + 0.5 * PUSH_SPEED)
+
+
+def test_push_is_reproducible_from_the_seed_and_time():
+    runs = []
+    for _ in range(2):
+        session = Session(SessionConfig(seed=8))
+        session.advance(50)
+        session.push()
+        session.advance(50)
+        runs.append(session.positions())
+    assert np.array_equal(runs[0], runs[1])
+
+
+def test_recorder_take_hands_out_rows_once():
+    session = Session(SessionConfig())
+    session.advance(100)
+    first = session.recorder.take()
+    assert len(first.t) > 0
+    assert len(session.recorder.take().t) == 0
+    session.advance(100)
+    assert session.recorder.take().t[0] > first.t[-1]

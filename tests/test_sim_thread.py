@@ -1,0 +1,107 @@
+"""The simulation thread: real time, pause and step, rejected changes, errors, rebuilds."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+from app.sim_thread import SimulationThread
+from core.config import SessionConfig
+from core.loop.session import Session
+
+
+class RecordingSimulation(SimulationThread):
+    """A simulation thread keeping the messages it shows."""
+
+    def __init__(self, config: SessionConfig) -> None:
+        self.messages: list[str] = []
+        super().__init__(config, on_message=self.messages.append)
+
+
+@pytest.fixture
+def sim() -> Iterator[RecordingSimulation]:
+    """A running simulation thread on seed 2, stopped after the test."""
+    sim = RecordingSimulation(SessionConfig(seed=2))
+    sim.start()
+    yield sim
+    sim.stop()
+    sim.join(timeout=5)
+
+
+def test_sim_thread_keeps_real_time_and_pauses(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    time.sleep(1.0)
+    assert 0.6 < sim.session.time < 1.4
+    sim.set_playing(False)
+    wait_for(lambda: not sim.frame.playing, what="the pause")
+    paused_at = sim.session.time
+    time.sleep(0.3)
+    assert sim.session.time == paused_at
+    sim.step_once()
+    wait_for(lambda: sim.session.time > paused_at, what="the single step")
+    assert sim.session.step_count == round(paused_at / sim.session.config.control_dt) + 1
+
+
+def test_sim_thread_rejects_bad_values_and_keeps_running(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    def bad(session: Session) -> None:
+        session.config.controller.eps_c = 5.0
+
+    sim.submit(bad, "eps_C")
+    wait_for(lambda: sim.messages, what="a message")
+    assert "eps_C failed" in sim.messages[0] and "less than or equal to 1" in sim.messages[0]
+    assert sim.session.config.controller.eps_c == 0.1
+    sim.rebuild(scene="no-such-scene")
+    wait_for(lambda: len(sim.messages) == 2, what="a second message")
+    assert "unknown scene" in sim.messages[1]
+    running_at = sim.session.time
+    wait_for(lambda: sim.session.time > running_at + 0.1, what="time going on")
+
+
+def test_an_exception_in_a_step_pauses_and_is_shown(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    def break_the_model(session: Session) -> None:
+        session.config.controller.regularization = 0.0
+        session.set_sensors("axis+ir")  # more sensors than motors: advance refuses lambda = 0
+
+    sim.submit(break_the_model, "break")
+    wait_for(lambda: sim.frame.error is not None, what="the error")
+    assert "regularization" in sim.frame.error and not sim.frame.playing
+    assert any("stopped" in m for m in sim.messages)
+
+    def repair(session: Session) -> None:
+        session.config.controller.regularization = 1e-3
+
+    sim.submit(repair, "repair")
+    sim.reset()
+    sim.set_playing(True)
+    wait_for(lambda: sim.frame.error is None and sim.frame.playing, what="running again")
+    wait_for(lambda: sim.session.time > 0.2, what="time going on")
+
+
+def test_rebuild_makes_a_new_world(sim: RecordingSimulation, wait_for: Callable[..., None]) -> None:
+    world = sim.frame.layout.world
+    sim.rebuild(robots=3)
+    wait_for(lambda: sim.frame.layout.robots == 3, what="three robots")
+    assert sim.frame.layout.world == world + 1
+    assert sim.frame.poses.centre.shape == (3, 3)
+
+
+def test_rebuild_requests_queued_together_build_one_world(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    release = threading.Event()
+    sim.submit(lambda session: release.wait(5), "hold")  # the requests below queue up behind
+    world = sim.frame.layout.world
+    for robots in range(2, 9):  # a slider dragged from 2 to 8
+        sim.rebuild(robots=robots)
+    release.set()
+    wait_for(lambda: sim.frame.layout.robots == 8, what="eight robots")
+    time.sleep(0.3)
+    assert sim.frame.layout.world == world + 1
