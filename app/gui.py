@@ -20,7 +20,8 @@ import viser
 from pydantic import BaseModel
 
 from app.sim_thread import MAX_SPEED, Frame, SimulationThread
-from core.config import SENSOR_KINDS, ControllerConfig, SensorConfig, SessionConfig
+from core.config import SENSOR_KINDS, SensorConfig, SessionConfig
+from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 from core.loop.session import Session
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
