@@ -89,7 +89,7 @@ def flat(text: str) -> str:
     return " ".join(text.split())
 
 
-def test_top_level_help_lists_every_command_in_one_line_without_markup():
+def test_top_level_help_lists_every_command_in_one_line_without_markup(letitroll: Cli) -> None:
     from core.cli import COMMANDS
 
     result = letitroll("--help")
@@ -102,13 +102,13 @@ def test_top_level_help_lists_every_command_in_one_line_without_markup():
 
 
 @pytest.mark.parametrize("command", ["run", "bench", "reproduce", "sweep", "serve"])
-def test_every_command_help_is_plain_text(command):
+def test_every_command_help_is_plain_text(letitroll: Cli, command: str) -> None:
     result = letitroll(command, "--help")
     assert result.returncode == 0, result.stderr
     assert "``" not in result.stdout and ":class:" not in result.stdout
 
 
-def test_run_help_shows_the_field_description_default_and_range():
+def test_run_help_shows_the_field_description_default_and_range(letitroll: Cli) -> None:
     from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 
     field = ControllerConfig.model_fields["eps_c"]
@@ -116,7 +116,8 @@ def test_run_help_shows_the_field_description_default_and_range():
     assert result.returncode == 0, result.stderr
     text = flat(result.stdout)
     entry = text[text.index(f"--eps-c EPS_C {field.description}") :].split("--eps-a")[0]
-    assert entry.endswith(f" Range: 0 <= value <= 1. Default: {field.default}. ")
+    rule_default = f"Default: the rule's ({field.default} for homeokinetic). "
+    assert entry.endswith(f" Range: 0 <= value <= 1. {rule_default}")
 
 
 def test_help_follows_a_changed_field_description(monkeypatch, capsys):
@@ -128,7 +129,7 @@ def test_help_follows_a_changed_field_description(monkeypatch, capsys):
     with pytest.raises(SystemExit):
         cli.main(["run", "--help"])
     text = flat(capsys.readouterr().out)
-    assert "--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: 0.1." in text
+    assert "--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: the rule's (0.1" in text
     sensors = SensorConfig.model_fields["kind"].description
     assert f"--sensors SENSORS {sensors} Choices: axis, ir, axis+ir. Default: axis." in text
 
