@@ -5,6 +5,8 @@ BIN := $(VENV)/bin
 HASH := $(shell cksum < pyproject.toml | cut -d' ' -f1)
 RUNTIME_STAMP := $(VENV)/.runtime-$(HASH)
 TEST_STAMP := $(VENV)/.test-$(HASH)
+# Type stubs of the installed mujoco for pyright (its wheel has compiled modules, no .pyi).
+MUJOCO_STUBS := build/typings/mujoco/__init__.pyi
 
 .PHONY: serve test lint typecheck format bench screenshot clean
 
@@ -22,10 +24,16 @@ $(TEST_STAMP): $(BIN)/python pyproject.toml
 	rm -f $(VENV)/.test-* $(VENV)/.runtime-*
 	touch $@ $(RUNTIME_STAMP)
 
+$(MUJOCO_STUBS): $(TEST_STAMP)
+	rm -rf build/typings.new
+	$(BIN)/pybind11-stubgen --ignore-all-errors -o build/typings.new mujoco
+	rm -rf build/typings
+	mv build/typings.new build/typings
+
 serve: $(RUNTIME_STAMP)
 	$(BIN)/letitroll serve
 
-test: $(TEST_STAMP)
+test: $(TEST_STAMP) $(MUJOCO_STUBS)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pyright
@@ -34,7 +42,7 @@ test: $(TEST_STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check .
 
-typecheck: $(TEST_STAMP)
+typecheck: $(TEST_STAMP) $(MUJOCO_STUBS)
 	$(BIN)/pyright
 
 format: $(TEST_STAMP)

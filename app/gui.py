@@ -49,6 +49,16 @@ def from_user(event: viser.GuiEvent) -> bool:
     return event.client is not None
 
 
+def by_user(act: Callable[[viser.GuiEvent], object]) -> Callable[[viser.GuiEvent], None]:
+    """An on_update handler that calls ``act(event)`` for a person's change only."""
+
+    def handler(event: viser.GuiEvent) -> None:
+        if from_user(event):
+            act(event)
+
+    return handler
+
+
 @dataclass
 class Binding:
     """A control that shows ``read(config)``; ``shown`` is the config value it last showed."""
@@ -108,7 +118,7 @@ class Controls:
         self.speed = gui.add_dropdown(
             "Speed", tuple(SPEEDS), initial_value="1x", hint="Target simulated s per wall s"
         )
-        self.speed.on_update(lambda e: from_user(e) and sim.set_speed(SPEEDS[e.target.value]))
+        self.speed.on_update(by_user(lambda e: sim.set_speed(SPEEDS[e.target.value])))
 
         low, high = field_bounds(SessionConfig, "seed")
         seed = gui.add_number(
@@ -130,14 +140,14 @@ class Controls:
             hint="Every scene in scenes/; switching builds a new world",
         )  # fmt: skip
         self.bindings.append(Binding(scene, lambda c: c.scene))
-        scene.on_update(lambda e: from_user(e) and sim.rebuild(scene=e.target.value))
+        scene.on_update(by_user(lambda e: sim.rebuild(scene=e.target.value)))
         low, high = field_bounds(SessionConfig, "robots")
         spheres = gui.add_slider(
             "Spheres", int(low), int(high), 1, config.robots,
             hint="Number of spheres, each with its own controller; builds a new world",
         )  # fmt: skip
         self.bindings.append(Binding(spheres, lambda c: c.robots))
-        spheres.on_update(lambda e: from_user(e) and sim.rebuild(robots=int(e.target.value)))
+        spheres.on_update(by_user(lambda e: sim.rebuild(robots=int(e.target.value))))
         self.inputs |= {"scene": scene, "robots": spheres}
 
     def _controller_tab(self, config: SessionConfig) -> None:

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
+import trimesh.visual
 import viser
 from numpy.typing import NDArray
 
@@ -56,7 +57,9 @@ def terrain_mesh(meshes: list[GeomMesh]) -> trimesh.Trimesh:
         rgb = np.clip(colour, 0, 255).astype(np.uint8)
         part.visual = trimesh.visual.ColorVisuals(part, vertex_colors=rgb)
         parts.append(part)
-    return trimesh.util.concatenate(parts)
+    joined = trimesh.util.concatenate(parts)
+    assert isinstance(joined, trimesh.Trimesh)  # typed Geometry; Trimesh parts join to one
+    return joined
 
 
 def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
@@ -216,7 +219,7 @@ class SceneView:
                 segments = np.stack([path[:-1], path[1:]], axis=1)
                 colour = np.array(TRAIL_COLOURS[r % len(TRAIL_COLOURS)], dtype=float)
                 colours = ground + (colour - ground) * np.broadcast_to(age, segments.shape)
-                nodes.trail.points = segments
+                nodes.trail.points = segments.astype(np.float32)  # viser stores float32
                 nodes.trail.colors = colours.astype(np.uint8)
 
     def show_trails(self, visible: bool) -> None:

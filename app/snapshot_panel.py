@@ -26,7 +26,7 @@ from core.snapshot import (
     write_snapshot,
 )
 
-NONE_SAVED = "(none yet)"
+NONE_SAVED: str = "(none yet)"  # a str, so the dropdown takes any snapshot name
 
 
 class SnapshotPanel:

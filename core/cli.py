@@ -34,7 +34,9 @@ class UserError(Exception):
 class RunPlan(BaseModel):
     """How long to run (not part of a session's config)."""
 
-    seconds: float = Field(300.0, gt=0, le=10_000_000, description="Simulated seconds to run.")
+    seconds: float = Field(
+        default=300.0, gt=0, le=10_000_000, description="Simulated seconds to run."
+    )
 
 
 @dataclass(frozen=True)

@@ -28,76 +28,81 @@ class RobotConfig(_Model):
     """The sphere and its three internal sliding masses (lengths in sphere diameters)."""
 
     radius: float = Field(
-        0.5, gt=0.05, le=5.0, description="Shell radius; diameter 1 as in the paper."
+        default=0.5, gt=0.05, le=5.0, description="Shell radius; diameter 1 as in the paper."
     )
     shell_mass: float = Field(
-        0.3,
+        default=0.3,
         gt=0.0,
         le=10.0,
         description="Thin shell (LpzRobots uses 0.1 to 1); light keeps the masses in charge.",
     )
     slider_mass: float = Field(
-        1.0, gt=0.0, le=10.0, description="Each internal mass, as in LpzRobots."
+        default=1.0, gt=0.0, le=10.0, description="Each internal mass, as in LpzRobots."
     )
     travel: float = Field(
-        0.25,
+        default=0.25,
         gt=0.0,
         lt=0.5,
         description="Slider travel from the centre at motor value +-1 (ref. 0.2 to 0.3).",
     )
     servo_kp: float = Field(
-        150.0,
+        default=150.0,
         gt=0.0,
         le=5000.0,
         description="Position gain per unit mass (LpzRobots: about 100 to 200).",
     )
     servo_damping_ratio: float = Field(
-        1.0,
+        default=1.0,
         ge=0.0,
         le=5.0,
         description="Servo damping as a share of critical damping: no overshoot.",
     )
     servo_force_limit: float = Field(
-        30.0,
+        default=30.0,
         gt=0.0,
         le=1000.0,
         description="Force limit of each servo; lifts a mass against gravity (9.81).",
     )
     friction: float = Field(
-        1.0, ge=0.0, le=5.0, description="Sliding friction shell-ground: rubber on floor."
+        default=1.0, ge=0.0, le=5.0, description="Sliding friction shell-ground: rubber on floor."
     )
     rolling_friction: float = Field(
-        0.015,
+        default=0.015,
         ge=0.0,
         le=0.5,
         description="Rolling resistance (length): no drift at rest, no run-away.",
     )
     air_drag: float = Field(
-        0.1, ge=0.0, le=10.0, description="Free-joint damping, drag on speed and spin: no run-away."
+        default=0.1,
+        ge=0.0,
+        le=10.0,
+        description="Free-joint damping, drag on speed and spin: no run-away.",
     )
     torsional_friction: float = Field(
-        0.005, ge=0.0, le=0.5, description="Spinning resistance about the contact normal."
+        default=0.005, ge=0.0, le=0.5, description="Spinning resistance about the contact normal."
     )
 
 
 class SensorConfig(_Model):
     """What the controller sees: axis projections, IR rangefinders or both, plus noise."""
 
-    kind: SensorKind = Field("axis", description="axis: 3 values; ir: 6 rays; axis+ir: 9 values.")
+    kind: SensorKind = Field(
+        default="axis", description="axis: 3 values; ir: 6 rays; axis+ir: 9 values."
+    )
     noise: float = Field(
-        0.05, ge=0.0, le=1.0, description="Std of the noise added to every sensor value."
+        default=0.05, ge=0.0, le=1.0, description="Std of the noise added to every sensor value."
     )
     noise_correlation: float = Field(
-        0.0,
+        default=0.0,
         ge=0.0,
         lt=1.0,
         description="0 is white noise; towards 1 low-pass coloured (AR(1)), same std.",
     )
     ir_range: float = Field(
-        2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper."
+        default=2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper."
     )
     ir_exponent: float = Field(
-        1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range."
+        default=1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range."
     )
 
 
@@ -109,23 +114,30 @@ class SessionConfig(_Model):
     """A whole run: the world, the robots in it, timing and the seed."""
 
     scene: str = Field(
-        "plane", min_length=1, description="A scene name in scenes/ or a path to an MJCF file."
+        default="plane",
+        min_length=1,
+        description="A scene name in scenes/ or a path to an MJCF file.",
     )
     robots: int = Field(
-        1, ge=1, le=16, description="Number of spheres, each with its own controller."
+        default=1, ge=1, le=16, description="Number of spheres, each with its own controller."
     )
-    seed: int = Field(0, ge=0, lt=2**63, description="Drives every random number of the run.")
+    seed: int = Field(
+        default=0, ge=0, lt=2**63, description="Drives every random number of the run."
+    )
     physics_dt: float = Field(
-        0.01, ge=0.001, le=0.02, description="Physics step (LpzRobots: 0.01 s)."
+        default=0.01, ge=0.001, le=0.02, description="Physics step (LpzRobots: 0.01 s)."
     )
     control_every: int = Field(
-        1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz)."
+        default=1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz)."
     )
     impratio: float = Field(
-        100.0, ge=1.0, le=1000.0, description="Friction hardness (MuJoCo impratio): stops creep."
+        default=100.0,
+        ge=1.0,
+        le=1000.0,
+        description="Friction hardness (MuJoCo impratio): stops creep.",
     )
     record_hz: float = Field(
-        20.0, gt=0.0, le=1000.0, description="Trajectory rows per simulated second."
+        default=20.0, gt=0.0, le=1000.0, description="Trajectory rows per simulated second."
     )
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import itertools
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+Rows = NDArray[np.int64]  # row indices
+Scalar = TypeVar("Scalar", bound=np.generic)
 
 EMERGENCE_SPEED = 0.3  # diameters per second, averaged over the window below
 EMERGENCE_WINDOW = 10.0  # seconds
@@ -146,7 +149,7 @@ def wall_contacts_per_minute(
     return entries / ((t[-1] - t[0]) / 60.0)
 
 
-def well_escape_rows(xy: Array, wells: list[tuple[float, float]], well_radius: float) -> Array:
+def well_escape_rows(xy: Array, wells: list[tuple[float, float]], well_radius: float) -> Rows:
     """Rows at which the sphere reached a well other than the last one it was in (within
     ``well_radius`` of its centre); at the start it is in the nearest well."""
     if not len(xy) or not wells:
@@ -169,7 +172,7 @@ def wells_escaped(xy: Array, wells: list[tuple[float, float]], well_radius: floa
     return len(well_escape_rows(xy, wells, well_radius))
 
 
-def thin(values: Array, points: int) -> Array:
+def thin(values: NDArray[Scalar], points: int) -> NDArray[Scalar]:
     """At most ``points`` evenly spaced rows of ``values`` (first and last kept)."""
     if len(values) <= points:
         return values

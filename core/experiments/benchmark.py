@@ -15,7 +15,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from core.config import SessionConfig
+from core.config import SensorKind, SessionConfig
 from core.experiments.headless_run import summarise
 from core.loop import kernel
 from core.loop.batch import SessionBatch
@@ -27,7 +27,7 @@ EMERGENCE_SECONDS = 120.0
 EMERGENCE_LIMIT = 60.0
 
 
-def peer_config(sensors: str = "axis", scene: str = "plane") -> SessionConfig:
+def peer_config(sensors: SensorKind = "axis", scene: str = "plane") -> SessionConfig:
     """The authors' simulator's settings: physics step 0.01 s, controller every step."""
     config = SessionConfig(scene=scene, physics_dt=0.01, control_every=1)
     config.sensors.kind = sensors
@@ -99,7 +99,9 @@ def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dic
     bare physics of the same K worlds, from the same rolling states with their motor targets
     held, stepped by ``mujoco.batch.Batch`` on all cores."""
     result: dict[str, Any] = {}
-    best, best_size, best_states = 0.0, 0, None
+    best, best_size = 0.0, 0
+    best_states: list[dict[str, np.ndarray]] | None = None
+    model: mujoco.MjModel | None = None
     for size in sizes:
         configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
         with SessionBatch(configs) as batch:
@@ -114,6 +116,8 @@ def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dic
         if aggregate > best:
             best, best_size, best_states = aggregate, size, states
     result["batched_sim_seconds_per_wall_second"] = round(best, 1)
+    if model is None or best_states is None:
+        raise ValueError(f"no batch was measured (sizes {sizes})")
     physics = mujoco.batch.Batch(model, nsim=best_size, nthread=os.cpu_count() or 1)
     for name in STATE_FIELDS:
         physics.bind(name)[...] = np.stack([state[name] for state in best_states])

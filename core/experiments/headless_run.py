@@ -55,7 +55,7 @@ def eigenvalue_series(trajectory: Trajectory, robot: int) -> dict[str, list]:
     eigenvalues = np.take_along_axis(eigenvalues, order, axis=1)
     return {
         "t": trajectory.t[rows].round(3).tolist(),
-        "real": eigenvalues.real.round(4).tolist(),
+        "real": np.real(eigenvalues).round(4).tolist(),
         "modulus": np.abs(eigenvalues).round(4).tolist(),
         "max_modulus": np.abs(eigenvalues).max(axis=1).round(4).tolist(),
     }

@@ -51,7 +51,9 @@ class Experiment(BaseModel):
     settings: dict[str, Any] = Field(
         default_factory=dict, description="SessionConfig values on top of the defaults."
     )
-    tried: str = Field("", description="What else was tried for this claim, and what it gave.")
+    tried: str = Field(
+        default="", description="What else was tried for this claim, and what it gave."
+    )
     judge: Judge = Field(description="Module-level (or partial of one): workers unpickle it.")
     figures: tuple[tuple[str, Draw], ...] = Field(
         default=(),

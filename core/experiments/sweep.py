@@ -38,7 +38,7 @@ METRICS = (
     "wall_contacts_per_minute",
     "wells_escaped",
 )
-COLUMNS = ("key", *PARAMETERS, "status", *METRICS, "error")
+COLUMNS: tuple[str, ...] = ("key", *PARAMETERS, "status", *METRICS, "error")
 
 
 class RunSpec(BaseModel):
@@ -75,13 +75,23 @@ class Grid(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     scene: str = "plane"
-    sensors: list[SensorKind] = Field(["axis"], min_length=1, description="Sensor kinds to try.")
-    eps_c: list[float] = Field(
-        [0.01, 0.03, 0.1], min_length=1, description="Controller learning rates eps_C to try."
+    sensors: list[SensorKind] = Field(
+        default=["axis"], min_length=1, description="Sensor kinds to try."
     )
-    noise: list[float] = Field([0.05], min_length=1, description="Sensor noise levels to try.")
-    seeds: int = Field(5, ge=1, le=100_000, description="Runs per cell, seeds 0 to seeds - 1.")
-    seconds: float = Field(120.0, gt=0, le=1_000_000, description="Simulated seconds of each run.")
+    eps_c: list[float] = Field(
+        default=[0.01, 0.03, 0.1],
+        min_length=1,
+        description="Controller learning rates eps_C to try.",
+    )
+    noise: list[float] = Field(
+        default=[0.05], min_length=1, description="Sensor noise levels to try."
+    )
+    seeds: int = Field(
+        default=5, ge=1, le=100_000, description="Runs per cell, seeds 0 to seeds - 1."
+    )
+    seconds: float = Field(
+        default=120.0, gt=0, le=1_000_000, description="Simulated seconds of each run."
+    )
 
     def runs(self) -> list[RunSpec]:
         return [
@@ -146,7 +156,7 @@ def run_sweep(
             writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
             if new_file:
                 writer.writeheader()
-            futures = [pool.submit(run_one, spec) for spec in todo] if todo else []
+            futures = [pool.submit(run_one, spec) for spec in todo] if pool is not None else []
             for count, future in enumerate(as_completed(futures), start=1):
                 writer.writerow(future.result())
                 handle.flush()

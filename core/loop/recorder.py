@@ -36,7 +36,7 @@ class Trajectory:
             response=np.empty((rows, robots, n_motors, n_motors)),
         )
 
-    def select(self, rows: slice | Array) -> Trajectory:
+    def select(self, rows: slice | NDArray[np.bool_] | NDArray[np.integer]) -> Trajectory:
         """Copies of the rows picked by a slice, a boolean mask or indices."""
         return Trajectory(*(getattr(self, f.name)[rows].copy() for f in fields(self)))
 

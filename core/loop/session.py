@@ -16,7 +16,7 @@ import numpy as np
 
 from core import metrics
 from core import snapshot as snapshot_format
-from core.config import N_MOTORS, SessionConfig, sensitivity_problem
+from core.config import N_MOTORS, SensorKind, SessionConfig, sensitivity_problem
 from core.controllers.arrays import ControllerArrays
 from core.controllers.registry import RULES, Controller
 from core.loop import kernel
@@ -95,7 +95,7 @@ class Session:
         for controller in self.controllers:
             controller.know_nothing()
 
-    def set_sensors(self, kind: str) -> None:
+    def set_sensors(self, kind: SensorKind) -> None:
         """Switch the sensors; the controllers change shape and start knowing nothing."""
         self.config.sensors.kind = kind  # validated by the model
         self._init_controllers()

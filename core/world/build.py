@@ -57,7 +57,7 @@ def ground_heights(model: mujoco.MjModel, xy: NDArray[np.float64]) -> NDArray[np
     geomid = np.zeros(1, dtype=np.int32)
     for index, (x, y) in enumerate(xy):
         distance = mujoco.mj_ray(
-            model, data, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]), None, 1, -1, geomid
+            model, data, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]), None, True, -1, geomid
         )
         heights[index] = top - distance if distance >= 0 else 0.0
     return heights

@@ -80,15 +80,15 @@ def add_robot(
     names = RobotNames(prefix)
     sphere = spec.worldbody.add_body(name=names.body, pos=list(position))
     free = sphere.add_freejoint(name=names.free_joint)
-    free.damping = [config.air_drag, 0.0, 0.0]
+    free.damping = np.array([config.air_drag, 0.0, 0.0])
     inertia = shell_inertia(config.shell_mass, config.radius)
     sphere.explicitinertial = True
     sphere.mass = config.shell_mass
-    sphere.inertia = [inertia, inertia, inertia]
+    sphere.inertia = np.array([inertia, inertia, inertia])
     # Set the inertial frame too: left unset (NaN), MuJoCo 4.0 puts it at the body's ``pos``,
     # i.e. the shell's centre of mass at the start position, far off the centre.
-    sphere.ipos = [0.0, 0.0, 0.0]
-    sphere.iquat = [1.0, 0.0, 0.0, 0.0]
+    sphere.ipos = np.array([0.0, 0.0, 0.0])
+    sphere.iquat = np.array([1.0, 0.0, 0.0, 0.0])
     sphere.add_geom(
         name=names.shell_geom,
         type=mujoco.mjtGeom.mjGEOM_SPHERE,

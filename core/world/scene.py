@@ -33,19 +33,19 @@ class SceneInfo(BaseModel):
 
     description: str = ""
     layout: Literal["open", "basin", "corridor", "hills"] = Field(
-        "open", description="Which world-specific metrics apply."
+        default="open", description="Which world-specific metrics apply."
     )
     starts: list[Point] = Field(
         default_factory=lambda: [(0.0, 0.0)], min_length=1, description="x, y of the first spheres."
     )
     spread: Literal["row", "ring"] = Field(
-        "row", description="Where further spheres go: a row along x, or round the centre."
+        default="row", description="Where further spheres go: a row along x, or round the centre."
     )
     centre: Point = (0.0, 0.0)
-    corridor_radius: float | None = Field(None, gt=0)
-    corridor_width: float | None = Field(None, gt=0)
+    corridor_radius: float | None = Field(default=None, gt=0)
+    corridor_width: float | None = Field(default=None, gt=0)
     wells: list[Point] = Field(default_factory=list)
-    well_radius: float | None = Field(None, gt=0)
+    well_radius: float | None = Field(default=None, gt=0)
 
     def write(self, path: Path) -> None:
         path.write_text(self.model_dump_json(indent=2, exclude_defaults=True) + "\n")
