@@ -21,7 +21,7 @@ from pydantic import BaseModel
 
 from app.sim_thread import MAX_SPEED, Frame, SimulationThread
 from core.config import SENSOR_KINDS, SensorConfig, SessionConfig
-from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
+from core.controllers.registry import RULE_NAMES, controller_config, presets
 from core.loop.session import Session
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
@@ -67,6 +67,32 @@ class Binding:
     handle: Any
     read: Callable[[SessionConfig], Any]
     shown: Any = None
+
+
+# Fields shown on a log slider with an exact number box, by their label.
+LOG_FIELDS = {"eps_c": "eps_C", "eps_a": "eps_A", "regularization": "Regularization"}
+
+
+def rule_choices() -> dict[str, tuple[str, str]]:
+    """Dropdown labels for every rule and its named parameter sets: label -> (rule, preset)."""
+    choices: dict[str, tuple[str, str]] = {}
+    for rule in RULE_NAMES:
+        named = presets(rule)
+        default = named["default"]()
+        choices[rule] = (rule, "default")
+        for preset, make in named.items():
+            if preset != "default" and make() != default:
+                choices[f"{rule} ({preset.replace('_', ' ')})"] = (rule, preset)
+    return choices
+
+
+def shown_choice(controller: BaseModel, choices: dict[str, tuple[str, str]]) -> str:
+    """The label of the preset ``controller`` equals, else of its rule."""
+    rule = controller.rule
+    for label, (name, preset) in choices.items():
+        if name == rule and controller_config(name, preset) == controller:
+            return label
+    return rule
 
 
 class Controls:
@@ -153,8 +179,20 @@ class Controls:
 
     def _controller_tab(self, config: SessionConfig) -> None:
         gui, sim = self.gui, self.sim
-        self._log_control("eps_C", ControllerConfig, "eps_c", lambda c: c.controller)
-        self._log_control("eps_A", ControllerConfig, "eps_a", lambda c: c.controller)
+        choices = rule_choices()
+        rule = gui.add_dropdown(
+            "Rule", tuple(choices), initial_value=shown_choice(config.controller, choices),
+            hint="The learning rule and its parameter set; switching starts it knowing nothing",
+        )  # fmt: skip
+        self.bindings.append(Binding(rule, lambda c: shown_choice(c.controller, choices)))
+        rule.on_update(
+            self._setter(lambda s, label: s.set_controller(*choices[label]), "rule switch")
+        )
+        self.rule_folder = gui.add_folder("Rule parameters")
+        self._rule_shown = ""
+        self._rule_inputs: list[str] = []
+        self._rule_bindings: list[Binding] = []
+        self._build_rule_controls(config)
         low, high = field_bounds(SensorConfig, "noise")
         noise = gui.add_slider(
             "Noise", low, high, 0.005, config.sensors.noise,
@@ -162,9 +200,6 @@ class Controls:
         )  # fmt: skip
         self.bindings.append(Binding(noise, lambda c: c.sensors.noise))
         noise.on_update(self._setter(lambda s, v: setattr(s.config.sensors, "noise", v), "noise"))
-        self._log_control(
-            "Regularization", ControllerConfig, "regularization", lambda c: c.controller, 1e-6
-        )
         sensors = gui.add_dropdown(
             "Sensors", SENSOR_KINDS, initial_value=config.sensors.kind,
             hint=describe_field(SensorConfig, "kind"),
@@ -179,8 +214,48 @@ class Controls:
         know_nothing.on_click(lambda event: sim.submit(Session.know_nothing, "know nothing"))
         push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick")
         push.on_click(lambda event: sim.submit(lambda s: s.push(), "push"))
-        self.inputs |= {"noise": noise, "sensors": sensors, "know_nothing": know_nothing}
-        self.inputs["push"] = push
+        self.inputs |= {"rule": rule, "noise": noise, "sensors": sensors}
+        self.inputs |= {"know_nothing": know_nothing, "push": push}
+
+    def _build_rule_controls(self, config: SessionConfig) -> None:
+        """The shown rule's own parameters, from its pydantic model: rates and lambda on log
+        sliders, other numbers in number boxes, switches as checkboxes. Rebuilt on a switch."""
+        for key in self._rule_inputs:
+            self.inputs.pop(key).remove()
+        for binding in self._rule_bindings:
+            self.bindings.remove(binding)
+        before_inputs = set(self.inputs)
+        before_bindings = len(self.bindings)
+        model = type(config.controller)
+        with self.rule_folder:
+            for name, field in model.model_fields.items():
+                value = getattr(config.controller, name)
+                if name == "rule" or value is None:
+                    continue  # the rule is the dropdown; an unset (None) bound stays unset
+                if name in LOG_FIELDS:
+                    self._log_control(LOG_FIELDS[name], model, name, lambda c: c.controller,
+                                      1e-6 if name == "regularization" else LOG_FLOOR)  # fmt: skip
+                else:
+                    self._plain_control(model, name, field.description or name)
+        self._rule_shown = config.controller.rule
+        self._rule_inputs = sorted(set(self.inputs) - before_inputs)
+        self._rule_bindings = self.bindings[before_bindings:]
+
+    def _plain_control(self, model: type[BaseModel], name: str, hint: str) -> None:
+        """A checkbox or number box for one field of the rule's config."""
+        value = getattr(self.sim.session.config.controller, name)
+        if isinstance(value, bool):
+            handle = self.gui.add_checkbox(name, value, hint=hint)
+        else:
+            low, high = field_bounds(model, name)
+            whole = isinstance(value, int)
+            handle = self.gui.add_number(
+                name, value, min=None if math.isinf(low) else low,
+                max=None if math.isinf(high) else high, step=1 if whole else 1e-4, hint=hint,
+            )  # fmt: skip
+        self.inputs[name] = handle
+        self.bindings.append(Binding(handle, lambda c: getattr(c.controller, name)))
+        handle.on_update(self._setter(lambda s, v: setattr(s.config.controller, name, v), name))
 
     def _log_control(
         self,
@@ -245,6 +320,8 @@ class Controls:
         if self.sim.pending:
             return
         config, now = self.sim.session.config, time.time()
+        if config.controller.rule != self._rule_shown:  # another rule: its own parameters
+            self._build_rule_controls(config)
         resync, self._resync = self._resync, False
         for binding in self.bindings:
             value = binding.read(config)
@@ -282,7 +359,7 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
     lines = [
         f"**t = {s.time:.1f} s** ({state}) · speed target {target}, "
         f"achieved {frame.achieved:.2f}x real time",
-        f"sphere {robot}: rolling {s.speed[robot]:.2f} diameters/s · |ξ| {s.xi_norm[robot]:.3f}"
+        f"sphere {robot} ({s.rule}): rolling {s.speed[robot]:.2f} diameters/s · |ξ| {s.xi_norm[robot]:.3f}"
         f" · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
     ]
     when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"

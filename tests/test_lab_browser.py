@@ -90,6 +90,30 @@ def test_sensor_dropdown_switches_sensors(
     wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 3), what="back to axis sensors")
 
 
+def test_rule_dropdown_switches_rule_and_shows_its_parameters(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
+    show_tab(page, "Controller")
+    control(page, lab, "rule").click()
+    page.get_by_role("option", name="invertmotornstep (set a)", exact=True).click()
+    wait_for(lambda: lab.session.config.controller.rule == "invertmotornstep", what="rule switch")
+    assert lab.session.config.controller.steps == 2  # set A
+    wait_for(lambda: "steps" in lab.controls.inputs, what="the rule's own parameters")
+    page.get_by_text("adapt_rate", exact=True).wait_for(timeout=10_000)
+    assert "regularization" not in lab.controls.inputs
+    wait_for(lambda: "(invertmotornstep)" in page.get_by_text("speed target").inner_text())
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="the new rule runs")
+    assert lab.session.arrays.rule_state.shape[1] > 0
+    control(page, lab, "eps_c").fill("0.02")
+    control(page, lab, "eps_c").press("Enter")
+    wait_for(lambda: lab.session.config.controller.eps_c == pytest.approx(0.02), what="eps_c")
+    control(page, lab, "rule").click()
+    page.get_by_role("option", name="homeokinetic", exact=True).click()
+    wait_for(lambda: lab.session.config.controller.rule == "homeokinetic", what="back")
+    wait_for(lambda: "regularization" in lab.controls.inputs, what="lambda control back")
+
+
 def test_plots_receive_data(page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait) -> None:
     show_tab(page, "Plots")
     charts = page.locator(".uplot")

@@ -37,6 +37,7 @@ class Status:
     A: Array  # (R, n, m)
     eigenvalues: NDArray[np.complex128]  # (R, m) of R = C A, sorted by modulus, largest first
     reinitialisations: NDArray[np.int64]  # (R,)
+    rule: str = "homeokinetic"  # the learning rule every robot runs
 
 
 def sorted_eigenvalues(C: Array, A: Array) -> NDArray[np.complex128]:

@@ -328,6 +328,7 @@ class Session:
             A=a.A.copy(),
             eigenvalues=sorted_eigenvalues(a.C, a.A),
             reinitialisations=a.reinitialisations.copy(),
+            rule=self.config.controller.rule,
         )
 
     def push(self, rng: np.random.Generator | None = None) -> None:
