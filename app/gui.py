@@ -20,7 +20,7 @@ import viser
 from pydantic import BaseModel
 
 from app.sim_thread import MAX_SPEED, Frame, SimulationThread
-from core.config import SENSOR_KINDS, SensorConfig, SessionConfig
+from core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
 from core.controllers.registry import RULE_NAMES, controller_config, presets
 from core.loop.session import Session
 
@@ -86,7 +86,7 @@ def rule_choices() -> dict[str, tuple[str, str]]:
     return choices
 
 
-def shown_choice(controller: BaseModel, choices: dict[str, tuple[str, str]]) -> str:
+def shown_choice(controller: RuleConfig, choices: dict[str, tuple[str, str]]) -> str:
     """The label of the preset ``controller`` equals, else of its rule."""
     rule = controller.rule
     for label, (name, preset) in choices.items():
@@ -359,8 +359,8 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
     lines = [
         f"**t = {s.time:.1f} s** ({state}) · speed target {target}, "
         f"achieved {frame.achieved:.2f}x real time",
-        f"sphere {robot} ({s.rule}): rolling {s.speed[robot]:.2f} diameters/s · |ξ| {s.xi_norm[robot]:.3f}"
-        f" · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
+        f"sphere {robot} ({s.rule}): rolling {s.speed[robot]:.2f} diameters/s"
+        f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
     ]
     when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"
     lines.append(f"rolling emerged {when} · re-initialisations {s.reinitialisations[robot]}")

@@ -115,6 +115,9 @@ def _rule_of(value: Any) -> str:
     return getattr(value, "rule", "homeokinetic")
 
 
+# Any rule's config, for type hints.
+RuleConfig = HomeokineticConfig | InvertMotorNStepConfig
+
 # The learning rule and its parameters: the paper's rule by default; each rule's config lives
 # in its module under core/controllers and names itself in its ``rule`` field.
 ControllerConfig = Annotated[
