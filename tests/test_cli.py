@@ -12,6 +12,18 @@ import pytest
 Cli = Callable[..., subprocess.CompletedProcess[str]]
 
 
+def test_run_with_the_authors_controller_names_it_in_the_summary(
+    letitroll: Cli, tmp_path: Path
+) -> None:
+    out = tmp_path / "run"
+    args = ("--controller", "invertmotornstep", "--preset", "set_a", "--eps-a", "0.01")
+    result = letitroll("run", "--seconds", "5", "--out", str(out), *args)
+    assert result.returncode == 0, result.stderr
+    controller = json.loads((out / "summary.json").read_text())["config"]["controller"]
+    assert controller["rule"] == "invertmotornstep"
+    assert controller["steps"] == 2 and controller["eps_a"] == 0.01  # set A, then the flag
+
+
 def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = letitroll("run", "--seconds", "30", "--seed", "2", "--out", str(out))
@@ -46,6 +58,10 @@ def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> No
         ("run", "--seed", "many"),
         ("run", "--scene", "/no/such/file.xml"),
         ("run", "--sensors", "ir", "--regularization", "0"),
+        ("run", "--controller", "hebbian"),
+        ("run", "--controller", "invertmotornstep", "--preset", "set_z"),
+        ("run", "--controller", "invertmotornstep", "--regularization", "0.01"),
+        ("run", "--controller", "invertmotornstep", "--eps-c", "7"),
     ],
 )
 def test_bad_arguments_give_one_line_and_a_non_zero_exit(

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
+from core.controllers.registry import controller_config
 from core.loop.session import Session
 from core.snapshot import (
     DEFAULT_MAX_BYTES,
@@ -30,13 +31,24 @@ def rows(path: Path) -> list[list[str]]:
     return list(csv.reader(path.open()))[1:]
 
 
-def test_resuming_in_a_new_process_continues_to_the_bit(letitroll: Cli, tmp_path: Path) -> None:
+RULE_FLAGS = {
+    "homeokinetic": [],
+    "invertmotornstep": ["--controller", "invertmotornstep", "--preset", "set_a"],
+}
+
+
+@pytest.mark.parametrize("rule", list(RULE_FLAGS))
+def test_resuming_in_a_new_process_continues_to_the_bit(
+    letitroll: Cli, tmp_path: Path, rule: str
+) -> None:
     """T1 + T2 straight equals T1, save, load in another process, T2 (relative paths: tmp_path)."""
-    straight = letitroll("run", "--seconds", "45", "--seed", "5", "--out", "whole")
+    flags = RULE_FLAGS[rule]
+    straight = letitroll("run", "--seconds", "45", "--seed", "5", "--out", "whole", *flags)
     assert straight.returncode == 0, straight.stderr
     first = letitroll(
-        "run", "--seconds", "20", "--seed", "5", "--out", "a", "--save-snapshot", "s.json.gz"
-    )
+        "run", "--seconds", "20", "--seed", "5", "--out", "a", "--save-snapshot", "s.json.gz",
+        *flags,
+    )  # fmt: skip
     assert first.returncode == 0, first.stderr
     second = letitroll("run", "--from", "s.json.gz", "--seconds", "25", "--out", "b")
     assert second.returncode == 0, second.stderr
@@ -47,9 +59,12 @@ def test_resuming_in_a_new_process_continues_to_the_bit(letitroll: Cli, tmp_path
     assert len(whole) == 45 * 20
 
 
-@pytest.mark.parametrize("kind", ["axis", "ir"])
-def test_round_trip_keeps_every_field(tmp_path, kind):
+@pytest.mark.parametrize(
+    ("kind", "rule"), [("axis", "homeokinetic"), ("ir", "homeokinetic"), ("ir", "invertmotornstep")]
+)
+def test_round_trip_keeps_every_field(tmp_path, kind, rule):
     config = SessionConfig(seed=2, robots=2)
+    config.controller = controller_config(rule)
     config.sensors.kind = kind
     config.sensors.noise_correlation = 0.5
     session = Session(config)
@@ -66,7 +81,22 @@ def test_round_trip_keeps_every_field(tmp_path, kind):
     resumed.advance(300)
     assert np.array_equal(session.data.qpos, resumed.data.qpos)
     assert np.array_equal(session.arrays.C, resumed.arrays.C)
+    assert np.array_equal(session.arrays.rule_state, resumed.arrays.rule_state)
     assert np.array_equal(resumed.recorder.trajectory().t[-1], session.recorder.trajectory().t[-1])
+
+
+def test_a_snapshot_without_a_rule_is_the_papers_rule(tmp_path):
+    """Snapshots written before there were several rules name none: they load as homeokinetic."""
+    session = Session(SessionConfig(seed=1))
+    session.run(2.0)
+    document = json.loads(session.snapshot().model_dump_json())
+    del document["config"]["controller"]["rule"]
+    del document["controllers"]["rule_state"]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(document))
+    resumed = Session.from_snapshot(read_snapshot(path))
+    assert resumed.config.controller.rule == "homeokinetic"
+    assert resumed.config.controller == session.config.controller
 
 
 def test_snapshot_of_another_scene_loads_its_scene_even_when_the_file_is_gone(
