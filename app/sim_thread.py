@@ -21,12 +21,13 @@ import numpy as np
 from pydantic import ValidationError
 
 from app.history import History
-from core.config import N_MOTORS, SessionConfig
+from core.config import N_MOTORS, SessionConfig, merged_settings
 from core.errors import first_error_line
 from core.loop.readout import Poses, Status
 from core.loop.session import Session
 from core.snapshot import Snapshot
 from core.world.build import World
+from core.world.scene import SceneInfo, load_scene_info
 
 MAX_SPEED = math.inf
 MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long
@@ -57,6 +58,25 @@ class Frame:
     speed: float  # target real-time factor (inf: as fast as it goes)
     achieved: float  # measured real-time factor over the last second of wall time
     error: str | None  # why the run stopped, if it did
+
+
+def scene_recommendation(config: SessionConfig, changes: dict[str, object]) -> SceneInfo | None:
+    """The sidecar of a newly chosen scene when it recommends settings, else None."""
+    scene = changes.get("scene")
+    if not isinstance(scene, str) or scene == config.scene:
+        return None
+    info = load_scene_info(scene)
+    return info if info.recommended else None
+
+
+def describe_recommendation(scene: str, info: SceneInfo) -> str:
+    """One line naming the settings a scene brought with it, and why."""
+    parts = []
+    for key, value in info.recommended.items():
+        items = value.items() if isinstance(value, dict) else [("", value)]
+        parts += [f"{key}{'.' + name if name else ''} = {item}" for name, item in items]
+    why = f" ({info.recommended_why})" if info.recommended_why else ""
+    return f"scene {scene}: applied its recommended settings {', '.join(parts)}{why}"
 
 
 def describe(error: Exception) -> str:
@@ -130,9 +150,14 @@ class SimulationThread(threading.Thread):
             if not pending:  # an earlier queued request built it already
                 return
             settings = session.config.model_dump() | pending
+            recommended = scene_recommendation(session.config, pending)
+            if recommended is not None:
+                settings = merged_settings(settings, recommended.recommended)
             new = Session(SessionConfig.model_validate(settings))
             self.session, self._world_version, self.error = new, self._world_version + 1, None
             self._new_history()
+            if recommended is not None:
+                self.on_message(describe_recommendation(new.config.scene, recommended))
 
         self.submit(do_rebuild, "new world")
 

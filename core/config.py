@@ -186,3 +186,19 @@ def sensitivity_problem(config: SessionConfig) -> str | None:
     if regularization is not None and regularization <= 0 and config.n_sensors > N_MOTORS:
         return "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
     return None
+
+
+def merged_settings(base: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
+    """A SessionConfig dump with ``settings`` laid over it: nested dicts merge field by field,
+    and a controller naming another rule starts from that rule's defaults."""
+    from core.controllers.registry import controller_config  # the registry imports configs
+
+    merged = {key: dict(value) if isinstance(value, dict) else value for key, value in base.items()}
+    for key, value in settings.items():
+        if not isinstance(value, dict):
+            merged[key] = value
+            continue
+        if key == "controller" and value.get("rule", merged[key]["rule"]) != merged[key]["rule"]:
+            merged[key] = controller_config(value["rule"]).model_dump()
+        merged[key] = merged[key] | value
+    return merged

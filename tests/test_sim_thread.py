@@ -105,3 +105,22 @@ def test_rebuild_requests_queued_together_build_one_world(
     wait_for(lambda: sim.frame.layout.robot_count == 8, what="eight robots")
     time.sleep(0.3)
     assert sim.frame.layout.world_version == world + 1
+
+
+def test_choosing_a_scene_applies_its_recommended_settings_and_says_so(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    from core.world.scene import load_scene_info
+
+    recommended = load_scene_info("corridor").recommended
+    assert recommended, "the corridor's sidecar recommends settings"
+    assert sim.session.config.sensors.kind == "axis"
+    sim.rebuild(scene="corridor")
+    wait_for(lambda: sim.session.config.scene == "corridor", what="the corridor")
+    assert sim.session.config.sensors.kind == recommended["sensors"]["kind"]
+    wait_for(lambda: any("recommended" in m for m in sim.messages), what="the message")
+    message = next(m for m in sim.messages if "recommended" in m)
+    assert "sensors.kind = " + recommended["sensors"]["kind"] in message
+    sim.rebuild(robots=2)  # the same scene again: nothing re-applied over the user's choice
+    wait_for(lambda: sim.session.config.robots == 2, what="two spheres")
+    assert sum("recommended" in m for m in sim.messages) == 1

@@ -13,8 +13,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.config import SensorKind, SessionConfig
-from core.controllers.registry import DEFAULT_RULE, controller_config
+from core.config import SensorKind, SessionConfig, merged_settings
 from core.experiments.figures import (
     draw_basin,
     draw_corridor,
@@ -70,18 +69,11 @@ class Experiment(BaseModel):
         the experiment's own controller settings (the whole study with another rule)."""
         base = SessionConfig.model_validate({"scene": self.scene, "seed": seed}).model_dump()
         base["sensors"]["kind"] = self.sensors
-        for key, value in self.settings.items():
-            if key == "controller" and controller is not None:
-                continue
-            if key == "controller" and value.get("rule", DEFAULT_RULE) != DEFAULT_RULE:
-                base[key] = controller_config(value["rule"]).model_dump()  # that rule's defaults
-            if isinstance(value, dict):
-                base[key] |= value
-            else:
-                base[key] = value
+        settings = dict(self.settings)
         if controller is not None:
+            settings["controller"] = controller.model_dump()
             base["controller"] = controller.model_dump()
-        return SessionConfig.model_validate(base)
+        return SessionConfig.model_validate(merged_settings(base, settings))
 
 
 # The controller at 50 Hz in the corridor, for both kinds of sensor: at 100 Hz the sphere mostly

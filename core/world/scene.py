@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -46,6 +46,12 @@ class SceneInfo(BaseModel):
     corridor_width: float | None = Field(default=None, gt=0)
     wells: list[Point] = Field(default_factory=list)
     well_radius: float | None = Field(default=None, gt=0)
+    recommended: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Session settings (as in a SessionConfig, nested dicts merge) that the lab "
+        "applies when this scene is chosen.",
+    )
+    recommended_why: str = Field(default="", description="Why these settings, in a line.")
 
     def write(self, path: Path) -> None:
         path.write_text(self.model_dump_json(indent=2, exclude_defaults=True) + "\n")

@@ -215,6 +215,8 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         centre=(0.0, 0.0),
         corridor_radius=10.0,
         corridor_width=2.0,
+        recommended={"sensors": {"kind": "ir"}},
+        recommended_why="the paper's Fig. 5: with IR sensors the sphere follows the corridor",
     ).write(folder / "corridor.json")
 
 
