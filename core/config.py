@@ -32,10 +32,16 @@ class RobotConfig(_Model):
         default=0.5, gt=0.05, le=5.0, description="Shell radius; diameter 1 as in the paper."
     )
     shell_mass: float = Field(
-        default=0.3,
+        default=1.0,
         gt=0.0,
         le=10.0,
-        description="Thin shell (LpzRobots uses 0.1 to 1); light keeps the masses in charge.",
+        description="Shell mass, as LpzRobots' Sphererobot3Masses (1.0).",
+    )
+    shell_inertia_factor: float = Field(
+        default=0.4,
+        gt=0.0,
+        le=1.0,
+        description="Shell inertia as a share of m r^2: 2/5 solid (LpzRobots), 2/3 thin shell.",
     )
     slider_mass: float = Field(
         default=1.0, gt=0.0, le=10.0, description="Each internal mass, as in LpzRobots."
@@ -47,10 +53,10 @@ class RobotConfig(_Model):
         description="Slider travel from the centre at motor value +-1 (ref. 0.2 to 0.3).",
     )
     servo_kp: float = Field(
-        default=150.0,
+        default=200.0,
         gt=0.0,
         le=5000.0,
-        description="Position gain per unit mass (LpzRobots: about 100 to 200).",
+        description="Position gain per unit mass; critically damped, tracks like LpzRobots' PID.",
     )
     servo_damping_ratio: float = Field(
         default=1.0,
@@ -59,28 +65,67 @@ class RobotConfig(_Model):
         description="Servo damping as a share of critical damping: no overshoot.",
     )
     servo_force_limit: float = Field(
-        default=30.0,
+        default=100.0,
         gt=0.0,
         le=1000.0,
-        description="Force limit of each servo; lifts a mass against gravity (9.81).",
+        description="Force limit of each servo (LpzRobots: 100).",
     )
     friction: float = Field(
-        default=1.0, ge=0.0, le=5.0, description="Sliding friction shell-ground: rubber on floor."
+        default=0.64,
+        ge=0.0,
+        le=5.0,
+        description="Sliding friction of the shell on floor and walls alike (LpzRobots: 0.64).",
     )
     rolling_friction: float = Field(
-        default=0.015,
+        default=0.0,
         ge=0.0,
         le=0.5,
-        description="Rolling resistance (length): no drift at rest, no run-away.",
+        description="Rolling resistance (length; needs condim 6); LpzRobots has none.",
     )
     air_drag: float = Field(
-        default=0.1,
+        default=0.0,
         ge=0.0,
         le=10.0,
-        description="Free-joint damping, drag on speed and spin: no run-away.",
+        description="Free-joint damping, drag on speed and spin; LpzRobots has none.",
     )
     torsional_friction: float = Field(
-        default=0.005, ge=0.0, le=0.5, description="Spinning resistance about the contact normal."
+        default=0.0,
+        ge=0.0,
+        le=0.5,
+        description="Spinning resistance about the contact normal (needs condim 6).",
+    )
+    contact_condim: Literal[3, 6] = Field(
+        default=3, description="3: sliding friction only (as ODE in LpzRobots); 6: also rolling."
+    )
+    contact_timeconst: float = Field(
+        default=0.1, gt=0.0, le=1.0, description="Contact softness: solref time constant (s)."
+    )
+    contact_dampratio: float = Field(
+        default=1.0, gt=0.0, le=10.0, description="Contact damping ratio (solref)."
+    )
+    contact_dmin: float = Field(
+        default=0.5, gt=0.0, lt=1.0, description="Contact impedance at no penetration (solimp)."
+    )
+    contact_dmax: float = Field(
+        default=0.9, gt=0.0, lt=1.0, description="Contact impedance at full width (solimp)."
+    )
+    contact_width: float = Field(
+        default=0.03,
+        gt=0.0,
+        le=1.0,
+        description="Penetration over which the impedance ramps (solimp): the shell sinks ~2 cm.",
+    )
+    yaw_damping: float = Field(
+        default=0.04,
+        ge=0.0,
+        le=10.0,
+        description="Torque -k w_z against spin about the vertical (LpzRobots: 0.04).",
+    )
+    yaw_damping_threshold: float = Field(
+        default=0.2,
+        ge=0.0,
+        le=100.0,
+        description="Yaw damping acts only while |w_z| exceeds this (rad/s; LpzRobots: 0.2).",
     )
 
 
@@ -101,6 +146,12 @@ class SensorConfig(_Model):
     )
     ir_range: float = Field(
         default=2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper."
+    )
+    ir_inset: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=0.5,
+        description="Rays start this far inside the shell (LpzRobots: 0.02).",
     )
     ir_exponent: float = Field(
         default=1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range."
@@ -148,10 +199,13 @@ class SessionConfig(_Model):
         default=1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz)."
     )
     impratio: float = Field(
-        default=100.0,
+        default=1.0,
         ge=1.0,
         le=1000.0,
-        description="Friction hardness (MuJoCo impratio): stops creep.",
+        description="Friction hardness (MuJoCo impratio); 1 with the pyramid cone.",
+    )
+    cone: Literal["pyramidal", "elliptic"] = Field(
+        default="pyramidal", description="Friction cone (ODE in LpzRobots: a pyramid)."
     )
     record_hz: float = Field(
         default=20.0, gt=0.0, le=1000.0, description="Trajectory rows per simulated second."

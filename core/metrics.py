@@ -65,6 +65,26 @@ def smoothed_speed(t: Array, xy: Array, window: float = 1.0) -> Array:
     return (travelled[high] - travelled[low]) / span
 
 
+def interval_speeds(t: Array, xy: Array, interval: float = 1.0) -> Array:
+    """Path per consecutive ``interval`` seconds divided by it (diameters/s when d = 1)."""
+    if len(t) < 2:
+        return np.zeros(0)
+    edges = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, interval))
+    travelled = np.concatenate([[0.0], np.cumsum(step_lengths(t, xy))])
+    return np.diff(travelled[edges]) / interval
+
+
+def moving_share(t: Array, xy: Array, speed: float = EMERGENCE_SPEED) -> float:
+    """Share of consecutive 1 s intervals faster than ``speed`` (diameters/s, d = 1)."""
+    speeds = interval_speeds(t, xy)
+    return float(np.mean(speeds > speed)) if len(speeds) else 0.0
+
+
+def hop_height(z: Array) -> float:
+    """How far the centre rose above its usual height (5th percentile): a hop or a climb."""
+    return float(z.max() - np.percentile(z, 5)) if len(z) else 0.0
+
+
 def rolling_share(t: Array, xy: Array, speed: float = EMERGENCE_SPEED) -> float:
     """Share of the run spent rolling: 1 s mean speed above ``speed`` (diameters/s, d = 1)."""
     return float(np.mean(smoothed_speed(t, xy) > speed)) if len(t) > 1 else 0.0
@@ -84,20 +104,26 @@ def laps(xy: Array, centre: tuple[float, float]) -> float:
     return float((angle[-1] - angle[0]) / (2 * np.pi))
 
 
+LAP_RUN_BACKTRACK = 0.25  # rad: turning back this far ends a run (LpzRobots' analysis too)
+
+
 def longest_lap_run(xy: Array, centre: tuple[float, float]) -> float:
-    """The most turns made in one direction without turning back by more than a quarter turn."""
+    """The longest progress round ``centre`` in one direction, in turns: a run ends when the
+    angle falls back more than LAP_RUN_BACKTRACK from its running extreme, and the next one
+    starts there (about 2.5 diameters on the corridor's centre line)."""
     if len(xy) < 2:
         return 0.0
     _, angle = polar(xy, centre)
     best = 0.0
     for signed in (angle, -angle):
-        low = peak = signed[0]
+        start = peak = signed[0]
         for value in signed:
-            if value < peak - np.pi / 2:  # turned back: a new run starts here
-                low = peak = value
-            peak = max(peak, value)
-            low = min(low, value)
-            best = max(best, peak - low)
+            if value > peak:
+                peak = value
+            elif peak - value > LAP_RUN_BACKTRACK:  # turned back: a new run starts here
+                best = max(best, peak - start)
+                start = peak = value
+        best = max(best, peak - start)
     return float(best / (2 * np.pi))
 
 
@@ -179,9 +205,9 @@ def thin(values: NDArray[Scalar], points: int) -> NDArray[Scalar]:
     return values[np.linspace(0, len(values) - 1, points).round().astype(int)]
 
 
-def straightness(t: Array, xy: Array, window: float = 30.0, min_path: float = 3.0) -> Array:
+def straightness(t: Array, xy: Array, window: float = 30.0, min_path: float = 1e-6) -> Array:
     """Net displacement over path length in consecutive ``window``-second stretches that
-    rolled at least ``min_path``: 1 is a straight line, near 0 a circle or a dither."""
+    moved at all (``min_path``): 1 is a straight line, near 0 a circle or a dither."""
     if len(t) < 2:
         return np.zeros(0)
     edges = np.searchsorted(t, np.arange(t[0], t[-1], window))

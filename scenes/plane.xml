@@ -7,6 +7,6 @@
   </asset>
   <worldbody>
     <light name="sun" pos="0 0 30" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="100 100 0.1" material="floor"/>
+    <geom name="floor" type="plane" size="0 0 0.1" material="floor"/>
   </worldbody>
 </mujoco>

@@ -48,6 +48,28 @@ def test_longest_lap_run_restarts_when_turning_back():
     assert metrics.laps(xy, (0.0, 0.0)) == pytest.approx(0.5, abs=1e-3)
 
 
+def test_a_small_turn_back_ends_a_run_of_laps():
+    """Backtracking more than 0.25 rad ends a run; less does not."""
+    quarter = 2 * np.pi * 1.5
+    for back, expected in ((0.2, 3.0), (0.3, 1.5)):
+        angle = np.concatenate([
+            np.linspace(0.0, quarter, 500),
+            np.linspace(quarter, quarter - back, 50),
+            np.linspace(quarter - back, quarter - back + quarter, 500),
+        ])  # fmt: skip
+        xy = np.column_stack([10 * np.cos(angle), 10 * np.sin(angle)])
+        assert metrics.longest_lap_run(xy, (0.0, 0.0)) == pytest.approx(
+            expected - (back / (2 * np.pi) if expected == 3.0 else 0.0), abs=2e-3
+        )
+
+
+def test_moving_share_counts_one_second_intervals():
+    xy = np.column_stack([np.where(T < 60.0, 0.0, (T - 60.0) * 0.5), np.zeros_like(T)])
+    assert metrics.moving_share(T, xy) == pytest.approx(0.5, abs=0.02)
+    np.testing.assert_allclose(metrics.interval_speeds(T, line(0.5)), 0.5)
+    assert metrics.hop_height(np.r_[np.full(100, 0.48), 0.6]) == pytest.approx(0.12)
+
+
 def test_circling_share_on_a_circle_and_a_line():
     assert metrics.circling_share(T, circle(5.0, 4.0), (0.0, 0.0)) == pytest.approx(1.0)
     assert metrics.circling_share(T, line(0.5) - [30.0, 0.0], (0.0, 0.0)) < 0.2

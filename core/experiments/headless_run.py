@@ -92,6 +92,21 @@ def world_metrics(info: SceneInfo, trajectory: Trajectory, robot: int, radius: f
     return {}
 
 
+def motion_metrics(t: np.ndarray, xy: np.ndarray, z: np.ndarray) -> dict[str, Any]:
+    """How the sphere moves (lengths in diameters): moving share, straightness over 30 s
+    stretches and the share of straight ones (> 0.9), the fastest second and the hop height."""
+    ratios = metrics.straightness(t, xy)
+    speeds = metrics.interval_speeds(t, xy)
+    return {
+        "moving_share": metrics.moving_share(t, xy),
+        "straightness": float(ratios.mean()) if len(ratios) else None,
+        "straight_share": float(np.mean(ratios > 0.9)) if len(ratios) else 0.0,
+        "curvy_share": float(np.mean(ratios < 0.5)) if len(ratios) else 0.0,
+        "max_speed_1s": float(speeds.max()) if len(speeds) else 0.0,
+        "hop_height": metrics.hop_height(z),
+    }
+
+
 def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[str, Any]:
     """The run's metrics for the first robot (and per robot when there are several)."""
     diameter = 2.0 * session.config.robot.radius
@@ -106,6 +121,7 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
             "path_length": path,
             "net_displacement": metrics.net_displacement(xy, start) / diameter,
             "rolling_share": metrics.rolling_share(trajectory.t, xy / diameter),
+            **motion_metrics(trajectory.t, xy / diameter, trajectory.position[:, robot, 2]),
             "reinitialisations": int(session.arrays.reinitialisations[robot]),
             **world_metrics(session.world.info, trajectory, robot, session.config.robot.radius),
             "eigenvalues_R": eigenvalue_series(trajectory, robot),

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
-from core import metrics
 from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.headless_run import summarise
 from core.experiments.paper import EXPERIMENTS, Experiment
@@ -37,11 +36,6 @@ def run_case(
     step = max(1, round(session.config.record_hz / FIGURE_RATE))
     rows = slice(None, None, step)
     eigen = np.abs(np.linalg.eigvals(trajectory.response[rows, 0])).max(axis=1)
-    xy = trajectory.position[:, 0, :2]
-    ratios = metrics.straightness(trajectory.t, xy)
-    summary["straightness"] = float(ratios.mean()) if len(ratios) else None
-    summary["straight_share"] = float(np.mean(ratios > 0.9)) if len(ratios) else 0.0
-    summary["curvy_share"] = float(np.mean(ratios < 0.5)) if len(ratios) else 0.0
     return CaseResult(
         experiment.key, seed, summary, trajectory.t[rows], trajectory.position[rows, 0], eigen
     )

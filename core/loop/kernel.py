@@ -62,7 +62,8 @@ SENSOR_MODES = {"axis": 0, "ir": 1, "axis+ir": 2}
 # Indices into the loop's float parameter vector (``Timing.params``); each rule has its own.
 P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 0, 1, 2, 3
 P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT = 4, 5, 6
-N_PARAMS = 7
+P_YAW_DAMPING, P_YAW_THRESHOLD, P_IR_INSET = 7, 8, 9
+N_PARAMS = 10
 
 # The rules the loop can run, by their index in ``core.controllers.RULES``.
 RULE_HOMEOKINETIC = 0
@@ -110,6 +111,7 @@ def read_sensors(
         return
     radius, ir_range = params[P_RADIUS], params[P_IR_RANGE]
     exponent = params[P_IR_EXPONENT]
+    start = radius - params[P_IR_INSET]  # where a ray starts, from the centre
     for axis in range(3):
         for side in range(2):
             sign = 1.0 if side == 0 else -1.0
@@ -127,13 +129,13 @@ def read_sensors(
         ray_distances.ctypes.data,
         0,
         6,
-        radius + ir_range,
+        start + ir_range,
     )
     for ray in range(6):
         distance = ray_distances[ray]
         value = 0.0
         if distance >= 0.0:
-            s = 1.0 - max(distance - radius, 0.0) / ir_range
+            s = 1.0 - max(distance - start, 0.0) / ir_range
             if s > 0.0:
                 value = s**exponent
         out[offset + ray] = value
@@ -147,6 +149,8 @@ class Physics(NamedTuple):
     xpos: np.ndarray  # (nbody, 3)
     xmat: np.ndarray  # (nbody, 9)
     qpos: np.ndarray
+    qvel: np.ndarray
+    xfrc_applied: np.ndarray  # (nbody, 6): the yaw damping's torque goes here
     ctrl: np.ndarray
 
 
@@ -155,6 +159,7 @@ class Robots(NamedTuple):
 
     body_ids: np.ndarray  # (R,) the shell bodies
     qpos_adr: np.ndarray  # (R,) first qpos index of each free joint
+    qvel_adr: np.ndarray  # (R,) first qvel index of each free joint
     ctrl_adr: np.ndarray  # (R, 3) actuator index of each servo
     sensor_mode: int  # a value of SENSOR_MODES
     geomgroup: np.ndarray  # (6,) uint8: the geom groups the IR rays see
@@ -208,6 +213,17 @@ class Rows(NamedTuple):
     xi_norm: np.ndarray  # (rows, R)
     error: np.ndarray  # (rows, R)
     response: np.ndarray  # (rows, R, m, m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _damp_yaw(physics: Physics, robots: Robots, r: int, gain: float, threshold: float) -> None:
+    """LpzRobots' damping of spin about the vertical: a torque -gain w_z while |w_z| exceeds
+    ``threshold``, held for the control step (it acts through ``xfrc_applied``)."""
+    body, adr = robots.body_ids[r], robots.qvel_adr[r]
+    w_z = 0.0  # the free joint's angular velocity is in the body frame: turn it to world z
+    for k in range(3):
+        w_z += physics.xmat[body, 6 + k] * physics.qvel[adr + 3 + k]
+    physics.xfrc_applied[body, 5] = -gain * w_z if abs(w_z) > threshold else 0.0
 
 
 @numba.njit(cache=True, nogil=True)
@@ -278,6 +294,8 @@ def run_control_steps(
         # (not the state one physics step ago) and a saved state resumes bit for bit.
         mj_step1(model_ptr, data_ptr)
         for r in range(n_robots):
+            if params[P_YAW_DAMPING] > 0.0:
+                _damp_yaw(physics, robots, r, params[P_YAW_DAMPING], params[P_YAW_THRESHOLD])
             read_sensors(
                 model_ptr, data_ptr, robots.body_ids[r], physics.xpos, physics.xmat,
                 robots.sensor_mode, params, robots.geomgroup, ray_directions, ray_distances, x,

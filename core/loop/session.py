@@ -137,6 +137,9 @@ class Session:
         p[kernel.P_NOISE_STD] = s.noise
         p[kernel.P_NOISE_CORRELATION] = s.noise_correlation
         p[kernel.P_CONTROL_DT] = self.config.control_dt
+        p[kernel.P_YAW_DAMPING] = r.yaw_damping
+        p[kernel.P_YAW_THRESHOLD] = r.yaw_damping_threshold
+        p[kernel.P_IR_INSET] = s.ir_inset
         return p
 
     def _rule_rows(self) -> tuple[np.ndarray, np.ndarray]:
@@ -168,8 +171,13 @@ class Session:
         )
         a, w, d = self.arrays, self.world, self.data
         rule_ids, rule_params = self._rule_rows()
-        physics = kernel.Physics(self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.ctrl)
-        robots = kernel.Robots(w.body_ids, w.qpos_adr, w.ctrl_adr, mode, self._geomgroup)
+        physics = kernel.Physics(
+            self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.qvel, d.xfrc_applied,
+            d.ctrl,
+        )  # fmt: skip
+        robots = kernel.Robots(
+            w.body_ids, w.qpos_adr, w.qvel_adr, w.ctrl_adr, mode, self._geomgroup
+        )
         done_total, rows_total = 0, 0
         while done_total < steps:
             diverged = np.zeros(self.robot_count, dtype=np.uint8)

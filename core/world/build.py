@@ -63,14 +63,17 @@ def ground_heights(model: mujoco.MjModel, xy: NDArray[np.float64]) -> NDArray[np
     return heights
 
 
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
 def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
     """Physics options the robot relies on, whatever the scene file says."""
     spec.option.timestep = config.physics_dt
     # implicitfast treats the servos' damping implicitly: stable at 0.01 s and cheap.
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    # Elliptic cones with a high impratio make friction hard: without it MuJoCo's soft friction
-    # lets a sphere with centred masses creep, and any tiny mass offset rolls it far.
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    # The pyramid cone with impratio 1 is what ODE does in LpzRobots; with condim 3 and no
+    # rolling friction a sphere whose masses sit centred does not creep (tests check it).
+    spec.option.cone = CONES[config.cone]
     spec.option.impratio = config.impratio
 
 

@@ -17,6 +17,7 @@ from core.config import RobotConfig
 AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
 MASS_VISUAL_RADIUS = 0.06
+SHELL_PRIORITY = 2  # above any terrain geom: the shell's contact parameters decide
 # Hard stops a little beyond the servo travel: a mass held at +-travel then rests on its servo,
 # not on a joint-limit constraint, which would cost solver work at every saturated step.
 SLIDER_STOP = 1.2
@@ -68,9 +69,9 @@ class RobotNames:
         return f"{self.prefix}ir_{direction}"
 
 
-def shell_inertia(mass: float, radius: float) -> float:
-    """Moment of inertia of a thin spherical shell about any diameter: 2/3 m r^2."""
-    return 2.0 / 3.0 * mass * radius**2
+def shell_inertia(mass: float, radius: float, factor: float) -> float:
+    """Moment of inertia of the shell about any diameter: factor m r^2 (2/5 solid, 2/3 thin)."""
+    return factor * mass * radius**2
 
 
 def add_robot(
@@ -81,7 +82,7 @@ def add_robot(
     sphere = spec.worldbody.add_body(name=names.body, pos=list(position))
     free = sphere.add_freejoint(name=names.free_joint)
     free.damping = np.array([config.air_drag, 0.0, 0.0])
-    inertia = shell_inertia(config.shell_mass, config.radius)
+    inertia = shell_inertia(config.shell_mass, config.radius, config.shell_inertia_factor)
     sphere.explicitinertial = True
     sphere.mass = config.shell_mass
     sphere.inertia = np.array([inertia, inertia, inertia])
@@ -89,15 +90,21 @@ def add_robot(
     # i.e. the shell's centre of mass at the start position, far off the centre.
     sphere.ipos = np.array([0.0, 0.0, 0.0])
     sphere.iquat = np.array([1.0, 0.0, 0.0, 0.0])
-    sphere.add_geom(
+    shell = sphere.add_geom(
         name=names.shell_geom,
         type=mujoco.mjtGeom.mjGEOM_SPHERE,
         size=[config.radius, 0, 0],
-        condim=6,
+        condim=config.contact_condim,
         friction=[config.friction, config.torsional_friction, config.rolling_friction],
         rgba=list(SHELL_RGBA),
         mass=0.0,
+        solref=[config.contact_timeconst, config.contact_dampratio],
+        solimp=[config.contact_dmin, config.contact_dmax, config.contact_width, 0.5, 2.0],
     )
+    # MuJoCo mixes two geoms' contact parameters (the larger friction wins), so without a
+    # priority a floor's friction of 1 or a wall's 0.2 would override the shell's. With it the
+    # shell's friction and softness hold on every contact, as LpzRobots' one coefficient does.
+    shell.priority = SHELL_PRIORITY
     for axis_index, axis in enumerate(AXES):
         direction = [0.0, 0.0, 0.0]
         direction[axis_index] = 1.0
