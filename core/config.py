@@ -65,10 +65,10 @@ class RobotConfig(_Model):
         description="Servo damping as a share of critical damping: no overshoot.",
     )
     servo_force_limit: float = Field(
-        default=100.0,
+        default=20.0,
         gt=0.0,
         le=1000.0,
-        description="Force limit of each servo (LpzRobots: 100).",
+        description="Force limit of each servo, 2 g per mass; more (LpzRobots: 100) races, hops.",
     )
     friction: float = Field(
         default=0.64,

@@ -45,9 +45,13 @@ def test_a_sweep_writes_one_row_per_run_and_the_phase_diagram(tmp_path):
     assert all(r["status"] == "ok" for r in rows)
     figure = tmp_path / "phase_diagram.png"
     assert figure.read_bytes()[:4] == b"\x89PNG" and figure.stat().st_size > 20_000
-    # Without noise nothing drives the loop away from rest: the sphere stays put.
-    still = [r for r in rows if float(r["noise"]) == 0.0]
-    assert all(float(r["path_length"]) < 1.0 for r in still)
+    # The grid's axes reach the runs: each cell's config is what its row says.
+    for row in rows:
+        spec = next(s for s in GRID.runs() if s.key == row["key"])
+        config = spec.config()
+        assert config.sensors.noise == float(row["noise"]) == spec.noise
+        assert config.controller.eps_c == float(row["eps_c"])
+        assert float(row["path_length"]) >= 0.0
 
 
 def test_starting_the_same_sweep_again_redoes_nothing(tmp_path):

@@ -1,30 +1,46 @@
-"""Rolling emerges on the plane with axis sensors, and stays physical."""
+"""Rolling emerges on the plane with axis sensors, from learning, and stays physical."""
 
 import numpy as np
 
+from core import metrics
 from core.config import SessionConfig
 from core.experiments.headless_run import summarise
 from core.loop.session import Session
 
 SEEDS = 5
 SECONDS = 120.0
+RUN_AWAY = 5.0  # diameters per second held over 10 s: the masses whirl, the sphere races
+HOP = 0.15  # diameters above the usual height
 
 
 def test_rolling_emerges_within_a_minute_in_most_seeds_and_stays_physical():
-    emergence, top_speeds, hops = [], [], []
+    emergence, sustained, hops = [], [], []
     for seed in range(SEEDS):
         session = Session(SessionConfig(seed=seed))
+        assert np.abs(session.arrays.C).max() < 0.05, "it starts knowing nothing"
         trajectory = session.run(SECONDS)
         summary = summarise(session, trajectory, SECONDS)
         emergence.append(summary["emergence_time_s"])
         xy = trajectory.position[:, 0, :2]
-        speed = np.linalg.norm(np.diff(xy, axis=0), axis=1) / np.diff(trajectory.t)
-        per_second = np.convolve(speed, np.ones(20) / 20, mode="valid")
-        top_speeds.append(per_second.max())
-        hops.append(trajectory.position[:, 0, 2].max() - session.config.robot.radius)
+        speeds = metrics.interval_speeds(trajectory.t, xy)
+        sustained.append(np.convolve(speeds, np.ones(10) / 10, mode="valid").max())
+        hops.append(summary["hop_height"])
         assert summary["reinitialisations"] == 0
+        assert metrics.path_length(trajectory.t[:21], xy[:21]) < 0.2, "the first second is quiet"
     emerged = [t for t in emergence if t is not None and t < 60.0]
     assert len(emerged) >= 4, f"emergence times {emergence}"
-    assert all(t > 1.0 for t in emerged), f"a 'know nothing' phase comes first: {emergence}"
-    assert max(top_speeds) < 6.0, f"run-away speeds {top_speeds}"
-    assert max(hops) < 0.15, f"hops {hops}"
+    assert max(sustained) < RUN_AWAY, f"run-away: 10 s mean speeds {sustained}"
+    assert max(hops) < HOP, f"hops {hops}"
+
+
+def test_without_learning_the_noise_alone_does_not_roll_it():
+    """The rolling is the controller's doing: with eps_C = eps_A = 0 the tiny random start
+    and the noise only nudge it (nothing resists rolling, so it drifts a little)."""
+    speeds = []
+    for eps in (0.0, SessionConfig().controller.eps_c):
+        config = SessionConfig(seed=1)
+        config.controller.eps_c = config.controller.eps_a = eps
+        trajectory = Session(config).run(60.0)
+        speeds.append(metrics.path_length(trajectory.t, trajectory.position[:, 0, :2]) / 60.0)
+    still, learning = speeds
+    assert still < 0.1 and learning > 5 * still, f"mean speeds without, with learning {speeds}"

@@ -45,7 +45,9 @@ def test_corridor_walls_keep_the_sphere_inside():
     session = Session(SessionConfig(scene="corridor", seed=1))
     trajectory = session.run(120.0)
     radius = np.hypot(trajectory.position[:, 0, 0], trajectory.position[:, 0, 1])
-    assert radius.min() > 9.0 + 0.45 and radius.max() < 11.0 - 0.45
+    # Contacts are soft (the shell sinks about 2 cm at rest, a few more in an impact).
+    give = 0.08
+    assert radius.min() > 9.0 + 0.5 - give and radius.max() < 11.0 - 0.5 + give
 
 
 def test_several_spheres_collide_and_sense_each_other():

@@ -44,7 +44,7 @@ class HomeokineticConfig(BaseModel):
         description="lambda in Q = L L^T + lambda I; needed when n > m.",
     )
     update_clip: float | None = Field(
-        default=0.002,
+        default=0.01,
         gt=0.0,
         le=10.0,
         description="Per-element bound on each C, H update (None: unbounded).",

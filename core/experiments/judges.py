@@ -98,3 +98,8 @@ def judge_wells_escaped(runs: list[CaseResult], results: Results) -> Verdict:
     )
     ok = np.sum(escaped > 0) >= len(runs) - 1
     return ("reproduced" if ok else "not reproduced"), numbers
+
+
+def judge_none(runs: list[CaseResult], results: Results) -> Verdict:
+    """For cases judged elsewhere (a parameter study judges all its cases at once)."""
+    return "see the study", ""

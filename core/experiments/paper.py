@@ -14,6 +14,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.config import SensorKind, SessionConfig, merged_settings
+from core.controllers.registry import controller_config
 from core.experiments.figures import (
     draw_basin,
     draw_corridor,
@@ -76,13 +77,14 @@ class Experiment(BaseModel):
         return SessionConfig.model_validate(merged_settings(base, settings))
 
 
-# The controller at 50 Hz in the corridor, for both kinds of sensor: at 100 Hz the sphere mostly
-# pressed against a wall (longest run of laps 1.0 +- 0.2 with IR over three seeds, 20 min),
-# at 50 Hz it went round (2.5 +- 2.2 with IR over five seeds, see the report).
-CORRIDOR_SETTINGS: dict[str, Any] = {"control_every": 2}
-# A faster world model in free space: with eps_A 0.1 long runs drift from rolling into
-# dithering; with 0.5 five 200 min runs kept rolling with straight passages (see the report).
-FREE_SPACE_SETTINGS: dict[str, Any] = {"controller": {"eps_a": 0.5}}
+# The authors' controller InvertMotorNStep with its stock parameters (set B) and with those of
+# their 2006 sphere simulation (set A), as whole controller settings.
+SET_A: dict[str, Any] = controller_config("invertmotornstep", "set_a").model_dump()
+SET_B: dict[str, Any] = controller_config("invertmotornstep", "set_b").model_dump()
+# Fig. 5 as it stands is a claim about the authors' sphere, which ran InvertMotorNStep: the
+# corridor runs it with set B (the parameter study in the report shows the other settings).
+CORRIDOR_SETTINGS: dict[str, Any] = {"controller": SET_B}
+FREE_SPACE_SETTINGS: dict[str, Any] = {}  # the defaults
 
 EXPERIMENTS: tuple[Experiment, ...] = (
     Experiment(

@@ -15,6 +15,7 @@ from pydantic import BaseModel
 
 from core.experiments.paper import Experiment
 from core.experiments.results import Outcome, Results, values
+from core.experiments.studies import Study, study_section
 
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"
 
@@ -88,6 +89,7 @@ def write_report(
     experiments: Sequence[Experiment],
     quick: bool,
     controller: BaseModel | None = None,
+    studies: Sequence[Study] = (),
 ) -> Path:
     """Draw every figure into ``out`` and write ``out/report.md``; returns its path."""
     seeds = len(next(iter(results.values())))
@@ -114,7 +116,12 @@ def write_report(
     for experiment in experiments:
         draw_figures(out, experiment, results, quick)
         lines += verdict_section(experiment, results, quick)
-    lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(results, experiments), ""]
+    if studies:
+        lines += ["## Parameter studies", ""]
+        for study in studies:
+            lines += study_section(study, results)
+    claims = {e.key: results[e.key] for e in experiments}
+    lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"
     report.write_text("\n".join(lines) + "\n")
     return report

@@ -19,8 +19,10 @@ from core.experiments.paper import EXPERIMENTS, Experiment
 from core.experiments.parallel import process_pool
 from core.experiments.report import write_report
 from core.experiments.results import CaseResult, Results
+from core.experiments.studies import STUDIES
 from core.loop.session import Session
 
+QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing
 FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures
 Progress = Callable[[int, int], None]  # (runs done, runs in all)
 
@@ -81,5 +83,10 @@ def reproduce(
     if controller is not None and controller == controller_config(DEFAULT_RULE):
         controller = None  # the defaults: each experiment keeps its own settings
     results = run_all(seeds, quick, progress=progress, controller=controller)
+    if controller is None:  # the studies compare controllers, so they run with their own
+        cases = tuple(case for study in STUDIES for case in study.experiments())
+        study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
+        results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
     out.mkdir(parents=True, exist_ok=True)
-    return write_report(out, results, EXPERIMENTS, quick, controller)
+    studies = STUDIES if controller is None else ()
+    return write_report(out, results, EXPERIMENTS, quick, controller, studies)

@@ -17,10 +17,8 @@ from core.world.scene import SCENES_DIR, SceneInfo
 
 Array = NDArray[np.float64]
 
-# Walls are smooth painted boards: their own (higher-priority) friction applies, so a sphere
-# rolling along a wall is not held back as if it were rubber on rubber.
-WALL_FRICTION = 0.2
-
+# Walls carry no contact parameters of their own: the shell's (robot config, higher geom
+# priority) hold on walls as on the floor, one coefficient everywhere as in LpzRobots.
 FLOOR_MATERIAL = """  <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.72 0.75 0.78"
              width="512" height="512"/>
@@ -135,7 +133,7 @@ def ring_wall(name: str, radius: float, thickness: float, height: float, segment
         lines.append(
             f'    <geom name="{name}_{index}" type="box" pos="{x:.4f} {y:.4f} {height / 2:g}" '
             f'euler="0 0 {degrees:.3f}" size="{thickness / 2:g} {half_length:.4f} {height / 2:g}" '
-            f'material="wall" priority="1" friction="{WALL_FRICTION} 0.005 0.0001"/>'
+            f'material="wall"/>'
         )
     return "\n".join(lines)
 
@@ -215,8 +213,9 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         centre=(0.0, 0.0),
         corridor_radius=10.0,
         corridor_width=2.0,
-        recommended={"sensors": {"kind": "ir"}},
-        recommended_why="the paper's Fig. 5: with IR sensors the sphere follows the corridor",
+        recommended={"sensors": {"kind": "ir"}, "controller": {"rule": "invertmotornstep"}},
+        recommended_why="the paper's Fig. 5: IR sensors with the authors' InvertMotorNStep "
+        "go round several laps in a row",
     ).write(folder / "corridor.json")
 
 

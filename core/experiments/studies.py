@@ -1,0 +1,245 @@
+"""Parameter studies beside the paper's claims: one metric, IR against axis sensors, over
+controller settings, each next to what the authors' own simulator gave for the same setting.
+
+A study is declared once (``STUDIES``); ``reproduce`` runs its cases through the same pool as
+the experiments (each case is an ``Experiment`` made from the study), and the report renders
+per-seed tables, a two-sided Mann-Whitney p per setting and a verdict on where the claim holds.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from core.config import SensorKind
+from core.experiments.judges import judge_none
+from core.experiments.paper import SET_A, SET_B, Experiment
+from core.experiments.results import Results, values
+
+
+class Variant(BaseModel):
+    """One controller setting of a study, with the authors' simulator's result for it."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    label: str
+    settings: dict[str, Any] = Field(description="SessionConfig values on top of the study's.")
+    reference: dict[str, float] = Field(
+        default_factory=dict, description="LpzRobots' mean of the metric by sensor kind."
+    )
+
+
+class Study(BaseModel):
+    """A claim 'IR beats axis on <metric>' measured over several settings."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    key: str
+    figure: str
+    title: str
+    claim: str
+    scene: str
+    metric: str
+    metric_label: str
+    seconds: float = Field(gt=0)
+    quick_seconds: float = Field(gt=0)
+    seeds: int = Field(ge=2, description="Seeds per setting and sensor kind (at least 10).")
+    settings: dict[str, Any] = Field(default_factory=dict, description="Common settings.")
+    variants: tuple[Variant, ...]
+    reference_note: str = ""
+    sensors: tuple[SensorKind, SensorKind] = ("ir", "axis")
+
+    def case_key(self, variant: Variant, sensors: str) -> str:
+        return f"{self.key}/{variant.label}/{sensors}"
+
+    def experiments(self) -> list[Experiment]:
+        """Every case of the study as an experiment the runner knows how to run."""
+        cases = []
+        for variant in self.variants:
+            for sensors in self.sensors:
+                settings = dict(self.settings)
+                for name, value in variant.settings.items():
+                    merged = settings.get(name, {})
+                    settings[name] = merged | value if isinstance(value, dict) else value
+                cases.append(
+                    Experiment(
+                        key=self.case_key(variant, sensors),
+                        figure=self.figure,
+                        title=f"{self.title}: {variant.label}, {sensors}",
+                        scene=self.scene,
+                        sensors=sensors,
+                        seconds=self.seconds,
+                        quick_seconds=self.quick_seconds,
+                        claim=self.claim,
+                        settings=settings,
+                        judge=judge_none,
+                    )
+                )
+        return cases
+
+
+def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sided p of the Mann-Whitney U test (normal approximation with tie correction and
+    continuity correction; fine from about 8 values per side)."""
+    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
+    n1, n2 = len(a), len(b)
+    if n1 == 0 or n2 == 0:
+        return math.nan
+    pooled = np.concatenate([a, b])
+    order = pooled.argsort(kind="stable")
+    ranks = np.empty(len(pooled))
+    sorted_values = pooled[order]
+    i = 0
+    while i < len(pooled):  # average ranks over ties
+        j = i
+        while j + 1 < len(pooled) and sorted_values[j + 1] == sorted_values[i]:
+            j += 1
+        ranks[order[i : j + 1]] = (i + j) / 2 + 1
+        i = j + 1
+    u = ranks[:n1].sum() - n1 * (n1 + 1) / 2
+    _, counts = np.unique(pooled, return_counts=True)
+    n = n1 + n2
+    variance = n1 * n2 / 12 * ((n + 1) - (counts**3 - counts).sum() / (n * (n - 1)))
+    if variance <= 0:
+        return 1.0
+    z = (abs(u - n1 * n2 / 2) - 0.5) / math.sqrt(variance)
+    return float(min(1.0, math.erfc(max(z, 0.0) / math.sqrt(2))))
+
+
+def describe_p(p: float) -> str:
+    return "n/a" if math.isnan(p) else ("< 0.001" if p < 0.001 else f"{p:.3f}")
+
+
+def study_section(study: Study, results: Results) -> list[str]:
+    """The study's table (ours beside LpzRobots'), per-seed values and the verdict."""
+    first, second = study.sensors
+    seeds = len(results[study.case_key(study.variants[0], first)])
+    minutes = results[study.case_key(study.variants[0], first)][0].summary["seconds"] / 60
+    lines = [
+        f"### {study.figure}: {study.title} ({minutes:g} min, {seeds} seeds)",
+        "",
+        f"- Paper: {study.claim}",
+        f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney over seeds.",
+        f"- Common settings: {study.settings or 'defaults'}.",
+        "",
+        f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | "
+        f"LpzRobots, {first} | LpzRobots, {second} |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    holds, flips, neither = [], [], []
+    for variant in study.variants:
+        a = values(results[study.case_key(variant, first)], study.metric)
+        b = values(results[study.case_key(variant, second)], study.metric)
+        p = mann_whitney_p(a, b)
+        ratio = np.nanmean(a) / np.nanmean(b) if np.nanmean(b) > 0 else math.inf
+        ref = variant.reference
+        ours = (
+            f"{np.nanmean(a):.2f} ± {np.nanstd(a):.2f} | {np.nanmean(b):.2f} ± {np.nanstd(b):.2f}"
+        )
+        theirs = " | ".join(f"{ref[s]:.2f}" if s in ref else "" for s in (first, second))
+        lines.append(f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {theirs} |")
+        significant = not math.isnan(p) and p < 0.05
+        (holds if significant and ratio > 1 else flips if significant else neither).append(
+            variant.label
+        )
+    lines += ["", f"Per seed ({study.metric_label}):", ""]
+    lines += ["| setting | sensors | " + " | ".join(f"{s}" for s in range(seeds)) + " |"]
+    lines += ["|---|---|" + "---|" * seeds]
+    for variant in study.variants:
+        for sensors in study.sensors:
+            row = values(results[study.case_key(variant, sensors)], study.metric)
+            cells = " | ".join(f"{v:.2f}" for v in row)
+            lines.append(f"| {variant.label} | {sensors} | {cells} |")
+    verdict = (
+        f"in our simulator the claim holds (IR significantly ahead) for "
+        f"{', '.join(holds) or 'no setting'}; it flips (axis significantly ahead) for "
+        f"{', '.join(flips) or 'no setting'}; no significant difference for "
+        f"{', '.join(neither) or 'no setting'}"
+    )
+    lines += ["", f"- Verdict: {verdict}.", f"- LpzRobots: {study.reference_note}", ""]
+    return lines
+
+
+STUDIES: tuple[Study, ...] = (
+    Study(
+        key="fig5_study",
+        figure="Fig. 5, parameter study",
+        title="Circular corridor, IR against axis sensors",
+        claim="With IR sensors the sphere goes round the corridor smoothly, with axis sensors "
+        "much less successfully.",
+        scene="corridor",
+        metric="longest_lap_run",
+        metric_label="longest run of laps in one direction (a 0.25 rad turn back ends a run)",
+        seconds=20 * 60.0,
+        quick_seconds=60.0,
+        seeds=10,
+        variants=(
+            Variant(label="homeokinetic (the paper's rule)", settings={}),
+            Variant(
+                label="InvertMotorNStep set A",
+                settings={"controller": SET_A},
+                reference={"ir": 4.7, "axis": 5.9},
+            ),
+            Variant(
+                label="InvertMotorNStep set B",
+                settings={"controller": SET_B},
+                reference={"ir": 10.6, "axis": 5.8},
+            ),
+            Variant(
+                label="set B, epsA 0.005",
+                settings={"controller": SET_B | {"eps_a": 0.005}},
+                reference={"ir": 11.2, "axis": 2.1},
+            ),
+            Variant(
+                label="set B, epsC 0.01 adapted",
+                settings={"controller": SET_B | {"eps_c": 0.01, "adapt_rate": 0.001}},
+                reference={"ir": 3.1, "axis": 8.3},
+            ),
+            Variant(
+                label="set B, rootE 3",
+                settings={"controller": SET_B | {"root_e": 3}},
+                reference={"ir": 5.1, "axis": 9.9},
+            ),
+            Variant(
+                label="set B, steps 2",
+                settings={"controller": SET_B | {"steps": 2}},
+                reference={"ir": 9.0, "axis": 9.3},
+            ),
+        ),
+        reference_note="20 seeds x 20 min per setting in the same corridor (wall faces at "
+        "radius 9 and 11), LpzRobots HEAD built headless; set A: IR 4.7 against axis 5.9 (p "
+        "0.06), set B: 10.6 against 5.8 (p < 0.001). 'IR beats axis' holds for some settings "
+        "and flips for others there too.",
+    ),
+    Study(
+        key="fig4_study",
+        figure="Fig. 4, both controllers",
+        title="Free space, straightness of IR against axis sensors",
+        claim="With IR sensors the sphere rolls straighter than with axis sensors.",
+        scene="plane",
+        metric="straightness",
+        metric_label="net distance over path in 30 s stretches, averaged",
+        seconds=20 * 60.0,
+        quick_seconds=60.0,
+        seeds=10,
+        variants=(
+            Variant(label="homeokinetic (the paper's rule)", settings={}),
+            Variant(
+                label="InvertMotorNStep set A",
+                settings={"controller": SET_A},
+                reference={"ir": 0.91, "axis": 0.94},
+            ),
+            Variant(
+                label="InvertMotorNStep set B",
+                settings={"controller": SET_B},
+                reference={"ir": 0.82, "axis": 0.90},
+            ),
+        ),
+        reference_note="10 seeds x 20 min on their plane: straightness IR 0.91 / axis 0.94 "
+        "(set A), 0.82 / 0.90 (set B); moving 0.98-0.99 and 1.7-2.4 diameters/s in all four. "
+        "IR is not straighter there either.",
+    ),
+)
