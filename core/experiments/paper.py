@@ -97,14 +97,12 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
         "of straight rolling as well as curvy behaviour.",
-        tried="Over 3 to 5 seeds of 20 to 200 min: regularization 1e-3 / 3e-3 / 1e-2 / 5e-2, "
-        "eps_A 0.03 / 0.1 / 0.3 / 0.5, eps_C 0.1 / 0.03, C/H update clip 0.0005 to 0.003, "
-        "controller at 100 / 50 / 25 Hz. With the defaults (eps_A 0.1) long straight runs come "
-        "mostly in the first minutes, then the sphere curves or dithers (rolling share 0.53, "
-        "1 to 4% of stretches straight over 200 min). A larger regularization keeps it rolling "
-        "but delays emergence (300 to 1100 s at 5e-2). A faster world model (eps_A 0.5) keeps it "
-        "rolling with straight passages (16 to 23% of stretches) and is used here; its "
-        "emergence is less regular (0 to 90 s).",
+        tried="With the physics moved to the authors' sphere (shell 1.0, solid inertia, one "
+        "friction 0.64, soft contacts, yaw damping): update clip 0.002 raced at 5 d/s with hops of "
+        "0.3; 0.005 and 0.01 settle at 1.5 to 2.3 d/s; servo force limits 100 / 50 / 30 still let "
+        "single seeds race for 10 s at 6 d/s in the first minutes, 20 does not; drag 0.05 / 0.15 "
+        "slows everything and costs the corridor. The old calibration (rolling friction 0.015, "
+        "drag 0.1, shell 0.3) needed eps_A 0.5 to keep rolling; the defaults now do.",
         settings=FREE_SPACE_SETTINGS,
         judge=judge_straight_and_curvy,
         figures=(
@@ -122,11 +120,10 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="After noise-driven random movement the sphere starts rolling, first crossing "
         "the bottom of the basin, later repeatedly circling at a roughly constant height.",
-        tried="eps_C 0.1 / 0.03 with eps_A 0.1 / 0.03, regularization 1e-3 / 3e-3, controller at "
-        "100 / 50 / 25 Hz: circling share 0.18 (defaults), 0.50 (eps_C 0.03), 0.15 (3e-3). The "
-        "circles are at radius 2.5 to 3 (height about 0.15), where the bowl is gentle.",
-        # A slower controller lets the rolling mode settle on the bowl's slope: the circling
-        # share over five seeds was 0.18 at the default eps_C 0.1 and 0.50 at 0.03.
+        tried="Before the physics moved to the authors' sphere: eps_C 0.1 / 0.03 with eps_A 0.1 / "
+        "0.03, regularization 1e-3 / 3e-3, controller at 100 / 50 / 25 Hz; circling share 0.18 "
+        "(defaults), 0.50 (eps_C 0.03). Now, with eps_C 0.03, the sphere crosses the bottom in "
+        "every seed but circles less (see the measurement).",
         settings={"controller": {"eps_c": 0.03}},
         judge=judge_basin_circling,
         figures=(("fig3_basin.png", draw_basin),),
@@ -141,10 +138,11 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
-        tried="Noise 0.02 / 0.05, regularization 1e-3 / 1e-2, eps_A 0.03 / 0.1 / 0.5, eps_C 0.1 / "
-        "0.03, controller at 100 / 50 / 25 Hz, and counting only stretches that rolled 3, 10 or "
-        "20 diameters: IR straightness stayed 0.15 to 0.4 against 0.5 to 0.9 for axis sensors. "
-        "The IR sphere rolls fast in tight curves. Same settings as Fig. 2, for a fair match.",
+        tried="The IR sphere dithered in free space because the plane was 200 x 200: a finite "
+        "MuJoCo plane stops rays beyond its size, so past x or y = 100 every ray read 0; the floor "
+        "is infinite now. Coloured low noise (0.012, correlation 0.95) gave 0.75, a servo gain of "
+        "200 over 100 gave 0.82 over 0.66 (4 seeds, 20 min). The Fig. 4 study below compares "
+        "both controllers.",
         settings=FREE_SPACE_SETTINGS,
         judge=partial(judge_straighter_than, other="free_axis"),
         figures=(("fig4_free_ir.png", draw_trajectories),),
@@ -158,9 +156,9 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         seconds=20 * 60.0,
         quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
-        tried="Controller at 100 / 50 / 25 Hz, eps_C 0.1 / 0.03, noise 0.05 / 0.1, wall friction "
-        "1 / 0.2, regularization 1e-3 / 3e-3. At 100 Hz both kinds mostly pressed against a wall; "
-        "with regularization 3e-3 an axis-sensor sphere found a mode going round 30 times.",
+        tried="The paper's rule (homeokinetic) goes round less: longest runs 3.8 (axis) against "
+        "2.1 (IR) over 10 seeds, and its IR sphere keeps crossing the corridor. The study "
+        "below runs both rules and five InvertMotorNStep settings, as LpzRobots did.",
         settings=CORRIDOR_SETTINGS,
         judge=partial(judge_fewer_laps_than, other="corridor_ir"),
         figures=(("fig5_corridor.png", partial(draw_corridor, other="corridor_ir")),),
@@ -175,8 +173,9 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
-        tried="As for the axis sensors; noise 0.1 gave the IR sphere slightly longer runs of "
-        "laps (3.3 against 2.8 on average) but made the axis-sensor comparison noisier.",
+        tried="See the Fig. 5 parameter study below: with InvertMotorNStep set B, epsA 0.005 or "
+        "steps 2 the IR sphere goes round 6 to 7 laps in a row against 2 for axis sensors; set A "
+        "and adapted epsC 0.01 flip it, as they do in LpzRobots.",
         settings=CORRIDOR_SETTINGS,
         judge=judge_laps_in_a_row,
     ),
