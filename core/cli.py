@@ -319,10 +319,8 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def command_reproduce(args: argparse.Namespace) -> int:
-    try:
-        from core.experiments.reproduce import reproduce
-    except ImportError as error:  # matplotlib lives in the optional `report` extra
-        raise UserError(f"{error.name} is missing: pip install 'letitroll[report]'") from None
+    from core.experiments.reproduce import reproduce
+
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: must be at least 1")
 
