@@ -27,6 +27,7 @@ class GeomMesh:
     mesh: trimesh.Trimesh
     rgba: tuple[float, float, float, float]
     kind: str  # MuJoCo's geom type name without the prefix: "plane", "hfield", "box", ...
+    infinite: bool = False  # a plane of size 0: drawn INFINITE_PLANE_HALF_SIZE around a point
 
     @property
     def is_plane(self) -> bool:
@@ -126,5 +127,6 @@ def static_geom_meshes(model: mujoco.MjModel) -> list[GeomMesh]:
         local.apply_transform(transform)
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"geom{geom}"
         kind = mujoco.mjtGeom(int(model.geom_type[geom])).name.removeprefix("mjGEOM_").lower()
-        meshes.append(GeomMesh(name, local, rgba, kind))
+        infinite = kind == "plane" and bool((model.geom_size[geom][:2] <= 0).any())
+        meshes.append(GeomMesh(name, local, rgba, kind, infinite))
     return meshes

@@ -8,6 +8,7 @@ with its three coloured masses inside; poses are pushed as one atomic update per
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -20,6 +21,7 @@ from core.loop.readout import Poses
 from core.world.build import World
 from core.world.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
 
+GROUND_STEP = 10.0  # an infinite floor's drawn piece moves in steps of two grid sections
 TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
 HFIELD_SHADE = (0.55, 1.1)  # colour factor at the lowest and the highest point of the terrain
@@ -106,6 +108,8 @@ class SceneView:
         for handle in self.handles:
             handle.remove()
         self.handles, self.robots, self.radius = [], [], radius
+        self.ground_nodes: list[Any] = []  # drawn pieces of an infinite floor: they follow
+        self.ground_offset = np.zeros(2)
         scene = self.server.scene
         meshes = static_geom_meshes(world.model)
         solid = [g for g in meshes if not g.is_plane and g.rgba[3] >= 0.999]
@@ -113,19 +117,22 @@ class SceneView:
         if solid:  # one node for all solid terrain: hundreds of tiles draw as one
             self.handles.append(scene.add_mesh_trimesh("/world/terrain", terrain_mesh(solid)))
         for index, geom in enumerate(g for g in meshes if g not in solid):
-            self.handles.append(
-                scene.add_mesh_simple(
-                    f"/world/{index}_{geom.name}",
-                    geom.mesh.vertices,
-                    geom.mesh.faces,
-                    color=rgb255(geom.rgba),
-                    opacity=None if geom.rgba[3] >= 0.999 else geom.rgba[3],
-                    side="double" if geom.is_plane else "front",
-                    cast_shadow=not geom.is_plane,
-                    receive_shadow=True,
-                )
+            node = scene.add_mesh_simple(
+                f"/world/{index}_{geom.name}",
+                geom.mesh.vertices,
+                geom.mesh.faces,
+                color=rgb255(geom.rgba),
+                opacity=None if geom.rgba[3] >= 0.999 else geom.rgba[3],
+                side="double" if geom.is_plane else "front",
+                cast_shadow=not geom.is_plane,
+                receive_shadow=True,
             )
+            self.handles.append(node)
+            if geom.infinite:
+                self.ground_nodes.append(node)
         self._add_grid(meshes)
+        if self.ground_nodes:
+            self.ground_nodes.append(self.handles[-1])  # the grid lies on that floor
         for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
         position, look_at = start_view(world, meshes)
@@ -227,6 +234,22 @@ class SceneView:
         self.trails_visible = visible
         for nodes in self.robots:
             nodes.trail.visible = visible
+
+    def keep_ground_under(self, xy: NDArray[np.float64]) -> None:
+        """Move an infinite floor's drawn piece (and its grid) under ``xy`` in whole grid
+        sections, so the sphere never rolls off the edge of what is drawn and the lines stay
+        where they are in the world."""
+        if not self.ground_nodes:
+            return
+        offset = np.round(np.asarray(xy[:2]) / GROUND_STEP) * GROUND_STEP
+        if np.array_equal(offset, self.ground_offset):
+            return
+        shift = offset - self.ground_offset
+        self.ground_offset = offset
+        with self.server.atomic():
+            for node in self.ground_nodes:
+                x, y, z = node.position
+                node.position = (float(x + shift[0]), float(y + shift[1]), float(z))
 
     def follow(self, clients: dict[int, viser.ClientHandle], target: NDArray[np.float64]) -> None:
         """Keep each client's camera offset but move its look-at point onto ``target``."""

@@ -134,6 +134,7 @@ class Lab:
             self._plotted_step = -1
         robot = self.controls.shown_robot(frame.layout.robot_count)
         self.scene.show(frame.poses)
+        self.scene.keep_ground_under(frame.poses.centre[robot])
         if self.controls.follow.value:
             self.scene.follow(self.server.get_clients(), frame.poses.centre[robot])
         self.published_frames += 1

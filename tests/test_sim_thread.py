@@ -118,6 +118,7 @@ def test_choosing_a_scene_applies_its_recommended_settings_and_says_so(
     sim.rebuild(scene="corridor")
     wait_for(lambda: sim.session.config.scene == "corridor", what="the corridor")
     assert sim.session.config.sensors.kind == recommended["sensors"]["kind"]
+    assert sim.session.config.controller.rule == recommended["controller"]["rule"]
     wait_for(lambda: any("recommended" in m for m in sim.messages), what="the message")
     message = next(m for m in sim.messages if "recommended" in m)
     assert "sensors.kind = " + recommended["sensors"]["kind"] in message
