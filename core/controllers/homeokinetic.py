@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve, clip
 
 Array = NDArray[np.float64]
 
@@ -190,11 +190,6 @@ class HomeokineticController:
         return np.zeros(self.arrays.n_motors)
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
-def _clip(value: float, bound: float) -> float:
-    return min(max(value, -bound), bound)
-
-
 @numba.njit(cache=True, nogil=True)
 def controller_update(
     C: np.ndarray,
@@ -217,7 +212,7 @@ def controller_update(
     """
     m, n = C.shape
     eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
-    regularization, clip = params[P_REGULARIZATION], params[P_CLIP]
+    regularization, update_clip = params[P_REGULARIZATION], params[P_CLIP]
     model_clip = params[P_MODEL_CLIP]
     L, Q, factor = work_nn[0], work_nn[1], work_nn[2]
     eta, v, zeta, rho, y = (
@@ -274,12 +269,12 @@ def controller_update(
     for k in range(m):
         anti_hebbian = 2.0 * zeta[k] * rho[k] * y[k]
         for j in range(n):
-            C[k, j] += _clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), clip)
-        H[k] += _clip(-eps_c * anti_hebbian, clip)
+            C[k, j] += clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), update_clip)
+        H[k] += clip(-eps_c * anti_hebbian, update_clip)
     for i in range(n):
         for k in range(m):
-            A[i, k] += _clip(eps_a * xi[i] * y_prev[k], model_clip)
-        B[i] += _clip(eps_a * xi[i], model_clip)
+            A[i, k] += clip(eps_a * xi[i] * y_prev[k], model_clip)
+        B[i] += clip(eps_a * xi[i], model_clip)
     return STEP_OK, error
 
 

@@ -87,7 +87,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from core.controllers.arrays import ControllerArrays
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK, all_finite, cholesky_solve, clip
 
 Array = NDArray[np.float64]
 
@@ -741,11 +741,6 @@ def work_shape(n: int, m: int) -> tuple[int, int]:
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _clip(value: float, bound: float) -> float:
-    return min(max(value, -bound), bound)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
 def _error_factor(e2: float, loga: bool, root: bool) -> float:
     """Compiled twin of ``error_factor``."""
     if root:
@@ -753,14 +748,6 @@ def _error_factor(e2: float, loga: bool, root: bool) -> float:
     if loga:
         return LOGA_E_SCALE / (e2 + ERROR_OFFSET)
     return 1.0
-
-
-@numba.njit(cache=True, nogil=True)
-def _all_finite(array: np.ndarray) -> bool:
-    for value in array.flat:  # noqa: SIM110 - a generator inside numba costs more
-        if not math.isfinite(value):
-            return False
-    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -844,7 +831,7 @@ def compiled_step(
     eta_clip = params[P_ETA_CLIP]
     relative = params[P_RELATIVE_E] != 0.0
     for k in range(m):
-        value = _clip(eta[k], eta_clip)
+        value = clip(eta[k], eta_clip)
         if relative:
             value = value / (abs(y_out[k]) + RELATIVE_E_OFFSET)
         row[o_eta + prev * m + k] = value
@@ -878,8 +865,8 @@ def compiled_step(
             z = H[k]
             for j in range(n):
                 z += C[k, j] * row[o_xs + j]
-            shift = _clip(math.tanh(row[o_es + k]) + v[k], SHIFT_LIMIT)
-            g = math.tanh(_clip(z, Z_CLIP) + _clip(shift, SHIFT_CLIP))
+            shift = clip(math.tanh(row[o_es + k]) + v[k], SHIFT_LIMIT)
+            g = math.tanh(clip(z, Z_CLIP) + clip(shift, SHIFT_CLIP))
             zeta[k] = shift / (1.0 - g * g)
             g2[k] = -2.0 * g
         if not cholesky_solve(M, zeta, factor, chi):
@@ -888,7 +875,7 @@ def compiled_step(
             total = 0.0
             for a in range(m):
                 total += R[a, k] * chi[a]
-            v[k] = _clip(total, SHIFT_LIMIT)
+            v[k] = clip(total, SHIFT_LIMIT)
         for i in range(n):
             total = 0.0
             for k in range(m):
@@ -928,8 +915,8 @@ def compiled_step(
     clip_c, clip_h = params[P_CLIP_C], params[P_CLIP_H]
     for k in range(m):
         for j in range(n):
-            C[k, j] += _clip(dC[k, j], clip_c)
-        H[k] += _clip(dH[k], clip_h)
+            C[k, j] += clip(dC[k, j], clip_c)
+        H[k] += clip(dH[k], clip_h)
 
     # f. The model, unless the error is far above its running mean.
     avg = (1.0 - XSI_AVG_RATE) * row[o_avg] + XSI_AVG_RATE * xsi_norm
@@ -959,14 +946,14 @@ def compiled_step(
         clip_a, clip_b = params[P_CLIP_A], params[P_CLIP_B]
         for i in range(n):
             for k in range(m):
-                A[i, k] += _clip(rate_a * (xi_out[i] * row[o_y + prev * m + k]), clip_a)
+                A[i, k] += clip(rate_a * (xi_out[i] * row[o_y + prev * m + k]), clip_a)
             update_b = rate_b * xi_out[i]
             if noise_b > 0:
                 update_b += noise_b * u_b[i]
-            B[i] += _clip(update_b, clip_b)
+            B[i] += clip(update_b, clip_b)
 
-    finite = finite and math.isfinite(E) and _all_finite(C) and _all_finite(H)
-    finite = finite and _all_finite(A) and _all_finite(B)
+    finite = finite and math.isfinite(E) and all_finite(C) and all_finite(H)
+    finite = finite and all_finite(A) and all_finite(B)
     return (STEP_OK if finite else STEP_DIVERGED), E
 
 

@@ -1,4 +1,5 @@
-"""Small dense linear algebra for the compiled rules: solves that allocate nothing."""
+"""Small dense arithmetic for the compiled rules and loop: solves, clips and checks that
+allocate nothing."""
 
 from __future__ import annotations
 
@@ -39,4 +40,19 @@ def cholesky_solve(Q: np.ndarray, b: np.ndarray, factor: np.ndarray, out: np.nda
         for k in range(i + 1, n):
             total -= factor[k, i] * out[k]
         out[i] = total / factor[i, i]
+    return True
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def clip(value: float, bound: float) -> float:
+    """``value`` bounded to +-``bound`` (an infinite bound leaves it as it is)."""
+    return min(max(value, -bound), bound)
+
+
+@numba.njit(cache=True, nogil=True)
+def all_finite(array: np.ndarray) -> bool:
+    """True when no element is NaN or infinite."""
+    for value in array.flat:  # noqa: SIM110 - a generator inside numba costs more
+        if not math.isfinite(value):
+            return False
     return True

@@ -20,7 +20,7 @@ import numpy as np
 from numba import types
 
 from core.controllers import homeokinetic, invertmotornstep
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK, all_finite
 
 
 def _load_mujoco_library() -> None:
@@ -68,14 +68,6 @@ N_PARAMS = 10
 # The rules the loop can run, by their index in ``core.controllers.RULES``.
 RULE_HOMEOKINETIC = 0
 RULE_INVERTMOTORNSTEP = 1
-
-
-@numba.njit(cache=True, nogil=True)
-def _all_finite(array: np.ndarray) -> bool:
-    for value in array.flat:  # noqa: SIM110 - a generator inside numba costs more
-        if not math.isfinite(value):
-            return False
-    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -324,8 +316,8 @@ def run_control_steps(
                 )  # fmt: skip
             else:
                 status = STEP_DIVERGED  # an unknown rule: rest rather than guess
-            finite = status == STEP_OK and _all_finite(x) and _all_finite(A[r])
-            finite = finite and _all_finite(B[r]) and _all_finite(learning.rule_state[r])
+            finite = status == STEP_OK and all_finite(x) and all_finite(A[r])
+            finite = finite and all_finite(B[r]) and all_finite(learning.rule_state[r])
             if not finite:  # nothing non-finite reaches the actuators
                 learning.diverged[r] = 1
                 any_diverged = True
