@@ -124,3 +124,18 @@ def test_noise_has_the_set_strength_and_colour(correlation):
     assert noise.std() == pytest.approx(0.05, rel=0.1)
     lag_one = np.mean([np.corrcoef(noise[1:, i], noise[:-1, i])[0, 1] for i in range(3)])
     assert lag_one == pytest.approx(correlation, abs=0.05)
+
+
+def test_a_changed_rule_buffer_restarts_the_rule_instead_of_reading_a_wrong_layout():
+    from core.controllers.registry import controller_config
+
+    config = SessionConfig(seed=1)
+    config.controller = controller_config("invertmotornstep")
+    session = Session(config)
+    session.advance(100)
+    old_size = session.arrays.rule_state.shape[1]
+    session.config.controller.buffersize = 20  # as the lab's number box would
+    session.config.controller.eps_c = 0.05
+    session.advance(100)
+    assert session.arrays.rule_state.shape[1] < old_size
+    assert np.isfinite(session.arrays.C).all()

@@ -102,8 +102,9 @@ class Session:
         config = self.config.controller
         if config == self._applied_controller:
             return
-        if config.rule != self._applied_controller.rule:
-            self._init_controllers()
+        size = RULES[config.rule].state_size(self.n_sensors, N_MOTORS, config)
+        if config.rule != self._applied_controller.rule or size != self.arrays.rule_state.shape[1]:
+            self._init_controllers()  # another rule, or its state changes shape (buffer size)
             return
         for controller in self.controllers:
             controller.configure(config)
