@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve, clip
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve, clip, gram_plus_ridge
 
 Array = NDArray[np.float64]
 
@@ -239,14 +239,7 @@ def controller_update(
             for k in range(m):
                 total += A[i, k] * zeta[k] * C[k, j]
             L[i, j] = total
-    for i in range(n):  # Q = L L^T + lambda I
-        for j in range(i + 1):
-            total = 0.0
-            for k in range(n):
-                total += L[i, k] * L[j, k]
-            Q[i, j] = total
-            Q[j, i] = total
-        Q[i, i] += regularization
+    gram_plus_ridge(L, regularization, Q)  # Q = L L^T + lambda I
     if not cholesky_solve(Q, xi, factor, eta):
         return STEP_DIVERGED, math.nan
     error = 0.0

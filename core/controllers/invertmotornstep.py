@@ -87,7 +87,14 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from core.controllers.arrays import ControllerArrays
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK, all_finite, cholesky_solve, clip
+from core.controllers.linalg import (
+    STEP_DIVERGED,
+    STEP_OK,
+    all_finite,
+    cholesky_solve,
+    clip,
+    gram_plus_ridge,
+)
 
 Array = NDArray[np.float64]
 
@@ -845,14 +852,7 @@ def compiled_step(
             for j in range(n):
                 total += C[a, j] * A[j, b]
             R[a, b] = total
-    for a in range(m):
-        for b in range(a + 1):
-            total = 0.0
-            for k in range(m):
-                total += R[a, k] * R[b, k]
-            M[a, b] = total
-            M[b, a] = total
-        M[a, a] += R_REGULARIZATION
+    gram_plus_ridge(R, R_REGULARIZATION, M)
     for k in range(m):
         v[k] = 0.0
         dH[k] = 0.0

@@ -56,3 +56,17 @@ def all_finite(array: np.ndarray) -> bool:
         if not math.isfinite(value):
             return False
     return True
+
+
+@numba.njit(cache=True, nogil=True)
+def gram_plus_ridge(M: np.ndarray, ridge: float, out: np.ndarray) -> None:
+    """out = M M^T + ridge I for a square M (the regularised sensitivity of either rule)."""
+    size = M.shape[0]
+    for i in range(size):
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(M.shape[1]):
+                total += M[i, k] * M[j, k]
+            out[i, j] = total
+            out[j, i] = total
+        out[i, i] += ridge

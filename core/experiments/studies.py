@@ -47,7 +47,6 @@ class Study(BaseModel):
     seconds: float = Field(gt=0)
     quick_seconds: float = Field(gt=0)
     seeds: int = Field(ge=2, description="Seeds per setting and sensor kind (at least 10).")
-    settings: dict[str, Any] = Field(default_factory=dict, description="Common settings.")
     variants: tuple[Variant, ...]
     reference_note: str = ""
     sensors: tuple[SensorKind, SensorKind] = ("ir", "axis")
@@ -60,10 +59,6 @@ class Study(BaseModel):
         cases = []
         for variant in self.variants:
             for sensors in self.sensors:
-                settings = dict(self.settings)
-                for name, value in variant.settings.items():
-                    merged = settings.get(name, {})
-                    settings[name] = merged | value if isinstance(value, dict) else value
                 cases.append(
                     Experiment(
                         key=self.case_key(variant, sensors),
@@ -74,7 +69,7 @@ class Study(BaseModel):
                         seconds=self.seconds,
                         quick_seconds=self.quick_seconds,
                         claim=self.claim,
-                        settings=settings,
+                        settings=dict(variant.settings),
                         judge=judge_none,
                     )
                 )
@@ -123,7 +118,7 @@ def study_section(study: Study, results: Results) -> list[str]:
         "",
         f"- Paper: {study.claim}",
         f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney over seeds.",
-        f"- Common settings: {study.settings or 'defaults'}.",
+        "- Settings: the defaults, with each row's controller.",
         "",
         f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | "
         f"LpzRobots, {first} | LpzRobots, {second} |",
@@ -163,6 +158,16 @@ def study_section(study: Study, results: Results) -> list[str]:
     return lines
 
 
+def rule_variants(set_a: dict[str, float], set_b: dict[str, float]) -> tuple[Variant, ...]:
+    """The paper's rule and the authors' controller at sets A and B, beside LpzRobots' results
+    for the two sets (by sensor kind)."""
+    return (
+        Variant(label="homeokinetic (the paper's rule)", settings={}),
+        Variant(label="InvertMotorNStep set A", settings={"controller": SET_A}, reference=set_a),
+        Variant(label="InvertMotorNStep set B", settings={"controller": SET_B}, reference=set_b),
+    )
+
+
 STUDIES: tuple[Study, ...] = (
     Study(
         key="fig5_study",
@@ -177,17 +182,7 @@ STUDIES: tuple[Study, ...] = (
         quick_seconds=60.0,
         seeds=10,
         variants=(
-            Variant(label="homeokinetic (the paper's rule)", settings={}),
-            Variant(
-                label="InvertMotorNStep set A",
-                settings={"controller": SET_A},
-                reference={"ir": 4.7, "axis": 5.9},
-            ),
-            Variant(
-                label="InvertMotorNStep set B",
-                settings={"controller": SET_B},
-                reference={"ir": 10.6, "axis": 5.8},
-            ),
+            *rule_variants(set_a={"ir": 4.7, "axis": 5.9}, set_b={"ir": 10.6, "axis": 5.8}),
             Variant(
                 label="set B, epsA 0.005",
                 settings={"controller": SET_B | {"eps_a": 0.005}},
@@ -225,19 +220,7 @@ STUDIES: tuple[Study, ...] = (
         seconds=20 * 60.0,
         quick_seconds=60.0,
         seeds=10,
-        variants=(
-            Variant(label="homeokinetic (the paper's rule)", settings={}),
-            Variant(
-                label="InvertMotorNStep set A",
-                settings={"controller": SET_A},
-                reference={"ir": 0.91, "axis": 0.94},
-            ),
-            Variant(
-                label="InvertMotorNStep set B",
-                settings={"controller": SET_B},
-                reference={"ir": 0.82, "axis": 0.90},
-            ),
-        ),
+        variants=rule_variants(set_a={"ir": 0.91, "axis": 0.94}, set_b={"ir": 0.82, "axis": 0.90}),
         reference_note="10 seeds x 20 min on their plane: straightness IR 0.91 / axis 0.94 "
         "(set A), 0.82 / 0.90 (set B); moving 0.98-0.99 and 1.7-2.4 diameters/s in all four. "
         "IR is not straighter there either.",
