@@ -7,9 +7,8 @@ a numpy reference, a compiled step and the functions below; an entry here; a bra
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -41,6 +40,7 @@ class Rule:
     state_size: Callable[[int, int, Any], int]  # (n, m, config) -> floats in its state row
     draws: Callable[[int, int], int]  # (n, m) -> random numbers per step beyond sensor noise
     controller: Callable[[ControllerArrays, int, Any, np.random.Generator], Controller]
+    presets: Mapping[str, Callable[[], Any]] = field(default_factory=dict)  # named parameter sets
 
 
 RULES: dict[str, Rule] = {
@@ -59,6 +59,7 @@ RULES: dict[str, Rule] = {
         state_size=invertmotornstep.state_size,
         draws=lambda n, m: n,  # the model bias's noise (noise_b), uniform from normal draws
         controller=invertmotornstep.InvertMotorNStepController,
+        presets=invertmotornstep.PRESETS,
     ),
 }
 RULE_NAMES: tuple[str, ...] = tuple(RULES)
@@ -67,10 +68,7 @@ DEFAULT_RULE = "homeokinetic"
 
 def presets(rule: str) -> dict[str, Callable[[], Any]]:
     """Named parameter sets of a rule (its defaults are always 'default')."""
-    config = RULES[rule].config
-    named = {"default": config}
-    named |= getattr(sys.modules[config.__module__], "PRESETS", {})
-    return named
+    return {"default": RULES[rule].config, **RULES[rule].presets}
 
 
 def controller_config(rule: str, preset: str = "default") -> Any:
