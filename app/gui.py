@@ -359,7 +359,7 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
     lines = [
         f"**t = {s.time:.1f} s** ({state}) · speed target {target}, "
         f"achieved {frame.achieved:.2f}x real time",
-        f"sphere {robot} ({s.rule}): rolling {s.speed[robot]:.2f} diameters/s"
+        f"sphere {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
         f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
     ]
     when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"

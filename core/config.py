@@ -10,13 +10,16 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
+from core.controllers.dep import DepConfig
 from core.controllers.homeokinetic import HomeokineticConfig
 from core.controllers.invertmotornstep import InvertMotorNStepConfig
+from core.controllers.sox import SoxConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
 SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
 N_MOTORS = 3  # one servo per internal mass
+MAX_ROBOTS = 16  # spheres one world may hold
 
 
 class _Model(BaseModel):
@@ -167,13 +170,15 @@ def _rule_of(value: Any) -> str:
 
 
 # Any rule's config, for type hints.
-RuleConfig = HomeokineticConfig | InvertMotorNStepConfig
+RuleConfig = HomeokineticConfig | InvertMotorNStepConfig | SoxConfig | DepConfig
 
 # The learning rule and its parameters: the paper's rule by default; each rule's config lives
 # in its module under core/controllers and names itself in its ``rule`` field.
 ControllerConfig = Annotated[
     Annotated[HomeokineticConfig, Tag("homeokinetic")]
-    | Annotated[InvertMotorNStepConfig, Tag("invertmotornstep")],
+    | Annotated[InvertMotorNStepConfig, Tag("invertmotornstep")]
+    | Annotated[SoxConfig, Tag("sox")]
+    | Annotated[DepConfig, Tag("dep")],
     Discriminator(_rule_of),
 ]
 
@@ -187,7 +192,10 @@ class SessionConfig(_Model):
         description="A scene name in scenes/ or a path to an MJCF file.",
     )
     robots: int = Field(
-        default=1, ge=1, le=16, description="Number of spheres, each with its own controller."
+        default=1,
+        ge=1,
+        le=MAX_ROBOTS,
+        description="Number of spheres, each with its own controller.",
     )
     seed: int = Field(
         default=0, ge=0, lt=2**63, description="Drives every random number of the run."
@@ -213,6 +221,11 @@ class SessionConfig(_Model):
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
     controller: ControllerConfig = Field(default_factory=HomeokineticConfig)
+    sphere_controllers: dict[Annotated[int, Field(ge=0, lt=MAX_ROBOTS)], ControllerConfig] = Field(
+        default_factory=dict,
+        description="Spheres that run a rule of their own, by index from 0 (indices beyond "
+        "the spheres in the world are ignored); the others run `controller`.",
+    )
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:
@@ -220,6 +233,14 @@ class SessionConfig(_Model):
         if problem:
             raise ValueError(problem)
         return self
+
+    def controller_of(self, robot: int) -> RuleConfig:
+        """The rule and parameters sphere ``robot`` runs."""
+        return self.sphere_controllers.get(robot, self.controller)
+
+    def robot_controllers(self) -> list[RuleConfig]:
+        """Every sphere's controller config, in sphere order."""
+        return [self.controller_of(r) for r in range(self.robots)]
 
     @property
     def n_sensors(self) -> int:
@@ -235,10 +256,10 @@ class SessionConfig(_Model):
 def sensitivity_problem(config: SessionConfig) -> str | None:
     """Why the paper's rule cannot run as configured, or None: with more sensors than motors
     its L is singular, so Q = L L^T + lambda I needs lambda > 0."""
-    controller = config.controller
-    regularization = getattr(controller, "regularization", None)
-    if regularization is not None and regularization <= 0 and config.n_sensors > N_MOTORS:
-        return "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
+    for controller in [config.controller, *config.sphere_controllers.values()]:
+        regularization = getattr(controller, "regularization", None)
+        if regularization is not None and regularization <= 0 and config.n_sensors > N_MOTORS:
+            return "regularization must be > 0 with more sensors than motors (ir, axis+ir)"
     return None
 
 

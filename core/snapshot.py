@@ -174,10 +174,10 @@ class Snapshot(_Strict):
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:
-        from core.controllers.registry import RULES
+        from core.controllers.registry import state_width
 
         R, m, n = self.config.robots, N_MOTORS, self.config.n_sensors
-        state_size = RULES[self.config.controller.rule].state_size(n, m, self.config.controller)
+        state_size = state_width(self.config.robot_controllers(), n, m)
         c = self.controllers
         expected = {
             "C": (R, m, n),

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 from numba import types
 
-from core.controllers import homeokinetic, invertmotornstep
+from core.controllers import dep, homeokinetic, invertmotornstep, sox
 from core.controllers.linalg import STEP_DIVERGED, STEP_OK, all_finite
 
 
@@ -68,6 +68,8 @@ N_PARAMS = 10
 # The rules the loop can run, by their index in ``core.controllers.RULES``.
 RULE_HOMEOKINETIC = 0
 RULE_INVERTMOTORNSTEP = 1
+RULE_SOX = 2
+RULE_DEP = 3
 
 
 @numba.njit(cache=True, nogil=True)
@@ -276,6 +278,8 @@ def run_control_steps(
     ray_distances = np.empty(6)
     rows_w, cols_w = invertmotornstep.work_shape(n, m)
     work = np.empty((rows_w, cols_w))
+    rows_s, cols_s = sox.work_shape(n, m)
+    work_sox = np.empty((rows_s, cols_s))
     uniform = np.empty(n)
     x = np.empty(n)
     y = np.empty(m)
@@ -313,6 +317,16 @@ def run_control_steps(
                 status, learning.error[r] = invertmotornstep.compiled_step(
                     C[r], H[r], A[r], B[r], learning.rule_state[r], rule_params, x, uniform, y,
                     learning.xi[r], work,
+                )  # fmt: skip
+            elif learning.rule[r] == RULE_SOX:
+                status, learning.error[r] = sox.compiled_step(
+                    C[r], H[r], A[r], B[r], learning.rule_state[r], rule_params, x, x_prev[r],
+                    y_prev[r], has_prev[r] != 0, y, learning.xi[r], work_sox,
+                )  # fmt: skip
+            elif learning.rule[r] == RULE_DEP:
+                status, learning.error[r] = dep.compiled_step(
+                    C[r], H[r], A[r], learning.rule_state[r], rule_params, x, has_prev[r] != 0,
+                    y_prev[r], y, learning.xi[r],
                 )  # fmt: skip
             else:
                 status = STEP_DIVERGED  # an unknown rule: rest rather than guess

@@ -35,16 +35,9 @@ class Status:
     error: Array  # (R,)
     C: Array  # (R, m, n)
     A: Array  # (R, n, m)
-    eigenvalues: NDArray[np.complex128]  # (R, m) of R = C A, sorted by modulus, largest first
+    eigenvalues: NDArray[np.complex128]  # (R, m) of each rule's loop matrix, largest first
     reinitialisations: NDArray[np.int64]  # (R,)
-    rule: str = "homeokinetic"  # the learning rule every robot runs
-
-
-def sorted_eigenvalues(C: Array, A: Array) -> NDArray[np.complex128]:
-    """Eigenvalues of C A for each robot (R, m), largest modulus first, for stable plot lines."""
-    values = np.linalg.eigvals(C @ A).astype(np.complex128)
-    order = np.argsort(-np.abs(values), axis=-1, kind="stable")
-    return np.take_along_axis(values, order, axis=-1)
+    rules: tuple[str, ...] = ()  # the learning rule each robot runs
 
 
 def push_velocity(rng: np.random.Generator, diameter: float) -> Array:

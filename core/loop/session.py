@@ -16,11 +16,17 @@ import numpy as np
 
 from core import metrics
 from core import snapshot as snapshot_format
-from core.config import N_MOTORS, SensorKind, SessionConfig, sensitivity_problem
+from core.config import N_MOTORS, RuleConfig, SensorKind, SessionConfig, sensitivity_problem
 from core.controllers.arrays import ControllerArrays
-from core.controllers.registry import RULES, Controller, controller_config
+from core.controllers.registry import (
+    RULES,
+    Controller,
+    controller_config,
+    draws_per_step,
+    state_width,
+)
 from core.loop import kernel
-from core.loop.readout import Poses, Status, push_velocity, sorted_eigenvalues
+from core.loop.readout import Poses, Status, push_velocity
 from core.loop.recorder import Recorder, Trajectory
 from core.snapshot import Snapshot
 from core.world.build import World, build_world
@@ -35,6 +41,15 @@ def ray_geomgroup() -> np.ndarray:
     groups = np.ones(6, dtype=np.uint8)
     groups[MASS_GEOM_GROUP] = 0
     return groups
+
+
+def needs_restart(config: RuleConfig, applied: RuleConfig, n_sensors: int) -> bool:
+    """True when a controller cannot take ``config`` in place of ``applied``: another rule, or
+    a state of another shape (InvertMotorNStep's buffer size)."""
+    if config.rule != applied.rule:
+        return True
+    size = RULES[config.rule].state_size
+    return size(n_sensors, N_MOTORS, config) != size(n_sensors, N_MOTORS, applied)
 
 
 class Session:
@@ -83,38 +98,60 @@ class Session:
         self._init_controllers()
 
     def _init_controllers(self) -> None:
-        """Fresh 'know nothing' controllers sized for the current sensors."""
-        rule, n = RULES[self.config.controller.rule], self.n_sensors
-        state_size = rule.state_size(n, N_MOTORS, self.config.controller)
-        self.arrays = ControllerArrays.zeros(self.robot_count, n, N_MOTORS, state_size)
+        """Fresh 'know nothing' controllers sized for the current sensors, each sphere with
+        the rule it is configured to run."""
+        n, configs = self.n_sensors, self.config.robot_controllers()
+        width = state_width(configs, n, N_MOTORS)
+        self.arrays = ControllerArrays.zeros(self.robot_count, n, N_MOTORS, width)
         self.noise_state = np.zeros((self.robot_count, n))
         self.controllers: list[Controller] = [
-            rule.controller(self.arrays, r, self.config.controller, rng)
-            for r, rng in enumerate(self.controller_rngs)
+            RULES[config.rule].controller(self.arrays, r, config, rng)
+            for r, (config, rng) in enumerate(zip(configs, self.controller_rngs, strict=True))
         ]
         for controller in self.controllers:
             controller.know_nothing()
-        self._applied_controller = self.config.controller.model_copy()
+        self._applied_controllers = [config.model_copy() for config in configs]
 
     def _sync_controllers(self) -> None:
-        """Let the controllers take a config changed since the last step (a new rate from the
-        lab); a different rule altogether starts new controllers knowing nothing."""
-        config = self.config.controller
-        if config == self._applied_controller:
+        """Let the controllers take configs changed since the last step (a new rate from the
+        lab); a sphere switched to another rule starts a new controller knowing nothing while
+        the others learn on."""
+        configs = self.config.robot_controllers()
+        if configs == self._applied_controllers:
             return
-        size = RULES[config.rule].state_size(self.n_sensors, N_MOTORS, config)
-        if config.rule != self._applied_controller.rule or size != self.arrays.rule_state.shape[1]:
-            self._init_controllers()  # another rule, or its state changes shape (buffer size)
-            return
-        for controller in self.controllers:
-            controller.configure(config)
-        self._applied_controller = config.model_copy()
+        n = self.n_sensors
+        width = state_width(configs, n, N_MOTORS)
+        if width != self.arrays.rule_state.shape[1]:  # exactly the room the rules now need
+            kept = min(width, self.arrays.rule_state.shape[1])  # every unchanged row fits
+            resized = np.zeros((self.robot_count, width))
+            resized[:, :kept] = self.arrays.rule_state[:, :kept]
+            self.arrays.rule_state = resized
+        for r, (config, applied) in enumerate(zip(configs, self._applied_controllers, strict=True)):
+            if config == applied:
+                continue
+            if needs_restart(config, applied, n):
+                self.controllers[r] = RULES[config.rule].controller(
+                    self.arrays, r, config, self.controllers[r].rng
+                )
+                self.controllers[r].know_nothing()
+            else:
+                self.controllers[r].configure(config)
+            self._applied_controllers[r] = config.model_copy()
 
-    def set_controller(self, rule: str, preset: str = "default") -> None:
-        """Switch to ``rule`` with one of its named parameter sets; controllers start knowing
-        nothing. An unknown rule or preset is a ValueError naming the known ones."""
-        self.config.controller = controller_config(rule, preset)
-        self._init_controllers()
+    def set_controller(self, rule: str, preset: str = "default", robot: int | None = None) -> None:
+        """Switch to ``rule`` with one of its named parameter sets: every sphere (``robot``
+        None) or one sphere only; a switched sphere starts knowing nothing. An unknown rule or
+        preset is a ValueError naming the known ones, as is a sphere not in the world."""
+        config = controller_config(rule, preset)
+        if robot is None:
+            self.config.controller = config
+            self.config.sphere_controllers = {}
+            self._init_controllers()
+            return
+        if not 0 <= robot < self.robot_count:
+            raise ValueError(f"no sphere {robot} (the world has {self.robot_count})")
+        self.config.sphere_controllers = {**self.config.sphere_controllers, robot: config}
+        self._sync_controllers()
 
     def set_sensors(self, kind: SensorKind) -> None:
         """Switch the sensors; the controllers change shape and start knowing nothing."""
@@ -144,11 +181,15 @@ class Session:
         return p
 
     def _rule_rows(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each robot's rule index and parameter row, read from the config at every call."""
-        rule = RULES[self.config.controller.rule]
-        params = rule.kernel_params(self.config.controller)
-        ids = np.full(self.robot_count, rule.index, dtype=np.int64)
-        return ids, np.tile(params, (self.robot_count, 1))
+        """Each robot's rule index and parameter row (zero-padded to the longest), read from
+        the config at every call."""
+        configs = self.config.robot_controllers()
+        ids = np.array([RULES[c.rule].index for c in configs], dtype=np.int64)
+        rows = [RULES[c.rule].kernel_params(c) for c in configs]
+        params = np.zeros((self.robot_count, max(len(row) for row in rows)))
+        for r, row in enumerate(rows):
+            params[r, : len(row)] = row
+        return ids, params
 
     @property
     def record_every(self) -> int:
@@ -165,7 +206,8 @@ class Session:
         self._sync_controllers()
         params = self._params()
         mode = kernel.SENSOR_MODES[self.config.sensors.kind]
-        draws = self.n_sensors + RULES[self.config.controller.rule].draws(self.n_sensors, N_MOTORS)
+        configs = self.config.robot_controllers()
+        draws = self.n_sensors + draws_per_step(configs, self.n_sensors, N_MOTORS)
         white = self.noise_rng.standard_normal((steps, self.robot_count, draws))
         block = Trajectory.empty(
             steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
@@ -335,9 +377,19 @@ class Session:
             error=a.error.copy(),
             C=a.C.copy(),
             A=a.A.copy(),
-            eigenvalues=sorted_eigenvalues(a.C, a.A),
+            eigenvalues=self.loop_eigenvalues(),
             reinitialisations=a.reinitialisations.copy(),
-            rule=self.config.controller.rule,
+            rules=tuple(c.rule for c in self.config.robot_controllers()),
+        )
+
+    def loop_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of each robot's loop matrix (R, m), by its rule, largest first."""
+        a = self.arrays
+        return np.stack(
+            [
+                RULES[c.rule].loop_eigenvalues(a.C[r], a.A[r], a.rule_state[r])
+                for r, c in enumerate(self.config.robot_controllers())
+            ]
         )
 
     def push(self, rng: np.random.Generator | None = None) -> None:

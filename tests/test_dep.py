@@ -1,0 +1,108 @@
+"""DEP: the compiled step against the numpy reference, its normalisation, its history and its
+configuration. DEP is not a gradient rule, so there is no gradient to check."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+import core.controllers.dep as dep
+from core.controllers.linalg import STEP_OK
+
+M = 3
+
+
+def test_fixed_model_pairs_sensors_with_motors() -> None:
+    np.testing.assert_array_equal(dep.fixed_model(3, 3), np.eye(3))
+    np.testing.assert_array_equal(dep.fixed_model(6, 3), np.vstack([np.eye(3), np.eye(3)]))
+    np.testing.assert_array_equal(dep.fixed_model(9, 3), np.vstack([np.eye(3)] * 3))
+
+
+def test_each_motor_row_is_normalised_to_kappa() -> None:
+    rng = np.random.default_rng(1)
+    A = dep.fixed_model(6, M)
+    C = dep.normalised(rng.standard_normal((M, 6)), A, kappa=5.0)
+    np.testing.assert_allclose(np.linalg.norm(C @ A, axis=1), 0.3 * 5.0)
+
+
+def test_update_is_a_low_passed_product_of_velocities() -> None:
+    """C_u moves a fraction urate towards mu v^T; chi and v are one and two steps back."""
+    n, config = 3, dep.DepConfig(c_init=0.5)
+    C, H, A = np.zeros((M, n)), np.zeros(M), dep.fixed_model(n, M)
+    C_update, history = 0.5 * np.eye(M, n), np.zeros((dep.HISTORY, n))
+    xs = [np.array([0.1, 0.2, 0.3]), np.array([0.2, 0.1, 0.5]), np.array([0.4, 0.0, 0.4])]
+    y_prev = np.zeros(M)
+    for t, x in enumerate(xs):
+        before = C_update.copy()
+        y_prev, chi, error = dep.step(C, H, A, C_update, history, t > 0, y_prev, x, config)
+    chi_expected, v_expected = xs[2] - xs[1], xs[1] - xs[0]
+    np.testing.assert_allclose(chi, chi_expected)
+    np.testing.assert_allclose(C_update, before + 0.1 * (np.outer(chi_expected, v_expected) - before))
+    assert error == pytest.approx(float(chi_expected @ chi_expected))
+
+
+def test_first_step_after_know_nothing_sees_no_velocity() -> None:
+    n, config = 3, dep.DepConfig()
+    C, H, A, B = np.zeros((M, n)), np.zeros(M), np.zeros((n, M)), np.zeros(n)
+    row = np.zeros(dep.state_size(n, M, config))
+    dep.know_nothing(C, H, A, B, row, config)
+    C_update, history = dep.unpack(row, n, M)
+    y, chi, error = dep.step(C, H, A, C_update, history, False, np.zeros(M), np.ones(n), config)
+    assert error == 0.0 and not chi.any() and not y.any()
+
+
+def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
+    position, velocity = np.zeros(n), np.zeros(n)
+    xs = np.empty((T, n))
+    for t in range(T):
+        velocity = 0.9 * velocity + 0.3 * rng.standard_normal(n)
+        position = position + 0.1 * velocity
+        xs[t] = np.tanh(position)
+    return xs
+
+
+COMPARED = {
+    "default": dep.DepConfig,
+    "far": lambda: dep.DepConfig(time_distance=4, kappa=3.0, urate=0.3, eps_h=0.5, c_init=1.0),
+    "hebbian": lambda: dep.DepConfig(time_distance=0),
+}
+
+
+@pytest.mark.parametrize("n", [3, 6, 9])
+@pytest.mark.parametrize("preset", sorted(COMPARED))
+def test_compiled_step_matches_numpy_reference(n: int, preset: str) -> None:
+    """500 steps, with a restart half-way: outputs, chi, E and the whole state to 1e-10."""
+    config = COMPARED[preset]()
+    xs = smooth_walk(np.random.default_rng(n), n, 500)
+    C, H, A, B = np.zeros((M, n)), np.zeros(M), np.zeros((n, M)), np.zeros(n)
+    row = np.zeros(dep.state_size(n, M, config))
+    dep.know_nothing(C, H, A, B, row, config)
+    ref_C, ref_H, ref_row = C.copy(), H.copy(), row.copy()
+    ref_C_update, ref_history = dep.unpack(ref_row, n, M)
+    params = dep.kernel_params(config)
+    y, chi = np.empty(M), np.empty(n)
+    y_prev = np.zeros(M)
+    for t, x in enumerate(xs):
+        has_prev = t not in (0, 250)
+        y_ref, chi_ref, e_ref = dep.step(
+            ref_C, ref_H, A, ref_C_update, ref_history, has_prev, y_prev, x, config
+        )
+        status, error = dep.compiled_step(C, H, A, row, params, x, has_prev, y_prev, y, chi)
+        assert status == STEP_OK
+        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(chi, chi_ref, rtol=0, atol=1e-10)
+        assert abs(error - e_ref) <= 1e-10
+        np.testing.assert_allclose(C, ref_C, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(H, ref_H, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(row, ref_row, rtol=0, atol=1e-10)
+        y_prev = y.copy()
+    assert np.abs(H).max() > 0 and np.abs(C).max() > 0
+
+
+@pytest.mark.parametrize(
+    "bad", [{"kappa": -1}, {"urate": 0.0}, {"time_distance": 11}, {"eps_h": -0.1}, {"kappa": "x"}]
+)
+def test_out_of_range_rejected(bad: dict) -> None:
+    with pytest.raises(ValidationError):
+        dep.DepConfig(**bad)

@@ -1,0 +1,210 @@
+"""Sox: its updates against finite-difference gradients, the compiled step against the numpy
+reference, and its configuration."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+import core.controllers.sox as sox
+from core.controllers.linalg import STEP_DIVERGED, STEP_OK
+
+M = 3
+SENSOR_COUNTS = [3, 6]
+
+
+def fd_grad(f: Callable[[np.ndarray], float], P: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """Central finite-difference gradient of scalar f with respect to every element of P."""
+    G = np.zeros_like(P)
+    for index in np.ndindex(P.shape):
+        up, down = P.copy(), P.copy()
+        up[index] += h
+        down[index] -= h
+        G[index] = (f(up) - f(down)) / (2 * h)
+    return G
+
+
+def random_state(n: int, seed: int) -> tuple[np.ndarray, ...]:
+    """C, H, A, S, B near their start, a sensor vector and a model error."""
+    rng = np.random.default_rng(seed)
+    C = 1.1 * np.eye(M, n) + 0.2 * rng.uniform(-1, 1, (M, n))
+    H = 0.1 * rng.uniform(-1, 1, M)
+    A = np.eye(n, M) + 0.2 * rng.uniform(-1, 1, (n, M))
+    S = 0.05 * np.eye(n) + 0.05 * rng.uniform(-1, 1, (n, n))
+    B = 0.1 * rng.uniform(-1, 1, n)
+    x = 0.5 * rng.uniform(-1, 1, n)
+    xi = 0.2 * rng.uniform(-1, 1, n)
+    return C, H, A, S, B, x, xi
+
+
+@pytest.mark.parametrize("n", SENSOR_COUNTS)
+def test_controller_step_is_half_the_negative_gradient_of_the_error(n: int) -> None:
+    """With sense 1, (dC, dH) = -1/2 dE/d(C, H) of E = |L^+ xi|^2, xi and x held fixed."""
+    C, H, A, S, _, x, xi = random_state(n, n)
+    dC, dH, v = sox.controller_directions(C, H, A, S, x, xi, sense=1.0)
+    gC = fd_grad(lambda P: sox.sox_error(P, H, A, S, x, xi), C)
+    gH = fd_grad(lambda P: sox.sox_error(C, P, A, S, x, xi), H)
+    np.testing.assert_allclose(dC, -0.5 * gC, rtol=1e-5, atol=1e-8)
+    np.testing.assert_allclose(dH, -0.5 * gH, rtol=1e-5, atol=1e-8)
+    assert sox.sox_error(C, H, A, S, x, xi) == pytest.approx(float(v @ v))
+
+
+@pytest.mark.parametrize("n", SENSOR_COUNTS)
+def test_model_step_is_half_the_negative_gradient_of_the_squared_error(n: int) -> None:
+    """A, S, B move by eps_a * -1/2 d|xi|^2 / d(A, S, B) (no damping, no clip binding)."""
+    C, H, A, S, B, x_prev, _ = random_state(n, 10 + n)
+    rng = np.random.default_rng(3)
+    y_prev, x = 0.5 * rng.uniform(-1, 1, M), 0.5 * rng.uniform(-1, 1, n)
+    config = sox.SoxConfig(eps_c=0.0, eps_a=0.01, damping=0.0)
+
+    def half_squared(A_: np.ndarray, S_: np.ndarray, B_: np.ndarray) -> float:
+        xi = sox.model_error(A_, S_, B_, x_prev, y_prev, x)
+        return 0.5 * float(xi @ xi)
+
+    y_used = np.tanh(C @ x_prev + H)  # Sox learns A with the y of the current C
+    gA = fd_grad(lambda P: half_squared(P, S, B), A)
+    gS = fd_grad(lambda P: half_squared(A, P, B), S)
+    gB = fd_grad(lambda P: half_squared(A, S, P), B)
+    before = [M_.copy() for M_ in (A, S, B)]
+    sox.step(C, H, A, B, S, C.copy(), x_prev, y_prev, x, config)
+    xi = sox.model_error(*before, x_prev, y_prev, x)
+    np.testing.assert_allclose(A - before[0], 0.01 * np.outer(xi, y_used), atol=1e-14)
+    np.testing.assert_allclose(np.outer(xi, y_prev), -gA, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(S - before[1], -0.01 * gS, rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(B - before[2], -0.01 * gB, rtol=1e-5, atol=1e-9)
+
+
+def test_pseudo_inverse_handles_a_singular_loop() -> None:
+    """With S = 0 and more sensors than motors L is singular; the step stays finite."""
+    n = 6
+    C, H, A, _, B, x, _ = random_state(n, 7)
+    S = np.zeros((n, n))
+    config = sox.SoxConfig()
+    y, xi, error = sox.step(C, H, A, B, S, C.copy(), x, np.zeros(M), x * 0.9, config)
+    assert np.isfinite(error) and np.isfinite(C).all() and np.isfinite(y).all()
+
+
+def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
+    """Sensor values from a smooth random walk, bounded by tanh."""
+    position, velocity = np.zeros(n), np.zeros(n)
+    xs = np.empty((T, n))
+    for t in range(T):
+        velocity = 0.9 * velocity + 0.3 * rng.standard_normal(n)
+        position = position + 0.1 * velocity
+        xs[t] = np.tanh(position)
+    return xs
+
+
+COMPARED = {
+    "default": sox.SoxConfig,
+    "sphere": sox.SoxConfig.sphere,
+    "log_damped": lambda: sox.SoxConfig(logarithmic=True, damping=0.005, sense=2.0),
+    "no_sensor_branch": lambda: sox.SoxConfig(extended_model=False, eps_a=0.3),
+}
+
+
+@pytest.mark.parametrize("n", SENSOR_COUNTS)
+@pytest.mark.parametrize("preset", sorted(COMPARED))
+def test_compiled_step_matches_numpy_reference(n: int, preset: str) -> None:
+    """500 steps: outputs, model errors, E and the whole state agree to 1e-10."""
+    config = COMPARED[preset]()
+    xs = smooth_walk(np.random.default_rng(50 + n), n, 500)
+    shapes = ((M, n), (M,), (n, M), (n,))
+    C, H, A, B = (np.zeros(shape) for shape in shapes)
+    row = np.zeros(sox.state_size(n, M, config))
+    sox.know_nothing(C, H, A, B, row, config)
+    ref = [array.copy() for array in (C, H, A, B)]
+    ref_S = sox.sensor_branch(row, n).copy()
+    start_C = C.copy()
+    params = sox.kernel_params(config)
+    work = np.full(sox.work_shape(n, M), np.nan)  # stale scratch must not matter
+    y, xi = np.empty(M), np.empty(n)
+    x_prev, y_prev = np.zeros(n), np.zeros(M)
+    for t, x in enumerate(xs):
+        first = t == 0
+        y_ref, xi_ref, e_ref = sox.step(
+            *ref, ref_S, start_C, None if first else x_prev, None if first else y_prev, x, config
+        )
+        status, error = sox.compiled_step(
+            C, H, A, B, row, params, x, x_prev, y_prev, not first, y, xi, work
+        )
+        assert status == STEP_OK
+        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(xi, xi_ref, rtol=0, atol=1e-10)
+        assert abs(error - e_ref) <= 1e-10 * max(1.0, e_ref)
+        for mine, theirs in zip((C, H, A, B), ref, strict=True):
+            np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(sox.sensor_branch(row, n), ref_S, rtol=0, atol=1e-10)
+        x_prev, y_prev = x, y.copy()
+    assert not np.allclose(C, start_C)  # it learnt
+    if config.extended_model:
+        assert not np.allclose(ref_S, config.s_init * np.eye(n))
+
+
+def test_compiled_step_reports_a_non_finite_loop() -> None:
+    n, config = 3, sox.SoxConfig()
+    C, H, A, B = np.eye(M, n), np.zeros(M), np.eye(n, M), np.zeros(n)
+    row = np.zeros(sox.state_size(n, M, config))
+    sox.know_nothing(C, H, A, B, row, config)
+    work, y, xi = np.zeros(sox.work_shape(n, M)), np.zeros(M), np.zeros(n)
+    x = np.array([np.nan, 0.0, 0.0])
+    status, _ = sox.compiled_step(
+        C, H, A, B, row, sox.kernel_params(config), x, np.zeros(n), y, True, y, xi, work
+    )
+    assert status == STEP_DIVERGED
+
+
+def test_know_nothing_is_the_documented_start() -> None:
+    n, config = 6, sox.SoxConfig.sphere()
+    C, H, A, B = np.ones((M, n)), np.ones(M), np.ones((n, M)), np.ones(n)
+    row = np.ones(sox.state_size(n, M, config))
+    sox.know_nothing(C, H, A, B, row, config)
+    np.testing.assert_array_equal(C, 1.2 * np.eye(M, n))
+    np.testing.assert_array_equal(A, np.eye(n, M))
+    np.testing.assert_array_equal(sox.sensor_branch(row, n), 0.05 * np.eye(n))
+    assert not H.any() and not B.any()
+
+
+def test_kernel_params_carry_every_field() -> None:
+    config = sox.SoxConfig(eps_c=0.2, eps_a=0.3, sense=1.5, damping=0.001, c_init=0.7,
+                           s_init=0.1, extended_model=False, logarithmic=True)  # fmt: skip
+    params = sox.kernel_params(config)
+    assert params.shape == (sox.N_PARAMS,)
+    assert params[sox.P_EPS_C] == 0.2 and params[sox.P_EPS_A] == 0.3
+    assert params[sox.P_SENSE] == 1.5 and params[sox.P_DAMPING] == 0.001
+    assert params[sox.P_C_INIT] == 0.7
+    assert params[sox.P_EXTENDED] == 0.0 and params[sox.P_LOGARITHMIC] == 1.0
+
+
+@pytest.mark.parametrize(
+    "bad", [{"eps_c": -0.1}, {"eps_a": 6}, {"sense": 0.1}, {"damping": 0.5}, {"c_init": float("nan")}]
+)
+def test_out_of_range_rejected(bad: dict) -> None:
+    with pytest.raises(ValidationError):
+        sox.SoxConfig(**bad)
+
+
+def test_compiled_step_takes_the_pseudo_inverse_of_a_singular_loop() -> None:
+    """Six sensors, three motors and no sensor branch: L has rank 3, so the compiled step
+    falls back to the pseudo-inverse's limit, which matches np.linalg.pinv to about 1e-6."""
+    n, config = 6, sox.SoxConfig(s_init=0.0, extended_model=False)
+    C, H, A, S, B, x_prev, _ = random_state(n, 21)
+    S[...] = 0.0
+    rng = np.random.default_rng(4)
+    y_prev, x = 0.5 * rng.uniform(-1, 1, M), 0.5 * rng.uniform(-1, 1, n)
+    assert np.linalg.matrix_rank(sox.loop_jacobian(C, H, A, S, x_prev)[0]) == M
+    row = np.zeros(sox.state_size(n, M, config))
+    compiled = [array.copy() for array in (C, H, A, B)]
+    _, xi_ref, e_ref = sox.step(C, H, A, B, S, C.copy(), x_prev, y_prev, x, config)
+    y, xi = np.empty(M), np.empty(n)
+    work = np.zeros(sox.work_shape(n, M))
+    status, error = sox.compiled_step(
+        *compiled, row, sox.kernel_params(config), x, x_prev, y_prev, True, y, xi, work
+    )
+    assert status == STEP_OK
+    assert error == pytest.approx(e_ref, rel=1e-6)
+    for mine, theirs in zip(compiled, (C, H, A, B), strict=True):
+        np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-6)
