@@ -20,7 +20,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from core.config import SensorKind, SessionConfig
-from core.controllers.registry import DEFAULT_RULE, controller_config
+from core.controllers.registry import DEFAULT_RULE, RULES, controller_config
 from core.experiments.parallel import process_pool
 
 PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
@@ -51,7 +51,7 @@ class RunSpec(BaseModel):
     controller: str = DEFAULT_RULE
     preset: str = "default"
     sensors: SensorKind
-    eps_c: float = Field(ge=0, le=1)
+    eps_c: float | None = Field(ge=0, le=1, description="None for a rule without eps_c (DEP).")
     noise: float = Field(ge=0, le=1)
     seed: int = Field(ge=0)
     seconds: float = Field(gt=0)
@@ -66,8 +66,9 @@ class RunSpec(BaseModel):
         """A stable name of this run, to find it again in runs.csv."""
         rule = "" if self.controller == DEFAULT_RULE else f"{self.controller}|"
         preset = "" if self.preset == "default" else f"preset={self.preset}|"
+        eps_c = "" if self.eps_c is None else f"|eps_c={self.eps_c:g}"
         return (
-            f"{self.scene}|{rule}{preset}{self.sensors}|eps_c={self.eps_c:g}|noise={self.noise:g}"
+            f"{self.scene}|{rule}{preset}{self.sensors}{eps_c}|noise={self.noise:g}"
             f"|seed={self.seed}|seconds={self.seconds:g}"
         )
 
@@ -76,7 +77,8 @@ class RunSpec(BaseModel):
         config.controller = controller_config(self.controller, self.preset)
         config.sensors.kind = self.sensors
         config.sensors.noise = self.noise
-        config.controller.eps_c = self.eps_c
+        if self.eps_c is not None:
+            config.controller.eps_c = self.eps_c
         return config
 
 
@@ -120,10 +122,16 @@ class Grid(BaseModel):
                 seed=seed,
                 seconds=self.seconds,
             )
-            for c, s, e, n, seed in itertools.product(
-                self.controller, self.sensors, self.eps_c, self.noise, range(self.seeds)
+            for c in self.controller
+            for s, e, n, seed in itertools.product(
+                self.sensors, eps_values(c, self.eps_c), self.noise, range(self.seeds)
             )
         ]
+
+
+def eps_values(rule: str, grid: list[float]) -> list[float | None]:
+    """The grid's eps_c values, or [None] for a rule that has no eps_c (DEP)."""
+    return list(grid) if "eps_c" in RULES[rule].config.model_fields else [None]
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
@@ -200,14 +208,15 @@ def run_sweep(
     return len(todo)
 
 
-def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, float, float], dict]:
-    """Per (rule and sensors, eps_c, noise): share of runs that rolled and median emergence time."""
-    cells: dict[tuple[str, float, float], list[float]] = {}
+def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, str, float], dict]:
+    """Per (rule and sensors, eps_c as written, noise): share of runs that rolled and median
+    emergence time; a rule without eps_c has the one column "-"."""
+    cells: dict[tuple[str, str, float], list[float]] = {}
     for row in rows:
         if row["status"] == "crashed":
             continue
         kind = f"{row.get('controller') or DEFAULT_RULE} {row['sensors']}"
-        key = (kind, float(row["eps_c"]), float(row["noise"]))
+        key = (kind, f"{float(row['eps_c']):g}" if row["eps_c"] else "-", float(row["noise"]))
         emergence = row["emergence_time_s"]
         cells.setdefault(key, []).append(float(emergence) if emergence else math.nan)
     statistics = {}
@@ -234,7 +243,10 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
         len(kinds), 2, figsize=(10, 3.8 * len(kinds)), squeeze=False, constrained_layout=True
     )
     for row_axes, kind in zip(axes, kinds, strict=True):
-        eps = sorted({key[1] for key in statistics if key[0] == kind})
+        eps = sorted(
+            {key[1] for key in statistics if key[0] == kind},
+            key=lambda e: -math.inf if e == "-" else float(e),
+        )
         noise = sorted({key[2] for key in statistics if key[0] == kind})
         for axis, name, label, cmap in (
             (row_axes[0], "share_rolled", "share of seeds that rolled", "viridis"),
@@ -248,7 +260,7 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
             for (i, j), value in np.ndenumerate(grid):
                 text = "-" if np.isnan(value) else f"{value:.2g}"
                 axis.text(j, i, text, ha="center", va="center", color="w", fontsize=8)
-            axis.set_xticks(range(len(eps)), [f"{e:g}" for e in eps])
+            axis.set_xticks(range(len(eps)), eps)
             axis.set_yticks(range(len(noise)), [f"{n:g}" for n in noise])
             axis.set_xlabel("eps_C")
             axis.set_ylabel("noise")
