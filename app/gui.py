@@ -73,6 +73,14 @@ class Binding:
 LOG_FIELDS = {"eps_c": "eps_C", "eps_a": "eps_A", "regularization": "Regularization"}
 
 
+ALL_SPHERES = "all spheres"
+
+
+def target_labels(robots: int) -> tuple[str, ...]:
+    """The choices of the Controller tab's 'Applies to': all spheres, or one of them."""
+    return (ALL_SPHERES, *(f"sphere {r}" for r in range(robots))) if robots > 1 else (ALL_SPHERES,)
+
+
 def rule_choices() -> dict[str, tuple[str, str]]:
     """Dropdown labels for every rule and its named parameter sets: label -> (rule, preset)."""
     choices: dict[str, tuple[str, str]] = {}
@@ -180,16 +188,29 @@ class Controls:
     def _controller_tab(self, config: SessionConfig) -> None:
         gui, sim = self.gui, self.sim
         choices = rule_choices()
+        self.rule_target = gui.add_dropdown(
+            "Applies to", target_labels(config.robots), initial_value=ALL_SPHERES,
+            hint="The spheres the rule and parameters below are for: each sphere may run a "
+            "rule of its own, to watch two rules side by side",
+            visible=config.robots > 1,
+        )  # fmt: skip
         rule = gui.add_dropdown(
             "Rule", tuple(choices), initial_value=shown_choice(config.controller, choices),
             hint="The learning rule and its parameter set; switching starts it knowing nothing",
         )  # fmt: skip
-        self.bindings.append(Binding(rule, lambda c: shown_choice(c.controller, choices)))
-        rule.on_update(
-            self._setter(lambda s, label: s.set_controller(*choices[label]), "rule switch")
+        self.bindings.append(
+            Binding(rule, lambda c: shown_choice(self.shown_controller(c), choices))
         )
+
+        def switch(event: viser.GuiEvent) -> None:
+            if from_user(event):
+                target, (name, preset) = self.target(), choices[event.target.value]
+                self.sim.submit(lambda s: s.set_controller(name, preset, target), "rule switch")
+
+        rule.on_update(switch)
+        self.rule_target.on_update(by_user(lambda event: self._retarget()))
         self.rule_folder = gui.add_folder("Rule parameters")
-        self._rule_shown = ""
+        self._rule_shown: tuple[int | None, str] = (None, "")
         self._rule_inputs: list[str] = []
         self._rule_bindings: list[Binding] = []
         self._build_rule_controls(config)
@@ -214,7 +235,8 @@ class Controls:
         know_nothing.on_click(lambda event: sim.submit(Session.know_nothing, "know nothing"))
         push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick")
         push.on_click(lambda event: sim.submit(lambda s: s.push(), "push"))
-        self.inputs |= {"rule": rule, "noise": noise, "sensors": sensors}
+        self.inputs |= {"rule": rule, "rule_target": self.rule_target}
+        self.inputs |= {"noise": noise, "sensors": sensors}
         self.inputs |= {"know_nothing": know_nothing, "push": push}
 
     def _build_rule_controls(self, config: SessionConfig) -> None:
@@ -226,24 +248,48 @@ class Controls:
             self.bindings.remove(binding)
         before_inputs = set(self.inputs)
         before_bindings = len(self.bindings)
-        model = type(config.controller)
+        shown = self.shown_controller(config)
+        model = type(shown)
         with self.rule_folder:
             for name, field in model.model_fields.items():
-                value = getattr(config.controller, name)
+                value = getattr(shown, name)
                 if name == "rule" or value is None:
                     continue  # the rule is the dropdown; an unset (None) bound stays unset
                 if name in LOG_FIELDS:
-                    self._log_control(LOG_FIELDS[name], model, name, lambda c: c.controller,
+                    self._log_control(LOG_FIELDS[name], model, name, self.shown_controller,
                                       1e-6 if name == "regularization" else LOG_FLOOR)  # fmt: skip
                 else:
                     self._plain_control(model, name, field.description or name)
-        self._rule_shown = config.controller.rule
+        self._rule_shown = (self.target(), shown.rule)
         self._rule_inputs = sorted(set(self.inputs) - before_inputs)
         self._rule_bindings = self.bindings[before_bindings:]
 
+    def target(self) -> int | None:
+        """The sphere the Controller tab sets, or None for all of them."""
+        value = self.rule_target.value
+        return None if value == ALL_SPHERES else int(value.removeprefix("sphere "))
+
+    def shown_controller(self, config: SessionConfig) -> RuleConfig:
+        """The controller config the Controller tab shows: the shared one, or the target's."""
+        target = self.target()
+        if target is None or target >= config.robots:
+            return config.controller
+        return config.controller_of(target)
+
+    def _writable_controller(self, session: Session, target: int | None) -> RuleConfig:
+        """Where a parameter change for ``target`` goes: the shared config, or the sphere's own
+        (split off from the shared one on its first change)."""
+        if target is None:
+            return session.config.controller
+        return session.config.own_controller(target)
+
+    def _retarget(self) -> None:
+        """Another sphere chosen: the next ``sync`` shows its rule and parameters."""
+        self._resync = True
+
     def _plain_control(self, model: type[BaseModel], name: str, hint: str) -> None:
         """A checkbox or number box for one field of the rule's config."""
-        value = getattr(self.sim.session.config.controller, name)
+        value = getattr(self.shown_controller(self.sim.session.config), name)
         if isinstance(value, bool):
             handle = self.gui.add_checkbox(name, value, hint=hint)
         else:
@@ -254,8 +300,8 @@ class Controls:
                 max=None if math.isinf(high) else high, step=1 if whole else 1e-4, hint=hint,
             )  # fmt: skip
         self.inputs[name] = handle
-        self.bindings.append(Binding(handle, lambda c: getattr(c.controller, name)))
-        handle.on_update(self._setter(lambda s, v: setattr(s.config.controller, name, v), name))
+        self.bindings.append(Binding(handle, lambda c: getattr(self.shown_controller(c), name)))
+        handle.on_update(self._rule_setter(name, name))
 
     def _log_control(
         self,
@@ -266,7 +312,8 @@ class Controls:
         floor: float = LOG_FLOOR,
     ) -> None:
         """A log10 slider over the field's range (from ``floor`` when it allows 0) and an exact
-        number box beside it; both show and set ``owner(config).name``."""
+        number box beside it; both show ``owner(config).name`` and set the targeted
+        spheres' field."""
         low, high = field_bounds(model, name)
         value = getattr(owner(self.sim.session.config), name)
         lo_exp, hi_exp = math.log10(max(low, floor)), math.log10(high)
@@ -289,11 +336,21 @@ class Controls:
             Binding(exact, lambda c: getattr(owner(c), name)),
         ]
 
-        def assign(session: Session, v: float) -> None:
-            setattr(owner(session.config), name, v)
+        slider.on_update(self._rule_setter(name, label, lambda e: 10.0**e))
+        exact.on_update(self._rule_setter(name, label))
 
-        slider.on_update(self._setter(lambda s, e: assign(s, 10.0**e), label))
-        exact.on_update(self._setter(assign, label))
+    def _rule_setter(self, name: str, what: str, convert: Callable[[Any], Any] = lambda v: v):
+        """An on_update handler queuing ``name = convert(value)`` on the controller config of
+        the spheres the tab targets when the person changed it."""
+
+        def handler(event: viser.GuiEvent) -> None:
+            if from_user(event):
+                value, target = convert(event.target.value), self.target()
+                self.sim.submit(
+                    lambda s: setattr(self._writable_controller(s, target), name, value), what
+                )
+
+        return handler
 
     def _setter(self, apply: Callable[[Session, Any], None], what: str):
         """An on_update handler queuing ``apply(session, value)`` for a person's change."""
@@ -320,8 +377,8 @@ class Controls:
         if self.sim.pending:
             return
         config, now = self.sim.session.config, time.time()
-        if config.controller.rule != self._rule_shown:  # another rule: its own parameters
-            self._build_rule_controls(config)
+        if (self.target(), self.shown_controller(config).rule) != self._rule_shown:
+            self._build_rule_controls(config)  # another rule: its own parameters
         resync, self._resync = self._resync, False
         for binding in self.bindings:
             value = binding.read(config)
@@ -340,6 +397,12 @@ class Controls:
         self.play.icon = viser.Icon.PLAYER_PAUSE if frame.playing else viser.Icon.PLAYER_PLAY
         robots = frame.layout.robot_count
         self.robot_shown.visible = robots > 1
+        self.rule_target.visible = robots > 1
+        labels = target_labels(robots)
+        if tuple(self.rule_target.options) != labels:
+            if self.rule_target.value not in labels:
+                self.rule_target.value = ALL_SPHERES
+            self.rule_target.options = labels
         if self.robot_shown.max != max(robots - 1, 1):
             self.robot_shown.max = max(robots - 1, 1)
         robot = self.shown_robot(robots)
@@ -360,10 +423,12 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
         f"**t = {s.time:.1f} s** ({state}) · speed target {target}, "
         f"achieved {frame.achieved:.2f}x real time",
         f"sphere {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
-        f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ(CA)| {eig:.2f}",
+        f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ| {eig:.2f}",
     ]
     when = "not yet" if emerged is None else f"at t = {emerged:.1f} s"
     lines.append(f"rolling emerged {when} · re-initialisations {s.reinitialisations[robot]}")
+    if len(s.rules) > 1:
+        lines.append("rules: " + " · ".join(f"sphere {r} {rule}" for r, rule in enumerate(s.rules)))
     if frame.error:
         lines.append(f"**Stopped:** {frame.error} (a Reset starts it again)")
     if message and not (frame.error and frame.error in message):

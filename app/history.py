@@ -100,6 +100,7 @@ class PlotData:
     C: Array  # (K, R, m, n)
     A: Array  # (K, R, n, m)
     eigenvalues: NDArray[np.complex128]  # (K, R, m)
+    extra: Array  # (K, R, n, n) each rule's extra matrix (S, C_u), top-left; zeros if none
 
 
 class History:
@@ -110,7 +111,8 @@ class History:
         self._lock = threading.Lock()
         R, n, m = robots, n_sensors, n_motors
         self._rows = ThinnedSeries(3 * R, PLOT_WINDOW_S, PLOT_POINTS)  # |xi|, E, path length
-        self._learning = ThinnedSeries(R * (2 * m * n + 2 * m), PLOT_WINDOW_S, PLOT_POINTS)
+        width = R * (2 * m * n + 2 * m + n * n)  # C, A, eigenvalues, the rule's extra matrix
+        self._learning = ThinnedSeries(width, PLOT_WINDOW_S, PLOT_POINTS)
         self._trail = ThinnedSeries(3 * R, TRAIL_WINDOW_S, TRAIL_POINTS)
         self.emergence = EmergenceWatch(robots, diameter)
         self._path = np.zeros(R)
@@ -130,9 +132,13 @@ class History:
                 self.emergence.feed(rows.t, xy)
             if status.C.shape == (self.robots, self.m, self.n):
                 eig = status.eigenvalues
+                extra = np.zeros((self.robots, self.n, self.n))
+                if status.extra is not None:
+                    extra = status.extra
                 learning = np.concatenate(
-                    [status.C.ravel(), status.A.ravel(), eig.real.ravel(), eig.imag.ravel()]
-                )
+                    [status.C.ravel(), status.A.ravel(), eig.real.ravel(), eig.imag.ravel(),
+                     extra.ravel()]
+                )  # fmt: skip
                 self._learning.extend(np.array([status.time]), learning[None])
 
     def plot_data(self) -> PlotData:
@@ -149,8 +155,10 @@ class History:
         K, cn = len(learn_t), R * m * n
         C = learning[:, :cn].reshape(K, R, m, n)
         A = learning[:, cn : 2 * cn].reshape(K, R, n, m)
-        eig = learning[:, 2 * cn : 2 * cn + R * m] + 1j * learning[:, 2 * cn + R * m :]
-        return PlotData(row_t, xi_norm, error, speed, learn_t, C, A, eig.reshape(K, R, m))
+        eig_end = 2 * cn + 2 * R * m
+        eig = learning[:, 2 * cn : 2 * cn + R * m] + 1j * learning[:, 2 * cn + R * m : eig_end]
+        extra = learning[:, eig_end:].reshape(K, R, n, n)
+        return PlotData(row_t, xi_norm, error, speed, learn_t, C, A, eig.reshape(K, R, m), extra)
 
     def buffers(self) -> ViewerBuffers:
         """Everything plotted, as plain data for a snapshot."""

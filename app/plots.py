@@ -1,8 +1,10 @@
-"""Live plots (viser's uPlot) of C, A, the eigenvalues of R = C A, |xi| and E, and speed; plus
-the current C and A as small colour tables, like LpzRobots' guilogger and matrixviz.
+"""Live plots (viser's uPlot) of C, A, the eigenvalues of the rule's loop matrix, |xi| and E,
+speed, and the matrix a rule keeps beyond C and A (Sox's S, DEP's C_u); plus the current
+matrices as small colour tables, like LpzRobots' guilogger and matrixviz.
 
-Plots are rebuilt when the controller's shape changes (a sensor switch) and fed from the lab's
-bounded ``History``, so their cost does not grow with the length of the run.
+Plots are rebuilt when the controller's shape changes (a sensor switch) or the shown sphere's
+rule does, and fed from the lab's bounded ``History``, so their cost does not grow with the
+length of the run.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from numpy.typing import NDArray
 from viser import uplot
 
 from app.history import PlotData
+from core.controllers.registry import DEFAULT_RULE, RULES
 
 MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
 ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)
@@ -77,13 +80,25 @@ class Plots:
         self.gui, self.plots_tab, self.matrices_tab = gui, plots_tab, matrices_tab
         self.handles: list = []
         self.shape: tuple[int, int, int] = (0, 0, 0)
+        self.rule = DEFAULT_RULE
         self.robot = 0
 
-    def build(self, robots: int, n_sensors: int, n_motors: int) -> None:
-        """(Re)create the charts for R robots with n sensors and m motors."""
+    def build(self, robots: int, n_sensors: int, n_motors: int, rule: str = DEFAULT_RULE) -> None:
+        """(Re)create the charts for R robots with n sensors and m motors, the shown sphere
+        running ``rule``."""
         for handle in self.handles:
             handle.remove()
         self.shape = (robots, n_sensors, n_motors)
+        self.rule = rule
+        entry = RULES[rule]
+        extra = entry.extra_matrix
+        self.extra_shape = (
+            (0, 0)
+            if extra is None
+            else extra.read(
+                np.zeros(entry.state_size(n_sensors, n_motors, entry.config())), n_sensors, n_motors
+            ).shape
+        )
         self.c_count = n_sensors * n_motors
         n, m = n_sensors, n_motors
         c_series = [
@@ -99,10 +114,21 @@ class Plots:
             for r in range(robots)
         ]
         compact = uplot.Legend(show=False)
+        c_title = "C (controller, normalised)" if rule == "dep" else "C (controller)"
+        a_title = "A (fixed model)" if rule == "dep" else "A (world model)"
         with self.plots_tab:
-            self.c_plot = self._plot("C (controller); colour = motor x/y/z", c_series, compact)
-            self.a_plot = self._plot("A (world model); colour = motor x/y/z", a_series, compact)
-            self.eig_plot = self._plot("Eigenvalues of R = C A", eig_series)
+            self.c_plot = self._plot(f"{c_title}; colour = motor x/y/z", c_series, compact)
+            self.a_plot = self._plot(f"{a_title}; colour = motor x/y/z", a_series, compact)
+            self.eig_plot = self._plot(f"Eigenvalues of {entry.loop_matrix} ({rule})", eig_series)
+            self.extra_plot = None
+            if extra is not None:
+                rows, cols = self.extra_shape
+                extra_series = [
+                    line(f"{extra.name}{i}{j}", colour(MOTOR_HUES[i % 3], shade(j, cols)))
+                    for i in range(rows)
+                    for j in range(cols)
+                ]
+                self.extra_plot = self._plot(f"{extra.name} ({extra.what})", extra_series, compact)
             self.error_plot = self.gui.add_uplot(
                 (START, START, START),
                 (time_series(), line("|ξ|", colour(0.6)), line("E", colour(0.0), scale="E")),
@@ -122,6 +148,8 @@ class Plots:
             self.speed_plot,
             self.matrices,
         ]
+        if self.extra_plot is not None:
+            self.handles.append(self.extra_plot)
 
     def _plot(self, title: str, series: list, legend: uplot.Legend | None = None):
         return self.gui.add_uplot(
@@ -143,12 +171,28 @@ class Plots:
             self.a_plot.data = (t, *data.A[:, r].reshape(K, self.c_count).T)
             eig = data.eigenvalues[:, r]
             self.eig_plot.data = (t, *eig.real.T, *np.abs(eig).T)
+            if self.extra_plot is not None:
+                rows, cols = self.extra_shape
+                extra = data.extra[:, r, :rows, :cols].reshape(K, rows * cols)
+                self.extra_plot.data = (t, *extra.T)
         if len(data.row_t):
             self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
             self.speed_plot.data = (data.row_t, *data.speed.T)
 
-    def show_matrices(self, C: NDArray[np.float64], A: NDArray[np.float64], robot: int) -> None:
-        """The current C (m x n) and A (n x m) of ``robot`` as coloured tables."""
-        self.matrices.content = matrix_table(f"C of sphere {robot}", C, "y", "x") + matrix_table(
-            f"A of sphere {robot}", A, "x", "y"
-        )
+    def show_matrices(
+        self,
+        C: NDArray[np.float64],
+        A: NDArray[np.float64],
+        robot: int,
+        extra: NDArray[np.float64] | None = None,
+    ) -> None:
+        """The current C (m x n), A (n x m) and the rule's extra matrix (top-left of ``extra``)
+        of ``robot`` as coloured tables."""
+        tables = matrix_table(f"C of sphere {robot} ({self.rule})", C, "y", "x")
+        tables += matrix_table(f"A of sphere {robot}", A, "x", "y")
+        matrix = RULES[self.rule].extra_matrix
+        if matrix is not None and extra is not None:
+            rows, cols = self.extra_shape
+            labels = ("x", "x") if rows == cols else ("y", "x")
+            tables += matrix_table(f"{matrix.name} of sphere {robot}", extra[:rows, :cols], *labels)
+        self.matrices.content = tables

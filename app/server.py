@@ -22,6 +22,7 @@ from app.scene_view import SceneView
 from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
+from core.controllers.registry import DEFAULT_RULE
 from core.loop.session import Session
 from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
 from core.world.scene import available_scenes
@@ -126,13 +127,14 @@ class Lab:
             self.scene.build(frame.world, frame.radius)
             # Free space: follow the sphere; a basin or corridor: keep the whole world in view.
             self.controls.follow.value = self.scene.open_world
-        if frame.layout != self._layout:
+        robot = self.controls.shown_robot(frame.layout.robot_count)
+        rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
+        if frame.layout != self._layout or rule != self.plots.rule:
             self._layout = frame.layout
             self.plots.build(
-                frame.layout.robot_count, frame.layout.n_sensors, frame.status.C.shape[1]
+                frame.layout.robot_count, frame.layout.n_sensors, frame.status.C.shape[1], rule
             )
             self._plotted_step = -1
-        robot = self.controls.shown_robot(frame.layout.robot_count)
         self.scene.show(frame.poses)
         self.scene.keep_ground_under(frame.poses.centre[robot])
         if self.controls.follow.value:
@@ -150,7 +152,8 @@ class Lab:
                 if self.controls.show_trails.value:
                     self.scene.show_trail(history.trail())
         if tick % MATRIX_EVERY == 0:
-            self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot)
+            extra = None if frame.status.extra is None else frame.status.extra[robot]
+            self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
 
 
 def serve(

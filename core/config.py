@@ -238,6 +238,14 @@ class SessionConfig(_Model):
         """The rule and parameters sphere ``robot`` runs."""
         return self.sphere_controllers.get(robot, self.controller)
 
+    def own_controller(self, robot: int) -> RuleConfig:
+        """Sphere ``robot``'s own config, split off from the shared one on first use, so that
+        a change to it changes that sphere only."""
+        if robot not in self.sphere_controllers:
+            own = self.controller.model_copy()
+            self.sphere_controllers = {**self.sphere_controllers, robot: own}
+        return self.sphere_controllers[robot]
+
     def robot_controllers(self) -> list[RuleConfig]:
         """Every sphere's controller config, in sphere order."""
         return [self.controller_of(r) for r in range(self.robots)]

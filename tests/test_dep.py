@@ -38,7 +38,9 @@ def test_update_is_a_low_passed_product_of_velocities() -> None:
         y_prev, chi, error = dep.step(C, H, A, C_update, history, t > 0, y_prev, x, config)
     chi_expected, v_expected = xs[2] - xs[1], xs[1] - xs[0]
     np.testing.assert_allclose(chi, chi_expected)
-    np.testing.assert_allclose(C_update, before + 0.1 * (np.outer(chi_expected, v_expected) - before))
+    np.testing.assert_allclose(
+        C_update, before + 0.1 * (np.outer(chi_expected, v_expected) - before)
+    )
     assert error == pytest.approx(float(chi_expected @ chi_expected))
 
 

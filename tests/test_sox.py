@@ -83,7 +83,7 @@ def test_pseudo_inverse_handles_a_singular_loop() -> None:
     C, H, A, _, B, x, _ = random_state(n, 7)
     S = np.zeros((n, n))
     config = sox.SoxConfig()
-    y, xi, error = sox.step(C, H, A, B, S, C.copy(), x, np.zeros(M), x * 0.9, config)
+    y, _, error = sox.step(C, H, A, B, S, C.copy(), x, np.zeros(M), x * 0.9, config)
     assert np.isfinite(error) and np.isfinite(C).all() and np.isfinite(y).all()
 
 
@@ -180,7 +180,8 @@ def test_kernel_params_carry_every_field() -> None:
 
 
 @pytest.mark.parametrize(
-    "bad", [{"eps_c": -0.1}, {"eps_a": 6}, {"sense": 0.1}, {"damping": 0.5}, {"c_init": float("nan")}]
+    "bad",
+    [{"eps_c": -0.1}, {"eps_a": 6}, {"sense": 0.1}, {"damping": 0.5}, {"c_init": float("nan")}],
 )
 def test_out_of_range_rejected(bad: dict) -> None:
     with pytest.raises(ValidationError):
@@ -198,7 +199,7 @@ def test_compiled_step_takes_the_pseudo_inverse_of_a_singular_loop() -> None:
     assert np.linalg.matrix_rank(sox.loop_jacobian(C, H, A, S, x_prev)[0]) == M
     row = np.zeros(sox.state_size(n, M, config))
     compiled = [array.copy() for array in (C, H, A, B)]
-    _, xi_ref, e_ref = sox.step(C, H, A, B, S, C.copy(), x_prev, y_prev, x, config)
+    _, _, e_ref = sox.step(C, H, A, B, S, C.copy(), x_prev, y_prev, x, config)
     y, xi = np.empty(M), np.empty(n)
     work = np.zeros(sox.work_shape(n, M))
     status, error = sox.compiled_step(

@@ -123,9 +123,7 @@ def lu_solve(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray, out: np.ndarray)
 
 
 @numba.njit(cache=True, nogil=True)
-def lu_solve_transposed(
-    lu: np.ndarray, pivots: np.ndarray, b: np.ndarray, out: np.ndarray
-) -> None:
+def lu_solve_transposed(lu: np.ndarray, pivots: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Solve M^T out = b from ``lu_factor``'s factors (M = P^T L U, so M^T = U^T L^T P)."""
     size = lu.shape[0]
     for i in range(size):

@@ -38,6 +38,7 @@ class Status:
     eigenvalues: NDArray[np.complex128]  # (R, m) of each rule's loop matrix, largest first
     reinitialisations: NDArray[np.int64]  # (R,)
     rules: tuple[str, ...] = ()  # the learning rule each robot runs
+    extra: Array | None = None  # (R, n, n) each rule's extra matrix, top-left (Session.status)
 
 
 def push_velocity(rng: np.random.Generator, diameter: float) -> Array:

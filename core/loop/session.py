@@ -380,7 +380,20 @@ class Session:
             eigenvalues=self.loop_eigenvalues(),
             reinitialisations=a.reinitialisations.copy(),
             rules=tuple(c.rule for c in self.config.robot_controllers()),
+            extra=self.extra_matrices(),
         )
+
+    def extra_matrices(self) -> np.ndarray:
+        """Each robot's extra matrix (its rule's ``extra_matrix``: S for Sox, C_u for DEP) in
+        the top-left of an (R, n, n) array; zeros for a rule that has none."""
+        a, n = self.arrays, self.n_sensors
+        out = np.zeros((self.robot_count, n, n))
+        for r, c in enumerate(self.config.robot_controllers()):
+            extra = RULES[c.rule].extra_matrix
+            if extra is not None:
+                matrix = extra.read(a.rule_state[r], n, N_MOTORS)
+                out[r, : matrix.shape[0], : matrix.shape[1]] = matrix
+        return out
 
     def loop_eigenvalues(self) -> np.ndarray:
         """Eigenvalues of each robot's loop matrix (R, m), by its rule, largest first."""
