@@ -63,6 +63,10 @@ def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> No
         ("run", "--controller", "invertmotornstep", "--preset", "set_z"),
         ("run", "--controller", "invertmotornstep", "--regularization", "0.01"),
         ("run", "--controller", "invertmotornstep", "--eps-c", "7"),
+        ("run", "--controller", "sox", "--regularization", "0.01"),
+        ("run", "--controller", "sox", "--eps-c", "nan"),
+        ("run", "--controller", "dep", "--eps-c", "0.1"),
+        ("run", "--controller", "dep", "--preset", "sphere"),
     ],
 )
 def test_bad_arguments_give_one_line_and_a_non_zero_exit(

@@ -4,6 +4,7 @@ import numpy as np
 
 from core import metrics
 from core.config import SessionConfig
+from core.controllers.registry import controller_config
 from core.experiments.headless_run import summarise
 from core.loop.session import Session
 
@@ -44,3 +45,30 @@ def test_without_learning_the_noise_alone_does_not_roll_it():
         speeds.append(metrics.path_length(trajectory.t, trajectory.position[:, 0, :2]) / 60.0)
     still, learning = speeds
     assert still < 0.1 and learning > 5 * still, f"mean speeds without, with learning {speeds}"
+
+
+def test_sox_rolls_within_a_minute_in_most_seeds():
+    """Sox on the plane with axis sensors: rolling emerges within 60 s in at least 4 of 5."""
+    emergence = []
+    for seed in range(SEEDS):
+        config = SessionConfig(seed=seed)
+        config.controller = controller_config("sox")
+        session = Session(config)
+        trajectory = session.run(SECONDS)
+        summary = summarise(session, trajectory, SECONDS)
+        assert summary["reinitialisations"] == 0
+        emergence.append(summary["emergence_time_s"])
+    assert sum(t is not None and t < 60.0 for t in emergence) >= 4, emergence
+
+
+def test_dep_moves_the_sphere_ten_diameters_in_most_seeds():
+    """DEP on the plane with axis sensors: at least 10 diameters travelled in 4 of 5 seeds."""
+    travelled = []
+    for seed in range(SEEDS):
+        config = SessionConfig(seed=seed)
+        config.controller = controller_config("dep")
+        session = Session(config)
+        trajectory = session.run(SECONDS)
+        xy = trajectory.position[:, 0, :2]
+        travelled.append(metrics.path_length(trajectory.t, xy) / (2 * config.robot.radius))
+    assert sum(d >= 10.0 for d in travelled) >= 4, travelled

@@ -139,3 +139,39 @@ def test_a_changed_rule_buffer_restarts_the_rule_instead_of_reading_a_wrong_layo
     session.advance(100)
     assert session.arrays.rule_state.shape[1] < old_size
     assert np.isfinite(session.arrays.C).all()
+
+
+def test_each_sphere_runs_its_own_rule_and_a_switch_leaves_the_others_learning():
+    from core.controllers.registry import controller_config
+
+    config = SessionConfig(seed=2, robots=3)
+    config.sphere_controllers = {1: controller_config("sox"), 2: controller_config("dep")}
+    session = Session(config)
+    session.advance(500)
+    assert session.status().rules == ("homeokinetic", "sox", "dep")
+    assert session.arrays.rule_state.shape[1] == 3 * 3 + 12 * 3  # DEP's, the widest
+    learnt = session.arrays.C[0].copy()
+    session.set_controller("invertmotornstep", "set_a", robot=2)
+    assert np.array_equal(session.arrays.C[0], learnt)  # sphere 0 keeps what it learnt
+    np.testing.assert_array_equal(session.arrays.C[2], np.eye(3))  # sphere 2 starts anew
+    session.advance(300)
+    assert session.status().rules == ("homeokinetic", "sox", "invertmotornstep")
+    assert np.isfinite(session.arrays.C).all() and not session.arrays.reinitialisations.any()
+    with pytest.raises(ValueError, match="no sphere 5"):
+        session.set_controller("sox", robot=5)
+
+
+def test_mixed_rules_give_the_same_run_as_each_rule_alone():
+    """A sphere's rule row and its draws do not depend on what its neighbours run: sphere 0
+    with DEP next to a Sox sphere equals DEP next to a DEP sphere (same noise draws)."""
+    from core.controllers.registry import controller_config
+
+    runs = []
+    for neighbour in ("sox", "dep"):
+        config = SessionConfig(seed=7, robots=2)
+        config.controller = controller_config("dep")
+        config.sphere_controllers = {1: controller_config(neighbour)}
+        session = Session(config)
+        session.advance(5)
+        runs.append(session.arrays.y_prev[0].copy())
+    np.testing.assert_array_equal(runs[0], runs[1])

@@ -34,6 +34,8 @@ def rows(path: Path) -> list[list[str]]:
 RULE_FLAGS = {
     "homeokinetic": [],
     "invertmotornstep": ["--controller", "invertmotornstep", "--preset", "set_a"],
+    "sox": ["--controller", "sox", "--sensors", "ir"],
+    "dep": ["--controller", "dep"],
 }
 
 
@@ -60,11 +62,22 @@ def test_resuming_in_a_new_process_continues_to_the_bit(
 
 
 @pytest.mark.parametrize(
-    ("kind", "rule"), [("axis", "homeokinetic"), ("ir", "homeokinetic"), ("ir", "invertmotornstep")]
+    ("kind", "rule"),
+    [
+        ("axis", "homeokinetic"),
+        ("ir", "homeokinetic"),
+        ("ir", "invertmotornstep"),
+        ("axis", "sox"),
+        ("ir", "dep"),
+        ("axis", "mixed"),
+    ],
 )
 def test_round_trip_keeps_every_field(tmp_path, kind, rule):
     config = SessionConfig(seed=2, robots=2)
-    config.controller = controller_config(rule)
+    if rule == "mixed":  # each sphere its own rule
+        config.sphere_controllers = {1: controller_config("sox")}
+    else:
+        config.controller = controller_config(rule)
     config.sensors.kind = kind
     config.sensors.noise_correlation = 0.5
     session = Session(config)
