@@ -21,8 +21,13 @@ def test_quick_reproduction_writes_report_and_figures(letitroll: Cli, tmp_path: 
     for experiment in EXPERIMENTS:
         assert experiment.title in report
     assert report.count("- Verdict: **") == len(EXPERIMENTS)
+    assert "## The family of rules" in report
+    for rule in ("homeokinetic", "invertmotornstep", "sox", "dep"):
+        assert f"| corridor (ir) | {rule} |" in report and f"| hills (axis) | {rule} |" in report
+    for world in ("plane", "basin", "corridor", "hills"):
+        assert (out / f"family_{world}.png").exists()
     figures = sorted(out.glob("*.png"))
-    assert len(figures) >= 6
+    assert len(figures) >= 10
     for figure in figures:
         assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert figure.stat().st_size > 10_000, f"{figure.name} looks empty"

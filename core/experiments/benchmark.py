@@ -16,6 +16,7 @@ import mujoco.batch
 import numpy as np
 
 from core.config import SensorKind, SessionConfig
+from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
 from core.experiments.headless_run import summarise
 from core.loop import kernel
 from core.loop.batch import SessionBatch
@@ -27,11 +28,38 @@ EMERGENCE_SECONDS = 120.0
 EMERGENCE_LIMIT = 60.0
 
 
-def peer_config(sensors: SensorKind = "axis", scene: str = "plane") -> SessionConfig:
+def peer_config(
+    sensors: SensorKind = "axis", scene: str = "plane", rule: str = DEFAULT_RULE
+) -> SessionConfig:
     """The authors' simulator's settings: physics step 0.01 s, controller every step."""
     config = SessionConfig(scene=scene, physics_dt=0.01, control_every=1)
     config.sensors.kind = sensors
+    config.controller = controller_config(rule)
     return config
+
+
+def measure_rules(seconds: float, paper_rule: dict[str, float]) -> dict[str, float]:
+    """Every other rule's closed loop on the plane with axis sensors, beside the paper rule's
+    (``paper_rule`` is its ``measure_loop``): simulated s per wall s, its ratio to the paper
+    rule's, and the ratio over physics replaying the rule's own motor targets, which leaves
+    out that each rule rolls the sphere differently (and so makes physics dearer or cheaper)."""
+    result: dict[str, float] = {}
+    for rule in RULE_NAMES:
+        if rule == DEFAULT_RULE:
+            continue
+        measured = measure_loop(peer_config("axis", rule=rule), seconds)
+        speed = measured["sim_seconds_per_wall_second"]
+        result[f"{rule}_axis_sim_seconds_per_wall_second"] = speed
+        result[f"{rule}_axis_over_{DEFAULT_RULE}_ratio"] = (
+            speed / paper_rule["sim_seconds_per_wall_second"]
+        )
+        result[f"{rule}_axis_closed_loop_over_replayed_physics_ratio"] = measured[
+            "closed_loop_over_replayed_physics_ratio"
+        ]
+        result[f"{rule}_axis_sensing_and_learning_us_per_control_step"] = measured[
+            "sensing_and_learning_us_per_control_step"
+        ]
+    return result
 
 
 def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
@@ -156,8 +184,11 @@ def run_benchmarks(
 ) -> dict[str, Any]:
     """Everything ``letitroll bench`` prints, as one flat dictionary."""
     result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
-    for key, value in measure_loop(peer_config("axis"), seconds).items():
+    paper_rule = measure_loop(peer_config("axis"), seconds)
+    for key, value in paper_rule.items():
         result[f"axis_{key}"] = round(value, 3)
+    for key, value in measure_rules(seconds, paper_rule).items():
+        result[key] = round(value, 3)
     for key, value in measure_loop(peer_config("ir"), seconds).items():
         result[f"ir_{key}"] = round(value, 3)
     # IR rays against the basin's heightfield: the dearest sensing of the paper's worlds.

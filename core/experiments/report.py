@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
+from core.experiments.family import family_section
 from core.experiments.paper import Experiment
 from core.experiments.results import Outcome, Results, values
 from core.experiments.studies import Study, study_section
@@ -90,8 +91,10 @@ def write_report(
     quick: bool,
     controller: BaseModel | None = None,
     studies: Sequence[Study] = (),
+    family: bool = False,
 ) -> Path:
-    """Draw every figure into ``out`` and write ``out/report.md``; returns its path."""
+    """Draw every figure into ``out`` and write ``out/report.md``; returns its path. With
+    ``family`` the results hold the rule-family cases too, and their section is written."""
     seeds = len(next(iter(results.values())))
     made = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
@@ -120,6 +123,8 @@ def write_report(
         lines += ["## Parameter studies", ""]
         for study in studies:
             lines += study_section(study, results)
+    if family:
+        lines += family_section(results, out, quick)
     claims = {e.key: results[e.key] for e in experiments}
     lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"

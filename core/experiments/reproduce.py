@@ -14,6 +14,8 @@ import numpy as np
 from pydantic import BaseModel
 
 from core.controllers.registry import DEFAULT_RULE, controller_config
+from core.experiments.family import SEEDS as FAMILY_SEEDS
+from core.experiments.family import family_experiments
 from core.experiments.headless_run import summarise
 from core.experiments.paper import EXPERIMENTS, Experiment
 from core.experiments.parallel import process_pool
@@ -87,6 +89,11 @@ def reproduce(
         cases = tuple(case for study in STUDIES for case in study.experiments())
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
         results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
+        family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS
+        family = tuple(family_experiments())
+        results |= run_all(family_seeds, quick, progress=progress, experiments=family)
     out.mkdir(parents=True, exist_ok=True)
     studies = STUDIES if controller is None else ()
-    return write_report(out, results, EXPERIMENTS, quick, controller, studies)
+    return write_report(
+        out, results, EXPERIMENTS, quick, controller, studies, family=controller is None
+    )

@@ -1,0 +1,130 @@
+"""The family of self-organising rules side by side: every rule in every paper world.
+
+The paper's rule, the authors' InvertMotorNStep and its successors Sox and DEP each run from
+'know nothing' on the plane, in the basin, in the corridor and in the hills, over the same
+seeds; the report shows one metrics table and one figure per world with the rules side by
+side. No claim is judged here: it is a comparison, and the table says what each rule does.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from core.config import SensorKind
+from core.controllers.registry import RULE_NAMES, controller_config
+from core.experiments.judges import judge_none
+from core.experiments.paper import Experiment
+from core.experiments.results import Results, values
+
+SEEDS = 5
+SECONDS = 10 * 60.0
+QUICK_SECONDS = 60.0
+# Each world with the sensors the paper uses there (the corridor's claim is about IR).
+WORLDS: tuple[tuple[str, SensorKind], ...] = (
+    ("plane", "axis"),
+    ("basin", "axis"),
+    ("corridor", "ir"),
+    ("hills", "axis"),
+)
+# The table's columns: summary key, header, number format; a blank cell where a world has none.
+COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("emergence_time_s", "emergence (s)", "{:.1f}"),
+    ("mean_speed", "mean speed (d/s)", "{:.2f}"),
+    ("moving_share", "moving", "{:.2f}"),
+    ("straightness", "straightness", "{:.2f}"),
+    ("longest_lap_run", "longest lap run", "{:.2f}"),
+    ("circling_share", "circling (basin)", "{:.2f}"),
+    ("wells_escaped", "wells escaped", "{:.1f}"),
+    ("reinitialisations", "re-inits", "{:.1f}"),
+)
+
+
+def case_key(scene: str, rule: str) -> str:
+    return f"family/{scene}/{rule}"
+
+
+def family_experiments() -> list[Experiment]:
+    """Every (world, rule) as an experiment the runner knows how to run."""
+    return [
+        Experiment(
+            key=case_key(scene, rule),
+            figure="Rule family",
+            title=f"{scene}, {sensors} sensors: {rule}",
+            scene=scene,
+            sensors=sensors,
+            seconds=SECONDS,
+            quick_seconds=QUICK_SECONDS,
+            claim="(a comparison of rules, not a claim of the paper)",
+            settings={"controller": controller_config(rule).model_dump()},
+            judge=judge_none,
+        )
+        for scene, sensors in WORLDS
+        for rule in RULE_NAMES
+    ]
+
+
+def cell(runs: list, key: str, form: str) -> str:
+    """Mean ± std of one metric over the seeds; emergence also says how many seeds rolled."""
+    data = values(runs, key)
+    finite = data[np.isfinite(data)]
+    if not len(finite):
+        return "never" if key == "emergence_time_s" and runs else ""
+    text = form.format(finite.mean())
+    if len(finite) > 1:
+        text += " ± " + form.format(finite.std())
+    if key == "emergence_time_s" and len(finite) < len(data):
+        text += f" ({len(finite)}/{len(data)} rolled)"
+    return text
+
+
+def family_section(results: Results, out: Path, quick: bool) -> list[str]:
+    """The report's section: one table over every world and rule, one figure per world."""
+    seeds = len(results.get(case_key(WORLDS[0][0], RULE_NAMES[0]), []))
+    seconds = QUICK_SECONDS if quick else SECONDS
+    lines = [
+        "## The family of rules",
+        "",
+        f"Every rule from 'know nothing', {seeds} seeds x {seconds / 60:g} min per world, with "
+        "each rule's default parameters (`homeokinetic` is the paper's rule, `invertmotornstep` "
+        "the authors' LpzRobots controller at its stock set B, `sox` its successor from 'The "
+        "Playful Machine', `dep` differential extrinsic plasticity). Mean ± std over seeds; "
+        "lengths in diameters; a blank cell is a metric the world does not have.",
+        "",
+        "| world | rule | " + " | ".join(header for _, header, _ in COLUMNS) + " |",
+        "|" + "---|" * (2 + len(COLUMNS)),
+    ]
+    for scene, sensors in WORLDS:
+        for rule in RULE_NAMES:
+            runs = results.get(case_key(scene, rule), [])
+            cells = " | ".join(cell(runs, key, form) for key, _, form in COLUMNS)
+            lines.append(f"| {scene} ({sensors}) | {rule} | {cells} |")
+        name = f"family_{scene}.png"
+        draw_world(out / name, scene, results)
+    lines += [""]
+    lines += [f"![{scene}: every rule](family_{scene}.png)" for scene, _ in WORLDS]
+    lines += [""]
+    return lines
+
+
+def draw_world(path: Path, scene: str, results: Results) -> None:
+    """One panel per rule: every seed's x-y path in this world, on shared axes."""
+    figure, axes = plt.subplots(
+        1, len(RULE_NAMES), figsize=(3.6 * len(RULE_NAMES), 3.8), sharex=True, sharey=True
+    )
+    for axis, rule in zip(np.atleast_1d(axes), RULE_NAMES, strict=True):
+        for run in results.get(case_key(scene, rule), []):
+            axis.plot(run.position[:, 0], run.position[:, 1], lw=0.5, label=f"seed {run.seed}")
+            axis.plot(*run.position[0, :2], "go", ms=3)
+        axis.set_title(rule, fontsize=10)
+        axis.set_aspect("equal", adjustable="box")
+        axis.tick_params(labelsize=7)
+    figure.suptitle(f"{scene}: x-y paths of every rule (green dot: start)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=85)
+    plt.close(figure)
