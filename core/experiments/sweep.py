@@ -77,8 +77,11 @@ class RunSpec(BaseModel):
         config.controller = controller_config(self.controller, self.preset)
         config.sensors.kind = self.sensors
         config.sensors.noise = self.noise
-        if self.eps_c is not None:
-            config.controller.eps_c = self.eps_c
+        if self.eps_c is not None:  # validated as the rule's own field
+            controller = config.controller
+            config.controller = type(controller).model_validate(
+                controller.model_dump() | {"eps_c": self.eps_c}
+            )
         return config
 
 
