@@ -287,7 +287,17 @@ def command_run(args: argparse.Namespace) -> int:
             session = Session(session_config(args))
     except SnapshotError as error:
         raise UserError(f"--from {args.from_snapshot}: {error}") from None
-    summary = run_experiment(session, plan.seconds, out, Progress())
+    try:
+        summary = run_experiment(session, plan.seconds, out, Progress())
+    except KeyboardInterrupt:  # the files hold what ran; leave a snapshot to go on from
+        resume = save if save is not None else out / "interrupted.json.gz"
+        write_snapshot(session.snapshot(), resume)
+        print(
+            f"letitroll run: interrupted at t = {session.time:g} s; wrote {out}/ with what "
+            f"ran and {resume}; go on with: letitroll run --from {resume} --seconds S",
+            file=sys.stderr,
+        )
+        return 130
     if save is not None:
         write_snapshot(session.snapshot(), save)
     emergence = summary["emergence_time_s"]

@@ -23,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from core.config import N_MOTORS, SessionConfig
 from core.errors import first_error_line
+from core.files import write_atomically
 from core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
@@ -262,9 +263,7 @@ def snapshot_bytes(snapshot: Snapshot, gzipped: bool = False) -> bytes:
 
 def write_snapshot(snapshot: Snapshot, path: Path) -> None:
     """Write a snapshot; gzip when the name ends in .gz. Written whole or not at all."""
-    temporary = path.with_name(path.name + ".part")
-    temporary.write_bytes(snapshot_bytes(snapshot, gzipped=path.suffix == ".gz"))
-    os.replace(temporary, path)
+    write_atomically(path, snapshot_bytes(snapshot, gzipped=path.suffix == ".gz"))
 
 
 # ------------------------------------------------------------------------- scenes
@@ -299,9 +298,9 @@ def materialise_scene(copy: SceneCopy) -> str:
     folder.mkdir(parents=True, exist_ok=True)
     stem = Path(copy.name).stem or "scene"
     target = folder / f"{stem}.xml"
-    target.write_text(copy.text)
-    if copy.sidecar is not None:
-        target.with_suffix(".json").write_text(copy.sidecar)
+    if copy.sidecar is not None:  # the sidecar first: a scene file found is a whole pair
+        write_atomically(target.with_suffix(".json"), copy.sidecar)
+    write_atomically(target, copy.text)
     return str(target)
 
 

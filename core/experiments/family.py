@@ -21,6 +21,7 @@ from core.controllers.registry import RULE_NAMES, controller_config
 from core.experiments.judges import judge_none
 from core.experiments.paper import Experiment
 from core.experiments.results import Results, values
+from core.files import save_figure
 
 SEEDS = 5
 SECONDS = 10 * 60.0
@@ -126,5 +127,5 @@ def draw_world(path: Path, scene: str, results: Results) -> None:
         axis.tick_params(labelsize=7)
     figure.suptitle(f"{scene}: x-y paths of every rule (green dot: start)")
     figure.tight_layout()
-    figure.savefig(path, dpi=85)
+    save_figure(figure, path, dpi=85)
     plt.close(figure)

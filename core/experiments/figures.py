@@ -17,6 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from core.experiments.results import Outcome
+from core.files import save_figure
 from core.world.scene import load_scene_info
 
 
@@ -41,7 +42,7 @@ def draw_trajectories(path: Path, outcome: Outcome) -> None:
         axis.tick_params(labelsize=7)
     figure.suptitle(outcome.title)
     figure.tight_layout()
-    figure.savefig(path, dpi=90)
+    save_figure(figure, path, dpi=90)
     plt.close(figure)
 
 
@@ -59,7 +60,7 @@ def draw_feedback(path: Path, outcome: Outcome) -> None:
     bottom.set_xlabel("t (s)")
     figure.suptitle(f"{outcome.title}: feedback strength and speed, first 2 minutes")
     figure.tight_layout()
-    figure.savefig(path, dpi=80)
+    save_figure(figure, path, dpi=80)
     plt.close(figure)
 
 
@@ -89,7 +90,7 @@ def draw_basin(path: Path, outcome: Outcome) -> None:
         axes[2, column].legend(fontsize=7)
     figure.suptitle("Basin (20 across, 2 deep), axis sensors; circles every 2.5")
     figure.tight_layout()
-    figure.savefig(path, dpi=80)
+    save_figure(figure, path, dpi=80)
     plt.close(figure)
 
 
@@ -113,7 +114,7 @@ def draw_corridor(path: Path, outcome: Outcome, *, other: str) -> None:
     axes[2].set_xlabel("t (s)")
     axes[2].legend(fontsize=7, ncol=2)
     figure.tight_layout()
-    figure.savefig(path, dpi=80)
+    save_figure(figure, path, dpi=80)
     plt.close(figure)
 
 
@@ -133,5 +134,5 @@ def draw_hills(path: Path, outcome: Outcome) -> None:
     right.set_aspect("equal")
     right.set_title(f"seed {run.seed}; x marks the wells", fontsize=10)
     figure.tight_layout()
-    figure.savefig(path, dpi=80)
+    save_figure(figure, path, dpi=80)
     plt.close(figure)

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
-import csv
+import contextlib
 import json
-from collections.abc import Callable
+import signal
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from core import metrics
+from core.files import atomic_writer, write_atomically
 from core.loop.recorder import Trajectory
 from core.loop.session import Session
+from core.snapshot import RECENT_SECONDS
 from core.world.scene import SceneInfo
 
 
@@ -26,10 +30,9 @@ def trajectory_header(n_sensors: int, n_motors: int) -> list[str]:
     )
 
 
-def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> None:
-    """One row per recorded step for ``robot``, with a header."""
-    n, m = trajectory.sensors.shape[2], trajectory.motors.shape[2]
-    table = np.column_stack(
+def trajectory_table(trajectory: Trajectory, robot: int = 0) -> np.ndarray:
+    """The CSV's columns for ``robot`` as one float array (T, columns)."""
+    return np.column_stack(
         [
             trajectory.t,
             trajectory.position[:, robot],
@@ -38,10 +41,19 @@ def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> 
             trajectory.xi_norm[:, robot],
         ]
     )
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(trajectory_header(n, m))
-        writer.writerows(table.tolist())
+
+
+def write_rows(handle: IO[str], table: np.ndarray) -> None:
+    """Rows as CSV text, in shortest round-trip form (repr of each float), one write."""
+    handle.write("".join(",".join(map(repr, row)) + "\n" for row in table.tolist()))
+
+
+def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> None:
+    """One row per recorded step for ``robot``, with a header; whole or not at all."""
+    n, m = trajectory.sensors.shape[2], trajectory.motors.shape[2]
+    with atomic_writer(path, "w", newline="") as handle:
+        handle.write(",".join(trajectory_header(n, m)) + "\n")
+        write_rows(handle, trajectory_table(trajectory, robot))
 
 
 SERIES_POINTS = 300  # rows kept of each time series in summary.json
@@ -136,25 +148,153 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
     return summary
 
 
+STREAM_SECONDS = 100.0  # simulated seconds per chunk streamed to disk
+
+
+class SummaryTrack:
+    """What ``summarise`` needs of a long run, kept as the rows stream past: time and every
+    centre at the recorded rate (32 bytes a row per sphere, room made once for the expected
+    rows) and the response matrices of the rows its eigenvalue series will show, chosen in
+    advance from the expected length."""
+
+    def __init__(self, expected_rows: int, robots: int, n_sensors: int, n_motors: int) -> None:
+        self.series_rows = set(metrics.thin(np.arange(expected_rows), SERIES_POINTS).tolist())
+        self.shape = (robots, n_sensors, n_motors)
+        self._t = np.empty(expected_rows + 1)
+        self._position = np.empty((expected_rows + 1, robots, 3))
+        self._response_t: list[float] = []
+        self._response: list[np.ndarray] = []
+        self.rows = 0
+
+    def add(self, rows: Trajectory) -> None:
+        count = len(rows.t)
+        if self.rows + count > len(self._t):  # more rows than expected: make room
+            grow = max(count, len(self._t) // 2)
+            self._t = np.concatenate([self._t, np.empty(grow)])
+            self._position = np.concatenate(
+                [self._position, np.empty((grow, *self._position.shape[1:]))]
+            )
+        self._t[self.rows : self.rows + count] = rows.t
+        self._position[self.rows : self.rows + count] = rows.position
+        for i in range(count):
+            if self.rows + i in self.series_rows:
+                self._response_t.append(float(rows.t[i]))
+                self._response.append(rows.response[i].copy())
+        self.rows += count
+
+    def last_time(self) -> float:
+        """The time of the last row held (-inf before the first)."""
+        return float(self._t[self.rows - 1]) if self.rows else -np.inf
+
+    def trajectory(self) -> Trajectory:
+        """A Trajectory for ``summarise``: t and position (views, no copy); the fields not
+        kept (the CSV has them) are zero views that take no memory."""
+        R, n, m = self.shape
+        T = self.rows
+        return Trajectory(
+            t=self._t[:T],
+            position=self._position[:T],
+            sensors=np.broadcast_to(0.0, (T, R, n)),
+            motors=np.broadcast_to(0.0, (T, R, m)),
+            xi_norm=np.broadcast_to(0.0, (T, R)),
+            error=np.broadcast_to(0.0, (T, R)),
+            response=np.broadcast_to(0.0, (T, R, m, m)),
+        )
+
+    def eigenvalue_rows(self) -> Trajectory:
+        """The rows the eigenvalue series shows (t and response only)."""
+        R, n, m = self.shape
+        count = len(self._response_t)
+        return Trajectory(
+            t=np.array(self._response_t),
+            position=np.zeros((count, R, 3)),
+            sensors=np.zeros((count, R, n)),
+            motors=np.zeros((count, R, m)),
+            xi_norm=np.zeros((count, R)),
+            error=np.zeros((count, R)),
+            response=np.array(self._response).reshape(count, R, m, m),
+        )
+
+
 def run_experiment(
     session: Session,
     seconds: float,
     out: Path,
     progress: Callable[[float, float], None] | None = None,
 ) -> dict[str, Any]:
-    """Run ``seconds`` more of ``session`` headless and write trajectory.csv, summary.json
-    (of the rows this run recorded: a resumed session's earlier rows are not repeated)."""
+    """Run ``seconds`` more of ``session`` headless, streaming trajectory.csv to disk as it
+    goes (memory does not hold the rows), then write summary.json (of the rows this run
+    recorded: a resumed session's earlier rows are not repeated).
+
+    Both files appear whole or not at all. Ctrl-C is held back to the end of the chunk in
+    hand: the rows so far are written, the summary says ``"interrupted": true`` with the
+    seconds done, and KeyboardInterrupt is raised once the files are in place (the caller
+    saves a snapshot to continue from).
+    """
     started = session.time
-    whole = session.run(seconds, progress)
-    new = whole.t > started + 1e-9
-    trajectory = whole.select(new)
     out.mkdir(parents=True, exist_ok=True)
-    write_trajectory_csv(out / "trajectory.csv", trajectory)
-    summary = summarise(session, trajectory, seconds)
+    dt = session.config.control_dt
+    total_steps = round(seconds / dt)
+    chunk_steps = max(1, round(STREAM_SECONDS / dt))
+    expected_rows = total_steps // session.record_every
+    n, m = session.n_sensors, session.arrays.n_motors
+    track = SummaryTrack(expected_rows, session.robot_count, n, m)
+    done = 0
+    with (
+        atomic_writer(out / "trajectory.csv", "w", newline="") as handle,
+        deferred_interrupt() as interrupt,
+    ):
+        handle.write(",".join(trajectory_header(n, m)) + "\n")
+        while done < total_steps and not interrupt.requested:
+            steps = min(chunk_steps, total_steps - done)
+            session.advance(steps)
+            done += steps
+            rows = session.recorder.trajectory()
+            fresh = rows.select(rows.t > max(started, track.last_time()) + 1e-9)
+            write_rows(handle, trajectory_table(fresh))
+            track.add(fresh)
+            session.recorder.forget_before(session.time - RECENT_SECONDS)
+            if progress is not None:
+                progress(done * dt, total_steps * dt)
+    interrupted = interrupt.requested
+    ran = done * dt
+    summary = summarise(session, track.trajectory(), ran)
+    eigen_rows = track.eigenvalue_rows()
+    summary["eigenvalues_R"] = eigenvalue_series(eigen_rows, 0)
+    for robot, robot_summary in enumerate(summary.get("robots", [])):
+        robot_summary["eigenvalues_R"] = eigenvalue_series(eigen_rows, robot)
     if session.emergence_time_s is not None:  # a resumed session had rolled already
         summary["emergence_time_s"] = session.emergence_time_s
     elif summary["emergence_time_s"] is not None:
         session.emergence_time_s = summary["emergence_time_s"]
     summary["start_time_s"] = started
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    summary["interrupted"] = interrupted
+    write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if interrupted:
+        raise KeyboardInterrupt
     return summary
+
+
+class Interrupt:
+    """Whether Ctrl-C came while ``deferred_interrupt`` held it back."""
+
+    requested = False
+
+
+@contextlib.contextmanager
+def deferred_interrupt() -> Iterator[Interrupt]:
+    """Hold Ctrl-C (SIGINT) back until the block checks ``requested``, so a chunk of steps
+    and its rows are never torn apart; outside the main thread it changes nothing."""
+    interrupt = Interrupt()
+    if threading.current_thread() is not threading.main_thread():
+        yield interrupt
+        return
+
+    def note(signum: int, frame: object) -> None:
+        interrupt.requested = True
+
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield interrupt
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -17,6 +17,7 @@ from core.experiments.family import family_section
 from core.experiments.paper import Experiment
 from core.experiments.results import Outcome, Results, values
 from core.experiments.studies import Study, study_section
+from core.files import write_atomically
 
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"
 
@@ -128,5 +129,5 @@ def write_report(
     claims = {e.key: results[e.key] for e in experiments}
     lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"
-    report.write_text("\n".join(lines) + "\n")
+    write_atomically(report, "\n".join(lines) + "\n")
     return report

@@ -9,6 +9,7 @@ cluster (``dask.distributed``'s client executor). Each finished run is appended 
 from __future__ import annotations
 
 import csv
+import io
 import itertools
 import math
 import traceback
@@ -22,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULES, controller_config
 from core.experiments.parallel import process_pool
+from core.files import append_line, cut_torn_line, save_figure, write_atomically
 
 PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -159,6 +161,14 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     return row
 
 
+def csv_line(row: dict[str, Any]) -> str:
+    """One runs.csv row (or the header, given column -> column) as a line of text."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, extrasaction="ignore", lineterminator="\n")
+    writer.writerow(row)
+    return buffer.getvalue()
+
+
 def finished_keys(path: Path) -> set[str]:
     """Keys of the runs already in runs.csv (crashed and diverged ones count as finished)."""
     if not path.is_file():
@@ -187,23 +197,20 @@ def run_sweep(
     then draw the phase diagram. Returns how many runs this call did."""
     out.mkdir(parents=True, exist_ok=True)
     table = out / "runs.csv"
+    cut_torn_line(table)  # a row a crash tore is not a finished run: it runs again
     if table.is_file() and read_header(table) != list(COLUMNS):
         raise ValueError(f"{table} has other columns (an older letitroll?): use a new folder")
     done = finished_keys(table)
     todo = [spec for spec in grid.runs() if spec.key not in done]
-    new_file = not table.is_file()
+    if not table.is_file():
+        write_atomically(table, csv_line(dict(zip(COLUMNS, COLUMNS, strict=True))))
     pool = executor or (process_pool() if todo else None)
     try:
-        with table.open("a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
-            if new_file:
-                writer.writeheader()
-            futures = [pool.submit(run_one, spec) for spec in todo] if pool is not None else []
-            for count, future in enumerate(as_completed(futures), start=1):
-                writer.writerow(future.result())
-                handle.flush()
-                if progress is not None:
-                    progress(count, len(futures))
+        futures = [pool.submit(run_one, spec) for spec in todo] if pool is not None else []
+        for count, future in enumerate(as_completed(futures), start=1):
+            append_line(table, csv_line(future.result()))  # one whole row per write
+            if progress is not None:
+                progress(count, len(futures))
     finally:
         if executor is None and pool is not None:
             pool.shutdown()
@@ -269,7 +276,7 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
             axis.set_ylabel("noise")
             axis.set_title(f"{kind}: {label}", fontsize=10)
             figure.colorbar(image, ax=axis)
-    figure.savefig(path, dpi=90)
+    save_figure(figure, path, dpi=90)
     plt.close(figure)
 
 

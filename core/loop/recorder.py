@@ -69,6 +69,12 @@ class Recorder:
             ]
         return self.blocks[0]
 
+    def forget_before(self, t: float) -> None:
+        """Drop rows older than ``t`` (a long run keeps only what a snapshot needs)."""
+        rows = self.trajectory()
+        if len(rows.t) and rows.t[0] < t:
+            self.blocks = [rows.select(rows.t >= t)]
+
     def take(self) -> Trajectory:
         """The rows recorded since the last ``take`` (or clear), forgetting them: for live
         viewers that keep their own bounded history, so memory does not grow with run time."""
