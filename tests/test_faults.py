@@ -1,0 +1,176 @@
+"""Crashes mid-write lose nothing: real processes killed with SIGKILL at moments spread over
+their run leave every output whole or absent; a folder that cannot be written gives one
+message and the lab goes on; Ctrl-C leaves what ran and a snapshot to go on from."""
+
+from __future__ import annotations
+
+import csv
+import errno
+import json
+import random
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from app.server import Lab
+from core.config import SessionConfig
+from core.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
+from core.files import PART_SUFFIX, append_line, cut_torn_line
+from core.snapshot import read_snapshot
+from tests.conftest import cli_environment
+
+Wait = Callable[..., None]
+RUN_SECONDS = 3000  # about 2 s of wall time: long enough to be killed in every phase
+ROWS = RUN_SECONDS * 20
+
+
+def spawn(*args: str, cwd: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "core.cli", *args],
+        cwd=cwd,
+        env=cli_environment(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def kill_after(process: subprocess.Popen[str], delay: float) -> None:
+    time.sleep(delay)
+    process.kill()
+    process.communicate(timeout=30)
+
+
+def assert_whole_or_absent(out: Path, snapshot: Path) -> set[str]:
+    """Every result file in ``out`` and the snapshot are whole; returns the names of those
+    that exist ("end.json.gz" for the snapshot)."""
+    present = (
+        {p.name for p in out.iterdir() if not p.name.endswith(PART_SUFFIX)}
+        if out.is_dir()
+        else set()
+    )
+    if snapshot.exists():
+        present.add("end.json.gz")
+    if "trajectory.csv" in present:
+        rows = list(csv.reader((out / "trajectory.csv").open()))
+        assert rows[0][:4] == ["t", "x", "y", "z"]
+        assert len(rows) == ROWS + 1, f"trajectory.csv has {len(rows) - 1} rows"
+        assert float(rows[-1][0]) == pytest.approx(RUN_SECONDS)
+    if "summary.json" in present:
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["seconds"] == RUN_SECONDS and "trajectory.csv" in present
+    if "end.json.gz" in present:
+        assert read_snapshot(snapshot).step_count == ROWS * 5
+        assert "summary.json" in present
+    return present
+
+
+def test_a_run_killed_at_any_moment_leaves_whole_files_or_none(tmp_path: Path) -> None:
+    rng = random.Random(11)
+    seen: list[set[str]] = []
+    for attempt, delay in enumerate([0.4, 1.0, 1.6, 2.2, 2.8, 3.4, 6.0]):
+        out, snapshot = tmp_path / f"run{attempt}", tmp_path / f"end{attempt}.json.gz"
+        process = spawn(
+            "run", "--seconds", str(RUN_SECONDS), "--out", str(out),
+            "--save-snapshot", str(snapshot), cwd=tmp_path,
+        )  # fmt: skip
+        kill_after(process, delay + rng.uniform(0.0, 0.3))
+        seen.append(assert_whole_or_absent(out, snapshot))
+    assert {"trajectory.csv", "summary.json", "end.json.gz"} in seen, "the last run finished"
+    assert set() in seen, "some kill came mid-run"
+
+
+def test_sweep_rows_are_whole_and_a_killed_sweep_finishes_each_run_once(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    args = ("sweep", "--eps-c", "0.03,0.1", "--seeds", "3", "--seconds", "40", "--out", str(out))
+    for delay in (2.5, 4.0):
+        kill_after(spawn(*args, cwd=tmp_path), delay)
+        if (out / "runs.csv").exists():
+            assert (out / "runs.csv").read_bytes().endswith(b"\n")
+    finished = subprocess.run(
+        [sys.executable, "-m", "core.cli", *args], cwd=tmp_path, env=cli_environment(),
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert finished.returncode == 0, finished.stderr
+    keys = [row["key"] for row in read_rows(out / "runs.csv")]
+    assert len(keys) == 6 and len(set(keys)) == 6
+
+
+def test_a_torn_last_row_is_cut_and_its_run_done_again(tmp_path: Path) -> None:
+    grid = Grid(sensors=["axis"], eps_c=[0.1], noise=[0.05], seeds=2, seconds=5)
+    assert run_sweep(grid, tmp_path) == 2
+    table = tmp_path / "runs.csv"
+    whole = table.read_text()
+    table.write_text(whole[: len(whole) - 25])  # the last row torn by a crash
+    assert run_sweep(grid, tmp_path) == 1
+    rows = read_rows(table)
+    assert len(rows) == 2 and all(row["status"] == "ok" for row in rows)
+    assert list(rows[0]) == list(COLUMNS)
+
+
+def test_append_line_writes_whole_lines_and_cut_torn_line_repairs(tmp_path: Path) -> None:
+    path = tmp_path / "table.csv"
+    append_line(path, "a,b\n")
+    with pytest.raises(ValueError):
+        append_line(path, "no newline")
+    path.write_bytes(path.read_bytes() + b"1,")
+    assert cut_torn_line(path) and path.read_text() == "a,b\n"
+    assert not cut_torn_line(path)
+
+
+def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> None:
+    process = spawn("run", "--seconds", "100000", "--out", "long", cwd=tmp_path)
+    time.sleep(2.5)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "interrupted at t =" in stderr and "Traceback" not in stderr
+    summary = json.loads((tmp_path / "long" / "summary.json").read_text())
+    assert summary["interrupted"] is True and 0 < summary["seconds"] < 100000
+    rows = list(csv.reader((tmp_path / "long" / "trajectory.csv").open()))
+    assert len(rows) - 1 == round(summary["seconds"] * 20)
+    snapshot = read_snapshot(tmp_path / "long" / "interrupted.json.gz")
+    assert snapshot.step_count * 0.01 == pytest.approx(summary["seconds"])
+    resumed = subprocess.run(
+        [sys.executable, "-m", "core.cli", "run", "--from", "long/interrupted.json.gz",
+         "--seconds", "5", "--out", "more"],
+        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stderr
+    first = next(csv.reader((tmp_path / "more" / "trajectory.csv").open().readlines()[1:]))
+    assert float(first[0]) == pytest.approx(summary["seconds"] + 0.05)
+
+
+@pytest.fixture(scope="module")
+def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
+    return start_lab(SessionConfig(seed=2))
+
+
+def test_a_folder_that_cannot_be_written_gives_one_message_and_the_lab_goes_on(
+    lab: Lab, tmp_path: Path, wait_for: Wait, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    lab.snapshots.folder = blocker / "snapshots"  # cannot be made: its parent is a file
+    lab.controls.message = ""
+    lab.snapshots.save_here._impl.update_cb[0](None)  # the "Save to folder" click
+    wait_for(lambda: "save failed" in lab.controls.message, what="one message")
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="the session goes on")
+
+    def full_disk(path: Path, data: str | bytes) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr("core.snapshot.write_atomically", full_disk)
+    lab.snapshots.folder = tmp_path / "full"
+    lab.controls.message = ""
+    lab.snapshots.save_here._impl.update_cb[0](None)
+    wait_for(lambda: "No space left" in lab.controls.message, what="the full-disk message")
+    assert not list((tmp_path / "full").glob("*.json*"))
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="the session goes on")
