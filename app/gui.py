@@ -19,7 +19,7 @@ import annotated_types
 import viser
 from pydantic import BaseModel
 
-from app.sim_thread import MAX_SPEED, Frame, SimulationThread
+from app.sim_thread import MAX_SPEED, Frame, SimulationThread, describe
 from core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
 from core.controllers.registry import RULE_NAMES, controller_config, presets
 from core.loop.session import Session
@@ -50,12 +50,19 @@ def from_user(event: viser.GuiEvent) -> bool:
     return event.client is not None
 
 
-def by_user(act: Callable[[viser.GuiEvent], object]) -> Callable[[viser.GuiEvent], None]:
-    """An on_update handler that calls ``act(event)`` for a person's change only."""
+def refusing(
+    what: str, act: Callable[[viser.GuiEvent], object], note: Callable[[str], None]
+) -> Callable[[viser.GuiEvent], None]:
+    """An on_update/on_click handler running ``act(event)`` for a person's change; a value it
+    cannot take (it raises) is refused with one ``note`` and never reaches the session."""
 
     def handler(event: viser.GuiEvent) -> None:
-        if from_user(event):
+        if not from_user(event):
+            return
+        try:
             act(event)
+        except Exception as error:  # any bad input: refuse it, never the lab
+            note(f"{what}: refused ({describe(error)})")
 
     return handler
 
@@ -79,6 +86,37 @@ ALL_SPHERES = "all spheres"
 def target_labels(robots: int) -> tuple[str, ...]:
     """The choices of the Controller tab's 'Applies to': all spheres, or one of them."""
     return (ALL_SPHERES, *(f"sphere {r}" for r in range(robots))) if robots > 1 else (ALL_SPHERES,)
+
+
+def speed_of(event: viser.GuiEvent) -> float:
+    """The target speed a Speed choice names; a label that is no choice is a ValueError."""
+    label = event.target.value
+    if label not in SPEEDS:
+        raise ValueError(f"unknown speed {label!r}")
+    return SPEEDS[label]
+
+
+def speed_label(speed: float) -> str:
+    """The Speed choice for a target speed (the nearest, for a speed set another way)."""
+    return min(SPEEDS, key=lambda label: abs(math.log(SPEEDS[label]) - math.log(speed))
+               if math.isfinite(SPEEDS[label]) and math.isfinite(speed)
+               else (0.0 if SPEEDS[label] == speed else math.inf))  # fmt: skip
+
+
+def within(value: object, low: float, high: float) -> float:
+    """A slider's number if it is one inside [low, high]; anything else is a ValueError."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
+        raise ValueError(f"{value!r} is not a number from {low:g} to {high:g}")
+    return float(value)
+
+
+def whole_number(value: object) -> int:
+    """An integer from a number box or slider; NaN, infinities and fractions are ValueErrors."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"{value!r} is not a number")
+    if not math.isfinite(value) or value != int(value):
+        raise ValueError(f"{value!r} is not a whole number")
+    return int(value)
 
 
 def rule_choices() -> dict[str, tuple[str, str]]:
@@ -147,13 +185,13 @@ class Controls:
         gui, sim = self.gui, self.sim
         self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
         step = gui.add_button("Single step", icon=viser.Icon.PLAYER_TRACK_NEXT)
-        self.play.on_click(lambda event: sim.set_playing(not sim.frame.playing))
-        step.on_click(lambda event: sim.step_once())
+        self.play.on_click(self.guarded("play", lambda e: sim.set_playing(not sim.frame.playing)))
+        step.on_click(self.guarded("single step", lambda e: sim.step_once()))
         self.inputs |= {"play": self.play, "step": step}
         self.speed = gui.add_dropdown(
             "Speed", tuple(SPEEDS), initial_value="1x", hint="Target simulated s per wall s"
         )
-        self.speed.on_update(by_user(lambda e: sim.set_speed(SPEEDS[e.target.value])))
+        self.speed.on_update(self.guarded("speed", lambda e: sim.set_speed(speed_of(e))))
 
         low, high = field_bounds(SessionConfig, "seed")
         seed = gui.add_number(
@@ -161,10 +199,17 @@ class Controls:
             hint=describe_field(SessionConfig, "seed") + " Used by Reset.",
         )  # fmt: skip
         self.bindings.append(Binding(seed, lambda c: c.seed))
+
+        def check_seed(event: viser.GuiEvent) -> None:  # used by Reset; refuse a bad one now
+            value = whole_number(event.target.value)
+            if not low <= value < high:
+                raise ValueError(f"the seed must be from {int(low)} to {int(high) - 1}")
+
+        seed.on_update(self.guarded("seed", check_seed))
         reset = gui.add_button("Reset (this seed)", icon=viser.Icon.REFRESH)
         reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
-        reset.on_click(lambda event: sim.reset(int(seed.value)))
-        reseed.on_click(lambda event: sim.reset(random.randrange(2**31)))
+        reset.on_click(self.guarded("reset", lambda e: sim.reset(whole_number(seed.value))))
+        reseed.on_click(self.guarded("reset", lambda e: sim.reset(random.randrange(2**31))))
         self.inputs |= {"speed": self.speed, "seed": seed, "reset": reset, "reseed": reseed}
 
         names = list(scene_names)
@@ -175,14 +220,16 @@ class Controls:
             hint="Every scene in scenes/; switching builds a new world",
         )  # fmt: skip
         self.bindings.append(Binding(scene, lambda c: c.scene))
-        scene.on_update(by_user(lambda e: sim.rebuild(scene=e.target.value)))
+        scene.on_update(self.guarded("scene", lambda e: sim.rebuild(scene=str(e.target.value))))
         low, high = field_bounds(SessionConfig, "robots")
         spheres = gui.add_slider(
             "Spheres", int(low), int(high), 1, config.robots,
             hint="Number of spheres, each with its own controller; builds a new world",
         )  # fmt: skip
         self.bindings.append(Binding(spheres, lambda c: c.robots))
-        spheres.on_update(by_user(lambda e: sim.rebuild(robots=int(e.target.value))))
+        spheres.on_update(
+            self.guarded("spheres", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
+        )
         self.inputs |= {"scene": scene, "robots": spheres}
 
     def _controller_tab(self, config: SessionConfig) -> None:
@@ -203,12 +250,13 @@ class Controls:
         )
 
         def switch(event: viser.GuiEvent) -> None:
-            if from_user(event):
-                target, (name, preset) = self.target(), choices[event.target.value]
-                self.sim.submit(lambda s: s.set_controller(name, preset, target), "rule switch")
+            if event.target.value not in choices:
+                raise ValueError(f"unknown rule {event.target.value!r}")
+            target, (name, preset) = self.target(), choices[event.target.value]
+            self.sim.submit(lambda s: s.set_controller(name, preset, target), "rule switch")
 
-        rule.on_update(switch)
-        self.rule_target.on_update(by_user(lambda event: self._retarget()))
+        rule.on_update(self.guarded("rule", switch))
+        self.rule_target.on_update(self.guarded("applies to", self._retarget))
         self.rule_folder = gui.add_folder("Rule parameters")
         self._rule_shown: tuple[int | None, str] = (None, "")
         self._rule_inputs: list[str] = []
@@ -232,9 +280,11 @@ class Controls:
             "(know nothing).*"
         )
         know_nothing = gui.add_button("Know nothing", icon=viser.Icon.ERASER)
-        know_nothing.on_click(lambda event: sim.submit(Session.know_nothing, "know nothing"))
+        know_nothing.on_click(
+            self.guarded("know nothing", lambda e: sim.submit(Session.know_nothing, "know nothing"))
+        )
         push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick")
-        push.on_click(lambda event: sim.submit(lambda s: s.push(), "push"))
+        push.on_click(self.guarded("push", lambda e: sim.submit(lambda s: s.push(), "push")))
         self.inputs |= {"rule": rule, "rule_target": self.rule_target}
         self.inputs |= {"noise": noise, "sensors": sensors}
         self.inputs |= {"know_nothing": know_nothing, "push": push}
@@ -265,9 +315,12 @@ class Controls:
         self._rule_bindings = self.bindings[before_bindings:]
 
     def target(self) -> int | None:
-        """The sphere the Controller tab sets, or None for all of them."""
+        """The sphere the Controller tab sets, or None for all of them (also for a value that
+        names no sphere, which ``show`` then puts back)."""
         value = self.rule_target.value
-        return None if value == ALL_SPHERES else int(value.removeprefix("sphere "))
+        if value == ALL_SPHERES or value not in self.rule_target.options:
+            return None
+        return int(str(value).removeprefix("sphere "))
 
     def shown_controller(self, config: SessionConfig) -> RuleConfig:
         """The controller config the Controller tab shows: the shared one, or the target's."""
@@ -283,8 +336,10 @@ class Controls:
             return session.config.controller
         return session.config.own_controller(target)
 
-    def _retarget(self) -> None:
+    def _retarget(self, event: viser.GuiEvent) -> None:
         """Another sphere chosen: the next ``sync`` shows its rule and parameters."""
+        if event.target.value not in self.rule_target.options:
+            raise ValueError(f"no such choice {event.target.value!r}")
         self._resync = True
 
     def _plain_control(self, model: type[BaseModel], name: str, hint: str) -> None:
@@ -336,31 +391,39 @@ class Controls:
             Binding(exact, lambda c: getattr(owner(c), name)),
         ]
 
-        slider.on_update(self._rule_setter(name, label, lambda e: 10.0**e))
+        slider.on_update(
+            self._rule_setter(name, label, lambda e: 10.0 ** within(e, lo_exp, hi_exp))
+        )
         exact.on_update(self._rule_setter(name, label))
 
     def _rule_setter(self, name: str, what: str, convert: Callable[[Any], Any] = lambda v: v):
         """An on_update handler queuing ``name = convert(value)`` on the controller config of
         the spheres the tab targets when the person changed it."""
 
-        def handler(event: viser.GuiEvent) -> None:
-            if from_user(event):
-                value, target = convert(event.target.value), self.target()
-                self.sim.submit(
-                    lambda s: setattr(self._writable_controller(s, target), name, value), what
-                )
+        def act(event: viser.GuiEvent) -> None:
+            value, target = convert(event.target.value), self.target()
+            self.sim.submit(
+                lambda s: setattr(self._writable_controller(s, target), name, value), what
+            )
 
-        return handler
+        return self.guarded(what, act)
 
     def _setter(self, apply: Callable[[Session, Any], None], what: str):
         """An on_update handler queuing ``apply(session, value)`` for a person's change."""
 
-        def handler(event: viser.GuiEvent) -> None:
-            if from_user(event):
-                value = event.target.value
-                self.sim.submit(lambda session: apply(session, value), what)
+        def act(event: viser.GuiEvent) -> None:
+            value = event.target.value
+            self.sim.submit(lambda session: apply(session, value), what)
 
-        return handler
+        return self.guarded(what, act)
+
+    def guarded(
+        self, what: str, act: Callable[[viser.GuiEvent], object]
+    ) -> Callable[[viser.GuiEvent], None]:
+        """``refusing`` with this panel's message, after which every control snaps back to
+        the session's value. Values that reach the session are checked there, by the
+        config's own validation."""
+        return refusing(what, act, self.note)
 
     # -------------------------------------------------------------- updates
     def note(self, message: str) -> None:
@@ -400,17 +463,27 @@ class Controls:
         self.rule_target.visible = robots > 1
         labels = target_labels(robots)
         if tuple(self.rule_target.options) != labels:
-            if self.rule_target.value not in labels:
-                self.rule_target.value = ALL_SPHERES
             self.rule_target.options = labels
+        if self.rule_target.value not in labels:  # a value that names no sphere: put back
+            self.rule_target.value = ALL_SPHERES
         if self.robot_shown.max != max(robots - 1, 1):
             self.robot_shown.max = max(robots - 1, 1)
         robot = self.shown_robot(robots)
+        quiet = time.time() - SYNC_QUIET_S
+        if self.robot_shown.value != robot and self.robot_shown.update_timestamp < quiet:
+            self.robot_shown.value = robot  # a value that is no sphere: put back
+        speed = speed_label(frame.speed)
+        if self.speed.value != speed and self.speed.update_timestamp < quiet:
+            self.speed.value = speed
         emerged = emergence[robot] if robot < len(emergence) else None
         self.status.content = status_text(frame, robot, emerged, self.message)
 
     def shown_robot(self, robots: int) -> int:
-        return min(int(self.robot_shown.value), robots - 1)
+        """The sphere the View tab shows; a value that is no sphere counts as sphere 0."""
+        value = self.robot_shown.value
+        if not isinstance(value, int | float) or not math.isfinite(value):
+            return 0
+        return min(max(int(value), 0), robots - 1)
 
 
 def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -> str:

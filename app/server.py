@@ -17,6 +17,7 @@ from pathlib import Path
 import viser
 
 from app.gui import Controls
+from app.input_guard import guard_gui_input
 from app.plots import Plots
 from app.scene_view import SceneView
 from app.sim_thread import Frame, Layout, SimulationThread
@@ -50,6 +51,7 @@ class Lab:
         self.server.scene.set_up_direction("+z")
         self.scene = SceneView(self.server)
         self.controls = Controls(self.server, self.sim, available_scenes(), studio_lighting)
+        guard_gui_input(self.server, self.controls.note)
         self.scene.set_lighting(studio_lighting)
         self.controls.studio_lighting.on_update(
             lambda event: self.scene.set_lighting(event.target.value)

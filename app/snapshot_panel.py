@@ -12,7 +12,7 @@ from pathlib import Path
 
 import viser
 
-from app.gui import from_user
+from app.gui import refusing
 from app.sim_thread import SimulationThread
 from core.snapshot import (
     Snapshot,
@@ -58,10 +58,14 @@ class SnapshotPanel:
         self.saved = gui.add_dropdown("Saved", (NONE_SAVED,), hint="Snapshots in the folder")
         self.load_saved = gui.add_button("Load selected", icon=viser.Icon.FOLDER_OPEN)
         self.save_here = gui.add_button("Save to folder", icon=viser.Icon.DEVICE_FLOPPY)
-        self.save.on_click(self._download)
-        self.upload.on_upload(self._uploaded)
-        self.load_saved.on_click(lambda event: self._load_from_folder(self.saved.value))
-        self.save_here.on_click(lambda event: self.sim.save_snapshot(self._store))
+        self.save.on_click(refusing("save", self._download, note))
+        self.upload.on_upload(refusing("load", self._uploaded, note))
+        self.load_saved.on_click(
+            refusing("load", lambda event: self._load_from_folder(str(self.saved.value)), note)
+        )
+        self.save_here.on_click(
+            refusing("save", lambda event: self.sim.save_snapshot(self._store), note)
+        )
         self.refresh()
 
     def refresh(self) -> None:
@@ -82,8 +86,6 @@ class SnapshotPanel:
         self.sim.save_snapshot(deliver)
 
     def _uploaded(self, event: viser.GuiEvent) -> None:
-        if not from_user(event):
-            return
         upload = event.target.value
         try:
             snapshot = parse_snapshot(upload.content, self.max_bytes)

@@ -1,0 +1,72 @@
+"""Refuse GUI input that viser itself cannot take, with one message instead of a traceback.
+
+viser casts an incoming value to the type of the control's current value (``float("abc")``)
+and asserts the property exists; either failure raises inside its event loop, so our handlers
+never hear of it and the sender's control keeps showing the bad value. This guard sees every
+GUI update first: it drops what cannot be taken, says so once, and sends the control's real
+value back so every tab shows the session's value.
+
+viser 1.1 has no public hook for raw input, so the guard uses three private names (the
+websocket server's handler table, the GUI's uuid table and a handle's ``_queue_update``);
+``tests/test_lab_hostile_input.py`` fails if any of them changes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import viser
+from viser import _messages
+
+
+JS_SAFE_INTEGER = 2**53  # beyond this a browser cannot hold an integer (msgpack: 2**64)
+
+
+def castable(current: Any, value: Any) -> bool:
+    """Whether viser's cast of ``value`` to the type of ``current`` succeeds and gives a value
+    it can send back to every browser (an int from 1e308 would break every tab's stream)."""
+    try:
+        if isinstance(current, tuple):
+            if current:
+                kind = type(current[0])
+                cast: Any = tuple(kind(item) for item in value)
+            else:
+                cast = tuple(value)
+        else:
+            cast = type(current)(value)
+    except Exception:  # whatever the cast raises, the value cannot be taken
+        return False
+    items = cast if isinstance(cast, tuple) else (cast,)
+    return all(
+        not isinstance(item, int) or isinstance(item, bool) or abs(item) <= JS_SAFE_INTEGER
+        for item in items
+    )
+
+
+def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> None:
+    """Check every GUI update before viser handles it (see the module docstring)."""
+    gui = server.gui
+    uuids: dict[str, Any] = gui._gui_input_handle_from_uuid  # private: see the docstring
+
+    def check(client_id: int, message: object) -> None:
+        if not isinstance(message, _messages.GuiUpdateMessage):
+            return
+        handle = uuids.get(message.uuid)
+        if handle is None or not isinstance(message.updates, dict):
+            return
+        state = handle._impl
+        for name, value in list(message.updates.items()):
+            if not isinstance(name, str) or not hasattr(state, name):
+                reason = f"it has no property {name!r}"
+            elif name == "value" and not castable(state.value, value):
+                reason = f"{value!r} is not a {type(state.value).__name__}"
+            else:
+                continue
+            del message.updates[name]
+            note(f"{getattr(handle, 'label', 'a control')}: refused ({reason})")
+            if name == "value":
+                handle._queue_update("value", state.value)
+
+    handlers = server._websock_server._incoming_handlers
+    handlers.setdefault(_messages.GuiUpdateMessage, []).insert(0, check)

@@ -1,0 +1,156 @@
+"""Hostile input through the GUI: every control driven through viser's real websocket protocol
+with NaN, infinities, huge and negative numbers, wrong types, unknown options, rapid repeats
+and two tabs at once. Each bad value is refused with a message, the control shows the
+session's value again, and the session runs on with its state unchanged."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import msgspec
+import numpy as np
+import pytest
+import viser
+from websockets.sync.client import ClientConnection, connect
+
+from app.server import Lab
+from core.config import SessionConfig
+
+Wait = Callable[..., None]
+BAD_NUMBERS: list[Any] = [math.nan, math.inf, -math.inf, 1e308, -1e308, -50, "abc", [1, 2], None]
+BAD_CHOICES: list[Any] = ["no such option", 12, math.nan, None, {"a": 1}]
+
+
+@pytest.fixture(scope="module")
+def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
+    return start_lab(SessionConfig(seed=8, robots=2))
+
+
+class Tab:
+    """A browser-like websocket client that sends GUI updates and reads what comes back."""
+
+    def __init__(self, lab: Lab) -> None:
+        self.connection: ClientConnection = connect(
+            f"ws://127.0.0.1:{lab.port}",
+            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+            max_size=None,
+        )
+        self.received = 0
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        before = len(lab.server.get_clients())
+        camera = {  # viser counts a client as connected from its first camera message
+            "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": [10.0, 10.0, 10.0], "fov": 1.0, "near": 0.01, "far": 1000.0,
+            "image_height": 900, "image_width": 1400, "look_at": [0.0, 0.0, 0.0],
+            "up_direction": [0.0, 0.0, 1.0],
+        }  # fmt: skip
+        self.connection.send(msgspec.msgpack.encode(camera))
+        deadline = time.monotonic() + 10.0
+        while len(lab.server.get_clients()) <= before and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+    def _read(self) -> None:
+        try:
+            for _ in self.connection:
+                self.received += 1
+        except Exception:  # closed
+            return
+
+    def send(self, handle: Any, value: Any, prop: str = "value") -> None:
+        message = {"type": "GuiUpdateMessage", "uuid": handle._impl.uuid, "updates": {prop: value}}
+        self.connection.send(msgspec.msgpack.encode(message))
+
+    def close(self) -> None:
+        self.connection.close()
+
+
+@pytest.fixture
+def tabs(lab: Lab) -> Iterator[tuple[Tab, Tab]]:
+    pair = (Tab(lab), Tab(lab))
+    yield pair
+    for tab in pair:
+        tab.close()
+
+
+def state(lab: Lab) -> dict[str, Any]:
+    """What must not change: the config and the learning state (minus time's own progress)."""
+    session = lab.session
+    return {
+        "config": session.config.model_dump(),
+        "world": lab.sim.layout.world_version,
+        "rules": [c.rule for c in session.config.robot_controllers()],
+    }
+
+
+def test_every_control_refuses_bad_values_and_the_session_runs_on(
+    lab: Lab, tabs: tuple[Tab, Tab], wait_for: Wait
+) -> None:
+    tab, _ = tabs
+    wait_for(lambda: lab.session.time > 1.0, what="the lab runs")
+    before = state(lab)
+    controls = lab.controls
+    numbers = ["seed", "robots", "noise", "eps_c", "eps_a", "regularization", "eps_c_log10"]
+    numbers += ["eps_a_log10", "regularization_log10", "update_clip", "init_scale"]
+    choices = ["speed", "scene", "rule", "rule_target", "sensors"]
+    refused = 0
+    for name in numbers:
+        for bad in BAD_NUMBERS:
+            controls.message = ""
+            tab.send(controls.inputs[name], bad)
+            wait_for(lambda: controls.message != "", timeout=5.0, what=f"{name} = {bad!r} refused")
+            refused += 1
+    for name in choices:
+        for bad in BAD_CHOICES:
+            controls.message = ""
+            tab.send(controls.inputs[name], bad)
+            wait_for(lambda: controls.message != "", timeout=5.0, what=f"{name} = {bad!r} refused")
+            refused += 1
+    for name in ("follow", "robot_shown"):
+        handle = getattr(controls, "follow" if name == "follow" else "robot_shown")
+        tab.send(handle, [1, 2])
+        tab.send(handle, "x", prop="no_such_property")
+    assert refused == len(numbers) * len(BAD_NUMBERS) + len(choices) * len(BAD_CHOICES)
+    time.sleep(1.0)  # let queued commands run and the controls snap back
+    assert state(lab) == before
+    config = lab.session.config
+    wait_for(lambda: controls.inputs["noise"].value == config.sensors.noise, what="noise back")
+    wait_for(lambda: controls.inputs["eps_c"].value == config.controller.eps_c, what="eps_c back")
+    wait_for(lambda: controls.inputs["seed"].value == config.seed, what="seed back")
+    wait_for(lambda: controls.inputs["scene"].value == config.scene, what="scene back")
+    wait_for(lambda: controls.inputs["speed"].value == "1x", what="speed back")
+    wait_for(lambda: controls.inputs["rule_target"].value == "all spheres", what="target back")
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="the session runs on")
+    assert np.isfinite(lab.session.arrays.C).all()
+    assert lab.sim.error is None
+
+
+def test_rapid_repeats_and_two_tabs_at_once_end_in_one_consistent_value(
+    lab: Lab, tabs: tuple[Tab, Tab], wait_for: Wait
+) -> None:
+    first, second = tabs
+    noise = lab.controls.inputs["noise"]
+    push = lab.controls.inputs["push"]
+    senders = [
+        threading.Thread(target=lambda t=tab, v=value: [t.send(noise, v) for _ in range(100)])
+        for tab, value in ((first, 0.02), (second, 0.07))
+    ]
+    for sender in senders:
+        sender.start()
+    for _ in range(50):
+        first.send(push, True)  # fifty pushes in a burst
+    for sender in senders:
+        sender.join()
+    wait_for(lambda: lab.session.config.sensors.noise in (0.02, 0.07), what="one of the two")
+    time.sleep(1.0)
+    final = lab.session.config.sensors.noise
+    wait_for(lambda: noise.value == final, what="the control shows the session's value")
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="the session runs on")
+    assert first.received > 0 and second.received > 0
+    assert lab.sim.error is None
