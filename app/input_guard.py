@@ -19,7 +19,6 @@ from typing import Any
 import viser
 from viser import _messages
 
-
 JS_SAFE_INTEGER = 2**53  # beyond this a browser cannot hold an integer (msgpack: 2**64)
 
 

@@ -158,6 +158,20 @@ class Lab:
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
 
 
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def exposure_warning(host: str, max_snapshot_bytes: int) -> str | None:
+    """What a user must know before serving beyond this machine, or None on loopback."""
+    if host in LOOPBACK or host.startswith("127."):
+        return None
+    return (
+        f"--host {host} lets anyone who can reach this port watch and control the session, "
+        f"load snapshots into it (up to {max_snapshot_bytes >> 20} MB each) and save into "
+        "the snapshot folder; there is no login"
+    )
+
+
 def serve(
     config: SessionConfig,
     host: str = "127.0.0.1",
@@ -179,6 +193,9 @@ def serve(
         print(f"letitroll serve: port {port} is in use; using port {lab.port} instead")
     where = " (on every network interface)" if host in ("0.0.0.0", "::") else ""
     print(f"letitroll serve: the lab is at {lab.url}{where}; Ctrl-C stops it", flush=True)
+    warning = exposure_warning(host, max_snapshot_bytes)
+    if warning:
+        print(f"letitroll serve: warning: {warning}", file=sys.stderr, flush=True)
     try:
         while lab.sim.is_alive():
             time.sleep(0.5)

@@ -311,6 +311,15 @@ def command_run(args: argparse.Namespace) -> int:
 
 
 def command_bench(args: argparse.Namespace) -> int:
+    if args.soak is not None:
+        if not args.soak > 0 or args.clients < 1:
+            raise UserError("--soak MINUTES must be > 0 and --clients at least 1")
+        from app.soak import run_soak  # the app is a layer over core
+
+        with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout is the JSON line
+            result = run_soak(args.soak, args.clients)
+        print(json.dumps(result))
+        return 0
     if args.lab:
         from app.lab_benchmark import run_lab_benchmark  # the app is a layer over core
 
@@ -456,6 +465,17 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--lab", action="store_true", help="Measure serving the lab to a headless chromium."
     )
+    parser.add_argument(
+        "--soak",
+        type=float,
+        metavar="MINUTES",
+        help="Run the lab at full speed (four IR spheres in the basin) for MINUTES with "
+        "--clients websocket viewers plus one that never reads, all on 127.0.0.1; print "
+        "memory, the slowest viewer's updates per second and the errors.",
+    )
+    parser.add_argument(
+        "--clients", type=int, default=8, help="Reading viewers of --soak (default 8)."
+    )
 
 
 def add_reproduce(parser: argparse.ArgumentParser) -> None:
@@ -527,7 +547,8 @@ COMMANDS: dict[str, Command] = {
         "measure the closed loop's speed against bare physics",
         "Print one JSON line: steps per second of bare physics and of the closed loop, their\n"
         "ratio, batches of runs on all cores and the emergence times of short runs.\n"
-        "--lab measures what serving the browser lab costs instead.",
+        "--lab measures what serving the browser lab costs instead; --soak MINUTES runs the\n"
+        "lab under many viewers for that long.",
     ),
     "reproduce": Command(
         command_reproduce,

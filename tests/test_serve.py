@@ -40,3 +40,12 @@ def test_serve_rejects_a_bad_port_in_one_line(
     result = letitroll("serve", "--port", "70000", timeout=60)
     assert result.returncode == 2
     assert result.stderr.strip() == "letitroll serve: --port 70000: must be between 1 and 65535"
+
+
+def test_serving_beyond_loopback_warns_that_anyone_can_control_it():
+    from app.server import exposure_warning
+
+    assert exposure_warning("127.0.0.1", 8 << 20) is None
+    assert exposure_warning("localhost", 8 << 20) is None
+    warning = exposure_warning("0.0.0.0", 8 << 20)
+    assert warning is not None and "anyone" in warning and "8 MB" in warning

@@ -1,0 +1,158 @@
+"""``letitroll bench --soak MINUTES``: the lab at full speed under many viewers, bounded in time.
+
+The lab runs in this process (so its memory is what ``rss_*_mb`` reads) with four IR spheres in
+the basin, as fast as it goes. A second process plays the viewers on 127.0.0.1: N browser-like
+websocket clients that announce a camera and read everything, and one that completes the
+handshake and then never reads. What it reports: memory at the start and the end, the update
+rate (websocket messages per second) of the slowest reading client, the simulated seconds, and
+the errors (dropped connections, a stopped simulation, a dead thread; details on stderr).
+"""
+
+from __future__ import annotations
+
+import base64
+import multiprocessing
+import os
+import socket
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import msgspec
+import viser
+from websockets.sync.client import ClientConnection, connect
+
+from app.lab_benchmark import free_port
+from app.server import Lab
+from app.sim_thread import MAX_SPEED
+from core.config import SessionConfig
+
+WARMUP_S = 5.0  # compile and settle before the first memory reading
+CAMERA = {  # viser counts a client as connected from its first camera message
+    "type": "ViewerCameraMessage",
+    "wxyz": [1.0, 0.0, 0.0, 0.0],
+    "position": [12.0, 12.0, 12.0],
+    "fov": 1.0,
+    "near": 0.01,
+    "far": 1000.0,
+    "image_height": 900,
+    "image_width": 1400,
+    "look_at": [0.0, 0.0, 0.0],
+    "up_direction": [0.0, 0.0, 1.0],
+}
+
+
+def rss_mb(pid: int | None = None) -> float:
+    """Resident memory of a process (this one by default) in MB, from /proc."""
+    status = Path(f"/proc/{pid or os.getpid()}/status").read_text()
+    line = next(row for row in status.splitlines() if row.startswith("VmRSS:"))
+    return int(line.split()[1]) / 1024.0
+
+
+class ReadingClient:
+    """A viewer that announces its camera and reads every message, counting them."""
+
+    def __init__(self, port: int) -> None:
+        self.connection: ClientConnection = connect(
+            f"ws://127.0.0.1:{port}",
+            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+            max_size=None,
+            open_timeout=30,
+        )
+        self.connection.send(msgspec.msgpack.encode(CAMERA))
+        self.messages = 0
+        self.error: str | None = None
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        try:
+            for _ in self.connection:
+                self.messages += 1
+        except Exception as error:  # the connection dropped: an error unless we closed it
+            self.error = f"{type(error).__name__}: {error}"
+
+    def close(self) -> None:
+        self.connection.close()
+        self._thread.join(timeout=5)
+
+
+def stalled_client(port: int) -> socket.socket:
+    """A viewer that completes the websocket handshake and then never reads a byte."""
+    stalled = socket.create_connection(("127.0.0.1", port), timeout=30)
+    key = base64.b64encode(os.urandom(16)).decode()
+    stalled.sendall(
+        (
+            f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+            f"Sec-WebSocket-Protocol: viser-v{viser.__version__}\r\n\r\n"
+        ).encode()
+    )
+    stalled.recv(1024)  # the 101 answer; from here on it reads nothing
+    return stalled
+
+
+def viewers(port: int, clients: int, seconds: float, results: Any) -> None:
+    """The second process: ``clients`` reading viewers and a stalled one for ``seconds``."""
+    errors: list[str] = []
+    readers: list[ReadingClient] = []
+    try:
+        stalled = stalled_client(port)
+        readers = [ReadingClient(port) for _ in range(clients)]
+        time.sleep(2.0)  # every viewer has the initial scene
+        counts = [reader.messages for reader in readers]
+        began = time.monotonic()
+        time.sleep(seconds)
+        elapsed = time.monotonic() - began
+        rates = [(r.messages - c) / elapsed for r, c in zip(readers, counts, strict=True)]
+        errors += [f"client {i}: {r.error}" for i, r in enumerate(readers) if r.error]
+        stalled.close()
+    except Exception as error:  # could not even connect
+        errors.append(f"viewers: {type(error).__name__}: {error}")
+        rates = [0.0]
+    finally:
+        for reader in readers:
+            reader.close()
+    results.put({"rates": rates, "errors": errors})
+
+
+def run_soak(minutes: float, clients: int = 8, robots: int = 4) -> dict[str, Any]:
+    """Serve the lab at full speed to ``clients`` viewers plus a stalled one for ``minutes``."""
+    config = SessionConfig(scene="basin", robots=robots)
+    config.sensors.kind = "ir"
+    lab = Lab(config, port=free_port(), studio_lighting=False).start()
+    errors: list[str] = []
+    try:
+        lab.sim.set_speed(MAX_SPEED)
+        time.sleep(WARMUP_S)
+        rss_start, simulated_start = rss_mb(), lab.session.time
+        context = multiprocessing.get_context("spawn")
+        results = context.Queue()
+        swarm = context.Process(
+            target=viewers, args=(lab.port, clients, minutes * 60.0, results), daemon=True
+        )
+        swarm.start()
+        outcome = results.get(timeout=minutes * 60.0 + 120.0)
+        swarm.join(timeout=30)
+        rss_end, simulated = rss_mb(), lab.session.time - simulated_start
+        errors += outcome["errors"]
+        if lab.sim.error is not None:
+            errors.append(f"the simulation stopped: {lab.sim.error}")
+        if not lab.sim.is_alive():
+            errors.append("the simulation thread died")
+    finally:
+        lab.stop()
+    for error in errors:
+        print(f"letitroll bench --soak: {error}", file=sys.stderr)
+    return {
+        "soak_minutes": minutes,
+        "clients": clients,
+        "robots": robots,
+        "rss_start_mb": round(rss_start, 1),
+        "rss_end_mb": round(rss_end, 1),
+        "min_updates_per_second": round(min(outcome["rates"]), 1),
+        "simulated_seconds": round(simulated, 1),
+        "errors": len(errors),
+    }
