@@ -4,9 +4,11 @@ message and the lab goes on; Ctrl-C leaves what ran and a snapshot to go on from
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import errno
 import json
+import os
 import random
 import signal
 import subprocess
@@ -37,12 +39,15 @@ def spawn(*args: str, cwd: Path) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=True,  # its own process group, worker processes included
     )
 
 
 def kill_after(process: subprocess.Popen[str], delay: float) -> None:
+    """SIGKILL the process and its workers after ``delay`` seconds."""
     time.sleep(delay)
-    process.kill()
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
     process.communicate(timeout=30)
 
 
@@ -158,7 +163,7 @@ def test_a_folder_that_cannot_be_written_gives_one_message_and_the_lab_goes_on(
     blocker.write_text("not a folder")
     lab.snapshots.folder = blocker / "snapshots"  # cannot be made: its parent is a file
     lab.controls.message = ""
-    lab.snapshots.save_here._impl.update_cb[0](None)  # the "Save to folder" click
+    lab.sim.save_snapshot(lab.snapshots._store)  # what "Save to folder" does
     wait_for(lambda: "save failed" in lab.controls.message, what="one message")
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 1.0, what="the session goes on")
@@ -169,8 +174,22 @@ def test_a_folder_that_cannot_be_written_gives_one_message_and_the_lab_goes_on(
     monkeypatch.setattr("core.snapshot.write_atomically", full_disk)
     lab.snapshots.folder = tmp_path / "full"
     lab.controls.message = ""
-    lab.snapshots.save_here._impl.update_cb[0](None)
+    lab.sim.save_snapshot(lab.snapshots._store)
     wait_for(lambda: "No space left" in lab.controls.message, what="the full-disk message")
     assert not list((tmp_path / "full").glob("*.json*"))
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 1.0, what="the session goes on")
+
+
+def test_a_reproduction_killed_late_leaves_no_torn_report_or_figure(tmp_path: Path) -> None:
+    """Killed while it draws and writes (a quick reproduction takes about 10 s): whatever
+    report.md or figure exists is whole."""
+    out = tmp_path / "repro"
+    process = spawn("reproduce", "--quick", "--seeds", "1", "--out", str(out), cwd=tmp_path)
+    kill_after(process, 6.5)
+    report = out / "report.md"
+    if report.exists():
+        assert report.read_text().rstrip().endswith("|")  # the metrics table closes it
+    for figure in out.glob("*.png"):
+        data = figure.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data.endswith(b"IEND\xaeB`\x82"), figure
