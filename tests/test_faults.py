@@ -193,3 +193,27 @@ def test_a_reproduction_killed_late_leaves_no_torn_report_or_figure(tmp_path: Pa
     for figure in out.glob("*.png"):
         data = figure.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and data.endswith(b"IEND\xaeB`\x82"), figure
+
+
+def peak_rss_mb(tmp_path: Path, seconds: int) -> float:
+    """Peak memory of a whole `letitroll run --seconds S` in a process of its own."""
+    script = (
+        "import resource, sys; from core.cli import main; code = main(sys.argv[1:]); "
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
+        "sys.exit(code)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", script, "run", "--seconds", str(seconds), "--out", f"r{seconds}"],
+        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    rows = list(csv.reader((tmp_path / f"r{seconds}" / "trajectory.csv").open()))
+    assert len(rows) - 1 == seconds * 20  # the output is complete
+    return int(result.stderr.strip().splitlines()[-1]) / 1024.0
+
+
+def test_a_long_run_streams_its_rows_instead_of_holding_them(tmp_path: Path) -> None:
+    """Five more simulated hours cost the summary's track (about 2.3 MB an hour) and its
+    metrics, not the rows: holding every row cost about 50 MB an hour before."""
+    short, long = peak_rss_mb(tmp_path, 1800), peak_rss_mb(tmp_path, 19800)
+    assert long - short < 80.0, f"peak {short:.0f} MB for 0.5 h, {long:.0f} MB for 5.5 h"

@@ -7,6 +7,7 @@ import json
 import signal
 import threading
 from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import IO, Any
 
@@ -223,7 +224,8 @@ def run_experiment(
     progress: Callable[[float, float], None] | None = None,
 ) -> dict[str, Any]:
     """Run ``seconds`` more of ``session`` headless, streaming trajectory.csv to disk as it
-    goes (memory does not hold the rows), then write summary.json (of the rows this run
+    goes (memory does not hold the rows; a writer thread formats one chunk while the next
+    one runs, on another core), then write summary.json (of the rows this run
     recorded: a resumed session's earlier rows are not repeated).
 
     Both files appear whole or not at all. Ctrl-C is held back to the end of the chunk in
@@ -243,19 +245,25 @@ def run_experiment(
     with (
         atomic_writer(out / "trajectory.csv", "w", newline="") as handle,
         deferred_interrupt() as interrupt,
+        ThreadPoolExecutor(max_workers=1, thread_name_prefix="letitroll-csv") as writer,
     ):
         handle.write(",".join(trajectory_header(n, m)) + "\n")
-        while done < total_steps and not interrupt.requested:
+        pending: Future[None] | None = None  # the last chunk's rows, formatted and written
+        while done < total_steps and not interrupt.requested:  # while the next one runs
             steps = min(chunk_steps, total_steps - done)
-            session.advance(steps)
+            session.advance(steps)  # the compiled loop releases the GIL
             done += steps
             rows = session.recorder.trajectory()
             fresh = rows.select(rows.t > max(started, track.last_time()) + 1e-9)
-            write_rows(handle, trajectory_table(fresh))
+            if pending is not None:
+                pending.result()  # one chunk in flight at most: memory stays bounded
+            pending = writer.submit(write_rows, handle, trajectory_table(fresh))
             track.add(fresh)
             session.recorder.forget_before(session.time - RECENT_SECONDS)
             if progress is not None:
                 progress(done * dt, total_steps * dt)
+        if pending is not None:
+            pending.result()
     interrupted = interrupt.requested
     ran = done * dt
     summary = summarise(session, track.trajectory(), ran)
