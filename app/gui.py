@@ -19,12 +19,14 @@ import annotated_types
 import viser
 from pydantic import BaseModel
 
+from app.scene_view import FOLLOW_DISTANCE
 from app.sim_thread import MAX_SPEED, Frame, SimulationThread, describe
 from core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
 from core.controllers.registry import RULE_NAMES, controller_config, presets
 from core.loop.session import Session
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
+CAMERA_MODES = ("follow", "overview")
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 SPEEDS |= {"100x": 100.0, "as fast as it goes": MAX_SPEED}
 SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
@@ -164,11 +166,18 @@ class Controls:
         with tabs.add_tab("Controller", viser.Icon.BRAIN):
             self._controller_tab(config)
         with tabs.add_tab("View", viser.Icon.EYE):
-            self.follow = self.gui.add_checkbox(
-                "Follow the sphere",
-                True,
-                hint="Keep the camera on the shown sphere (on by default in free space)",
-            )
+            self.camera = self.gui.add_dropdown(
+                "Camera", CAMERA_MODES, initial_value="follow",
+                hint="follow: stay with the shown sphere (orbit and zoom freely); overview: "
+                "the whole world",
+            )  # fmt: skip
+            self.follow_distance = self.gui.add_slider(
+                "Follow distance", 2.0, 60.0, 0.5, FOLLOW_DISTANCE,
+                hint="How far the following camera stays from the sphere, in diameters",
+            )  # fmt: skip
+            self.view = {"camera": "follow", "follow_distance": FOLLOW_DISTANCE}  # last good
+            self.camera.on_update(self.guarded("camera", self._take_camera))
+            self.follow_distance.on_update(self.guarded("follow distance", self._take_distance))
             self.show_trails = self.gui.add_checkbox("Trails", True)
             self.studio_lighting = self.gui.add_checkbox(
                 "Studio lighting", studio_lighting,
@@ -313,6 +322,21 @@ class Controls:
         self._rule_shown = (self.target(), shown.rule)
         self._rule_inputs = sorted(set(self.inputs) - before_inputs)
         self._rule_bindings = self.bindings[before_bindings:]
+
+    def _take_camera(self, event: viser.GuiEvent) -> None:
+        """A camera mode a person chose; anything else is put back and refused."""
+        if event.target.value not in CAMERA_MODES:
+            self.camera.value = self.view["camera"]
+            raise ValueError(f"no camera mode {event.target.value!r}")
+        self.view["camera"] = event.target.value
+
+    def _take_distance(self, event: viser.GuiEvent) -> None:
+        """A follow distance a person set; anything outside the slider is put back, refused."""
+        try:
+            self.view["follow_distance"] = within(event.target.value, 2.0, 60.0)
+        except ValueError:
+            self.follow_distance.value = self.view["follow_distance"]
+            raise
 
     def target(self) -> int | None:
         """The sphere the Controller tab sets, or None for all of them (also for a value that

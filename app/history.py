@@ -21,9 +21,9 @@ from core.snapshot import SeriesSnapshot, ViewerBuffers
 Array = NDArray[np.float64]
 
 PLOT_WINDOW_S = 180.0  # the plots show the last three minutes of simulated time
-PLOT_POINTS = 600
+PLOT_POINTS = 300  # 0.6 s apart: enough for the eye, half the bytes of 600
 TRAIL_WINDOW_S = 60.0
-TRAIL_POINTS = 600
+TRAIL_POINTS = 300
 
 
 class ThinnedSeries:
@@ -96,6 +96,8 @@ class PlotData:
     xi_norm: Array  # (K, R)
     error: Array  # (K, R)
     speed: Array  # (K, R), mean speed over each thinned interval, diameters per second
+    x: Array  # (K, R) sphere centres, world frame
+    y: Array  # (K, R)
     learn_t: Array
     C: Array  # (K, R, m, n)
     A: Array  # (K, R, n, m)
@@ -110,7 +112,8 @@ class History:
         self.robots, self.n, self.m, self.diameter = robots, n_sensors, n_motors, diameter
         self._lock = threading.Lock()
         R, n, m = robots, n_sensors, n_motors
-        self._rows = ThinnedSeries(3 * R, PLOT_WINDOW_S, PLOT_POINTS)  # |xi|, E, path length
+        # |xi|, E, path length, then x and y of every robot
+        self._rows = ThinnedSeries(5 * R, PLOT_WINDOW_S, PLOT_POINTS)
         width = R * (2 * m * n + 2 * m + n * n)  # C, A, eigenvalues, the rule's extra matrix
         self._learning = ThinnedSeries(width, PLOT_WINDOW_S, PLOT_POINTS)
         self._trail = ThinnedSeries(3 * R, TRAIL_WINDOW_S, TRAIL_POINTS)
@@ -127,7 +130,8 @@ class History:
                 steps = np.linalg.norm(np.diff(np.concatenate([previous, xy]), axis=0), axis=2)
                 path = self._path + np.cumsum(steps, axis=0) / self.diameter
                 self._path, self._last_xy = path[-1], xy[-1]
-                self._rows.extend(rows.t, np.concatenate([rows.xi_norm, rows.error, path], axis=1))
+                columns = [rows.xi_norm, rows.error, path, xy[:, :, 0], xy[:, :, 1]]
+                self._rows.extend(rows.t, np.concatenate(columns, axis=1))
                 self._trail.extend(rows.t, rows.position.reshape(len(rows.t), -1))
                 self.emergence.feed(rows.t, xy)
             if status.C.shape == (self.robots, self.m, self.n):
@@ -147,7 +151,8 @@ class History:
             row_t, rows = self._rows.arrays()
             learn_t, learning = self._learning.arrays()
         R, n, m = self.robots, self.n, self.m
-        xi_norm, error, path = rows[:, :R], rows[:, R : 2 * R], rows[:, 2 * R :]
+        xi_norm, error, path = rows[:, :R], rows[:, R : 2 * R], rows[:, 2 * R : 3 * R]
+        x, y = rows[:, 3 * R : 4 * R], rows[:, 4 * R :]
         speed = np.zeros_like(path)
         if len(row_t) > 1:
             speed[1:] = np.diff(path, axis=0) / np.maximum(np.diff(row_t), 1e-9)[:, None]
@@ -158,7 +163,9 @@ class History:
         eig_end = 2 * cn + 2 * R * m
         eig = learning[:, 2 * cn : 2 * cn + R * m] + 1j * learning[:, 2 * cn + R * m : eig_end]
         extra = learning[:, eig_end:].reshape(K, R, n, n)
-        return PlotData(row_t, xi_norm, error, speed, learn_t, C, A, eig.reshape(K, R, m), extra)
+        return PlotData(
+            row_t, xi_norm, error, speed, x, y, learn_t, C, A, eig.reshape(K, R, m), extra
+        )
 
     def buffers(self) -> ViewerBuffers:
         """Everything plotted, as plain data for a snapshot."""
@@ -175,19 +182,21 @@ class History:
             )
 
     def restore(self, buffers: ViewerBuffers) -> None:
-        """Take back what ``buffers`` saved; raises ValueError if it does not fit this history."""
+        """Take back what ``buffers`` saved. A series saved by another version of the lab
+        (other columns) starts empty instead; ValueError if they are for another number of
+        spheres."""
         with self._lock:
-            kept = self._series()
-            if set(buffers.series) != set(kept):
-                raise ValueError(f"viewer series {sorted(buffers.series)} != {sorted(kept)}")
-            for name, series in buffers.series.items():
-                values = np.asarray(series.values, dtype=float).reshape(len(series.t), -1)
-                if values.shape[1] != kept[name].width and len(series.t):
-                    raise ValueError(f"viewer series {name} has {values.shape[1]} columns")
-                kept[name].clear()
-                kept[name].extend(np.asarray(series.t, dtype=float), values)
             if len(buffers.path) != self.robots or len(buffers.emergence) != self.robots:
                 raise ValueError("viewer buffers are for another number of spheres")
+            kept = self._series()
+            for name, series in kept.items():
+                series.clear()
+                saved = buffers.series.get(name)
+                if saved is None or not saved.t:
+                    continue
+                values = np.asarray(saved.values, dtype=float).reshape(len(saved.t), -1)
+                if values.shape[1] == series.width:
+                    series.extend(np.asarray(saved.t, dtype=float), values)
             self._path = np.asarray(buffers.path, dtype=float)
             self._last_xy = None if buffers.last_xy is None else np.asarray(buffers.last_xy)
             self.emergence.times = list(buffers.emergence)

@@ -17,6 +17,7 @@ from typing import Any
 from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 from app.server import Lab
 from app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
+from app.traffic import measure_tab_traffic
 from core.config import SessionConfig
 from core.loop.session import Session
 
@@ -113,6 +114,7 @@ def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
             browser_cores = (tree_cpu_seconds(os.getpid()) - browser0) / elapsed
             achieved = (lab.session.time - sim0) / elapsed
             browser.close()
+        traffic = measure_tab_traffic(lab)
     finally:
         lab.stop()
     best_headless, best_served = max(headless), max(served)
@@ -126,6 +128,7 @@ def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
         "lab_server_cpu_cores_at_1x": round(server_cores, 3),
         "lab_browser_cpu_cores_at_1x": round(browser_cores, 3),
         "lab_achieved_real_time_factor_at_1x": round(achieved, 3),
+        **traffic,
         "lab_turns_headless": [round(v, 1) for v in headless],
         "lab_turns_served": [round(v, 1) for v in served],
     }

@@ -73,6 +73,50 @@ def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -
     )
 
 
+PATH_SIZE = (400, 300)  # pixels of the x-y path view
+
+
+def path_svg(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
+    """The x-y path of every sphere (K, R) over the plot window as an inline SVG, equal
+    scales, north up, a dot where each path ends (as the paper's Figs. 2 to 4)."""
+    width, height = PATH_SIZE
+    margin = 14
+    title = "<div style='font-size:12px;text-align:center'><b>x-y path, last 3 minutes</b>"
+    if len(x) < 2:
+        return title + " (no path yet)</div>"
+    low = np.array([x.min(), y.min()])
+    span = max(float(np.max([x.max(), y.max()] - low)), 1.0)
+    scale = min(width - 2 * margin, height - 2 * margin) / span
+    centre = (np.array([x.max(), y.max()]) + low) / 2
+
+    def pixels(px: NDArray[np.float64], py: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.stack(
+            [width / 2 + (px - centre[0]) * scale, height / 2 - (py - centre[1]) * scale], axis=1
+        )
+
+    parts = []
+    for r in range(x.shape[1]):
+        stroke = colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45)
+        points = pixels(x[:, r], y[:, r])
+        path = " ".join(f"{u:.1f},{v:.1f}" for u, v in points)
+        end_u, end_v = points[-1]
+        parts.append(
+            f"<polyline points='{path}' fill='none' stroke='{stroke}' stroke-width='1.5'/>"
+            f"<circle cx='{end_u:.1f}' cy='{end_v:.1f}' r='3' fill='{stroke}'/>"
+        )
+    bar = max(1.0, 10.0 ** np.floor(np.log10(span / 2)))  # a scale bar of a round length
+    scale_bar = (
+        f"<line x1='{margin}' y1='{height - 6}' x2='{margin + bar * scale:.1f}' "
+        f"y2='{height - 6}' stroke='#555' stroke-width='2'/><text x='{margin}' "
+        f"y='{height - 9}' font-size='10' fill='#555'>{bar:g} m</text>"
+    )
+    return (
+        f"{title}<br><svg width='{width}' height='{height}' "
+        f"style='background:#fafafa;border:1px solid #ddd'>{''.join(parts)}{scale_bar}</svg>"
+        "</div>"
+    )
+
+
 class Plots:
     """The uPlot charts and matrix tables of one layout (robots, sensors, motors)."""
 
@@ -138,6 +182,16 @@ class Plots:
                 aspect=2.0,
             )
             self.speed_plot = self._plot("Speed (diameters/s)", speed_series)
+            position_series = [
+                line(f"{axis} sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
+                     None if axis == "x" else (5, 4))
+                for axis in ("x", "y")
+                for r in range(robots)
+            ]  # fmt: skip
+            self.position_plot = self._plot("x(t) solid, y(t) dashed (as Fig. 5)", position_series)
+            self.path_view = self.gui.add_html(
+                path_svg(np.zeros((0, robots)), np.zeros((0, robots)))
+            )
         with self.matrices_tab:
             self.matrices = self.gui.add_html("")
         self.handles = [
@@ -146,6 +200,8 @@ class Plots:
             self.eig_plot,
             self.error_plot,
             self.speed_plot,
+            self.position_plot,
+            self.path_view,
             self.matrices,
         ]
         if self.extra_plot is not None:
@@ -178,6 +234,19 @@ class Plots:
         if len(data.row_t):
             self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
             self.speed_plot.data = (data.row_t, *data.speed.T)
+            self.position_plot.data = (data.row_t, *data.x.T, *data.y.T)
+            self.path_view.content = path_svg(data.x, data.y)
+
+    def payload_bytes(self, data: PlotData) -> int:
+        """About what ``show`` sends for ``data``: every charted number as float64 (viser's
+        type) and the x-y path's text (about 14 characters a point)."""
+        K, rows = len(data.learn_t), len(data.row_t)
+        robots, _, m = self.shape
+        arrays = 2 * (1 + self.c_count) + (1 + 2 * m)  # C, A and the eigenvalues, K long
+        if self.extra_plot is not None:
+            arrays += 1 + self.extra_shape[0] * self.extra_shape[1]
+        timed = 3 + (1 + robots) + (1 + 2 * robots)  # |xi| and E, speed, x(t) and y(t)
+        return 8 * (K * arrays + rows * timed) + 14 * rows * robots
 
     def show_matrices(
         self,

@@ -26,12 +26,21 @@ TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
 HFIELD_SHADE = (0.55, 1.1)  # colour factor at the lowest and the highest point of the terrain
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
+WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
+FOLLOW_DISTANCE = 8.0  # diameters from the followed sphere, the default in every world
 
 
 def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:
     """A 0..1 colour as 0..255 integers (alpha dropped)."""
     r, g, b = (round(255 * min(max(c, 0.0), 1.0)) for c in rgba[:3])
     return r, g, b
+
+
+def trail_bytes(trail: NDArray[np.float64]) -> int:
+    """What ``SceneView.show_trail`` sends for a trail (K, R, 3): float32 segment ends and
+    their 8-bit colours."""
+    segments = max(len(trail) - 1, 0) * trail.shape[1]
+    return segments * 2 * (3 * 4 + 3)
 
 
 @dataclass(frozen=True)
@@ -88,7 +97,6 @@ class SceneView:
         self.radius = 0.5
         self.look_at = np.zeros(3)
         self.trails_visible = True
-        self.open_world = True
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -112,11 +120,20 @@ class SceneView:
         self.ground_offset = np.zeros(2)
         scene = self.server.scene
         meshes = static_geom_meshes(world.model)
-        solid = [g for g in meshes if not g.is_plane and g.rgba[3] >= 0.999]
-        self.open_world = not solid  # nothing but ground: following the sphere is the view
-        if solid:  # one node for all solid terrain: hundreds of tiles draw as one
-            self.handles.append(scene.add_mesh_trimesh("/world/terrain", terrain_mesh(solid)))
-        for index, geom in enumerate(g for g in meshes if g not in solid):
+        opaque = [g for g in meshes if not g.is_plane and g.rgba[3] >= 0.999]
+        ground = [g for g in opaque if g.kind == "hfield"]
+        walls = [g for g in opaque if g.kind != "hfield"]
+        if ground:  # one node for all terrain: hundreds of tiles draw as one
+            self.handles.append(scene.add_mesh_trimesh("/world/terrain", terrain_mesh(ground)))
+        if walls:  # see-through, so a wall between the camera and a sphere hides nothing
+            joined = terrain_mesh(walls)
+            self.handles.append(
+                scene.add_mesh_simple(
+                    "/world/walls", joined.vertices, joined.faces, color=rgb255(walls[0].rgba),
+                    opacity=WALL_OPACITY, side="double", cast_shadow=False,
+                )
+            )  # fmt: skip
+        for index, geom in enumerate(g for g in meshes if g not in opaque):
             node = scene.add_mesh_simple(
                 f"/world/{index}_{geom.name}",
                 geom.mesh.vertices,
@@ -135,11 +152,22 @@ class SceneView:
             self.ground_nodes.append(self.handles[-1])  # the grid lies on that floor
         for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
-        position, look_at = start_view(world, meshes)
+        self.overview = start_view(world, meshes)
+        self.first_sphere = world.start_positions[0].copy()
+
+    def aim(self, clients: dict[int, viser.ClientHandle], follow: bool, distance: float) -> None:
+        """Point new clients and ``clients``: at the followed sphere from ``distance`` diameters
+        (south-west and above), or at the whole world."""
+        if follow:
+            direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
+            look_at = self.first_sphere
+            position = look_at + distance * 2.0 * self.radius * direction
+        else:
+            position, look_at = self.overview
         self.look_at = look_at
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        for client in self.server.get_clients().values():
+        for client in clients.values():
             with client.atomic():  # position first: the client moves the look-at point with it
                 client.camera.position = position
                 client.camera.look_at = look_at
@@ -251,13 +279,22 @@ class SceneView:
                 x, y, z = node.position
                 node.position = (float(x + shift[0]), float(y + shift[1]), float(z))
 
-    def follow(self, clients: dict[int, viser.ClientHandle], target: NDArray[np.float64]) -> None:
-        """Keep each client's camera offset but move its look-at point onto ``target``."""
+    def follow(
+        self,
+        clients: dict[int, viser.ClientHandle],
+        target: NDArray[np.float64],
+        distance: float | None = None,
+    ) -> None:
+        """Keep each client's view direction but move its look-at point onto ``target``; with
+        ``distance`` (diameters, when the slider moved) also set how far the camera is."""
         for client in clients.values():
             camera = client.camera
-            if np.allclose(camera.look_at, target, atol=1e-3):
-                continue
             offset = camera.position - camera.look_at
+            if distance is not None:
+                length = max(float(np.linalg.norm(offset)), 1e-9)
+                offset = offset / length * distance * 2.0 * self.radius
+            elif np.allclose(camera.look_at, target, atol=1e-3):
+                continue
             with client.atomic():  # position first: the client moves the look-at point with it
                 camera.position = target + offset
                 camera.look_at = target

@@ -19,7 +19,7 @@ import viser
 from app.gui import Controls
 from app.input_guard import guard_gui_input
 from app.plots import Plots
-from app.scene_view import SceneView
+from app.scene_view import SceneView, trail_bytes
 from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
@@ -29,7 +29,9 @@ from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
 from core.world.scene import available_scenes
 
 POSE_HZ = 30.0
-PLOT_EVERY = 3  # pose ticks per plot update: 10 Hz
+PLOT_EVERY = 3  # pose ticks per status update: 10 Hz
+MIN_PLOT_INTERVAL = 0.1  # plots and trails at most at 10 Hz...
+PLOT_BYTES_PER_SECOND = 160_000  # ...and at most this many bytes a second to each tab
 MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
 
 
@@ -74,6 +76,8 @@ class Lab:
         self._world_version = -1
         self._layout: Layout | None = None
         self._plotted_step = -1
+        self._camera: tuple[str, float] | None = None  # (mode, follow distance) last applied
+        self._next_plot = 0.0  # monotonic time the plots may be sent again
         self._stop = threading.Event()
         self._publisher = threading.Thread(target=self._publish_loop, name="letitroll-publish")
         self._publisher.daemon = True
@@ -124,11 +128,15 @@ class Lab:
 
     def _publish(self, frame: Frame, tick: int) -> None:
         """Push whatever is due at ``tick`` for ``frame``."""
+        view = self.controls.view  # the camera settings, as checked when they were set
+        camera = (str(view["camera"]), float(view["follow_distance"]))
         if frame.layout.world_version != self._world_version:
             self._world_version = frame.layout.world_version
             self.scene.build(frame.world, frame.radius)
-            # Free space: follow the sphere; a basin or corridor: keep the whole world in view.
-            self.controls.follow.value = self.scene.open_world
+            self._camera = None  # aim every client anew
+        following = camera[0] == "follow"
+        if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
+            self.scene.aim(self.server.get_clients(), following, camera[1])
         robot = self.controls.shown_robot(frame.layout.robot_count)
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
         if frame.layout != self._layout or rule != self.plots.rule:
@@ -139,20 +147,32 @@ class Lab:
             self._plotted_step = -1
         self.scene.show(frame.poses)
         self.scene.keep_ground_under(frame.poses.centre[robot])
-        if self.controls.follow.value:
-            self.scene.follow(self.server.get_clients(), frame.poses.centre[robot])
+        if following:  # the distance is set when its slider moved, else the user's zoom holds
+            moved = self._camera is not None and camera[1] != self._camera[1]
+            self.scene.follow(
+                self.server.get_clients(), frame.poses.centre[robot], camera[1] if moved else None
+            )
+        self._camera = camera
         self.published_frames += 1
         if tick % PLOT_EVERY == 0:
             self.controls.sync()
             history = self.sim.history
             self.controls.show(frame, history.emergence.times)
             shape = (history.robots, history.n, history.m)
-            if frame.status.step_count != self._plotted_step and shape == self.plots.shape:
+            now = time.monotonic()
+            fresh = frame.status.step_count != self._plotted_step
+            if fresh and shape == self.plots.shape and now >= self._next_plot:
                 self._plotted_step = frame.status.step_count
+                data = history.plot_data()
+                trail = history.trail() if self.controls.show_trails.value else None
                 with self.server.atomic():
-                    self.plots.show(history.plot_data(), robot)
-                if self.controls.show_trails.value:
-                    self.scene.show_trail(history.trail())
+                    self.plots.show(data, robot)
+                if trail is not None:
+                    self.scene.show_trail(trail)
+                # Pace the plots by what they cost to send: each tab gets at most
+                # PLOT_BYTES_PER_SECOND of them, and the poses go on at 30 Hz meanwhile.
+                sent = self.plots.payload_bytes(data) + (0 if trail is None else trail_bytes(trail))
+                self._next_plot = now + max(MIN_PLOT_INTERVAL, sent / PLOT_BYTES_PER_SECOND)
         if tick % MATRIX_EVERY == 0:
             extra = None if frame.status.extra is None else frame.status.extra[robot]
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)

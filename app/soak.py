@@ -10,38 +10,20 @@ the errors (dropped connections, a stopped simulation, a dead thread; details on
 
 from __future__ import annotations
 
-import base64
 import multiprocessing
 import os
-import socket
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
 
-import msgspec
-import viser
-from websockets.sync.client import ClientConnection, connect
-
 from app.lab_benchmark import free_port
 from app.server import Lab
 from app.sim_thread import MAX_SPEED
+from app.viewer_client import ReadingClient, stalled_client
 from core.config import SessionConfig
 
 WARMUP_S = 5.0  # compile and settle before the first memory reading
-CAMERA = {  # viser counts a client as connected from its first camera message
-    "type": "ViewerCameraMessage",
-    "wxyz": [1.0, 0.0, 0.0, 0.0],
-    "position": [12.0, 12.0, 12.0],
-    "fov": 1.0,
-    "near": 0.01,
-    "far": 1000.0,
-    "image_height": 900,
-    "image_width": 1400,
-    "look_at": [0.0, 0.0, 0.0],
-    "up_direction": [0.0, 0.0, 1.0],
-}
 
 
 def rss_mb(pid: int | None = None) -> float:
@@ -49,49 +31,6 @@ def rss_mb(pid: int | None = None) -> float:
     status = Path(f"/proc/{pid or os.getpid()}/status").read_text()
     line = next(row for row in status.splitlines() if row.startswith("VmRSS:"))
     return int(line.split()[1]) / 1024.0
-
-
-class ReadingClient:
-    """A viewer that announces its camera and reads every message, counting them."""
-
-    def __init__(self, port: int) -> None:
-        self.connection: ClientConnection = connect(
-            f"ws://127.0.0.1:{port}",
-            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
-            max_size=None,
-            open_timeout=30,
-        )
-        self.connection.send(msgspec.msgpack.encode(CAMERA))
-        self.messages = 0
-        self.error: str | None = None
-        self._thread = threading.Thread(target=self._read, daemon=True)
-        self._thread.start()
-
-    def _read(self) -> None:
-        try:
-            for _ in self.connection:
-                self.messages += 1
-        except Exception as error:  # the connection dropped: an error unless we closed it
-            self.error = f"{type(error).__name__}: {error}"
-
-    def close(self) -> None:
-        self.connection.close()
-        self._thread.join(timeout=5)
-
-
-def stalled_client(port: int) -> socket.socket:
-    """A viewer that completes the websocket handshake and then never reads a byte."""
-    stalled = socket.create_connection(("127.0.0.1", port), timeout=30)
-    key = base64.b64encode(os.urandom(16)).decode()
-    stalled.sendall(
-        (
-            f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
-            f"Sec-WebSocket-Protocol: viser-v{viser.__version__}\r\n\r\n"
-        ).encode()
-    )
-    stalled.recv(1024)  # the 101 answer; from here on it reads nothing
-    return stalled
 
 
 def viewers(port: int, clients: int, seconds: float, results: Any) -> None:

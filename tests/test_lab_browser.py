@@ -117,7 +117,7 @@ def test_rule_dropdown_switches_rule_and_shows_its_parameters(
 def test_plots_receive_data(page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait) -> None:
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
-    wait_for(lambda: charts.count() == 5, what="five uPlot charts")
+    wait_for(lambda: charts.count() == 6, what="six uPlot charts")
     wait_for(lambda: len(lab.plots.c_plot.data[0]) > 3, what="points in the C plot")
     first = charts.first.screenshot()
     # The C plot is redrawn with new points (a loaded machine may take a few seconds).

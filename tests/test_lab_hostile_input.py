@@ -110,8 +110,8 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
             tab.send(controls.inputs[name], bad)
             wait_for(lambda: controls.message != "", timeout=5.0, what=f"{name} = {bad!r} refused")
             refused += 1
-    for name in ("follow", "robot_shown"):
-        handle = getattr(controls, "follow" if name == "follow" else "robot_shown")
+    for name in ("camera", "follow_distance", "robot_shown"):
+        handle = getattr(controls, name)
         tab.send(handle, [1, 2])
         tab.send(handle, "x", prop="no_such_property")
     assert refused == len(numbers) * len(BAD_NUMBERS) + len(choices) * len(BAD_CHOICES)

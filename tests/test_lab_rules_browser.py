@@ -65,13 +65,13 @@ def test_plots_follow_the_shown_spheres_rule(
     lab.controls.robot_shown.value = 1  # as the View tab's "Sphere shown" slider sets it
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
-    wait_for(lambda: charts.count() == 6, what="six charts: Sox's S beside C and A")
+    wait_for(lambda: charts.count() == 7, what="seven charts: Sox's S beside C and A")
     page.get_by_text("Eigenvalues of A C + S (sox)").wait_for(timeout=10_000)
     page.get_by_text("S (the world model's sensor branch)").wait_for(timeout=10_000)
     wait_for(lambda: lab.plots.extra_plot is not None and len(lab.plots.extra_plot.data[0]) > 3,
              what="points in the S plot")  # fmt: skip
     lab.controls.robot_shown.value = 0
-    wait_for(lambda: charts.count() == 5, what="back to the paper rule's five charts")
+    wait_for(lambda: charts.count() == 6, what="back to the paper rule's six charts")
     page.get_by_text("Eigenvalues of R = C A (homeokinetic)").wait_for(timeout=10_000)
 
 
