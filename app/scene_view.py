@@ -27,7 +27,7 @@ MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free 
 HFIELD_SHADE = (0.55, 1.1)  # colour factor at the lowest and the highest point of the terrain
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
-FOLLOW_DISTANCE = 8.0  # diameters from the followed sphere, the default in every world
+FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
 
 
 def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:

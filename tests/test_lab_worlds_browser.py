@@ -1,0 +1,74 @@
+"""Every world watchable, in a real browser: in the corridor and the basin as on the plane the
+camera follows the sphere from a few diameters (through see-through walls), so a rolling
+sphere changes a visible share of the 3D view; the Plots panel draws the paper's pictures
+(the x-y path, x(t) and y(t))."""
+
+from __future__ import annotations
+
+import io
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app.server import Lab
+from core.config import SessionConfig
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
+
+Wait = Callable[..., None]
+ROLLING = 0.5  # diameters per second
+MIN_CHANGED_SHARE = 0.004  # of the 3D view's pixels, in 2 s
+
+
+def canvas_pixels(page: Page) -> np.ndarray:
+    image = Image.open(io.BytesIO(page.locator("canvas").first.screenshot())).convert("RGB")
+    return np.asarray(image).astype(int)
+
+
+@pytest.mark.parametrize("scene", ["corridor", "basin", "plane"])
+def test_a_rolling_sphere_is_watchable_in_every_world(
+    start_lab: Callable[[SessionConfig], Lab],
+    open_lab: Callable[[Lab], Page],
+    wait_for: Wait,
+    scene: str,
+) -> None:
+    lab = start_lab(SessionConfig(scene=scene, seed=1))
+    page = open_lab(lab)
+    page.get_by_text("speed target").wait_for()
+    assert lab.controls.view["camera"] == "follow"  # the default in every world
+    time.sleep(3.0)  # the software renderer settles
+    lab.sim.submit(lambda session: session.push(), "push")  # so that it surely rolls
+    wait_for(lambda: lab.sim.frame.status.speed[0] > ROLLING, what="the sphere rolls")
+    before = canvas_pixels(page)
+    time.sleep(2.0)
+    after = canvas_pixels(page)
+    changed = float((np.abs(before - after).max(axis=2) > 16).mean())
+    assert changed >= MIN_CHANGED_SHARE, f"{scene}: {100 * changed:.2f}% of the view changed"
+    page.close()
+
+
+def test_the_plots_draw_the_x_y_path_and_x_and_y_over_time(
+    start_lab: Callable[[SessionConfig], Lab],
+    open_lab: Callable[[Lab], Page],
+    show_tab: Callable[[Page, str], None],
+    wait_for: Wait,
+) -> None:
+    lab = start_lab(SessionConfig(seed=2, robots=2))
+    lab.sim.set_speed(20.0)
+    wait_for(lambda: lab.session.time > 30.0, timeout=30.0, what="a path to draw")
+    lab.sim.set_speed(1.0)
+    page = open_lab(lab)
+    show_tab(page, "Plots")
+    page.get_by_text("x(t) solid, y(t) dashed").wait_for(timeout=15_000)
+    page.get_by_text("x-y path, last 3 minutes").wait_for(timeout=15_000)
+    paths = page.locator("svg polyline")
+    wait_for(lambda: paths.count() == 2, what="one path per sphere")
+    points = paths.first.get_attribute("points") or ""
+    assert len(points.split()) > 20
+    wait_for(lambda: len(lab.plots.position_plot.data[0]) > 20, what="x(t) points")
+    page.close()
