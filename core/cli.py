@@ -38,6 +38,18 @@ class RunPlan(BaseModel):
     seconds: float = Field(
         default=300.0, gt=0, le=10_000_000, description="Simulated seconds to run."
     )
+    video_fps: float = Field(
+        default=30.0,
+        gt=0,
+        le=100,
+        description="Frames per second of --video (at most one "
+        "frame per control step: 100 at the default 10 ms).",
+    )
+    video_size: str = Field(
+        default="640x480",
+        pattern=r"^\d{2,4}x\d{2,4}$",
+        description="WIDTHxHEIGHT of --video in pixels, both even.",
+    )
 
 
 @dataclass(frozen=True)
@@ -100,7 +112,12 @@ SESSION_OPTIONS = (
     session_option("--physics-dt", "physics_dt"),
     session_option("--control-every", "control_every"),
 )
-RUN_OPTIONS = (*SESSION_OPTIONS, Option("--seconds", RunPlan, ("seconds",)))
+RUN_OPTIONS = (
+    *SESSION_OPTIONS,
+    Option("--seconds", RunPlan, ("seconds",)),
+    Option("--video-fps", RunPlan, ("video_fps",)),
+    Option("--video-size", RunPlan, ("video_size",)),
+)
 SWEEP_OPTIONS = (
     session_option("--scene", "scene"),
     Option("--sensors", Grid, ("sensors",), each=("sensors", "kind")),
@@ -261,15 +278,35 @@ class Progress:
         speed = done / max(now - self.started, 1e-9)
         end = "\n" if finished or not sys.stderr.isatty() else "\r"
         print(
-            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed:.0f}x real time)",
+            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed:.2g}x real time)",
             end=end,
             file=sys.stderr,
             flush=True,
         )
 
 
+def video_request(args: argparse.Namespace, plan: RunPlan) -> tuple[Path, Any] | None:
+    """The --video file and its settings, checked before the run starts, or None."""
+    if not args.video:
+        return None
+    from core.experiments.video import VideoSettings
+
+    path = Path(args.video)
+    if path.suffix.lower() != ".mp4":
+        raise UserError(f"--video {path}: the file must end in .mp4")
+    if not path.parent.is_dir():
+        raise UserError(f"--video {path}: folder {path.parent} does not exist")
+    width, height = (int(part) for part in plan.video_size.split("x"))
+    try:
+        settings = VideoSettings(fps=plan.video_fps, width=width, height=height)
+    except ValidationError as error:
+        raise UserError(f"--video-size {plan.video_size}: {first_error_line(error)}") from None
+    return path, settings
+
+
 def command_run(args: argparse.Namespace) -> int:
     from core.experiments.headless_run import run_experiment
+    from core.experiments.video import VideoError
     from core.loop.session import Session
     from core.snapshot import SnapshotError, read_snapshot, write_snapshot
 
@@ -287,8 +324,11 @@ def command_run(args: argparse.Namespace) -> int:
             session = Session(session_config(args))
     except SnapshotError as error:
         raise UserError(f"--from {args.from_snapshot}: {error}") from None
+    video = video_request(args, plan)
     try:
-        summary = run_experiment(session, plan.seconds, out, Progress())
+        summary = run_experiment(session, plan.seconds, out, Progress(), video)
+    except VideoError as error:
+        raise UserError(str(error)) from None
     except KeyboardInterrupt:  # the files hold what ran; leave a snapshot to go on from
         resume = save if save is not None else out / "interrupted.json.gz"
         write_snapshot(session.snapshot(), resume)
@@ -448,6 +488,12 @@ def add_run(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--save-snapshot", metavar="FILE", help="Save the session at the end (.gz compresses)."
+    )
+    parser.add_argument(
+        "--video",
+        metavar="FILE.mp4",
+        help="Film the run (H.264 MP4, the camera following the first sphere); needs an "
+        "OpenGL renderer without a screen (Debian: libegl1, libgl1-mesa-dri).",
     )
 
 

@@ -14,6 +14,7 @@ from typing import IO, Any
 import numpy as np
 
 from core import metrics
+from core.experiments.video import FollowCamera, VideoSettings, VideoWriter, filming
 from core.files import atomic_writer, write_atomically
 from core.loop.recorder import Trajectory
 from core.loop.session import Session
@@ -150,6 +151,7 @@ def summarise(session: Session, trajectory: Trajectory, seconds: float) -> dict[
 
 
 STREAM_SECONDS = 100.0  # simulated seconds per chunk streamed to disk
+FILMED_CHUNK_SECONDS = 5.0  # filming is slower than real time: report progress more often
 
 
 class SummaryTrack:
@@ -222,6 +224,7 @@ def run_experiment(
     seconds: float,
     out: Path,
     progress: Callable[[float, float], None] | None = None,
+    video: tuple[Path, VideoSettings] | None = None,
 ) -> dict[str, Any]:
     """Run ``seconds`` more of ``session`` headless, streaming trajectory.csv to disk as it
     goes (memory does not hold the rows; a writer thread formats one chunk while the next
@@ -237,7 +240,8 @@ def run_experiment(
     out.mkdir(parents=True, exist_ok=True)
     dt = session.config.control_dt
     total_steps = round(seconds / dt)
-    chunk_steps = max(1, round(STREAM_SECONDS / dt))
+    chunk = STREAM_SECONDS if video is None else FILMED_CHUNK_SECONDS  # progress while filming
+    chunk_steps = max(1, round(chunk / dt))
     expected_rows = total_steps // session.record_every
     n, m = session.n_sensors, session.arrays.n_motors
     track = SummaryTrack(expected_rows, session.robot_count, n, m)
@@ -246,12 +250,16 @@ def run_experiment(
         atomic_writer(out / "trajectory.csv", "w", newline="") as handle,
         deferred_interrupt() as interrupt,
         ThreadPoolExecutor(max_workers=1, thread_name_prefix="letitroll-csv") as writer,
+        film(session, video) as camera,
     ):
         handle.write(",".join(trajectory_header(n, m)) + "\n")
         pending: Future[None] | None = None  # the last chunk's rows, formatted and written
         while done < total_steps and not interrupt.requested:  # while the next one runs
             steps = min(chunk_steps, total_steps - done)
-            session.advance(steps)  # the compiled loop releases the GIL
+            if camera is None:
+                session.advance(steps)  # the compiled loop releases the GIL
+            else:
+                camera.advance(steps)  # in frame-sized pieces, a frame after each
             done += steps
             rows = session.recorder.trajectory()
             fresh = rows.select(rows.t > max(started, track.last_time()) + 1e-9)
@@ -281,6 +289,34 @@ def run_experiment(
     if interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+class Filming:
+    """A run being filmed: advances in pieces of one frame and films after each."""
+
+    def __init__(self, session: Session, camera: FollowCamera, writer: VideoWriter, k: int):
+        self.session, self.camera, self.writer, self.steps_per_frame = session, camera, writer, k
+
+    def advance(self, steps: int) -> None:
+        while steps > 0:
+            piece = min(self.steps_per_frame, steps)
+            self.session.advance(piece)
+            steps -= piece
+            self.writer.add(self.camera.frame(self.session.data))
+
+
+@contextlib.contextmanager
+def film(session: Session, video: tuple[Path, VideoSettings] | None) -> Iterator[Filming | None]:
+    """Film ``session`` into ``video``'s file (None: no video); the MP4 is whole at the end."""
+    if video is None:
+        yield None
+        return
+    path, settings = video
+    k = settings.steps_per_frame(session.config.control_dt)
+    fps = 1.0 / (k * session.config.control_dt)
+    body, radius = int(session.world.body_ids[0]), session.config.robot.radius
+    with filming(path, session.model, settings, fps, body, radius) as (camera, writer):
+        yield Filming(session, camera, writer, k)
 
 
 class Interrupt:
