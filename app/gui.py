@@ -151,7 +151,7 @@ class Controls:
         server: viser.ViserServer,
         sim: SimulationThread,
         scene_names: list[str],
-        studio_lighting: bool = True,
+        studio_lighting: bool = False,
     ) -> None:
         self.server, self.sim, self.gui = server, sim, server.gui
         self.bindings: list[Binding] = []

@@ -58,8 +58,9 @@ def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -
         for value in row:
             level = int(255 * (1 - min(abs(value) / scale, 1.0)))
             rgb = (255, level, level) if value >= 0 else (level, level, 255)
+            ink = "#fff" if level < 110 else "#000"  # white on the dark cells, black on light
             tds.append(
-                f'<td style="background:rgb{rgb};padding:2px 5px;text-align:right;'
+                f'<td style="background:rgb{rgb};color:{ink};padding:2px 5px;text-align:right;'
                 f'font-family:monospace;font-size:11px">{value:+.2f}</td>'
             )
         cells.append(f"<tr><th style='font-size:11px;padding-right:4px'>{rows}{i}</th>")

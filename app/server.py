@@ -43,7 +43,7 @@ class Lab:
         config: SessionConfig,
         host: str = "127.0.0.1",
         port: int = 8080,
-        studio_lighting: bool = True,
+        studio_lighting: bool = False,
         snapshots: Path = Path("snapshots"),
         max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
     ) -> None:
