@@ -178,6 +178,11 @@ class Controls:
             self.view = {"camera": "follow", "follow_distance": FOLLOW_DISTANCE}  # last good
             self.camera.on_update(self.guarded("camera", self._take_camera))
             self.follow_distance.on_update(self.guarded("follow distance", self._take_distance))
+            self.record = self.gui.add_button(
+                "Record", icon=viser.Icon.PLAYER_RECORD,
+                hint="Record what the 3D view shows from now until stopped; then download "
+                "it as an MP4 (rendered on the server)",
+            )  # fmt: skip
             self.show_trails = self.gui.add_checkbox("Trails", True)
             self.studio_lighting = self.gui.add_checkbox(
                 "Studio lighting", studio_lighting,

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import viser
 
-from app.gui import Controls
+from app.gui import Controls, refusing
 from app.input_guard import guard_gui_input
 from app.plots import Plots
+from app.recording import LabRecorder
 from app.scene_view import SceneView, trail_bytes
 from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
@@ -61,6 +62,8 @@ class Lab:
         self.controls.show_trails.on_update(
             lambda event: self.scene.show_trails(event.target.value)
         )
+        self.recorder = LabRecorder(self.controls.note)
+        self.controls.record.on_click(refusing("record", self._record, self.controls.note))
         with self.controls.tabs.add_tab("Snapshots", viser.Icon.DEVICE_FLOPPY):
             self.snapshots = SnapshotPanel(
                 self.server.gui, self.sim, snapshots, max_snapshot_bytes, self.controls.note
@@ -108,6 +111,23 @@ class Lab:
             self.sim.join(timeout=5)
         self.server.stop()
 
+    def _record(self, event: viser.GuiEvent) -> None:
+        """Record starts recording what the view shows; pressed again it renders the MP4 and
+        sends it to whoever pressed it."""
+        if self.recorder.rendering:
+            raise ValueError("a video is still being rendered")
+        if not self.recorder.recording and not self.recorder.frames:
+            frame = self.sim.frame
+            self.recorder.start(frame.world, frame.radius)
+            self.controls.record.label = "Stop recording"
+            return
+        client = event.client
+        self.controls.record.label = "Record"
+        if client is not None:
+            self.recorder.stop(
+                lambda name, data: client.send_file_download(name, data, save_immediately=True)
+            )
+
     def _message(self, message: str) -> None:
         self.controls.note(message)
 
@@ -146,6 +166,7 @@ class Lab:
             )
             self._plotted_step = -1
         self.scene.show(frame.poses)
+        self.recorder.add(frame.world, frame.poses.qpos)
         self.scene.keep_ground_under(frame.poses.centre[robot])
         if following:  # the distance is set when its slider moved, else the user's zoom holds
             moved = self._camera is not None and camera[1] != self._camera[1]
@@ -158,6 +179,7 @@ class Lab:
             self.controls.sync()
             history = self.sim.history
             self.controls.show(frame, history.emergence.times)
+            self.controls.record.label = record_label(self.recorder)
             shape = (history.robots, history.n, history.m)
             now = time.monotonic()
             fresh = frame.status.step_count != self._plotted_step
@@ -176,6 +198,15 @@ class Lab:
         if tick % MATRIX_EVERY == 0:
             extra = None if frame.status.extra is None else frame.status.extra[robot]
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
+
+
+def record_label(recorder: LabRecorder) -> str:
+    """The Record button's label for what the recorder is doing."""
+    if recorder.recording:
+        return f"Stop recording ({recorder.seconds:.0f} s)"
+    if recorder.frames:  # stopped by itself: the next press renders what it has
+        return f"Make the MP4 ({recorder.seconds:.0f} s recorded)"
+    return "Rendering the MP4..." if recorder.rendering else "Record"
 
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

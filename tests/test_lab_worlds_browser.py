@@ -72,3 +72,31 @@ def test_the_plots_draw_the_x_y_path_and_x_and_y_over_time(
     assert len(points.split()) > 20
     wait_for(lambda: len(lab.plots.position_plot.data[0]) > 20, what="x(t) points")
     page.close()
+
+
+def test_record_offers_the_recorded_stretch_as_an_mp4(
+    start_lab: Callable[[SessionConfig], Lab],
+    open_lab: Callable[[Lab], Page],
+    show_tab: Callable[[Page, str], None],
+    wait_for: Wait,
+    tmp_path,
+) -> None:
+    import imageio_ffmpeg
+
+    lab = start_lab(SessionConfig(seed=3))
+    page = open_lab(lab)
+    show_tab(page, "View")
+    record = page.get_by_role("button", name="Record")
+    record.click()
+    wait_for(lambda: lab.recorder.recording, what="recording")
+    wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
+    with page.expect_download(timeout=120_000) as download:
+        page.get_by_role("button", name="Stop recording", exact=False).click()
+    path = tmp_path / "recording.mp4"
+    download.value.save_as(path)
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    assert meta["codec"].startswith("h264") and meta["size"] == (640, 480)
+    assert sum(1 for _ in reader) >= 60  # at least the three seconds, at 30 frames a second
+    wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
+    page.close()

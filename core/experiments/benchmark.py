@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import os
 import time
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -179,6 +180,40 @@ def emergence_check(seeds: int) -> dict[str, Any]:
     }
 
 
+def measure_video(seconds: float = 3.0) -> dict[str, Any]:
+    """What filming costs (``run --video`` at its defaults): frames rendered and encoded per
+    wall second, and the simulated seconds filmed per wall second."""
+    import tempfile
+
+    from core.experiments.video import VideoError, VideoSettings, filming
+
+    session = Session(peer_config("axis"))
+    session.run(WARMUP_SECONDS)
+    settings = VideoSettings()
+    k = settings.steps_per_frame(session.config.control_dt)
+    frames = max(1, round(seconds / (k * session.config.control_dt)))
+    body, radius = int(session.world.body_ids[0]), session.config.robot.radius
+    try:
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "bench.mp4"
+            fps = 1.0 / (k * session.config.control_dt)
+            with filming(path, session.model, settings, fps, body, radius) as (camera, writer):
+                began = time.perf_counter()
+                for _ in range(frames):
+                    session.advance(k)
+                    writer.add(camera.frame(session.data))
+                elapsed = time.perf_counter() - began
+    except VideoError as error:
+        return {"video": f"unavailable: {error}"}
+    return {
+        "video_settings": f"{settings.width}x{settings.height}, {fps:.4g} frames/s",
+        "video_frames_per_wall_second": round(frames / elapsed, 2),
+        "video_sim_seconds_per_wall_second": round(
+            frames * k * session.config.control_dt / elapsed, 3
+        ),
+    }
+
+
 def run_benchmarks(
     seconds: float = 300.0, emergence_seeds: int = 5, batch_seconds: float = 20.0
 ) -> dict[str, Any]:
@@ -201,4 +236,5 @@ def run_benchmarks(
         result |= measure_batches(batch_seconds)
     if emergence_seeds > 0:
         result |= emergence_check(emergence_seeds)
+    result |= measure_video()
     return result

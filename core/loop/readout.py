@@ -22,6 +22,7 @@ class Poses:
     centre: Array
     wxyz: Array
     masses: Array  # world positions of the x, y and z mass of each robot
+    qpos: Array | None = None  # the whole generalised position, for recording a video
 
 
 @dataclass(frozen=True)

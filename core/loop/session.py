@@ -363,6 +363,7 @@ class Session:
             centre=np.stack([qpos[a : a + 3] for a in w.qpos_adr]).copy(),
             wxyz=np.stack([qpos[a + 3 : a + 7] for a in w.qpos_adr]).copy(),
             masses=self.data.xpos[mass_ids].copy(),
+            qpos=self.data.qpos.copy(),
         )
 
     def status(self) -> Status:

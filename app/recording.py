@@ -1,0 +1,98 @@
+"""The lab's Record button: what the viewers saw, from the press until stopped, as an MP4.
+
+While recording, the publisher keeps the whole generalised position of every published frame
+(30 a second of wall time, a few hundred bytes each), so recording costs the running lab next
+to nothing. Stopping renders those poses offscreen (core.experiments.video's camera, in a
+thread of its own) and hands the MP4 to the person who stopped it as a download.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import threading
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from core.experiments.video import VideoError, VideoSettings, filming
+from core.world.build import World
+
+FPS = 30.0  # the publisher's pose rate: one frame per published frame
+MAX_FRAMES = int(FPS * 600)  # ten minutes; a longer recording stops by itself
+
+
+class LabRecorder:
+    """Keeps poses while recording; ``stop`` renders them into an MP4 in the background."""
+
+    def __init__(self, note: Callable[[str], None], radius: float = 0.5) -> None:
+        self.note = note
+        self.radius = radius
+        self.world: World | None = None
+        self.frames: list[np.ndarray] = []
+        self.recording = False
+        self.rendering = False
+
+    def start(self, world: World, radius: float) -> None:
+        self.world, self.radius, self.frames, self.recording = world, radius, [], True
+
+    def add(self, world: World, qpos: np.ndarray | None) -> None:
+        """One published frame; a new world or too long a recording stops it."""
+        if not self.recording or qpos is None:
+            return
+        if world is not self.world:
+            self.recording = False
+            self.note("recording stopped: the world was rebuilt (press the button for the MP4)")
+            return
+        self.frames.append(qpos.copy())
+        if len(self.frames) >= MAX_FRAMES:
+            self.recording = False
+            self.note(f"recording stopped after {MAX_FRAMES / FPS / 60:g} minutes")
+
+    @property
+    def seconds(self) -> float:
+        return len(self.frames) / FPS
+
+    def stop(self, deliver: Callable[[str, bytes], None]) -> None:
+        """Stop recording and render in a background thread; ``deliver(name, mp4)``."""
+        self.recording = False
+        frames, world = self.frames, self.world
+        self.frames = []
+        if not frames or world is None:
+            self.note("nothing recorded yet")
+            return
+        self.rendering = True
+        thread = threading.Thread(
+            target=self._render, args=(frames, world, deliver), name="letitroll-video",
+            daemon=True,
+        )  # fmt: skip
+        thread.start()
+
+    def _render(
+        self, frames: list[np.ndarray], world: World, deliver: Callable[[str, bytes], None]
+    ) -> None:
+        try:
+            data = mujoco.MjData(world.model)
+            body = int(world.body_ids[0])
+            with tempfile.TemporaryDirectory() as folder:
+                path = Path(folder) / "recording.mp4"
+                settings = VideoSettings()
+                with filming(path, world.model, settings, FPS, body, self.radius) as (
+                    camera,
+                    writer,
+                ):
+                    for index, qpos in enumerate(frames):
+                        data.qpos[:] = qpos
+                        mujoco.mj_kinematics(world.model, data)
+                        writer.add(camera.frame(data))
+                        if index and index % int(10 * FPS) == 0:
+                            self.note(f"rendering the video: {100 * index // len(frames)}%")
+                deliver(f"letitroll-{len(frames) / FPS:.0f}s.mp4", path.read_bytes())
+            self.note(f"the video of {len(frames) / FPS:.1f} s is ready (downloaded)")
+        except VideoError as error:
+            self.note(str(error))
+        except Exception as error:  # a failed render must not take the lab down
+            self.note(f"the video failed: {type(error).__name__}: {error}")
+        finally:
+            self.rendering = False
