@@ -183,6 +183,11 @@ class Controls:
                 hint="Record what the 3D view shows from now until stopped; then download "
                 "it as an MP4 (rendered on the server)",
             )  # fmt: skip
+            self.save_replay = self.gui.add_button(
+                "Save replay", icon=viser.Icon.DEVICE_FLOPPY, visible=False,
+                hint="The last recording as one HTML file that plays the 3D scene back in any "
+                "browser, without this server (play, pause, a time slider)",
+            )  # fmt: skip
             self.show_trails = self.gui.add_checkbox("Trails", True)
             self.studio_lighting = self.gui.add_checkbox(
                 "Studio lighting", studio_lighting,

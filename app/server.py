@@ -14,13 +14,16 @@ import time
 import traceback
 from pathlib import Path
 
+import numpy as np
 import viser
+from viser._messages import SetCameraLookAtMessage, SetCameraPositionMessage
+from viser.infra import StateSerializer
 
 from app.gui import Controls, refusing
 from app.input_guard import guard_gui_input
 from app.plots import Plots
 from app.recording import LabRecorder
-from app.scene_view import SceneView, trail_bytes
+from app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
 from app.sim_thread import Frame, Layout, SimulationThread
 from app.snapshot_panel import SnapshotPanel
 from core.config import SessionConfig
@@ -64,6 +67,9 @@ class Lab:
         )
         self.recorder = LabRecorder(self.controls.note)
         self.controls.record.on_click(refusing("record", self._record, self.controls.note))
+        self.controls.save_replay.on_click(
+            refusing("save replay", self._save_replay, self.controls.note)
+        )
         with self.controls.tabs.add_tab("Snapshots", viser.Icon.DEVICE_FLOPPY):
             self.snapshots = SnapshotPanel(
                 self.server.gui, self.sim, snapshots, max_snapshot_bytes, self.controls.note
@@ -81,6 +87,9 @@ class Lab:
         self._plotted_step = -1
         self._camera: tuple[str, float] | None = None  # (mode, follow distance) last applied
         self._next_plot = 0.0  # monotonic time the plots may be sent again
+        self._replay: StateSerializer | None = None  # the scene being recorded for a replay
+        self._replay_html: str | None = None  # the last recording's replay page
+        self._replay_seconds = 0.0
         self._stop = threading.Event()
         self._publisher = threading.Thread(target=self._publish_loop, name="letitroll-publish")
         self._publisher.daemon = True
@@ -119,14 +128,27 @@ class Lab:
         if not self.recorder.recording and not self.recorder.frames:
             frame = self.sim.frame
             self.recorder.start(frame.world, frame.radius)
+            self._replay = self.server.get_scene_serializer()  # the 3D scene from now on
             self.controls.record.label = "Stop recording"
             return
         client = event.client
         self.controls.record.label = "Record"
-        if client is not None:
-            self.recorder.stop(
-                lambda name, data: client.send_file_download(name, data, save_immediately=True)
-            )
+        if self._replay is not None:  # a page that plays the stretch back without any server
+            self._replay_html, self._replay = self._replay.as_html(), None
+            self._replay_seconds = self.recorder.seconds
+            self.controls.save_replay.visible = True
+        if client is None:
+            return
+        self.recorder.stop(
+            lambda name, data: client.send_file_download(name, data, save_immediately=True)
+        )
+
+    def _save_replay(self, event: viser.GuiEvent) -> None:
+        """Download the last recording as a page that plays it back without any server."""
+        if self._replay_html is None or event.client is None:
+            raise ValueError("record something first")
+        name = f"letitroll-replay-{self._replay_seconds:.0f}s.html"
+        event.client.send_file_download(name, self._replay_html.encode(), save_immediately=True)
 
     def _message(self, message: str) -> None:
         self.controls.note(message)
@@ -167,6 +189,15 @@ class Lab:
             self._plotted_step = -1
         self.scene.show(frame.poses)
         self.recorder.add(frame.world, frame.poses.qpos)
+        if self._replay is not None:
+            if self.recorder.recording:
+                self._replay.insert_sleep(1.0 / POSE_HZ)  # the replay plays at wall speed
+                if following and tick % PLOT_EVERY == 0:  # its camera follows as the lab's
+                    film_camera(self._replay, frame.poses.centre[robot], self.scene, camera[1])
+            else:  # the recording stopped by itself: so does the replay
+                self._replay_html, self._replay = self._replay.as_html(), None
+                self._replay_seconds = self.recorder.seconds
+                self.controls.save_replay.visible = True
         self.scene.keep_ground_under(frame.poses.centre[robot])
         if following:  # the distance is set when its slider moved, else the user's zoom holds
             moved = self._camera is not None and camera[1] != self._camera[1]
@@ -198,6 +229,20 @@ class Lab:
         if tick % MATRIX_EVERY == 0:
             extra = None if frame.status.extra is None else frame.status.extra[robot]
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
+
+
+def film_camera(
+    replay: StateSerializer, target: np.ndarray, scene: SceneView, distance: float
+) -> None:
+    """Put a following camera into the replay: viser sends the lab's camera to each client
+    alone, so the scene serializer never sees it (``_insert_message`` is viser's own door
+    for this; there is no public one in 1.1)."""
+    direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
+    position = target + distance * 2.0 * scene.radius * direction
+    x, y, z = (float(v) for v in position)
+    replay._insert_message(SetCameraPositionMessage((x, y, z)))
+    x, y, z = (float(v) for v in target)
+    replay._insert_message(SetCameraLookAtMessage((x, y, z)))
 
 
 def record_label(recorder: LabRecorder) -> str:

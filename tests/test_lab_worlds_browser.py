@@ -18,7 +18,7 @@ from app.server import Lab
 from core.config import SessionConfig
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Page
+    from playwright.sync_api import Browser, Page
 
 Wait = Callable[..., None]
 ROLLING = 0.5  # diameters per second
@@ -74,29 +74,42 @@ def test_the_plots_draw_the_x_y_path_and_x_and_y_over_time(
     page.close()
 
 
-def test_record_offers_the_recorded_stretch_as_an_mp4(
+def test_record_offers_a_replay_page_and_an_mp4(
+    browser: Browser,
     start_lab: Callable[[SessionConfig], Lab],
     open_lab: Callable[[Lab], Page],
     show_tab: Callable[[Page, str], None],
     wait_for: Wait,
     tmp_path,
 ) -> None:
+    """Record, wait, stop: the MP4 downloads once rendered; "Save replay" then gives a
+    self-contained page that plays the stretch in a browser from the file alone, with
+    play/pause and a time slider."""
     import imageio_ffmpeg
 
     lab = start_lab(SessionConfig(seed=3))
     page = open_lab(lab)
     show_tab(page, "View")
-    record = page.get_by_role("button", name="Record")
-    record.click()
+    page.get_by_role("button", name="Record").click()
     wait_for(lambda: lab.recorder.recording, what="recording")
     wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
-    with page.expect_download(timeout=120_000) as download:
+    replay_path, film_path = tmp_path / "replay.html", tmp_path / "recording.mp4"
+    with page.expect_download(timeout=120_000) as film:
         page.get_by_role("button", name="Stop recording", exact=False).click()
-    path = tmp_path / "recording.mp4"
-    download.value.save_as(path)
-    reader = imageio_ffmpeg.read_frames(str(path))
+    film.value.save_as(film_path)
+    with page.expect_download(timeout=30_000) as replay:
+        page.get_by_role("button", name="Save replay").click()
+    replay.value.save_as(replay_path)
+    reader = imageio_ffmpeg.read_frames(str(film_path))
     meta = next(reader)
     assert meta["codec"].startswith("h264") and meta["size"] == (640, 480)
     assert sum(1 for _ in reader) >= 60  # at least the three seconds, at 30 frames a second
     wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
+    lab.stop()  # the replay must play with no server at all
+    player = browser.new_page()
+    player.goto(replay_path.as_uri())
+    player.locator("canvas").first.wait_for(timeout=30_000)
+    player.locator(".mantine-Slider-root").first.wait_for(timeout=30_000)  # the time slider
+    assert player.locator("canvas").first.screenshot()  # it draws
+    player.close()
     page.close()
