@@ -35,7 +35,8 @@ from core.world.scene import available_scenes
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per status update: 10 Hz
 MIN_PLOT_INTERVAL = 0.1  # plots and trails at most at 10 Hz...
-PLOT_BYTES_PER_SECOND = 160_000  # ...and at most this many bytes a second to each tab
+PLOT_BYTES_PER_SECOND = 130_000  # ...and at most this many bytes a second to each tab
+TRAIL_BYTES_PER_SECOND = 50_000  # the trails likewise, apart: they should keep up
 MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
 
 
@@ -87,6 +88,7 @@ class Lab:
         self._plotted_step = -1
         self._camera: tuple[str, float] | None = None  # (mode, follow distance) last applied
         self._next_plot = 0.0  # monotonic time the plots may be sent again
+        self._next_trail = 0.0  # and the trails
         self._replay: StateSerializer | None = None  # the scene being recorded for a replay
         self._replay_html: str | None = None  # the last recording's replay page
         self._replay_seconds = 0.0
@@ -214,18 +216,22 @@ class Lab:
             shape = (history.robots, history.n, history.m)
             now = time.monotonic()
             fresh = frame.status.step_count != self._plotted_step
+            # Plots and trails are paced by what they cost to send: each tab gets at most
+            # PLOT_BYTES_PER_SECOND and TRAIL_BYTES_PER_SECOND of them; poses go on at 30 Hz.
             if fresh and shape == self.plots.shape and now >= self._next_plot:
                 self._plotted_step = frame.status.step_count
                 data = history.plot_data()
-                trail = history.trail() if self.controls.show_trails.value else None
                 with self.server.atomic():
                     self.plots.show(data, robot)
-                if trail is not None:
-                    self.scene.show_trail(trail)
-                # Pace the plots by what they cost to send: each tab gets at most
-                # PLOT_BYTES_PER_SECOND of them, and the poses go on at 30 Hz meanwhile.
-                sent = self.plots.payload_bytes(data) + (0 if trail is None else trail_bytes(trail))
+                sent = self.plots.payload_bytes(data)
                 self._next_plot = now + max(MIN_PLOT_INTERVAL, sent / PLOT_BYTES_PER_SECOND)
+            if self.controls.show_trails.value and now >= self._next_trail:
+                trail = history.trail()
+                if len(trail):  # end it at the spheres now: the kept points lag a little
+                    trail = np.concatenate([trail, frame.poses.centre[None]])
+                self.scene.show_trail(trail)
+                sent = trail_bytes(trail)
+                self._next_trail = now + max(MIN_PLOT_INTERVAL, sent / TRAIL_BYTES_PER_SECOND)
         if tick % MATRIX_EVERY == 0:
             extra = None if frame.status.extra is None else frame.status.extra[robot]
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
