@@ -95,7 +95,8 @@ def test_save_download_upload_and_continue_to_the_bit(
     upload(saved)
     wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="the upload to load")
     page.get_by_text("loaded", exact=False).first.wait_for(timeout=10_000)
-    assert len(lab.sim.history.plot_data().row_t) > 10, "plots resume where they were"
+    resumed = len(lab.sim.history.plot_data().row_t)  # plots resume where they were
+    assert resumed >= len(snapshot.viewer.series["rows"].t) > 5
 
     advance_on_server(400)
     assert np.array_equal(lab.session.data.qpos, reference.data.qpos)

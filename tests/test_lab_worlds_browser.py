@@ -113,3 +113,30 @@ def test_record_offers_a_replay_page_and_an_mp4(
     assert player.locator("canvas").first.screenshot()  # it draws
     player.close()
     page.close()
+
+
+def test_matrix_tables_stay_readable_and_lighting_is_plain_by_default(
+    start_lab: Callable[[SessionConfig], Lab],
+    open_lab: Callable[[Lab], Page],
+    wait_for: Wait,
+) -> None:
+    """The strongest cells of the C and A tables are dark, so their numbers are white; the
+    default rendering is the cheap one (studio lighting is opt-in)."""
+    lab = start_lab(SessionConfig(seed=4))
+    assert lab.controls.studio_lighting.value is False
+    page = open_lab(lab)
+    page.get_by_role("tab", name="C and A").first.click()
+    cells = page.locator("td")
+    wait_for(lambda: cells.count() >= 18, what="the C and A tables")
+    colours = cells.evaluate_all(
+        "cells => cells.map(c => [getComputedStyle(c).color, getComputedStyle(c).backgroundColor])"
+    )
+
+    def brightness(css: str) -> float:
+        r, g, b = (float(v) for v in css[css.index("(") + 1 : css.index(")")].split(",")[:3])
+        return 0.299 * r + 0.587 * g + 0.114 * b
+
+    for ink, background in colours:  # text and cell always far apart in brightness
+        assert abs(brightness(ink) - brightness(background)) > 90, (ink, background)
+    assert any(brightness(ink) > 200 for ink, _ in colours), "some dark cell has white text"
+    page.close()
