@@ -1,8 +1,8 @@
 """``letitroll serve``: the browser lab, a viser server over a simulation thread.
 
 The publisher thread reads the simulation's latest Frame and pushes poses at about 30 Hz (one
-atomic update), plots, trails and the status at about 10 Hz and the matrix tables at about 2 Hz,
-whatever the simulation speed.
+atomic update), the status at about 10 Hz, plots and trails as often as a byte budget per tab
+allows (at most 10 Hz) and the matrix tables at about 2 Hz, whatever the simulation speed.
 """
 
 from __future__ import annotations
@@ -83,6 +83,7 @@ class Lab:
         panel.set_width(430)
         self.plots = Plots(self.server.gui, plots_tab, matrices_tab)
         self.published_frames = 0
+        self.publish_errors = 0  # exceptions the publisher survived (bench --soak counts them)
         self._world_version = -1
         self._layout: Layout | None = None
         self._plotted_step = -1
@@ -92,6 +93,7 @@ class Lab:
         self._replay: StateSerializer | None = None  # the scene being recorded for a replay
         self._replay_html: str | None = None  # the last recording's replay page
         self._replay_seconds = 0.0
+        self._replay_lock = threading.Lock()  # the GUI thread and the publisher share it
         self._stop = threading.Event()
         self._publisher = threading.Thread(target=self._publish_loop, name="letitroll-publish")
         self._publisher.daemon = True
@@ -130,15 +132,14 @@ class Lab:
         if not self.recorder.recording and not self.recorder.frames:
             frame = self.sim.frame
             self.recorder.start(frame.world, frame.radius)
-            self._replay = self.server.get_scene_serializer()  # the 3D scene from now on
+            with self._replay_lock:
+                self._replay = self.server.get_scene_serializer()  # the 3D scene from now on
             self.controls.record.label = "Stop recording"
             return
         client = event.client
         self.controls.record.label = "Record"
-        if self._replay is not None:  # a page that plays the stretch back without any server
-            self._replay_html, self._replay = self._replay.as_html(), None
-            self._replay_seconds = self.recorder.seconds
-            self.controls.save_replay.visible = True
+        with self._replay_lock:  # a page that plays the stretch back without any server
+            self._close_replay()
         if client is None:
             return
         self.recorder.stop(
@@ -163,6 +164,7 @@ class Lab:
             try:
                 self._publish(self.sim.frame, tick)
             except Exception:  # a drawing bug must not take the lab down; say it once a tick
+                self.publish_errors += 1
                 traceback.print_exc()
             next_tick += period
             delay = next_tick - time.perf_counter()
@@ -178,9 +180,8 @@ class Lab:
             self._world_version = frame.layout.world_version
             self.scene.build(frame.world, frame.radius)
             self._camera = None  # aim every client anew
-        following = camera[0] == "follow"
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
-            self.scene.aim(self.server.get_clients(), following, camera[1])
+            self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1])
         robot = self.controls.shown_robot(frame.layout.robot_count)
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
         if frame.layout != self._layout or rule != self.plots.rule:
@@ -190,19 +191,10 @@ class Lab:
             )
             self._plotted_step = -1
         self.scene.show(frame.poses)
-        self.recorder.add(frame.world, frame.poses.qpos)
-        if self._replay is not None:
-            if self.recorder.recording:
-                self._replay.insert_sleep(1.0 / POSE_HZ)  # the replay plays at wall speed
-                if following and tick % PLOT_EVERY == 0:  # its camera follows as the lab's
-                    film_camera(self._replay, frame.poses.centre[robot], self.scene, camera[1])
-            else:  # the recording stopped by itself: so does the replay
-                self._replay_html, self._replay = self._replay.as_html(), None
-                self._replay_seconds = self.recorder.seconds
-                self.controls.save_replay.visible = True
+        self._record_frame(frame, robot, camera, tick)
         self.scene.keep_ground_under(frame.poses.centre[robot])
-        if following:  # the distance is set when its slider moved, else the user's zoom holds
-            moved = self._camera is not None and camera[1] != self._camera[1]
+        if camera[0] == "follow":  # the distance is set when its slider moved, else the
+            moved = self._camera is not None and camera[1] != self._camera[1]  # zoom holds
             self.scene.follow(
                 self.server.get_clients(), frame.poses.centre[robot], camera[1] if moved else None
             )
@@ -210,31 +202,54 @@ class Lab:
         self.published_frames += 1
         if tick % PLOT_EVERY == 0:
             self.controls.sync()
-            history = self.sim.history
-            self.controls.show(frame, history.emergence.times)
+            self.controls.show(frame, self.sim.history.emergence.times)
             self.controls.record.label = record_label(self.recorder)
-            shape = (history.robots, history.n, history.m)
-            now = time.monotonic()
-            fresh = frame.status.step_count != self._plotted_step
-            # Plots and trails are paced by what they cost to send: each tab gets at most
-            # PLOT_BYTES_PER_SECOND and TRAIL_BYTES_PER_SECOND of them; poses go on at 30 Hz.
-            if fresh and shape == self.plots.shape and now >= self._next_plot:
-                self._plotted_step = frame.status.step_count
-                data = history.plot_data()
-                with self.server.atomic():
-                    self.plots.show(data, robot)
-                sent = self.plots.payload_bytes(data)
-                self._next_plot = now + max(MIN_PLOT_INTERVAL, sent / PLOT_BYTES_PER_SECOND)
-            if self.controls.show_trails.value and now >= self._next_trail:
-                trail = history.trail()
-                if len(trail):  # end it at the spheres now: the kept points lag a little
-                    trail = np.concatenate([trail, frame.poses.centre[None]])
-                self.scene.show_trail(trail)
-                sent = trail_bytes(trail)
-                self._next_trail = now + max(MIN_PLOT_INTERVAL, sent / TRAIL_BYTES_PER_SECOND)
+            self._publish_plots(frame, robot)
         if tick % MATRIX_EVERY == 0:
             extra = None if frame.status.extra is None else frame.status.extra[robot]
             self.plots.show_matrices(frame.status.C[robot], frame.status.A[robot], robot, extra)
+
+    def _record_frame(self, frame: Frame, robot: int, camera: tuple[str, float], tick: int) -> None:
+        """While recording: keep the poses for the MP4, and time (and the following camera)
+        for the replay; a recording that stopped by itself closes its replay."""
+        self.recorder.add(frame.world, frame.poses.qpos)
+        with self._replay_lock:
+            if self._replay is None:
+                return
+            if not self.recorder.recording:
+                self._close_replay()
+                return
+            self._replay.insert_sleep(1.0 / POSE_HZ)  # the replay plays at wall speed
+            if camera[0] == "follow" and tick % PLOT_EVERY == 0:
+                film_camera(self._replay, frame.poses.centre[robot], self.scene, camera[1])
+
+    def _close_replay(self) -> None:
+        """Turn the recorded scene into the replay page "Save replay" offers (lock held)."""
+        if self._replay is not None:
+            self._replay_html, self._replay = self._replay.as_html(), None
+            self._replay_seconds = self.recorder.seconds
+            self.controls.save_replay.visible = True
+
+    def _publish_plots(self, frame: Frame, robot: int) -> None:
+        """Plots and trails, each paced by what it costs to send: a tab gets at most
+        PLOT_BYTES_PER_SECOND and TRAIL_BYTES_PER_SECOND of them; poses go on at 30 Hz."""
+        history, now = self.sim.history, time.monotonic()
+        shape = (history.robots, history.n, history.m)
+        fresh = frame.status.step_count != self._plotted_step
+        if fresh and shape == self.plots.shape and now >= self._next_plot:
+            self._plotted_step = frame.status.step_count
+            data = history.plot_data()
+            with self.server.atomic():
+                self.plots.show(data, robot)
+            sent = self.plots.payload_bytes(data)
+            self._next_plot = now + max(MIN_PLOT_INTERVAL, sent / PLOT_BYTES_PER_SECOND)
+        if self.controls.show_trails.value and now >= self._next_trail:
+            trail = history.trail()
+            if len(trail):  # end it at the spheres now: the kept points lag a little
+                trail = np.concatenate([trail, frame.poses.centre[None]])
+            self.scene.show_trail(trail)
+            sent = trail_bytes(trail)
+            self._next_trail = now + max(MIN_PLOT_INTERVAL, sent / TRAIL_BYTES_PER_SECOND)
 
 
 def film_camera(

@@ -5,7 +5,8 @@ the basin, as fast as it goes. A second process plays the viewers on 127.0.0.1: 
 websocket clients that announce a camera and read everything, and one that completes the
 handshake and then never reads. What it reports: memory at the start and the end, the update
 rate (websocket messages per second) of the slowest reading client, the simulated seconds, and
-the errors (dropped connections, a stopped simulation, a dead thread; details on stderr).
+the errors (dropped connections, exceptions the publisher survived, a stopped simulation, a
+dead thread; details on stderr).
 """
 
 from __future__ import annotations
@@ -77,6 +78,8 @@ def run_soak(minutes: float, clients: int = 8, robots: int = 4) -> dict[str, Any
         swarm.join(timeout=30)
         rss_end, simulated = rss_mb(), lab.session.time - simulated_start
         errors += outcome["errors"]
+        if lab.publish_errors:
+            errors.append(f"the publisher survived {lab.publish_errors} exception(s), see above")
         if lab.sim.error is not None:
             errors.append(f"the simulation stopped: {lab.sim.error}")
         if not lab.sim.is_alive():
