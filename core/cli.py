@@ -259,6 +259,11 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
     )
 
 
+def speed_text(speed: float) -> str:
+    """A real-time factor as people read it: 1234x, 12x, 0.3x."""
+    return f"{speed:.0f}x" if speed >= 10 else f"{speed:.2g}x"
+
+
 class Progress:
     """Progress on stderr, at most every ``interval`` wall seconds, only for long runs."""
 
@@ -278,7 +283,7 @@ class Progress:
         speed = done / max(now - self.started, 1e-9)
         end = "\n" if finished or not sys.stderr.isatty() else "\r"
         print(
-            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed:.2g}x real time)",
+            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed_text(speed)} real time)",
             end=end,
             file=sys.stderr,
             flush=True,
