@@ -1,8 +1,10 @@
 """Refuse GUI input that viser itself cannot take, with one message instead of a traceback.
 
 viser casts an incoming value to the type of the control's current value (``float("abc")``)
-and asserts the property exists; either failure raises inside its event loop, so our handlers
-never hear of it and the sender's control keeps showing the bad value. This guard sees every
+and sets any property the message names that the handle's state has, its callbacks and uuid
+included; a failure raises inside its event loop, so our handlers never hear of it and the
+sender's control keeps showing the bad value, and an overwritten callback list breaks the
+control for good. A client may only ever set a control's value. This guard sees every
 GUI update first: it drops what cannot be taken, says so once, and sends the control's real
 value back so every tab shows the session's value.
 
@@ -56,8 +58,8 @@ def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> N
             return
         state = handle._impl
         for name, value in list(message.updates.items()):
-            if not isinstance(name, str) or not hasattr(state, name):
-                reason = f"it has no property {name!r}"
+            if name != "value":  # the rest of a handle's state is viser's own (callbacks, ids)
+                reason = f"a client may set its value only, not {name!r}"
             elif name == "value" and not castable(state.value, value):
                 reason = f"{value!r} is not a {type(state.value).__name__}"
             else:

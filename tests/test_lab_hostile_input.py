@@ -114,7 +114,11 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
         handle = getattr(controls, name)
         tab.send(handle, [1, 2])
         tab.send(handle, "x", prop="no_such_property")
+        tab.send(handle, 5, prop="update_cb")  # the handle's own state: never from a client
     assert refused == len(numbers) * len(BAD_NUMBERS) + len(choices) * len(BAD_CHOICES)
+    time.sleep(0.5)
+    for name in ("camera", "follow_distance", "robot_shown"):  # their callbacks survived
+        assert isinstance(getattr(controls, name)._impl.update_cb, list)
     time.sleep(1.0)  # let queued commands run and the controls snap back
     assert state(lab) == before
     config = lab.session.config

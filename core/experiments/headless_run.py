@@ -241,7 +241,8 @@ def run_experiment(
     dt = session.config.control_dt
     total_steps = round(seconds / dt)
     chunk = STREAM_SECONDS if video is None else FILMED_CHUNK_SECONDS  # progress while filming
-    chunk_steps = max(1, round(chunk / dt))
+    frame = 1 if video is None else video[1].steps_per_frame(dt)  # whole frames per chunk
+    chunk_steps = frame * max(1, round(chunk / dt / frame))
     expected_rows = total_steps // session.record_every
     n, m = session.n_sensors, session.arrays.n_motors
     track = SummaryTrack(expected_rows, session.robot_count, n, m)
