@@ -126,17 +126,25 @@ def test_matrix_tables_stay_readable_and_lighting_is_plain_by_default(
     assert lab.controls.studio_lighting.value is False
     page = open_lab(lab)
     page.get_by_role("tab", name="C and A").first.click()
-    cells = page.locator("td")
+    cells = page.locator("td[style*='background']")  # our tables' cells
     wait_for(lambda: cells.count() >= 18, what="the C and A tables")
-    colours = cells.evaluate_all(
-        "cells => cells.map(c => [getComputedStyle(c).color, getComputedStyle(c).backgroundColor])"
-    )
 
     def brightness(css: str) -> float:
         r, g, b = (float(v) for v in css[css.index("(") + 1 : css.index(")")].split(",")[:3])
         return 0.299 * r + 0.587 * g + 0.114 * b
 
-    for ink, background in colours:  # text and cell always far apart in brightness
-        assert abs(brightness(ink) - brightness(background)) > 90, (ink, background)
-    assert any(brightness(ink) > 200 for ink, _ in colours), "some dark cell has white text"
+    def readable() -> bool:
+        """Every cell's text far from its background in brightness, some text white (the
+        tables are redrawn at 2 Hz: a cell read mid-redraw has no style yet)."""
+        colours = cells.evaluate_all(
+            "cells => cells.map(c => [getComputedStyle(c).color,"
+            " getComputedStyle(c).backgroundColor])"
+        )
+        styled = [(i, b) for i, b in colours if "(" in i and "(" in b]
+        if len(styled) < 18:
+            return False
+        assert all(abs(brightness(i) - brightness(b)) > 90 for i, b in styled), styled
+        return any(brightness(i) > 200 for i, _ in styled)
+
+    wait_for(readable, what="readable cells, white text on the dark ones")
     page.close()
