@@ -7,7 +7,9 @@ its row of ``rule_state``, laid out by the rule's own module.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,3 +76,31 @@ class ControllerArrays:
         """True when no learning state of ``robot`` holds NaN or Inf."""
         names = ("C", "H", "A", "B", "x_prev", "y_prev", "rule_state")
         return all(np.isfinite(getattr(self, name)[robot]).all() for name in names)
+
+
+class CompiledRuleController:
+    """One robot's controller whose stepping is all compiled: it starts (``start``, the
+    rule's ``know_nothing(C, H, A, B, row, config)``), takes live configs and recovers."""
+
+    start: Callable[..., None]  # set by each rule's subclass
+
+    def __init__(
+        self, arrays: ControllerArrays, robot: int, config: Any, rng: np.random.Generator
+    ) -> None:
+        self.arrays, self.robot, self.config, self.rng = arrays, robot, config, rng
+
+    def know_nothing(self) -> None:
+        """The rule's own start and no history; it draws no numbers."""
+        a, r = self.arrays, self.robot
+        a.clear_history(r)
+        type(self).start(a.C[r], a.H[r], a.A[r], a.B[r], a.rule_state[r], self.config)
+
+    def configure(self, config: Any) -> None:
+        """Take a changed config (the compiled loop reads it at every call)."""
+        self.config = config
+
+    def recover(self) -> Array:
+        """The divergence guard: count it, start again, keep the motors at rest."""
+        self.arrays.reinitialisations[self.robot] += 1
+        self.know_nothing()
+        return np.zeros(self.arrays.n_motors)

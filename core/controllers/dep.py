@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.controllers.arrays import ControllerArrays
+from core.controllers.arrays import CompiledRuleController
 from core.controllers.linalg import STEP_OK, clip
 
 Array = NDArray[np.float64]
@@ -223,32 +223,7 @@ def compiled_step(
     return STEP_OK, error
 
 
-def loop_eigenvalues(C: Array, A: Array, row: Array) -> NDArray[np.complex128]:
-    """Eigenvalues of C A (m x m): the non-zero ones of the source's loop matrix A C."""
-    values = np.linalg.eigvals(C @ A).astype(np.complex128)
-    return values[np.argsort(-np.abs(values), kind="stable")]
-
-
-class DepController:
+class DepController(CompiledRuleController):
     """One robot's DEP as a session drives it outside the compiled loop."""
 
-    def __init__(
-        self, arrays: ControllerArrays, robot: int, config: DepConfig, rng: np.random.Generator
-    ) -> None:
-        self.arrays, self.robot, self.config, self.rng = arrays, robot, config, rng
-
-    def know_nothing(self) -> None:
-        """C_u = c_init I, the fixed A, an empty history; it draws no numbers."""
-        a, r = self.arrays, self.robot
-        a.clear_history(r)
-        know_nothing(a.C[r], a.H[r], a.A[r], a.B[r], a.rule_state[r], self.config)
-
-    def configure(self, config: DepConfig) -> None:
-        """Take a changed config (the compiled loop reads it at every call)."""
-        self.config = config
-
-    def recover(self) -> Array:
-        """The divergence guard: count it, start again, keep the motors at rest."""
-        self.arrays.reinitialisations[self.robot] += 1
-        self.know_nothing()
-        return np.zeros(self.arrays.n_motors)
+    start = staticmethod(know_nothing)

@@ -105,7 +105,6 @@ RULES: dict[str, Rule] = {
         draws=lambda n, m: 0,
         controller=dep.DepController,
         presets=dep.PRESETS,
-        loop_eigenvalues=dep.loop_eigenvalues,
         loop_matrix="C A",
         extra_matrix=RuleMatrix(
             "C_u",

@@ -53,7 +53,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.controllers.arrays import ControllerArrays
+from core.controllers.arrays import CompiledRuleController
 from core.controllers.linalg import (
     STEP_DIVERGED,
     STEP_OK,
@@ -364,26 +364,7 @@ def loop_eigenvalues(C: Array, A: Array, row: Array) -> NDArray[np.complex128]:
     return values[np.argsort(-np.abs(values), kind="stable")[:m]]
 
 
-class SoxController:
+class SoxController(CompiledRuleController):
     """One robot's Sox as a session drives it outside the compiled loop."""
 
-    def __init__(
-        self, arrays: ControllerArrays, robot: int, config: SoxConfig, rng: np.random.Generator
-    ) -> None:
-        self.arrays, self.robot, self.config, self.rng = arrays, robot, config, rng
-
-    def know_nothing(self) -> None:
-        """C = c_init I, A = I, S = s_init I and no history; it draws no numbers."""
-        a, r = self.arrays, self.robot
-        a.clear_history(r)
-        know_nothing(a.C[r], a.H[r], a.A[r], a.B[r], a.rule_state[r], self.config)
-
-    def configure(self, config: SoxConfig) -> None:
-        """Take a changed config (the compiled loop reads it at every call)."""
-        self.config = config
-
-    def recover(self) -> Array:
-        """The divergence guard: count it, start again, keep the motors at rest."""
-        self.arrays.reinitialisations[self.robot] += 1
-        self.know_nothing()
-        return np.zeros(self.arrays.n_motors)
+    start = staticmethod(know_nothing)

@@ -185,32 +185,30 @@ def measure_video(seconds: float = 3.0) -> dict[str, Any]:
     wall second, and the simulated seconds filmed per wall second."""
     import tempfile
 
-    from core.experiments.video import VideoError, VideoSettings, filming
+    from core.experiments.headless_run import film
+    from core.experiments.video import VideoError, VideoSettings
 
     session = Session(peer_config("axis"))
     session.run(WARMUP_SECONDS)
     settings = VideoSettings()
-    k = settings.steps_per_frame(session.config.control_dt)
-    frames = max(1, round(seconds / (k * session.config.control_dt)))
-    body, radius = int(session.world.body_ids[0]), session.config.robot.radius
+    dt = session.config.control_dt
+    k = settings.steps_per_frame(dt)
+    frames = max(1, round(seconds / (k * dt)))
     try:
-        with tempfile.TemporaryDirectory() as folder:
-            path = Path(folder) / "bench.mp4"
-            fps = 1.0 / (k * session.config.control_dt)
-            with filming(path, session.model, settings, fps, body, radius) as (camera, writer):
-                began = time.perf_counter()
-                for _ in range(frames):
-                    session.advance(k)
-                    writer.add(camera.frame(session.data))
-                elapsed = time.perf_counter() - began
+        with (
+            tempfile.TemporaryDirectory() as folder,
+            film(session, (Path(folder) / "bench.mp4", settings)) as filming,
+        ):
+            assert filming is not None
+            began = time.perf_counter()
+            filming.advance(frames * k)
+            elapsed = time.perf_counter() - began
     except VideoError as error:
         return {"video": f"unavailable: {error}"}
     return {
-        "video_settings": f"{settings.width}x{settings.height}, {fps:.4g} frames/s",
+        "video_settings": f"{settings.width}x{settings.height}, {1.0 / (k * dt):.4g} frames/s",
         "video_frames_per_wall_second": round(frames / elapsed, 2),
-        "video_sim_seconds_per_wall_second": round(
-            frames * k * session.config.control_dt / elapsed, 3
-        ),
+        "video_sim_seconds_per_wall_second": round(frames * k * dt / elapsed, 3),
     }
 
 
