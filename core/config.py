@@ -31,6 +31,14 @@ class _Model(BaseModel):
 class RobotConfig(_Model):
     """The sphere and its three internal sliding masses (lengths in sphere diameters)."""
 
+    @model_validator(mode="before")
+    @classmethod
+    def _drop_retired_fields(cls, data: Any) -> Any:
+        """Snapshots from before the PID servo name its damping ratio; the PID has none."""
+        if isinstance(data, dict) and "servo_damping_ratio" in data:
+            data = {key: value for key, value in data.items() if key != "servo_damping_ratio"}
+        return data
+
     radius: float = Field(
         default=0.5, gt=0.05, le=5.0, description="Shell radius; diameter 1 as in the paper."
     )
@@ -56,22 +64,28 @@ class RobotConfig(_Model):
         description="Slider travel from the centre at motor value +-1 (ref. 0.2 to 0.3).",
     )
     servo_kp: float = Field(
-        default=200.0,
+        default=100.0,
         gt=0.0,
         le=5000.0,
-        description="Position gain per unit mass; critically damped, tracks like LpzRobots' PID.",
+        description="Servo's proportional gain per unit mass (N/m per kg; LpzRobots: 100).",
     )
-    servo_damping_ratio: float = Field(
-        default=1.0,
+    servo_kd: float = Field(
+        default=0.1,
         ge=0.0,
-        le=5.0,
-        description="Servo damping as a share of critical damping: no overshoot.",
+        le=1.0,
+        description="Derivative time (s) on the error, target moves included (LpzRobots: 0.1).",
+    )
+    servo_ki: float = Field(
+        default=0.5,
+        ge=0.0,
+        le=10.0,
+        description="Integral gain (1/s): cancels the sag under gravity (LpzRobots: 0.5).",
     )
     servo_force_limit: float = Field(
-        default=20.0,
+        default=100.0,
         gt=0.0,
         le=1000.0,
-        description="Force limit of each servo, 2 g per mass; more (LpzRobots: 100) races, hops.",
+        description="Force limit of each servo (LpzRobots: KP, 100 N).",
     )
     friction: float = Field(
         default=0.64,
@@ -139,13 +153,17 @@ class SensorConfig(_Model):
         default="axis", description="axis: 3 values; ir: 6 rays; axis+ir: 9 values."
     )
     noise: float = Field(
-        default=0.05, ge=0.0, le=1.0, description="Std of the noise added to every sensor value."
+        default=0.04,
+        ge=0.0,
+        le=1.0,
+        description="Std of the noise added to every sensor value (LpzRobots' stock 0.1: 0.04).",
     )
     noise_correlation: float = Field(
-        default=0.0,
+        default=0.95,
         ge=0.0,
         lt=1.0,
-        description="0 is white noise; towards 1 low-pass coloured (AR(1)), same std.",
+        description="0 is white noise; towards 1 low-pass coloured (AR(1)), same std. "
+        "LpzRobots' coloured noise: 0.95.",
     )
     ir_range: float = Field(
         default=2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper."

@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from core.config import N_MOTORS, SessionConfig
 from core.errors import first_error_line
 from core.files import write_atomically
+from core.loop.servo import SERVO_STATE
 from core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
@@ -160,6 +161,9 @@ class Snapshot(_Strict):
     noise_generator: GeneratorState
     controller_generators: list[GeneratorState]
     emergence_time_s: Finite | None = None
+    servo_state: list[list[list[Finite]]] | None = Field(
+        default=None, description="Each servo's target, integral, last error, started (R, 3, 4)."
+    )
     recording: RecordingSnapshot
     viewer: ViewerBuffers | None = None
 
@@ -196,6 +200,8 @@ class Snapshot(_Strict):
         }
         for name, shape in expected.items():
             check_shape(f"controllers.{name}", getattr(c, name), shape)
+        if self.servo_state is not None:
+            check_shape("servo_state", self.servo_state, (R, m, SERVO_STATE))
         if len(self.controller_generators) != R:
             raise ValueError(
                 f"controller_generators has {len(self.controller_generators)}, need {R}"

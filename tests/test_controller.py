@@ -9,6 +9,7 @@ from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 from core.controllers.homeokinetic import HomeokineticController
 from core.controllers.linalg import STEP_OK
+from core.loop import servo
 from core.loop.session import Session
 
 
@@ -73,7 +74,8 @@ def test_session_recovers_from_non_finite_state_without_touching_the_actuators(b
     session.arrays.C[0, 1, 2] = bad
     session.advance(1)
     assert np.isfinite(session.data.ctrl).all()
-    assert np.array_equal(session.data.ctrl, np.zeros(3)), "motors rest while recovering"
+    targets = session.servo_state[0, :, servo.TARGET]
+    assert np.array_equal(targets, np.zeros(3)), "the servos bring the masses to rest"
     assert session.controllers[0].reinitialisations == 1
     assert np.isfinite(session.arrays.C).all()
     session.advance(500)

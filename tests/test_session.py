@@ -1,11 +1,11 @@
 """Reproducibility, chunking, several robots, and the robot's physical make-up."""
 
-import mujoco
 import numpy as np
 import pytest
 
 from core.config import SessionConfig
 from core.loop.session import Session
+from core.world.robot import SLIDER_STOP
 
 
 def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:
@@ -90,20 +90,38 @@ def test_robot_masses_collide_with_nothing_and_servos_are_force_limited():
 
 
 def test_motor_value_one_moves_a_mass_to_the_end_of_its_travel():
-    """y = +1 puts a mass at +travel, give or take the servo's sag under gravity (g / kp)."""
+    """y = +1 moves a mass to +travel within a second. On the vertical axis the servo's
+    integral then takes out its sag under gravity (g / KP at first); on a horizontal one the
+    shifted weight rocks the sphere, and the mass swings about +travel."""
     session = Session(SessionConfig())
-    model, data = session.model, session.data
-    robot, names = session.config.robot, session.world.robot_names[0]
-    sag = 9.81 / robot.servo_kp
-    for axis_index, axis in enumerate("xyz"):
+    robot = session.config.robot
+    sag = 9.81 / (robot.servo_kp * robot.slider_mass)
+    for axis_index in range(3):
         session.reset()
-        data.ctrl[:] = 0.0
-        data.ctrl[axis_index] = robot.travel  # what y = +1 on this axis writes
-        mujoco.mj_step(model, data, 300)
-        position = data.joint(names.slider_joint(axis)).qpos[0]
-        assert position == pytest.approx(robot.travel, abs=sag + 0.005)
-        others = [data.joint(names.slider_joint(a)).qpos[0] for a in "xyz" if a != axis]
-        assert max(abs(p) for p in others) <= sag + 0.005
+        slider = session.world.slider_qpos[0, axis_index]
+        targets = np.zeros((100, 1, 3))
+        targets[:, 0, axis_index] = robot.travel  # what y = +1 on this axis asks for
+        session.replay_targets(targets)
+        assert session.data.qpos[slider] > robot.travel - sag - 0.01
+        if axis_index == 2:  # z points up at the start
+            session.replay_targets(np.repeat(targets, 10, axis=0))
+            assert session.data.qpos[slider] == pytest.approx(robot.travel, abs=0.05 * sag)
+
+
+def test_the_servo_swings_a_mass_past_a_fast_target_as_lpzrobots_does():
+    """The PID is under-damped: a mass chasing a 1 Hz full-travel sine overshoots it (their
+    masses reach about 1.5 travel), where a critically damped servo would fall short."""
+    session = Session(SessionConfig())
+    robot = session.config.robot
+    t = np.arange(300) * session.config.control_dt
+    targets = np.zeros((len(t), 1, 3))
+    targets[:, 0, 0] = robot.travel * np.sin(2 * np.pi * t)
+    slider = session.world.slider_qpos[0, 0]
+    reached = 0.0
+    for row in range(len(t)):
+        session.replay_targets(targets[row : row + 1])
+        reached = max(reached, abs(session.data.qpos[slider]))
+    assert 1.1 * robot.travel < reached <= SLIDER_STOP * robot.travel + 0.02
 
 
 def sensor_noise(correlation: float, seconds: float = 60.0) -> np.ndarray:

@@ -19,7 +19,6 @@ import numpy as np
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
 from core.experiments.headless_run import summarise
-from core.loop import kernel
 from core.loop.batch import SessionBatch
 from core.loop.session import Session
 
@@ -66,9 +65,9 @@ def measure_rules(seconds: float, paper_rule: dict[str, float]) -> dict[str, flo
 def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     """Closed loop against physics alone, same model and start state, best of REPEATS each.
 
-    Two references: bare ``mj_step`` with the motor targets held still, and physics replaying
-    the closed loop's own motor targets (moving masses make every physics step dearer); the
-    gap to the latter is what sensing and learning cost.
+    Two references: bare ``mj_step`` with the servo forces held still, and physics replaying
+    the closed loop's own motor targets through the servos (moving masses make every physics
+    step dearer); the gap to the latter is what sensing and learning cost.
     """
     session = Session(config)
     session.run(WARMUP_SECONDS)
@@ -79,10 +78,12 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     start = np.empty(mujoco.mj_stateSize(model, kind))
     mujoco.mj_getState(model, data, start, kind)
     arrays = copy.deepcopy(session.arrays)
+    servos = session.servo_state.copy()
 
     def restart() -> None:
         mujoco.mj_setState(model, data, start, kind)
         session.arrays = copy.deepcopy(arrays)
+        session.servo_state[...] = servos
 
     restart()  # one pass recording every step's motor targets for the replay
     session.config.record_hz = 1.0 / config.control_dt
@@ -98,10 +99,7 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
         closed.append(time.perf_counter() - began)
         restart()
         began = time.perf_counter()
-        kernel.replay_controls(
-            model._address, data._address, config.control_every, data.ctrl,
-            session.world.ctrl_adr, targets,
-        )  # fmt: skip
+        session.replay_targets(targets)
         replay.append(time.perf_counter() - began)
         restart()
         began = time.perf_counter()

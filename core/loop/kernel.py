@@ -1,8 +1,8 @@
 """The closed loop compiled as one kernel: physics, sensors, noise, learning rule, recording.
 
 A numpy controller step costs about ten physics steps, so the whole control loop runs in
-numba and calls MuJoCo's C API (``mj_step``, ``mj_ray``) directly, by symbol name, so the
-compiled kernel is cached on disk. The learning arithmetic is the same as
+numba and calls MuJoCo's C API (``mj_step1``, ``mj_step2``, ``mj_multiRay``) directly, by
+symbol name, so the compiled kernel is cached on disk. The learning arithmetic is the same as
 ``core.controllers.homeokinesis`` (tests compare the two); this module only makes it fast.
 """
 
@@ -21,6 +21,7 @@ from numba import types
 
 from core.controllers import dep, homeokinetic, invertmotornstep, sox
 from core.controllers.linalg import STEP_DIVERGED, STEP_OK, all_finite
+from core.loop import servo
 
 
 def _load_mujoco_library() -> None:
@@ -36,7 +37,6 @@ def _load_mujoco_library() -> None:
 
 _load_mujoco_library()
 
-mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
 mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
 mj_multiRay = types.ExternalFunction(  # noqa: N816 - MuJoCo's own name
@@ -63,7 +63,8 @@ SENSOR_MODES = {"axis": 0, "ir": 1, "axis+ir": 2}
 P_RADIUS, P_IR_RANGE, P_IR_EXPONENT, P_TRAVEL = 0, 1, 2, 3
 P_NOISE_STD, P_NOISE_CORRELATION, P_CONTROL_DT = 4, 5, 6
 P_YAW_DAMPING, P_YAW_THRESHOLD, P_IR_INSET = 7, 8, 9
-N_PARAMS = 10
+P_PHYSICS_DT, P_SERVO_KP, P_SERVO_KD, P_SERVO_KI, P_SERVO_LIMIT = 10, 11, 12, 13, 14
+N_PARAMS = 15
 
 # The rules the loop can run, by their index in ``core.controllers.RULES``.
 RULE_HOMEOKINETIC = 0
@@ -149,7 +150,7 @@ class Physics(NamedTuple):
 
 
 class Robots(NamedTuple):
-    """Where each robot lives in the model and what its sensors see."""
+    """Where each robot lives in the model, what its sensors see and its servos' state."""
 
     body_ids: np.ndarray  # (R,) the shell bodies
     qpos_adr: np.ndarray  # (R,) first qpos index of each free joint
@@ -157,6 +158,8 @@ class Robots(NamedTuple):
     ctrl_adr: np.ndarray  # (R, 3) actuator index of each servo
     sensor_mode: int  # a value of SENSOR_MODES
     geomgroup: np.ndarray  # (6,) uint8: the geom groups the IR rays see
+    slider_qpos: np.ndarray  # (R, 3) qpos index of each mass's slider joint
+    servo_state: np.ndarray  # (R, 3, servo.SERVO_STATE): target, integral, last error, started
 
 
 class Timing(NamedTuple):
@@ -221,6 +224,15 @@ def _damp_yaw(physics: Physics, robots: Robots, r: int, gain: float, threshold: 
 
 
 @numba.njit(cache=True, nogil=True)
+def _drive_servos(physics: Physics, robots: Robots, params: np.ndarray) -> None:
+    """Every servo's force for the coming physics step, from the slider positions now."""
+    servo.servo_forces(
+        physics.qpos, physics.ctrl, robots.ctrl_adr, robots.slider_qpos, robots.servo_state,
+        params[P_SERVO_KP : P_SERVO_LIMIT + 1], params[P_PHYSICS_DT],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, nogil=True)
 def _record_row(
     row: int, global_step: int, physics: Physics, robots: Robots, timing: Timing,
     learning: Learning, rows: Rows,
@@ -264,7 +276,7 @@ def run_control_steps(
     ``learning.diverged`` set; the kernel finishes that step for all robots and returns, so
     the caller can re-initialise it.
     """
-    model_ptr, data_ptr, ctrl = physics.model_ptr, physics.data_ptr, physics.ctrl
+    model_ptr, data_ptr = physics.model_ptr, physics.data_ptr
     params = timing.params
     C, H, A, B = learning.C, learning.H, learning.A, learning.B
     x_prev, y_prev, has_prev = learning.x_prev, learning.y_prev, learning.has_prev
@@ -335,18 +347,21 @@ def run_control_steps(
             if not finite:  # nothing non-finite reaches the actuators
                 learning.diverged[r] = 1
                 any_diverged = True
-                for k in range(m):
-                    ctrl[robots.ctrl_adr[r, k]] = 0.0
+                for k in range(m):  # the servos bring the masses back to the centre
+                    robots.servo_state[r, k, servo.TARGET] = 0.0
                 continue
             for i in range(n):
                 x_prev[r, i] = x[i]
             for k in range(m):
                 y_prev[r, k] = y[k]
-                ctrl[robots.ctrl_adr[r, k]] = travel * y[k]
+                robots.servo_state[r, k, servo.TARGET] = travel * y[k]
             has_prev[r] = 1
+        _drive_servos(physics, robots, params)
         mj_step2(model_ptr, data_ptr)
         for _ in range(timing.physics_per_control - 1):
-            mj_step(model_ptr, data_ptr)
+            mj_step1(model_ptr, data_ptr)
+            _drive_servos(physics, robots, params)
+            mj_step2(model_ptr, data_ptr)
         global_step = timing.first_step + step + 1
         if global_step % timing.record_every == 0:
             _record_row(recorded, global_step, physics, robots, timing, learning, rows)
@@ -358,18 +373,18 @@ def run_control_steps(
 
 @numba.njit(cache=True, nogil=True)
 def replay_controls(
-    model_ptr: int,
-    data_ptr: int,
-    physics_per_control: int,
-    ctrl: np.ndarray,
-    ctrl_adr: np.ndarray,
-    targets: np.ndarray,
+    n_steps: int, physics: Physics, robots: Robots, params: np.ndarray, targets: np.ndarray
 ) -> None:
-    """Physics alone, driven by recorded motor targets (T, R, 3): what the loop costs minus
-    sensing and learning (bench only)."""
-    for step in range(targets.shape[0]):
+    """Physics alone for ``n_steps`` control steps, the servos driven by motor targets
+    (T, R, 3) in metres (the last row holds once they run out): what the loop costs minus
+    sensing and learning (bench), or masses held at set places (tests)."""
+    per_control = round(params[P_CONTROL_DT] / params[P_PHYSICS_DT])
+    for step in range(n_steps):
+        row = min(step, targets.shape[0] - 1)
         for r in range(targets.shape[1]):
             for k in range(targets.shape[2]):
-                ctrl[ctrl_adr[r, k]] = targets[step, r, k]
-        for _ in range(physics_per_control):
-            mj_step(model_ptr, data_ptr)
+                robots.servo_state[r, k, servo.TARGET] = targets[row, r, k]
+        for _ in range(per_control):
+            mj_step1(physics.model_ptr, physics.data_ptr)
+            _drive_servos(physics, robots, params)
+            mj_step2(physics.model_ptr, physics.data_ptr)

@@ -25,7 +25,7 @@ from core.controllers.registry import (
     draws_per_step,
     state_width,
 )
-from core.loop import kernel
+from core.loop import kernel, servo
 from core.loop.readout import Poses, Status, push_velocity
 from core.loop.recorder import Recorder, Trajectory
 from core.snapshot import Snapshot
@@ -92,6 +92,7 @@ class Session:
             adr = self.world.qpos_adr[r]
             self.data.qpos[adr : adr + 3] = self.world.start_positions[r]
         mujoco.mj_forward(self.model, self.data)
+        self.servo_state = np.zeros((self.robot_count, N_MOTORS, servo.SERVO_STATE))
         self.step_count = 0
         self.emergence_time_s = None
         self.recorder.clear()
@@ -178,6 +179,10 @@ class Session:
         p[kernel.P_YAW_DAMPING] = r.yaw_damping
         p[kernel.P_YAW_THRESHOLD] = r.yaw_damping_threshold
         p[kernel.P_IR_INSET] = s.ir_inset
+        p[kernel.P_PHYSICS_DT] = self.config.physics_dt
+        p[kernel.P_SERVO_KP : kernel.P_SERVO_LIMIT + 1] = servo.servo_gains(
+            r.servo_kp, r.slider_mass, r.servo_kd, r.servo_ki, r.servo_force_limit
+        )
         return p
 
     def _rule_rows(self) -> tuple[np.ndarray, np.ndarray]:
@@ -196,6 +201,25 @@ class Session:
         """Control steps between two recorded rows."""
         return max(1, round(1.0 / (self.config.record_hz * self.config.control_dt)))
 
+    def _robots(self, sensor_mode: int) -> kernel.Robots:
+        """Where the kernel finds each robot, and the servo state it updates in place."""
+        w = self.world
+        return kernel.Robots(
+            w.body_ids, w.qpos_adr, w.qvel_adr, w.ctrl_adr, sensor_mode, self._geomgroup,
+            w.slider_qpos, self.servo_state,
+        )  # fmt: skip
+
+    def replay_targets(self, targets: np.ndarray) -> None:
+        """Physics alone, one control step per row of ``targets`` (T, R, 3): the servos drive
+        each mass towards that row's place along its slider (metres). No sensing, learning
+        or recording; what the bench compares the loop with, and how tests hold masses."""
+        physics = kernel.Physics(
+            self.model._address, self.data._address, self.data.xpos, self.data.xmat,
+            self.data.qpos, self.data.qvel, self.data.xfrc_applied, self.data.ctrl,
+        )  # fmt: skip
+        rows = np.ascontiguousarray(targets, dtype=np.float64)
+        kernel.replay_controls(len(rows), physics, self._robots(0), self._params(), rows)
+
     def advance(self, steps: int) -> None:
         """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
         if steps < 0:
@@ -212,15 +236,13 @@ class Session:
         block = Trajectory.empty(
             steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
         )
-        a, w, d = self.arrays, self.world, self.data
+        a, d = self.arrays, self.data
         rule_ids, rule_params = self._rule_rows()
         physics = kernel.Physics(
             self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.qvel, d.xfrc_applied,
             d.ctrl,
         )  # fmt: skip
-        robots = kernel.Robots(
-            w.body_ids, w.qpos_adr, w.qvel_adr, w.ctrl_adr, mode, self._geomgroup
-        )
+        robots = self._robots(mode)
         done_total, rows_total = 0, 0
         while done_total < steps:
             diverged = np.zeros(self.robot_count, dtype=np.uint8)
@@ -309,6 +331,7 @@ class Session:
                 snapshot_format.GeneratorState.of(g) for g in self.controller_rngs
             ],
             emergence_time_s=emergence,
+            servo_state=self.servo_state.tolist(),
             recording=snapshot_format.RecordingSnapshot(
                 **{f.name: getattr(trajectory, f.name)[recent].tolist() for f in fields(Trajectory)}
             ),
@@ -341,6 +364,8 @@ class Session:
         for controller, generator in zip(session.controllers, session.controller_rngs, strict=True):
             controller.rng = generator
         session.step_count = snapshot.step_count
+        if snapshot.servo_state is not None:  # older snapshots: the servos start afresh
+            session.servo_state[...] = snapshot.servo_state
         session.emergence_time_s = snapshot.emergence_time_s
         rows = snapshot.recording
         if rows.t:

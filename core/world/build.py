@@ -28,6 +28,7 @@ class World:
     qpos_adr: NDArray[np.int64]  # (R,) first qpos index of each free joint (x, y, z, quat)
     qvel_adr: NDArray[np.int64]  # (R,) first qvel index of each free joint
     ctrl_adr: NDArray[np.int64]  # (R, 3) actuator index of each servo
+    slider_qpos: NDArray[np.int64]  # (R, 3) qpos index of each mass's slider joint
     start_positions: NDArray[np.float64]  # (R, 3) sphere centres at reset
     info: SceneInfo  # start poses and the geometry the scene's metrics need
 
@@ -103,6 +104,10 @@ def build_world(config: SessionConfig) -> World:
         qvel_adr=np.array([int(j.dofadr[0]) for j in joints], dtype=np.int64),
         ctrl_adr=np.array(
             [[model.actuator(r.servo(axis)).id for axis in AXES] for r in robots], dtype=np.int64
+        ),
+        slider_qpos=np.array(
+            [[int(model.joint(r.slider_joint(axis)).qposadr[0]) for axis in AXES] for r in robots],
+            dtype=np.int64,
         ),
         start_positions=starts,
         info=info,

@@ -1,7 +1,8 @@
 """The spherical robot as MjSpec elements: a shell with a free joint and three sliding masses.
 
 Each mass sits on a body-fixed slide joint through the centre (body x, y, z) and is driven by a
-force-limited position servo. The masses collide with nothing. The robot is added to any scene
+force actuator; the loop computes its force each physics step from LpzRobots' slider servo, a
+PID (``core.loop.servo``). The masses collide with nothing. The robot is added to any scene
 spec in code, under a name prefix, so one terrain file can host several spheres.
 """
 
@@ -18,9 +19,9 @@ AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
 MASS_VISUAL_RADIUS = 0.06
 SHELL_PRIORITY = 2  # above any terrain geom: the shell's contact parameters decide
-# Hard stops a little beyond the servo travel: a mass held at +-travel then rests on its servo,
-# not on a joint-limit constraint, which would cost solver work at every saturated step.
-SLIDER_STOP = 1.2
+# Stops beyond the servo travel, where LpzRobots puts them (1.3 travel): its PID overshoots a
+# fast-moving target, and a mass swinging past +-travel is part of how their sphere rolls.
+SLIDER_STOP = 1.3
 SHELL_RGBA = (0.55, 0.75, 0.95, 0.35)
 MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0))
 
@@ -125,17 +126,15 @@ def add_robot(
             group=MASS_GEOM_GROUP,
             rgba=list(MASS_RGBA[axis_index]),
         )
-        servo = spec.add_actuator(
+        limit = config.servo_force_limit
+        spec.add_actuator(  # a plain force actuator: ctrl is the servo's force (N)
             name=names.servo(axis),
             target=names.slider_joint(axis),
             trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            ctrlrange=[-config.travel, config.travel],
+            ctrlrange=[-limit, limit],
             ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            forcerange=[-config.servo_force_limit, config.servo_force_limit],
+            forcerange=[-limit, limit],
             forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        )
-        servo.set_to_position(
-            kp=config.servo_kp * config.slider_mass, dampratio=config.servo_damping_ratio
         )
     for direction_name, direction, quat in IR_DIRECTIONS:
         sphere.add_site(  # marks where each IR ray leaves the shell; the rays are cast in code
