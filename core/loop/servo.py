@@ -23,7 +23,9 @@ INTEGRAL_BOUND = 0.5  # in the error's units (m), as LpzRobots bounds I
 DERIVATIVE_BOUND = 0.9  # bound on D, in the error's units (m)
 
 
-def servo_gains(kp_per_kg: float, slider_mass: float, kd: float, ki: float, limit: float):
+def servo_gains(
+    kp_per_kg: float, slider_mass: float, kd: float, ki: float, limit: float
+) -> np.ndarray:
     """(KP, KD, KI, force limit) of one servo: KP scales with the mass it drives."""
     return np.array([kp_per_kg * slider_mass, kd, ki, limit])
 
