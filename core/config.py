@@ -169,7 +169,7 @@ class SensorConfig(_Model):
         default=2.0, gt=0.0, le=20.0, description="IR range in diameters, as in the paper."
     )
     ir_inset: float = Field(
-        default=0.0,
+        default=0.02,
         ge=0.0,
         le=0.5,
         description="Rays start this far inside the shell (LpzRobots: 0.02).",

@@ -148,11 +148,15 @@ def test_help_follows_a_changed_field_description(monkeypatch, capsys):
     from core.config import SensorConfig
     from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 
-    monkeypatch.setattr(ControllerConfig.model_fields["eps_c"], "description", "Now 100% new.")
+    field = ControllerConfig.model_fields["eps_c"]
+    monkeypatch.setattr(field, "description", "Now 100% new.")
     with pytest.raises(SystemExit):
         cli.main(["run", "--help"])
     text = flat(capsys.readouterr().out)
-    assert "--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: the rule's (0.1" in text
+    assert (
+        f"--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: the rule's ({field.default}"
+        in text
+    )
     sensors = SensorConfig.model_fields["kind"].description
     assert f"--sensors SENSORS {sensors} Choices: axis, ir, axis+ir. Default: axis." in text
 

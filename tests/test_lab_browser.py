@@ -14,6 +14,7 @@ import pytest
 
 from app.server import Lab
 from core.config import SessionConfig
+from core.controllers.homeokinetic import HomeokineticConfig
 
 if TYPE_CHECKING:
     from playwright.sync_api import Locator, Page
@@ -62,7 +63,7 @@ def test_eps_c_slider_changes_the_controller(
     box = track.bounding_box()
     assert box is not None
     # The slider spans log10 eps_C from -4 to 0: a quarter of the way is 1e-3.
-    assert lab.session.config.controller.eps_c == pytest.approx(0.1)
+    assert lab.session.config.controller.eps_c == HomeokineticConfig().eps_c
     track.click(position={"x": box["width"] * 0.25, "y": box["height"] / 2})
     thumb = track.get_by_role("slider")
     wait_for(lambda: float(thumb.get_attribute("aria-valuenow")) < -2.5, what="slider moved")

@@ -11,6 +11,7 @@ import pytest
 
 from app.server import Lab
 from core.config import SessionConfig
+from core.controllers.homeokinetic import HomeokineticConfig
 
 if TYPE_CHECKING:
     from playwright.sync_api import Locator, Page
@@ -52,7 +53,7 @@ def test_one_sphere_switches_rule_while_the_other_learns_on(
     control(page, lab, "eps_c").fill("0.05")
     control(page, lab, "eps_c").press("Enter")
     wait_for(lambda: config.controller_of(1).eps_c == pytest.approx(0.05), what="sphere 1 eps_c")
-    assert config.controller.eps_c == pytest.approx(0.1)
+    assert config.controller.eps_c == HomeokineticConfig().eps_c
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 2.0, what="both rules run")
     assert not np.allclose(lab.session.arrays.C[1], 1.0 * np.eye(3))  # Sox learnt

@@ -57,3 +57,32 @@ def test_experiments_pickle_for_worker_processes():
         copy = pickle.loads(pickle.dumps(experiment))
         assert copy.key == experiment.key and copy.settings == experiment.settings
         assert [name for name, _ in copy.figures] == [name for name, _ in experiment.figures]
+
+
+def test_study_verdict_says_where_ours_and_lpzrobots_agree():
+    from core.experiments.results import CaseResult
+    from core.experiments.studies import STUDIES, Variant, study_section
+
+    study = STUDIES[0].model_copy(
+        update={
+            "variants": (
+                Variant(label="agrees", settings={}, reference={"ir": 10.0, "axis": 5.0}),
+                Variant(label="differs", settings={}, reference={"ir": 9.0, "axis": 9.5}),
+            )
+        }
+    )
+    runs = {"ir": [6.0, 7.0, 8.0, 9.0], "axis": [1.0, 2.0, 2.5, 3.0]}  # IR ahead in both
+    results = {
+        study.case_key(variant, sensors): [
+            CaseResult(study.key, seed, {study.metric: v, "seconds": 60.0}, *([None] * 3))
+            for seed, v in enumerate(laps)
+        ]
+        for variant in study.variants
+        for sensors, laps in runs.items()
+    }
+    text = "\n".join(study_section(study, results))
+    assert (
+        "IR leads or trails as in LpzRobots for 1 of 2 settings measured there; not for differs"
+        in text
+    )
+    assert "| agrees | 7.50 ± 1.12 | 2.12 ± 0.74 | 3.53 |" in text

@@ -38,9 +38,16 @@ def test_axis_sensors_follow_a_tilt():
     np.testing.assert_allclose(values, [0, np.sin(angle), np.cos(angle)], atol=1e-9)
 
 
+def ir_value(gap: float) -> float:
+    """What a ray reads with the surface ``gap`` beyond the shell (default sensor config):
+    the ray starts ``ir_inset`` inside the shell."""
+    sensors, diameter = SessionConfig().sensors, 2 * SessionConfig().robot.radius
+    return (1 - (gap + sensors.ir_inset) / (sensors.ir_range * diameter)) ** sensors.ir_exponent
+
+
 def test_ir_ray_pointing_down_reads_near_one_on_the_floor():
     values = session_with("ir").sensor_values()[0]  # order: x+ x- y+ y- z+ z-
-    assert values[5] > 0.99, "z- touches the floor"
+    assert values[5] == pytest.approx(ir_value(0.0), abs=0.005), "z- touches the floor"
     assert values[4] == 0.0, "z+ looks at the sky"
     assert np.all(values[:4] == 0.0), "horizontal rays on an empty plane see nothing"
 
@@ -48,7 +55,7 @@ def test_ir_ray_pointing_down_reads_near_one_on_the_floor():
 def test_ir_reads_zero_in_free_air_and_follows_the_distance():
     assert np.all(session_with("ir", height=10.0).sensor_values()[0] == 0.0)
     lifted = session_with("ir", height=0.5 + 1.0).sensor_values()[0]  # 1 diameter above ground
-    assert lifted[5] == pytest.approx((1 - 1.0 / 2.0) ** 1.5, abs=0.01)
+    assert lifted[5] == pytest.approx(ir_value(1.0), abs=0.01)
 
 
 def test_ir_follows_the_axis_that_points_down():
@@ -57,7 +64,7 @@ def test_ir_follows_the_axis_that_points_down():
     rotation = session.data.xmat[session.world.body_ids[0]].reshape(3, 3)
     down_is_plus_x = rotation[2, 0] < 0
     values = session.sensor_values()[0]
-    assert values[0 if down_is_plus_x else 1] > 0.99
+    assert values[0 if down_is_plus_x else 1] == pytest.approx(ir_value(0.0), abs=0.005)
     assert values[5] == 0.0
 
 

@@ -10,6 +10,7 @@ import pytest
 
 from app.sim_thread import SimulationThread
 from core.config import SessionConfig
+from core.controllers.homeokinetic import HomeokineticConfig
 from core.loop.session import Session
 
 
@@ -55,7 +56,7 @@ def test_sim_thread_rejects_bad_values_and_keeps_running(
     sim.submit(bad, "eps_C")
     wait_for(lambda: sim.messages, what="a message")
     assert "eps_C failed" in sim.messages[0] and "less than or equal to 1" in sim.messages[0]
-    assert sim.session.config.controller.eps_c == 0.1
+    assert sim.session.config.controller.eps_c == HomeokineticConfig().eps_c
     sim.rebuild(scene="no-such-scene")
     wait_for(lambda: len(sim.messages) == 2, what="a second message")
     assert "unknown scene" in sim.messages[1]

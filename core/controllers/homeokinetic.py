@@ -31,8 +31,10 @@ class HomeokineticConfig(BaseModel):
     rule: Literal["homeokinetic"] = Field(
         default="homeokinetic", description="The paper's rule: gradient descent on E."
     )
+    # 0.03: with the authors' physics, 0.1 keeps re-steering an IR sphere (straightness 0.53
+    # in free space, 3 laps in the corridor); 0.03 lets it commit (0.80, 7 laps). DESIGN.md.
     eps_c: float = Field(
-        default=0.1, ge=0.0, le=1.0, description="Learning rate of the controller C, H."
+        default=0.03, ge=0.0, le=1.0, description="Learning rate of the controller C, H."
     )
     eps_a: float = Field(
         default=0.1, ge=0.0, le=1.0, description="Learning rate of the world model A, B."

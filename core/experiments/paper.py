@@ -97,12 +97,12 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
         "of straight rolling as well as curvy behaviour.",
-        tried="With the physics moved to the authors' sphere (shell 1.0, solid inertia, one "
-        "friction 0.64, soft contacts, yaw damping): update clip 0.002 raced at 5 d/s with hops of "
-        "0.3; 0.005 and 0.01 settle at 1.5 to 2.3 d/s; servo force limits 100 / 50 / 30 still let "
-        "single seeds race for 10 s at 6 d/s in the first minutes, 20 does not; drag 0.05 / 0.15 "
-        "slows everything and costs the corridor. The old calibration (rolling friction 0.015, "
-        "drag 0.1, shell 0.3) needed eps_A 0.5 to keep rolling; the defaults now do.",
+        tried="With the authors' servo and noise the paper's rule rolls straight at 3 to 4 "
+        "diameters/s and hardly ever curves (eps_C 0.1 as well: straightness 0.97 over 20 min). "
+        "The authors' own sphere is much the same: LpzRobots with InvertMotorNStep set A, 5 seeds "
+        "x 200 min on their plane, is straight in 0.83 of its 30 s stretches and curvy in 0.035 "
+        "(set B: 0.90 and 0.025), and InvertMotorNStep set A here gives 0.83 and 0.03. By this "
+        "judge the authors' simulator does not show the curvy passages either.",
         settings=FREE_SPACE_SETTINGS,
         judge=judge_straight_and_curvy,
         figures=(
@@ -120,11 +120,13 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="After noise-driven random movement the sphere starts rolling, first crossing "
         "the bottom of the basin, later repeatedly circling at a roughly constant height.",
-        tried="Before the physics moved to the authors' sphere: eps_C 0.1 / 0.03 with eps_A 0.1 / "
-        "0.03, regularization 1e-3 / 3e-3, controller at 100 / 50 / 25 Hz; circling share 0.18 "
-        "(defaults), 0.50 (eps_C 0.03). Now, with eps_C 0.03, the sphere crosses the bottom in "
-        "every seed but circles less (see the measurement).",
-        settings={"controller": {"eps_c": 0.03}},
+        tried="With the authors' servo and noise (5 seeds x 4 min each): eps_C 0.03 (the "
+        "default) crossed the bottom in 2/5 seeds and circled 0.09 of the time; 0.1 crossed in "
+        "3/5 and circled 0.29; 0.3 crossed in 4/5 and circled 0.29; 0.1 with noise 0.1 circled "
+        "0.45 but crossed in 2/5. InvertMotorNStep stays near the bottom (set A circled 0.01, "
+        "set B 0.05). Under the older, stiffer servo eps_C 0.03 circled 0.50. Some seeds circle "
+        "most of the time, others rock at the bottom: the spread is wide.",
+        settings={"controller": {"eps_c": 0.1}},
         judge=judge_basin_circling,
         figures=(("fig3_basin.png", draw_basin),),
     ),
@@ -138,11 +140,12 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
-        tried="The IR sphere dithered in free space because the plane was 200 x 200: a finite "
-        "MuJoCo plane stops rays beyond its size, so past x or y = 100 every ray read 0; the floor "
-        "is infinite now. Coloured low noise (0.012, correlation 0.95) gave 0.75, a servo gain of "
-        "200 over 100 gave 0.82 over 0.66 (4 seeds, 20 min). The Fig. 4 study below compares "
-        "both controllers.",
+        tried="IR is not straighter than axis in the authors' simulator either (LpzRobots, 10 "
+        "seeds x 20 min: 0.91 against 0.94 with set A, 0.82 against 0.90 with set B). With the "
+        "paper's rule, eps_C 0.1 rolled IR at straightness 0.53, 0.03 (the default) at 0.80, "
+        "0.02 at 0.76, regularization 0.01 or 0.1 at 0.72 / 0.75 (6 seeds x 20 min); rays "
+        "starting 0.02 inside the shell, as theirs do, gave 0.80 against 0.76. The Fig. 4 study "
+        "below compares both controllers.",
         settings=FREE_SPACE_SETTINGS,
         judge=partial(judge_straighter_than, other="free_axis"),
         figures=(("fig4_free_ir.png", draw_trajectories),),
@@ -156,9 +159,10 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         seconds=20 * 60.0,
         quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
-        tried="The paper's rule (homeokinetic) goes round less: longest runs 3.8 (axis) against "
-        "2.1 (IR) over 10 seeds, and its IR sphere keeps crossing the corridor. The study "
-        "below runs both rules and five InvertMotorNStep settings, as LpzRobots did.",
+        tried="The paper's rule (homeokinetic) flips the claim: its axis sphere goes round "
+        "longest, 22 laps in a row on average against 7 with IR (10 seeds), though in 3 of the 10 "
+        "seeds it does not get round twice. The study below runs both rules and five "
+        "InvertMotorNStep settings, as LpzRobots did.",
         settings=CORRIDOR_SETTINGS,
         judge=partial(judge_fewer_laps_than, other="corridor_ir"),
         figures=(("fig5_corridor.png", partial(draw_corridor, other="corridor_ir")),),
@@ -174,8 +178,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
         tried="See the Fig. 5 parameter study below: with InvertMotorNStep set B, epsA 0.005 or "
-        "steps 2 the IR sphere goes round 6 to 7 laps in a row against 2 for axis sensors; set A "
-        "and adapted epsC 0.01 flip it, as they do in LpzRobots.",
+        "steps 2 the IR sphere goes round 9 to 11 laps in a row against 3 to 4 for axis sensors; "
+        "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
         settings=CORRIDOR_SETTINGS,
         judge=judge_laps_in_a_row,
     ),
@@ -189,7 +193,11 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="In a hilly landscape the sphere is capable of maneuvering out of the wells.",
         tried="Wells 0.7 deep from saddle to bottom (slopes up to 12 degrees) held the sphere "
-        "for minutes; at 0.4 deep (7 degrees, what the masses can climb) it travels between wells.",
+        "for minutes; at 0.4 deep (7 degrees, what the masses can climb) it travels between wells. "
+        "With the authors' servo, seeds left their first well in 2/5 at the default eps_C 0.03, "
+        "1/5 at 0.1, 4/5 (5/10 over 10 seeds) at 0.3, and 8/10 at eps_C 0.1 with eps_A 0.02, "
+        "which this experiment uses; InvertMotorNStep: set A 0/5, set B 4/5.",
+        settings={"controller": {"eps_c": 0.1, "eps_a": 0.02}},
         judge=judge_wells_escaped,
         figures=(("hills.png", draw_hills),),
     ),

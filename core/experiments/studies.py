@@ -125,6 +125,7 @@ def study_section(study: Study, results: Results) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
     holds, flips, neither = [], [], []
+    agree, disagree = [], []  # does IR lead or trail here as it does in LpzRobots?
     for variant in study.variants:
         a = values(results[study.case_key(variant, first)], study.metric)
         b = values(results[study.case_key(variant, second)], study.metric)
@@ -136,6 +137,9 @@ def study_section(study: Study, results: Results) -> list[str]:
         )
         theirs = " | ".join(f"{ref[s]:.2f}" if s in ref else "" for s in (first, second))
         lines.append(f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {theirs} |")
+        if first in ref and second in ref and ref[second] > 0:
+            same_side = (ratio > 1) == (ref[first] / ref[second] > 1)
+            (agree if same_side else disagree).append(variant.label)
         significant = not math.isnan(p) and p < 0.05
         (holds if significant and ratio > 1 else flips if significant else neither).append(
             variant.label
@@ -154,6 +158,12 @@ def study_section(study: Study, results: Results) -> list[str]:
         f"{', '.join(flips) or 'no setting'}; no significant difference for "
         f"{', '.join(neither) or 'no setting'}"
     )
+    if agree or disagree:
+        verdict += (
+            f". {first.upper()} leads or trails as in LpzRobots for {len(agree)} of "
+            f"{len(agree) + len(disagree)} settings measured there"
+            + (f"; not for {', '.join(disagree)}" if disagree else "")
+        )
     lines += ["", f"- Verdict: {verdict}.", f"- LpzRobots: {study.reference_note}", ""]
     return lines
 

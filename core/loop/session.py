@@ -209,16 +209,20 @@ class Session:
             w.slider_qpos, self.servo_state,
         )  # fmt: skip
 
+    def _physics(self) -> kernel.Physics:
+        """The MuJoCo model and data as the kernel reads and writes them."""
+        d = self.data
+        return kernel.Physics(
+            self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.qvel, d.xfrc_applied,
+            d.ctrl,
+        )  # fmt: skip
+
     def replay_targets(self, targets: np.ndarray) -> None:
         """Physics alone, one control step per row of ``targets`` (T, R, 3): the servos drive
         each mass towards that row's place along its slider (metres). No sensing, learning
         or recording; what the bench compares the loop with, and how tests hold masses."""
-        physics = kernel.Physics(
-            self.model._address, self.data._address, self.data.xpos, self.data.xmat,
-            self.data.qpos, self.data.qvel, self.data.xfrc_applied, self.data.ctrl,
-        )  # fmt: skip
         rows = np.ascontiguousarray(targets, dtype=np.float64)
-        kernel.replay_controls(len(rows), physics, self._robots(0), self._params(), rows)
+        kernel.replay_controls(len(rows), self._physics(), self._robots(0), self._params(), rows)
 
     def advance(self, steps: int) -> None:
         """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
@@ -236,12 +240,9 @@ class Session:
         block = Trajectory.empty(
             steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
         )
-        a, d = self.arrays, self.data
+        a = self.arrays
         rule_ids, rule_params = self._rule_rows()
-        physics = kernel.Physics(
-            self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.qvel, d.xfrc_applied,
-            d.ctrl,
-        )  # fmt: skip
+        physics = self._physics()
         robots = self._robots(mode)
         done_total, rows_total = 0, 0
         while done_total < steps:

@@ -182,6 +182,9 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         layout="basin",
         starts=[(0.0, 0.0)],
         centre=(0.0, 0.0),
+        recommended={"controller": {"rule": "homeokinetic", "eps_c": 0.1}},
+        recommended_why="the paper's Fig. 3: with eps_C 0.1 the sphere circles in the bowl "
+        "more often than at the default 0.03",
     ).write(folder / "basin.json")
 
     hills_half, period, amplitude = 20.0, 10.0, 0.2
@@ -202,6 +205,9 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         starts=[(period / 2, period / 2)],
         wells=well_centres(hills_half, period),
         well_radius=period / 4,
+        recommended={"controller": {"rule": "homeokinetic", "eps_c": 0.1, "eps_a": 0.02}},
+        recommended_why="the abstract: with eps_C 0.1 and eps_A 0.02, 8 of 10 seeds leave "
+        "their first well, 2 of 5 at the defaults",
     ).write(folder / "hills.json")
 
     (folder / "corridor.xml").write_text(corridor_scene(10.0, 2.0, 1.5))
@@ -215,7 +221,7 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         corridor_width=2.0,
         recommended={"sensors": {"kind": "ir"}, "controller": {"rule": "invertmotornstep"}},
         recommended_why="the paper's Fig. 5: IR sensors with the authors' InvertMotorNStep "
-        "go round several laps in a row",
+        "go round about 10 laps in a row, with the paper's rule about 7",
     ).write(folder / "corridor.json")
 
 
