@@ -19,6 +19,7 @@ import viser
 from viser._messages import SetCameraLookAtMessage, SetCameraPositionMessage
 from viser.infra import StateSerializer
 
+from app import loop_safe_events
 from app.gui import Controls, refusing
 from app.input_guard import guard_gui_input
 from app.plots import Plots
@@ -52,6 +53,7 @@ class Lab:
         snapshots: Path = Path("snapshots"),
         max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
     ) -> None:
+        loop_safe_events.install()  # before viser makes its message buffers
         self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
         self.sim = SimulationThread(config, on_message=self._message)

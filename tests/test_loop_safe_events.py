@@ -1,0 +1,66 @@
+"""viser's message buffers are woken on their own event loop only (app/loop_safe_events.py)."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from collections.abc import Iterator
+
+import pytest
+import viser
+from viser.infra import _async_message_buffer
+
+from app import loop_safe_events
+
+
+@pytest.fixture
+def loop() -> Iterator[asyncio.AbstractEventLoop]:
+    """An event loop running in a thread of its own, as viser's does."""
+    loop = asyncio.new_event_loop()
+    thread = threading.Thread(target=loop.run_forever, daemon=True)
+    thread.start()
+    yield loop
+    loop.call_soon_threadsafe(loop.stop)
+    thread.join(timeout=5)
+    loop.close()
+
+
+def test_set_from_another_thread_leaves_the_waiters_to_the_loop(loop):
+    event = loop_safe_events.LoopSafeEvent(loop)
+    waiter = asyncio.run_coroutine_threadsafe(event.wait(), loop)
+    release = threading.Event()
+    loop.call_soon_threadsafe(release.wait, 5)  # the loop is busy until released
+    event.set()  # from this thread: nothing of the event may change here
+    assert not event.is_set() and not waiter.done()
+    release.set()
+    assert waiter.result(timeout=5) is True  # the loop set it and woke the waiter
+    assert event.is_set()
+
+
+def test_set_on_the_loop_is_the_plain_set(loop):
+    event = loop_safe_events.LoopSafeEvent(loop)
+
+    async def set_here() -> bool:
+        event.set()
+        return event.is_set()  # at once, no loop turn needed
+
+    assert asyncio.run_coroutine_threadsafe(set_here(), loop).result(timeout=5)
+
+
+def test_set_after_the_loop_closed_is_harmless():
+    loop = asyncio.new_event_loop()
+    loop.close()
+    loop_safe_events.LoopSafeEvent(loop).set()
+
+
+def test_every_buffer_of_a_lab_server_gets_a_loop_safe_event():
+    loop_safe_events.install()
+    loop_safe_events.install()  # idempotent
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        buffer = server._websock_server._broadcast_buffer  # private: see the module
+        assert isinstance(buffer, _async_message_buffer.AsyncMessageBuffer)
+        assert isinstance(buffer.message_event, loop_safe_events.LoopSafeEvent)
+        assert buffer.message_event.home_loop is buffer.event_loop
+    finally:
+        server.stop()
