@@ -6,7 +6,14 @@ and exits non-zero; no traceback reaches the user.
 
 from __future__ import annotations
 
-import argparse
+import os
+
+# mujoco would load GLFW at import for an on-screen renderer we never use (videos make their
+# own EGL or OSMesa context): skipping it saves about 0.08 s of every start. A value the user
+# set wins.
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import argparse  # the imports below bring in mujoco, which reads MUJOCO_GL
 import contextlib
 import json
 import sys
@@ -374,10 +381,17 @@ def command_bench(args: argparse.Namespace) -> int:
         return 0
     from core.experiments.benchmark import run_benchmarks
 
+    if args.end_to_end_minutes < 0:
+        raise UserError(f"--end-to-end-minutes {args.end_to_end_minutes}: must be 0 or more")
+    peer = None if args.peer is None else Path(args.peer)
+    if peer is not None and not (peer / "install" / "lib").is_dir():
+        raise UserError(f"--peer {peer}: not an LpzRobots build folder (no install/lib)")
     result = run_benchmarks(
         seconds=args.seconds,
         emergence_seeds=args.emergence_seeds,
         batch_seconds=args.batch_seconds,
+        end_to_end_minutes=args.end_to_end_minutes,
+        peer=peer,
     )
     print(json.dumps(result))
     return 0
@@ -512,6 +526,20 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--batch-seconds", type=float, default=20.0, help="Simulated seconds per batched run."
+    )
+    parser.add_argument(
+        "--end-to-end-minutes",
+        type=int,
+        default=60,
+        metavar="MINUTES",
+        help="Time whole `letitroll run` processes: the plane for MINUTES, the corridor with "
+        "IR for a third of it, four plane runs on all cores (0: skip).",
+    )
+    parser.add_argument(
+        "--peer",
+        metavar="DIR",
+        help="The build folder of LpzRobots (from ../shared/lpzrobots/build): time the same "
+        "work in the authors' simulator too and print our ratio over theirs.",
     )
     parser.add_argument(
         "--lab", action="store_true", help="Measure serving the lab to a headless chromium."

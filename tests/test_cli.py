@@ -94,7 +94,9 @@ def test_broken_scene_file_gives_one_clear_line(
 
 
 def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
-    result = letitroll("bench", "--seconds", "5", "--emergence-seeds", "1")
+    result = letitroll(
+        "bench", "--seconds", "5", "--emergence-seeds", "1", "--end-to-end-minutes", "1"
+    )
     assert result.returncode == 0, result.stderr
     lines = result.stdout.strip().splitlines()
     assert len(lines) == 1
@@ -105,6 +107,18 @@ def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     assert report["sim_seconds_per_wall_second"] > 0
     assert report["axis_bare_steps_per_second"] > 0
     assert "ir_closed_loop_over_bare_ratio" in report
+    # Whole `letitroll run` processes, timed from outside: a minute simulated in some time.
+    assert report["end_to_end_plane_axis_1min_wall_s"] > 0
+    assert report["end_to_end_plane_axis_1min_sim_seconds_per_wall_second"] > 0
+    assert report["end_to_end_plane_axis_4_runs_1min_x4_sim_seconds_per_wall_second"] > 0
+    assert report["batched_over_replayed_physics_all_cores_ratio"] > 0
+    assert not any("lpzrobots" in key for key in report)  # no --peer given
+
+
+def test_bench_refuses_a_peer_folder_that_is_no_lpzrobots_build(letitroll: Cli, tmp_path) -> None:
+    result = letitroll("bench", "--peer", str(tmp_path))
+    assert result.returncode == 2 and "not an LpzRobots build folder" in result.stderr
+    assert "Traceback" not in result.stderr
 
 
 def flat(text: str) -> str:

@@ -7,17 +7,17 @@ Absolute times drift on shared machines, so every speed is reported next to bare
 from __future__ import annotations
 
 import copy
-import os
+import math
 import time
 from pathlib import Path
 from typing import Any
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
+from core.experiments.end_to_end import measure_end_to_end
 from core.experiments.headless_run import summarise
 from core.loop.batch import SessionBatch
 from core.loop.session import Session
@@ -74,23 +74,12 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     model, data = session.model, session.data
     steps = round(seconds / config.control_dt)
     physics_steps = steps * config.control_every
-    kind = mujoco.mjtState.mjSTATE_INTEGRATION
-    start = np.empty(mujoco.mj_stateSize(model, kind))
-    mujoco.mj_getState(model, data, start, kind)
-    arrays = copy.deepcopy(session.arrays)
-    servos = session.servo_state.copy()
+    saved = SavedRun(session)
 
     def restart() -> None:
-        mujoco.mj_setState(model, data, start, kind)
-        session.arrays = copy.deepcopy(arrays)
-        session.servo_state[...] = servos
+        saved.restore(session)
 
-    restart()  # one pass recording every step's motor targets for the replay
-    session.config.record_hz = 1.0 / config.control_dt
-    session.recorder.clear()
-    session.advance(steps)
-    targets = np.ascontiguousarray(session.recorder.trajectory().motors * config.robot.travel)
-    session.config.record_hz = config.record_hz
+    targets = recorded_targets(session, steps)  # one pass recording the loop's motor targets
     closed, replay, bare = [], [], []
     for _ in range(REPEATS):
         restart()
@@ -117,51 +106,77 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     }
 
 
-BATCH_SIZES = (1, 16, 64, 256)
+BATCH_SIZES = (2, 16, 64)
 BATCH_WARMUP_SECONDS = 30.0  # rolling has emerged in most runs by then
 
 
+class SavedRun:
+    """A session's physics, controller and servo state, to run the same stretch again."""
+
+    KIND = mujoco.mjtState.mjSTATE_INTEGRATION
+
+    def __init__(self, session: Session) -> None:
+        model, data = session.model, session.data
+        self.physics = np.empty(mujoco.mj_stateSize(model, self.KIND))
+        mujoco.mj_getState(model, data, self.physics, self.KIND)
+        self.arrays = copy.deepcopy(session.arrays)
+        self.servos = session.servo_state.copy()
+
+    def restore(self, session: Session) -> None:
+        mujoco.mj_setState(session.model, session.data, self.physics, self.KIND)
+        session.arrays = copy.deepcopy(self.arrays)
+        session.servo_state[...] = self.servos
+
+
+def recorded_targets(session: Session, steps: int) -> np.ndarray:
+    """The motor targets (metres) of the session's next ``steps`` control steps, recorded
+    at the control rate, for physics to replay."""
+    record_hz = session.config.record_hz
+    session.config.record_hz = 1.0 / session.config.control_dt
+    session.recorder.clear()
+    session.advance(steps)
+    session.config.record_hz = record_hz
+    travel = session.config.robot.travel
+    return np.ascontiguousarray(session.recorder.trajectory().motors * travel)
+
+
 def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dict[str, Any]:
-    """Aggregate simulated seconds per wall second of K runs at once (peer settings), against
-    bare physics of the same K worlds, from the same rolling states with their motor targets
-    held, stepped by ``mujoco.batch.Batch`` on all cores."""
+    """Aggregate simulated seconds per wall second of K closed-loop runs at once on all cores
+    (peer settings, from rolling states), against physics alone replaying the same runs'
+    motor targets through their servos, K at once on the same threads: what batching and the
+    controllers cost over the physics of the same motion."""
     result: dict[str, Any] = {}
-    best, best_size = 0.0, 0
-    best_states: list[dict[str, np.ndarray]] | None = None
-    model: mujoco.MjModel | None = None
+    best_ratio, best_speed = 0.0, 0.0
     for size in sizes:
         configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
+        steps = round(seconds / configs[0].control_dt)
         with SessionBatch(configs) as batch:
             batch.run(BATCH_WARMUP_SECONDS)
-            states = [session_state(s) for s in batch.sessions]
-            steps = round(seconds / configs[0].control_dt)
-            began = time.perf_counter()
-            batch.advance(steps)
-            aggregate = size * seconds / (time.perf_counter() - began)
-            model = batch.sessions[0].model
-        result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(aggregate, 1)
-        if aggregate > best:
-            best, best_size, best_states = aggregate, size, states
-    result["batched_sim_seconds_per_wall_second"] = round(best, 1)
-    if model is None or best_states is None:
-        raise ValueError(f"no batch was measured (sizes {sizes})")
-    physics = mujoco.batch.Batch(model, nsim=best_size, nthread=os.cpu_count() or 1)
-    for name in STATE_FIELDS:
-        physics.bind(name)[...] = np.stack([state[name] for state in best_states])
-    began = time.perf_counter()
-    physics.step(nstep=round(seconds / model.opt.timestep))
-    bare = best_size * seconds / (time.perf_counter() - began)
-    result["bare_physics_all_cores_sim_seconds_per_wall_second"] = round(bare, 1)
-    result["batched_over_bare_all_cores_ratio"] = round(best / bare, 3)
+            saved = [SavedRun(session) for session in batch.sessions]
+            targets = [recorded_targets(session, steps) for session in batch.sessions]
+            closed, replay = math.inf, math.inf
+            for _ in range(REPEATS):  # alternately, best of each: drift hits both alike
+                for run, session in zip(saved, batch.sessions, strict=True):
+                    run.restore(session)
+                began = time.perf_counter()
+                batch.advance(steps)
+                closed = min(closed, time.perf_counter() - began)
+                for run, session in zip(saved, batch.sessions, strict=True):
+                    run.restore(session)
+                began = time.perf_counter()
+                batch.replay(targets)
+                replay = min(replay, time.perf_counter() - began)
+        speed = size * seconds / closed
+        result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(speed, 1)
+        result[f"batched_K{size}_over_replayed_physics_ratio"] = round(replay / closed, 3)
+        if speed > best_speed:
+            best_speed, best_ratio = speed, replay / closed
+            result["replayed_physics_all_cores_sim_seconds_per_wall_second"] = round(
+                size * seconds / replay, 1
+            )
+    result["batched_sim_seconds_per_wall_second"] = round(best_speed, 1)
+    result["batched_over_replayed_physics_all_cores_ratio"] = round(best_ratio, 3)
     return result
-
-
-STATE_FIELDS = ("time", "qpos", "qvel", "act", "qacc_warmstart", "ctrl")
-
-
-def session_state(session: Session) -> dict[str, np.ndarray]:
-    """Copies of the state fields a Batch row holds, from a session's MjData."""
-    return {name: np.array(getattr(session.data, name), copy=True) for name in STATE_FIELDS}
 
 
 def emergence_check(seeds: int) -> dict[str, Any]:
@@ -211,10 +226,17 @@ def measure_video(seconds: float = 3.0) -> dict[str, Any]:
 
 
 def run_benchmarks(
-    seconds: float = 300.0, emergence_seeds: int = 5, batch_seconds: float = 20.0
+    seconds: float = 300.0,
+    emergence_seeds: int = 5,
+    batch_seconds: float = 20.0,
+    end_to_end_minutes: int = 60,
+    peer: Path | None = None,
 ) -> dict[str, Any]:
-    """Everything ``letitroll bench`` prints, as one flat dictionary."""
+    """Everything ``letitroll bench`` prints, as one flat dictionary; ``peer`` is LpzRobots'
+    build folder, to time the end-to-end work in the authors' simulator too."""
     result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
+    if end_to_end_minutes > 0:
+        result |= measure_end_to_end(end_to_end_minutes, peer)
     paper_rule = measure_loop(peer_config("axis"), seconds)
     for key, value in paper_rule.items():
         result[f"axis_{key}"] = round(value, 3)

@@ -45,9 +45,14 @@ def trajectory_table(trajectory: Trajectory, robot: int = 0) -> np.ndarray:
     )
 
 
+CSV_DIGITS = 12  # significant digits: relative error 5e-12, twice as fast to write as repr
+
+
 def write_rows(handle: IO[str], table: np.ndarray) -> None:
-    """Rows as CSV text, in shortest round-trip form (repr of each float), one write."""
-    handle.write("".join(",".join(map(repr, row)) + "\n" for row in table.tolist()))
+    """Rows as CSV text with CSV_DIGITS significant digits, one format per row, one write
+    (snapshots, not the CSV, carry the exact state)."""
+    row_format = ",".join([f"%.{CSV_DIGITS}g"] * table.shape[1]) + "\n"
+    handle.write("".join(map(row_format.__mod__, map(tuple, table.tolist()))))
 
 
 def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> None:
@@ -161,7 +166,7 @@ class SummaryTrack:
     advance from the expected length."""
 
     def __init__(self, expected_rows: int, robots: int, n_sensors: int, n_motors: int) -> None:
-        self.series_rows = set(metrics.thin(np.arange(expected_rows), SERIES_POINTS).tolist())
+        self.series_rows = metrics.thin(np.arange(expected_rows), SERIES_POINTS)  # ascending
         self.shape = (robots, n_sensors, n_motors)
         self._t = np.empty(expected_rows + 1)
         self._position = np.empty((expected_rows + 1, robots, 3))
@@ -179,10 +184,10 @@ class SummaryTrack:
             )
         self._t[self.rows : self.rows + count] = rows.t
         self._position[self.rows : self.rows + count] = rows.position
-        for i in range(count):
-            if self.rows + i in self.series_rows:
-                self._response_t.append(float(rows.t[i]))
-                self._response.append(rows.response[i].copy())
+        lo, hi = np.searchsorted(self.series_rows, [self.rows, self.rows + count])
+        for i in self.series_rows[lo:hi] - self.rows:  # the series' rows in this chunk
+            self._response_t.append(float(rows.t[i]))
+            self._response.append(rows.response[i].copy())
         self.rows += count
 
     def last_time(self) -> float:
@@ -262,8 +267,9 @@ def run_experiment(
             else:
                 camera.advance(steps)  # in frame-sized pieces, a frame after each
             done += steps
-            rows = session.recorder.trajectory()
-            fresh = rows.select(rows.t > max(started, track.last_time()) + 1e-9)
+            rows = session.recorder.trajectory()  # in time order: the fresh ones are a tail
+            first = np.searchsorted(rows.t, max(started, track.last_time()) + 1e-9, side="right")
+            fresh = rows.select(slice(int(first), None))
             if pending is not None:
                 pending.result()  # one chunk in flight at most: memory stays bounded
             pending = writer.submit(write_rows, handle, trajectory_table(fresh))

@@ -12,6 +12,8 @@ import os
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+
 from core.config import SessionConfig
 from core.loop.recorder import Trajectory
 from core.loop.session import CHUNK_STEPS, Session
@@ -36,6 +38,17 @@ class SessionBatch:
         """Advance every run by ``steps`` control steps, the runs split across the threads."""
         shares = [self.sessions[k :: self.threads] for k in range(self.threads)]
         for future in [self._pool.submit(self._advance_share, s, steps) for s in shares]:
+            future.result()
+
+    def replay(self, targets: Sequence[np.ndarray]) -> None:
+        """Physics alone for every run, ``targets[k]`` (T, R, 3) driving run k's servos
+        (``Session.replay_targets``), the runs split across the threads as in ``advance``."""
+
+        def replay_share(k: int) -> None:
+            for index in range(k, len(self.sessions), self.threads):
+                self.sessions[index].replay_targets(targets[index])
+
+        for future in [self._pool.submit(replay_share, k) for k in range(self.threads)]:
             future.result()
 
     def run(self, seconds: float) -> list[Trajectory]:

@@ -72,8 +72,8 @@ class Recorder:
     def forget_before(self, t: float) -> None:
         """Drop rows older than ``t`` (a long run keeps only what a snapshot needs)."""
         rows = self.trajectory()
-        if len(rows.t) and rows.t[0] < t:
-            self.blocks = [rows.select(rows.t >= t)]
+        if len(rows.t) and rows.t[0] < t:  # rows are in time order: cut, do not mask
+            self.blocks = [rows.select(slice(int(np.searchsorted(rows.t, t)), None))]
 
     def take(self) -> Trajectory:
         """The rows recorded since the last ``take`` (or clear), forgetting them: for live

@@ -70,8 +70,9 @@ CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCon
 def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
     """Physics options the robot relies on, whatever the scene file says."""
     spec.option.timestep = config.physics_dt
-    # implicitfast treats the servos' damping implicitly: stable at 0.01 s and cheap.
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Semi-implicit Euler: the servos are explicit PID forces (core/loop/servo.py) and no joint
+    # has damping, so implicitfast would integrate the same motion at 6 % more per step.
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     # The pyramid cone with impratio 1 is what ODE does in LpzRobots; with condim 3 and no
     # rolling friction a sphere whose masses sit centred does not creep (tests check it).
     spec.option.cone = CONES[config.cone]

@@ -1,0 +1,118 @@
+"""Whole processes timed from outside, as a user runs them: start-up, the loop and the output.
+
+``letitroll bench`` measures the same three pieces of work with ``letitroll`` and, when given
+the build folder of the authors' simulator (LpzRobots, built headless), with theirs, in the
+same run, so the ratios hold on a shared machine whose absolute speed drifts.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+REPEATS = 2  # best of: a whole process is noisier than a kernel loop
+PEER_SIMULATIONS = {"plane": "sphericalrobot", "corridor": "sphere_corridor"}
+
+
+class Work(BaseModel):
+    """One piece of work: ``runs`` runs of ``minutes`` each in a scene, with a sensor kind."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    key: str
+    scene: str
+    sensors: str
+    minutes: int = Field(ge=1, description="Simulated minutes per run (LpzRobots: whole).")
+    runs: int = Field(default=1, ge=1, description="Runs on all cores (a sweep).")
+
+    @property
+    def simulated_seconds(self) -> float:
+        return 60.0 * self.minutes * self.runs
+
+
+def works(minutes: int) -> tuple[Work, ...]:
+    """The issue's table scaled to ``minutes``: the plane for ``minutes``, the corridor with IR
+    for a third of it, and four plane runs on all cores."""
+    return (
+        Work(key="plane_axis", scene="plane", sensors="axis", minutes=minutes),
+        Work(key="corridor_ir", scene="corridor", sensors="ir", minutes=max(1, minutes // 3)),
+        Work(key="plane_axis_4_runs", scene="plane", sensors="axis", minutes=minutes, runs=4),
+    )
+
+
+def ours(work: Work, out: Path) -> list[list[str]]:
+    """The letitroll commands of ``work``: one ``run``, or one ``sweep`` of several seeds."""
+    script = Path(sys.executable).with_name("letitroll")  # what a user types
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "core.cli"]
+    common = ["--scene", work.scene, "--sensors", work.sensors, "--seconds", f"{work.minutes * 60}"]
+    if work.runs == 1:
+        return [[*command, "run", *common, "--out", str(out)]]
+    return [[*command, "sweep", *common, "--eps-c", "0.03", "--noise", "0.04",
+             "--seeds", str(work.runs), "--out", str(out)]]  # fmt: skip
+
+
+def theirs(work: Work, build: Path, out: Path) -> list[list[str]]:
+    """The LpzRobots commands of ``work``: one process per run (seeds 1, 2, ...)."""
+    folder = build / "src" / "ode_robots" / "simulations" / PEER_SIMULATIONS[work.scene]
+    command = [str(folder / "start_opt"), "-nographics", "-threads", "1", "-simtime",
+               str(work.minutes), "-set", "{realtimefactor=0}"]  # fmt: skip
+    if work.scene == "corridor":
+        command += ["-sensors", work.sensors, "-poslog", str(out / "positions.log")]
+    return [[*command, "-r", str(seed + 1)] for seed in range(work.runs)]
+
+
+def time_commands(commands: list[list[str]], cwd: Path, env: dict[str, str]) -> float:
+    """Wall seconds to run ``commands`` to the end, as many at a time as there are cores."""
+
+    def one(command: list[str]) -> None:
+        done = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(command)} failed: {done.stderr.strip()[-500:]}")
+
+    began = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        list(pool.map(one, commands))
+    return time.perf_counter() - began
+
+
+def peer_environment(build: Path) -> dict[str, str]:
+    """LpzRobots' shared libraries live in its install folder."""
+    library = str(build / "install" / "lib")
+    old = os.environ.get("LD_LIBRARY_PATH")
+    return {**os.environ, "LD_LIBRARY_PATH": library if not old else f"{library}:{old}"}
+
+
+def measure_end_to_end(minutes: int, peer: Path | None = None) -> dict[str, float]:
+    """Simulated seconds per wall second of each piece of work, whole processes, best of
+    REPEATS; with ``peer`` (LpzRobots' build folder) theirs too and our ratio over theirs."""
+    result: dict[str, float] = {}
+    project = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": str(project)}
+    with tempfile.TemporaryDirectory(prefix="letitroll-bench-") as folder:
+        for work in works(minutes):
+            ours_s, theirs_s = [], []
+            for repeat in range(REPEATS):  # alternately, so drift hits both alike
+                out = Path(folder) / f"{work.key}-{repeat}"
+                ours_s.append(time_commands(ours(work, out), Path(folder), env))
+                if peer is not None:
+                    out.mkdir(parents=True, exist_ok=True)
+                    peer_env = peer_environment(peer)
+                    theirs_s.append(time_commands(theirs(work, peer, out), out, peer_env))
+            name = f"end_to_end_{work.key}_{work.minutes}min"
+            if work.runs > 1:
+                name += f"_x{work.runs}"
+            result[f"{name}_wall_s"] = round(min(ours_s), 3)
+            result[f"{name}_sim_seconds_per_wall_second"] = round(
+                work.simulated_seconds / min(ours_s), 1
+            )
+            if theirs_s:
+                result[f"{name}_lpzrobots_wall_s"] = round(min(theirs_s), 3)
+                result[f"{name}_over_lpzrobots_ratio"] = round(min(theirs_s) / min(ours_s), 3)
+    return result
