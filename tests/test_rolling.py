@@ -5,7 +5,7 @@ import numpy as np
 from core import metrics
 from core.config import SessionConfig
 from core.controllers.registry import controller_config
-from core.experiments.headless_run import summarise
+from core.experiments.summary import summarise
 from core.loop.session import Session
 
 SEEDS = 5

@@ -18,7 +18,7 @@ import numpy as np
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
 from core.experiments.end_to_end import measure_end_to_end
-from core.experiments.headless_run import summarise
+from core.experiments.summary import summarise
 from core.loop.batch import SessionBatch
 from core.loop.session import Session
 

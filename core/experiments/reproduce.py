@@ -16,12 +16,12 @@ from pydantic import BaseModel
 from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.family import SEEDS as FAMILY_SEEDS
 from core.experiments.family import family_experiments
-from core.experiments.headless_run import summarise
 from core.experiments.paper import EXPERIMENTS, Experiment
 from core.experiments.parallel import process_pool
 from core.experiments.report import write_report
 from core.experiments.results import CaseResult, Results
 from core.experiments.studies import STUDIES
+from core.experiments.summary import summarise
 from core.loop.session import Session
 
 QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing

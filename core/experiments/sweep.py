@@ -141,7 +141,7 @@ def eps_values(rule: str, grid: list[float]) -> list[float | None]:
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
-    from core.experiments.headless_run import summarise
+    from core.experiments.summary import summarise
     from core.loop.session import Session
 
     row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}

@@ -1,0 +1,380 @@
+"""The metrics of ``core.metrics`` over rows that arrive in chunks, in memory that does not
+grow with the run: what a 100-hour run's summary is made of.
+
+Each stream keeps only what its metric still needs (the last seconds of rows, running
+totals, a histogram of heights) and gives the numbers the function of ``core.metrics`` gives
+on the whole trajectory, up to the order of floating-point sums; the hop height's 5th
+percentile is read off a histogram of HEIGHT_BIN bins. ``tests/test_metrics_stream.py``
+checks every stream against its function, fed in chunks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.metrics import EMERGENCE_SPEED, EMERGENCE_WINDOW, LAP_RUN_BACKTRACK
+
+Array = NDArray[np.float64]
+Rows = NDArray[np.int64]
+HEIGHT_BIN = 1e-4  # the hop height's 5th percentile is this exact (in the height's unit)
+
+
+class Travel:
+    """Time, position and distance travelled (the cumulative path) of the rows so far."""
+
+    def __init__(self) -> None:
+        self.rows = 0
+        self.first_t = self.last_t = math.nan
+        self.last_xy = np.zeros(2)
+        self.travelled = 0.0
+
+    def add(self, t: Array, xy: Array) -> Array:
+        """Take a chunk; returns the distance travelled up to each of its rows."""
+        previous = xy[:1] if self.rows == 0 else self.last_xy[None, :]
+        if self.rows == 0:
+            self.first_t = float(t[0])
+        steps = np.linalg.norm(np.diff(np.concatenate([previous, xy]), axis=0), axis=1)
+        travelled = self.travelled + np.cumsum(steps)
+        self.travelled = float(travelled[-1])
+        self.last_t, self.last_xy = float(t[-1]), xy[-1].copy()
+        self.rows += len(t)
+        return travelled
+
+
+class Boundaries:
+    """The rows where time first reaches each of t0, t0 + interval, t0 + 2 interval, ...,
+    as ``np.searchsorted(t, np.arange(t0, stop, interval))`` finds them in the whole run
+    (numpy's arange steps by ``(t0 + interval) - t0``, so this does too)."""
+
+    def __init__(self, interval: float) -> None:
+        self.interval = interval
+        self.next_index = 0
+
+    def crossings(self, t0: float, t: Array) -> tuple[Rows, Rows]:
+        """(boundary indices, their rows in ``t``) for the boundaries this chunk reaches."""
+        delta = (t0 + self.interval) - t0
+        last = int((t[-1] - t0) // delta) + 1
+        index = np.arange(self.next_index, max(self.next_index, last + 1))
+        index = index[t0 + index * delta <= t[-1]]
+        self.next_index += len(index)
+        return index, np.searchsorted(t, t0 + index * delta)
+
+    def count_below(self, t0: float, stop: float) -> int:
+        """How many boundaries ``np.arange(t0, stop, interval)`` holds."""
+        return max(0, math.ceil((stop - t0) / self.interval))
+
+
+class Window:
+    """Rows kept while a trailing window still needs them: a buffer of (t, values)."""
+
+    def __init__(self, width: int) -> None:
+        self.t = np.zeros(0)
+        self.values = np.zeros((0, width))
+
+    def joined(self, t: Array, values: Array) -> tuple[Array, Array]:
+        return np.concatenate([self.t, t]), np.concatenate([self.values, values])
+
+    def keep_from(self, t: Array, values: Array, row: int) -> None:
+        self.t, self.values = t[row:], values[row:]
+
+
+class MotionStream:
+    """Path, emergence, moving share, straightness, fastest second and hop height of one
+    sphere, as ``headless_run.summarise`` reports them (lengths in diameters)."""
+
+    def __init__(self, diameter: float) -> None:
+        self.diameter = diameter
+        self.travel = Travel()
+        self.emergence: float | None = None
+        self._emergence_open = Window(1)  # rows whose 10 s window has not ended yet
+        self.seconds = Boundaries(1.0)
+        self._last_second: float | None = None  # travelled at the last 1 s boundary
+        self.intervals = self.moving_intervals = 0
+        self.fastest = 0.0
+        self._smooth = Window(1)  # rows a +-0.5 s window may still need
+        self._smooth_first = 0  # the first row in it whose speed is not counted yet
+        self.rolling_rows = 0
+        self.windows = Boundaries(30.0)
+        self._window_start: tuple[float, Array] | None = None  # travelled, xy at a boundary
+        self._pending: tuple[int, float] | None = None  # (index of its end boundary, ratio)
+        self.ratios: list[float] = []  # one per 30 s: 100 hours hold 12,000
+        self.z_max = -math.inf
+        self.heights: dict[int, int] = {}
+
+    def add(self, t: Array, xy_metres: Array, z: Array) -> None:
+        """Take the next rows: times (T,), centres (T, 2) in metres, heights (T,)."""
+        if not len(t):
+            return
+        xy = xy_metres / self.diameter
+        travelled = self.travel.add(t, xy)
+        self._add_emergence(t, travelled)
+        self._add_seconds(t, travelled)
+        self._count_smoothed(*self._smooth.joined(t, travelled[:, None]), final=False)
+        self._add_windows(t, xy, travelled)
+        self.z_max = max(self.z_max, float(z.max()))
+        bins, counts = np.unique(np.floor(z / HEIGHT_BIN).astype(np.int64), return_counts=True)
+        for b, c in zip(bins.tolist(), counts.tolist(), strict=True):
+            self.heights[b] = self.heights.get(b, 0) + c
+
+    def _add_emergence(self, t: Array, travelled: Array) -> None:
+        if self.emergence is not None:
+            return
+        times, path = self._emergence_open.joined(t, travelled[:, None])
+        ends = np.searchsorted(times, times + EMERGENCE_WINDOW - 1e-9)
+        decided = int(np.count_nonzero(ends < len(times)))  # a prefix: ends never fall
+        starts = np.arange(decided)
+        ends = ends[:decided]
+        speed = (path[ends, 0] - path[starts, 0]) / (times[ends] - times[starts])
+        above = np.flatnonzero(speed > EMERGENCE_SPEED)
+        if len(above):
+            self.emergence = float(times[above[0]])
+        self._emergence_open.keep_from(times, path, decided)
+
+    def _add_seconds(self, t: Array, travelled: Array) -> None:
+        _, rows = self.seconds.crossings(self.travel.first_t, t)
+        for value in travelled[rows].tolist():
+            if self._last_second is not None:
+                speed = value - self._last_second  # the path of a 1 s interval
+                self.intervals += 1
+                self.moving_intervals += speed > EMERGENCE_SPEED
+                self.fastest = max(self.fastest, speed)
+            self._last_second = value
+
+    def _count_smoothed(self, times: Array, path: Array, final: bool) -> int:
+        """Count the rows whose speed over +-0.5 s (``metrics.smoothed_speed``) is known
+        (at the end: all, their windows cut at the last row); keep what later rows need."""
+        rows = np.arange(self._smooth_first, len(times))
+        high = np.searchsorted(times, times[rows] + 0.5)
+        if not final:
+            rows, high = rows[high < len(times)], high[high < len(times)]
+        high = np.minimum(high, len(times) - 1)
+        low = np.searchsorted(times, times[rows] - 0.5)
+        span = np.maximum(times[high] - times[low], 1e-12)
+        counted = int(np.count_nonzero((path[high, 0] - path[low, 0]) / span > EMERGENCE_SPEED))
+        if final:
+            return counted
+        self.rolling_rows += counted
+        first_open = int(rows[-1]) + 1 if len(rows) else self._smooth_first
+        keep = len(times)
+        if first_open < len(times):
+            keep = int(np.searchsorted(times, times[first_open] - 0.5))
+        self._smooth.keep_from(times, path, keep)
+        self._smooth_first = first_open - keep
+        return counted
+
+    def _add_windows(self, t: Array, xy: Array, travelled: Array) -> None:
+        indices, rows = self.windows.crossings(self.travel.first_t, t)
+        for index, row in zip(indices.tolist(), rows.tolist(), strict=True):
+            if self._pending is not None:  # a later boundary exists: it counts for good
+                self.ratios.append(self._pending[1])
+                self._pending = None
+            if self._window_start is not None:
+                start_travelled, start_xy = self._window_start
+                path = float(travelled[row]) - start_travelled
+                if path >= 1e-6:
+                    self._pending = (index, float(np.linalg.norm(xy[row] - start_xy) / path))
+            self._window_start = (float(travelled[row]), xy[row].copy())
+
+    def _straightness_ratios(self) -> list[float]:
+        """Every 30 s window's ratio; the last counts if its end boundary is one that
+        ``np.arange(t0, t_last, 30)`` holds (not a boundary at the very last row)."""
+        ratios = list(self.ratios)
+        if self._pending is not None:
+            bounds = self.windows.count_below(self.travel.first_t, self.travel.last_t)
+            if self._pending[0] < bounds:
+                ratios.append(self._pending[1])
+        return ratios
+
+    def hop_height(self) -> float:
+        """Highest height over its 5th percentile (to HEIGHT_BIN)."""
+        total = sum(self.heights.values())
+        if not total:
+            return 0.0
+        rank = 0.05 * (total - 1)  # np.percentile's linear rank
+        seen = 0
+        for b in sorted(self.heights):
+            seen += self.heights[b]
+            if seen > rank:
+                return self.z_max - (b + 0.5) * HEIGHT_BIN
+        return 0.0
+
+    def result(self, seconds: float, start_xy: Array) -> dict[str, float | None]:
+        """The metrics of every row so far; more rows may follow."""
+        rows = self.travel.rows
+        rolling = self.rolling_rows
+        if rows > 1:
+            times, path = self._smooth.t, self._smooth.values
+            rolling += self._count_smoothed(times, path, final=True)
+        ratios = np.array(self._straightness_ratios())
+        path = self.travel.travelled
+        start = start_xy / self.diameter
+        return {
+            "emergence_time_s": self.emergence,
+            "mean_speed": path / seconds if seconds > 0 else 0.0,
+            "path_length": path,
+            "net_displacement": float(np.linalg.norm(self.travel.last_xy - start)) if rows else 0.0,
+            "rolling_share": rolling / rows if rows > 1 else 0.0,
+            "moving_share": self.moving_intervals / self.intervals if self.intervals else 0.0,
+            "straightness": float(ratios.mean()) if len(ratios) else None,
+            "straight_share": float(np.mean(ratios > 0.9)) if len(ratios) else 0.0,
+            "curvy_share": float(np.mean(ratios < 0.5)) if len(ratios) else 0.0,
+            "max_speed_1s": self.fastest,
+            "hop_height": self.hop_height(),
+        }
+
+
+class Angle:
+    """The unwrapped polar angle round a centre, carried from chunk to chunk."""
+
+    def __init__(self, centre: tuple[float, float]) -> None:
+        self.centre = np.asarray(centre)
+        self.first = self.last = math.nan
+        self.last_raw = math.nan
+
+    def add(self, xy: Array) -> tuple[Array, Array]:
+        """(radius, unwrapped angle) of each row."""
+        offset = xy - self.centre
+        raw = np.arctan2(offset[:, 1], offset[:, 0])
+        if math.isnan(self.last):
+            angle = np.unwrap(raw)
+            self.first = float(angle[0])
+        else:
+            angle = np.unwrap(np.concatenate([[self.last_raw], raw]))[1:]
+            angle += self.last - self.last_raw  # a whole number of turns
+        self.last, self.last_raw = float(angle[-1]), float(raw[-1])
+        return np.hypot(offset[:, 0], offset[:, 1]), angle
+
+
+class LapRuns:
+    """``metrics.longest_lap_run``'s two state machines (each way round), row by row."""
+
+    def __init__(self) -> None:
+        self.state: list[list[float]] | None = None  # per direction: start, peak
+        self.best = 0.0
+
+    def add(self, angle: Array) -> None:
+        if self.state is None:
+            self.state = [[angle[0], angle[0]], [-angle[0], -angle[0]]]
+        for direction, sign in enumerate((1.0, -1.0)):
+            start, peak = self.state[direction]
+            best = self.best
+            for value in (sign * angle).tolist():
+                if value > peak:
+                    peak = value
+                elif peak - value > LAP_RUN_BACKTRACK:
+                    best = max(best, peak - start)
+                    start = peak = value
+            self.best = best
+            self.state[direction] = [start, peak]
+
+    def turns(self) -> float:
+        if self.state is None:
+            return 0.0
+        best = max([self.best] + [peak - start for start, peak in self.state])
+        return float(best / (2 * np.pi))
+
+
+class CorridorStream:
+    """Net laps, the longest run of laps and wall contacts per minute in a corridor."""
+
+    def __init__(self, centre: tuple[float, float], radius: float, width: float, sphere: float):
+        self.angle = Angle(centre)
+        self.runs = LapRuns()
+        self.clearance = width / 2 - sphere - 0.05  # metrics.wall_contacts_per_minute's
+        self.corridor_radius = radius
+        self.touching: bool | None = None
+        self.entries = 0
+        self.first_t = self.last_t = math.nan
+
+    def add(self, t: Array, xy: Array) -> None:
+        radius, angle = self.angle.add(xy)
+        self.runs.add(angle)
+        touching = np.abs(radius - self.corridor_radius) >= self.clearance
+        before = np.concatenate([[False if self.touching is None else self.touching], touching])
+        self.entries += int(np.count_nonzero(before[1:] & ~before[:-1]))
+        self.touching = bool(touching[-1])
+        if math.isnan(self.first_t):
+            self.first_t = float(t[0])
+        self.last_t = float(t[-1])
+
+    def result(self) -> dict[str, float]:
+        rows = not math.isnan(self.first_t)
+        minutes = (self.last_t - self.first_t) / 60.0 if rows else 0.0
+        return {
+            "laps": (self.angle.last - self.angle.first) / (2 * np.pi) if rows else 0.0,
+            "longest_lap_run": self.runs.turns(),
+            "wall_contacts_per_minute": self.entries / minutes if minutes > 0 else 0.0,
+        }
+
+
+class BasinStream:
+    """Circling share (``metrics.circling_share``), mean radius and height in the basin, and
+    radius and height at the rows of a thinned series chosen in advance."""
+
+    WINDOW = 10.0
+
+    def __init__(self, centre: tuple[float, float], series_rows: Rows) -> None:
+        self.angle = Angle(centre)
+        self.open = Window(2)  # radius, angle of rows whose 10 s window has not ended
+        self.starts = self.circling = 0
+        self.rows = 0
+        self.radius_sum = self.height_sum = 0.0
+        self.series_rows = series_rows
+        self.series: dict[str, list[float]] = {"t": [], "radius": [], "height": []}
+
+    def add(self, t: Array, xy: Array, height: Array) -> None:
+        radius, angle = self.angle.add(xy)
+        self.radius_sum += float(radius.sum())
+        self.height_sum += float(height.sum())
+        lo, hi = np.searchsorted(self.series_rows, [self.rows, self.rows + len(t)])
+        for row in (self.series_rows[lo:hi] - self.rows).tolist():
+            self.series["t"].append(round(float(t[row]), 3))
+            self.series["radius"].append(round(float(radius[row]), 3))
+            self.series["height"].append(round(float(height[row]), 3))
+        self.rows += len(t)
+        times, polar = self.open.joined(t, np.column_stack([radius, angle]))
+        ends = np.searchsorted(times, times + self.WINDOW)
+        decided = int(np.count_nonzero(ends < len(times)))
+        for start in range(decided):
+            stop = ends[start] + 1
+            r = polar[start:stop, 0]
+            turned = abs(polar[stop - 1, 1] - polar[start, 1])
+            steady = r.std() <= 0.2 * r.mean()
+            self.circling += bool(turned >= np.pi / 2 and steady and r.mean() >= 1.0)
+        self.starts += decided
+        self.open.keep_from(times, polar, decided)
+
+    def result(self) -> dict:
+        return {
+            "circling_share": self.circling / self.starts if self.starts else 0.0,
+            "mean_radius": self.radius_sum / self.rows if self.rows else 0.0,
+            "mean_height": self.height_sum / self.rows if self.rows else 0.0,
+            "radius_over_time": self.series,
+        }
+
+
+class WellStream:
+    """When the sphere reached a well other than the last one it was in (the hills)."""
+
+    def __init__(self, wells: list[tuple[float, float]], well_radius: float) -> None:
+        self.centres = np.asarray(wells)
+        self.well_radius = well_radius
+        self.current: int | None = None
+        self.escape_times: list[float] = []
+
+    def add(self, t: Array, xy: Array) -> None:
+        distances = np.linalg.norm(xy[:, None, :] - self.centres[None, :, :], axis=2)
+        nearest = np.argmin(distances, axis=1)
+        inside = distances[np.arange(len(xy)), nearest] <= self.well_radius
+        if self.current is None:
+            self.current = int(nearest[0])
+        for row in np.flatnonzero(inside).tolist():
+            if nearest[row] != self.current:
+                self.current = int(nearest[row])
+                self.escape_times.append(round(float(t[row]), 2))
+
+    def result(self) -> dict:
+        return {"wells_escaped": len(self.escape_times), "well_escape_times_s": self.escape_times}
