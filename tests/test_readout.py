@@ -22,10 +22,17 @@ def test_poses_status_and_push():
         assert np.array_equal(status.C[r], controller.C)
     status.C[0, 0, 0] = 99.0  # a copy: the session is unchanged
     assert session.arrays.C[0, 0, 0] != 99.0
-    before = session.status().speed
+
+    # The push kicks each centre's velocity by PUSH_SPEED (diameters/s) in the plane; the
+    # speed alone may rise or fall by it, so compare the velocities.
+    def planar_velocity() -> np.ndarray:
+        return np.array([session.data.qvel[v : v + 2] for v in session.world.qvel_adr])
+
+    before = planar_velocity()
     session.push()
     session.advance(1)
-    assert np.all(session.status().speed > before + 0.5 * PUSH_SPEED)
+    kick = np.linalg.norm(planar_velocity() - before, axis=1) / (2 * session.config.robot.radius)
+    assert np.all(np.abs(kick - PUSH_SPEED) < 0.25 * PUSH_SPEED), kick
 
 
 def test_push_is_reproducible_from_the_seed_and_time():
