@@ -25,6 +25,20 @@ def test_run_with_the_authors_controller_names_it_in_the_summary(
     assert controller["steps"] == 2 and controller["eps_a"] == 0.01  # set A, then the flag
 
 
+def test_a_run_shorter_than_one_row_writes_a_header_and_an_empty_summary(
+    letitroll: Cli, tmp_path: Path
+) -> None:
+    out = tmp_path / "tiny"
+    result = letitroll("run", "--seconds", "0.01", "--out", str(out))
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    assert (out / "trajectory.csv").read_text().splitlines() == [
+        "t,x,y,z,x0,x1,x2,y0,y1,y2,xi_norm"
+    ]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["path_length"] == 0.0 and summary["emergence_time_s"] is None
+    assert summary["eigenvalues_R"]["t"] == []
+
+
 def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> None:
     out = tmp_path / "run"
     result = letitroll("run", "--seconds", "30", "--seed", "2", "--out", str(out))

@@ -17,6 +17,9 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from core.config import SensorConfig
+from core.controllers.homeokinetic import HomeokineticConfig
+
 REPEATS = 2  # best of: a whole process is noisier than a kernel loop
 PEER_SIMULATIONS = {"plane": "sphericalrobot", "corridor": "sphere_corridor"}
 
@@ -54,8 +57,10 @@ def ours(work: Work, out: Path) -> list[list[str]]:
     common = ["--scene", work.scene, "--sensors", work.sensors, "--seconds", f"{work.minutes * 60}"]
     if work.runs == 1:
         return [[*command, "run", *common, "--out", str(out)]]
-    return [[*command, "sweep", *common, "--eps-c", "0.03", "--noise", "0.04",
-             "--seeds", str(work.runs), "--out", str(out)]]  # fmt: skip
+    # A sweep's grid has defaults of its own: give it the run's (the paper's rule's).
+    eps_c, noise = HomeokineticConfig().eps_c, SensorConfig().noise
+    grid = ["--eps-c", f"{eps_c}", "--noise", f"{noise}"]
+    return [[*command, "sweep", *common, *grid, "--seeds", str(work.runs), "--out", str(out)]]
 
 
 def theirs(work: Work, build: Path, out: Path) -> list[list[str]]:

@@ -111,13 +111,13 @@ def run_experiment(
             done += steps
             rows = session.recorder.trajectory()  # in time order: the fresh ones are a tail
             first = np.searchsorted(rows.t, last_row_t + 1e-9, side="right")
-            fresh = rows.select(slice(int(first), None))
-            if len(fresh.t):
+            if first < len(rows.t):  # a stretch shorter than a row's interval has none
+                fresh = rows.select(slice(int(first), None))
                 last_row_t = float(fresh.t[-1])
-            if pending is not None:
-                pending.result()  # one chunk in flight at most: memory stays bounded
-            pending = writer.submit(write_rows, handle, trajectory_table(fresh))
-            summary.add(fresh)
+                if pending is not None:
+                    pending.result()  # one chunk in flight at most: memory stays bounded
+                pending = writer.submit(write_rows, handle, trajectory_table(fresh))
+                summary.add(fresh)
             session.recorder.forget_before(session.time - RECENT_SECONDS)
             if progress is not None:
                 progress(done * dt, total_steps * dt)

@@ -82,18 +82,15 @@ class RunSummary:
     def robot_summary(self, robot: int, seconds: float) -> dict[str, Any]:
         start = self.session.world.start_positions[robot, :2]
         world = self.worlds[robot]
-        response = np.array(self._response).reshape(len(self._response_t), -1, *self._shape)
+        m = self.session.arrays.n_motors
+        shape = (len(self._response_t), self.session.robot_count, m, m)
+        response = np.array(self._response).reshape(shape)  # none in a run shorter than a row
         return {
             **self.motion[robot].result(seconds, start),
             "reinitialisations": int(self.session.arrays.reinitialisations[robot]),
             **(world.result() if world is not None else {}),
             "eigenvalues_R": eigenvalue_series(np.array(self._response_t), response[:, robot]),
         }
-
-    @property
-    def _shape(self) -> tuple[int, int]:
-        m = self.session.arrays.n_motors
-        return m, m
 
     def result(self, seconds: float) -> dict[str, Any]:
         """summary.json: the first sphere's metrics at the top, each sphere's under "robots"
