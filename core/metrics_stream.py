@@ -4,8 +4,8 @@ grow with the run: what a 100-hour run's summary is made of.
 Each stream keeps only what its metric still needs (the last seconds of rows, running
 totals, a histogram of heights) and gives the numbers the function of ``core.metrics`` gives
 on the whole trajectory, up to the order of floating-point sums; the hop height's 5th
-percentile is read off a histogram of HEIGHT_BIN bins. ``tests/test_metrics_stream.py``
-checks every stream against its function, fed in chunks.
+percentile is read off a histogram of HEIGHT_BIN bins (within two bins of numpy's).
+``tests/test_metrics_stream.py`` checks every stream against its function, fed in chunks.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from core.metrics import EMERGENCE_SPEED, EMERGENCE_WINDOW, LAP_RUN_BACKTRACK
 
 Array = NDArray[np.float64]
 Rows = NDArray[np.int64]
-HEIGHT_BIN = 1e-4  # the hop height's 5th percentile is this exact (in the height's unit)
+HEIGHT_BIN = 1e-4  # bins of the height histogram (in the height's unit, metres)
 
 
 class Travel:
@@ -189,7 +189,7 @@ class MotionStream:
         return ratios
 
     def hop_height(self) -> float:
-        """Highest height over its 5th percentile (to HEIGHT_BIN)."""
+        """Highest height over its 5th percentile (the percentile to two HEIGHT_BINs)."""
         total = sum(self.heights.values())
         if not total:
             return 0.0

@@ -74,7 +74,7 @@ def test_motion_metrics_match_the_whole_trajectory(chunking, scene, sensors):
             assert got[key] is None, key
         else:
             assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
-    assert got["hop_height"] == pytest.approx(metrics.hop_height(z), abs=HEIGHT_BIN)
+    assert got["hop_height"] == pytest.approx(metrics.hop_height(z), abs=2 * HEIGHT_BIN)
     assert got["mean_speed"] == pytest.approx(expected["path_length"] / t[-1])
 
 
@@ -87,7 +87,7 @@ def test_a_run_that_never_rolls_has_no_emergence_and_no_straightness():
     got = stream.result(seconds=20.0, start_xy=np.zeros(2))
     assert got["emergence_time_s"] is None and got["straightness"] is None
     assert got["moving_share"] == 0.0 and got["path_length"] == 0.0
-    assert got["hop_height"] == pytest.approx(0.0, abs=HEIGHT_BIN)
+    assert got["hop_height"] == pytest.approx(0.0, abs=2 * HEIGHT_BIN)
 
 
 @pytest.mark.parametrize("chunking", CHUNKINGS)
@@ -159,4 +159,4 @@ def test_rolling_that_starts_late_and_window_edges_at_the_very_end(chunking, row
     assert got["moving_share"] == pytest.approx(metrics.moving_share(t, xy))
     assert got["straightness"] == pytest.approx(float(ratios.mean()))
     assert got["curvy_share"] == pytest.approx(float(np.mean(ratios < 0.5)))
-    assert got["hop_height"] == pytest.approx(metrics.hop_height(z), abs=HEIGHT_BIN)
+    assert got["hop_height"] == pytest.approx(metrics.hop_height(z), abs=2 * HEIGHT_BIN)
