@@ -100,6 +100,7 @@ def measure_end_to_end(minutes: int, peer: Path | None = None) -> dict[str, floa
     result: dict[str, float] = {}
     project = Path(__file__).resolve().parents[2]
     env = {**os.environ, "PYTHONPATH": str(project)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # a user's Python keeps its bytecode caches
     with tempfile.TemporaryDirectory(prefix="letitroll-bench-") as folder:
         for work in works(minutes):
             ours_s, theirs_s = [], []

@@ -111,16 +111,16 @@ def run_experiment(
             done += steps
             rows = session.recorder.trajectory()  # in time order: the fresh ones are a tail
             first = np.searchsorted(rows.t, last_row_t + 1e-9, side="right")
-            if first < len(rows.t):  # a stretch shorter than a row's interval has none
-                fresh = rows.select(slice(int(first), None))
-                last_row_t = float(fresh.t[-1])
-                if pending is not None:
-                    pending.result()  # one chunk in flight at most: memory stays bounded
-                pending = writer.submit(write_rows, handle, trajectory_table(fresh))
-                summary.add(fresh)
+            fresh = rows.select(slice(int(first), None))  # none in a stretch under a row
+            summary.add(fresh)
             session.recorder.forget_before(session.time - RECENT_SECONDS)
             if progress is not None:
                 progress(done * dt, total_steps * dt)
+            if len(fresh.t):  # handed to the writer last, so it formats while the next
+                last_row_t = float(fresh.t[-1])  # chunk runs (and not against our Python)
+                if pending is not None:
+                    pending.result()  # one chunk in flight at most: memory stays bounded
+                pending = writer.submit(write_rows, handle, trajectory_table(fresh))
         if pending is not None:
             pending.result()
     interrupted = interrupt.requested
