@@ -160,7 +160,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
         tried="The paper's rule (homeokinetic) flips the claim: its axis sphere goes round "
-        "longest, 22 laps in a row on average against 7 with IR (10 seeds), though in 3 of the 10 "
+        "longest, 21 laps in a row on average against 6 with IR (10 seeds), though in 3 of the 10 "
         "seeds it does not get round twice. The study below runs both rules and five "
         "InvertMotorNStep settings, as LpzRobots did.",
         settings=CORRIDOR_SETTINGS,
@@ -178,7 +178,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
         tried="See the Fig. 5 parameter study below: with InvertMotorNStep set B, epsA 0.005 or "
-        "steps 2 the IR sphere goes round 9 to 11 laps in a row against 3 to 4 for axis sensors; "
+        "steps 2 the IR sphere goes round 10 to 11 laps in a row against 2 to 4 for axis sensors; "
         "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
         settings=CORRIDOR_SETTINGS,
         judge=judge_laps_in_a_row,

@@ -221,7 +221,7 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         corridor_width=2.0,
         recommended={"sensors": {"kind": "ir"}, "controller": {"rule": "invertmotornstep"}},
         recommended_why="the paper's Fig. 5: IR sensors with the authors' InvertMotorNStep "
-        "go round about 10 laps in a row, with the paper's rule about 7",
+        "go round about 11 laps in a row, with the paper's rule about 6",
     ).write(folder / "corridor.json")
 
 
