@@ -80,6 +80,7 @@ class RunSummary:
         self.rows += len(rows.t)
 
     def robot_summary(self, robot: int, seconds: float) -> dict[str, Any]:
+        """One sphere's metrics: its motion, re-initialisations, world metrics, eigenvalues."""
         start = self.session.world.start_positions[robot, :2]
         world = self.worlds[robot]
         m = self.session.arrays.n_motors
