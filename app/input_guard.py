@@ -45,6 +45,12 @@ def castable(current: Any, value: Any) -> bool:
     )
 
 
+def is_a_choice(state: Any, value: Any) -> bool:
+    """Whether ``value`` is among a dropdown's options (anything else is no dropdown)."""
+    options = getattr(state.props, "options", None)
+    return options is None or value in options
+
+
 def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> None:
     """Check every GUI update before viser handles it (see the module docstring)."""
     gui = server.gui
@@ -62,6 +68,10 @@ def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> N
                 reason = f"a client may set its value only, not {name!r}"
             elif name == "value" and not castable(state.value, value):
                 reason = f"{value!r} is not a {type(state.value).__name__}"
+            elif not is_a_choice(state, value):
+                # Refused here, before viser sets it: a handler reading the control later
+                # may find it already put back by the publisher, and refuse nothing.
+                reason = f"{value!r} is not a choice"
             else:
                 continue
             del message.updates[name]
