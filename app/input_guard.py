@@ -66,7 +66,7 @@ def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> N
         for name, value in list(message.updates.items()):
             if name != "value":  # the rest of a handle's state is viser's own (callbacks, ids)
                 reason = f"a client may set its value only, not {name!r}"
-            elif name == "value" and not castable(state.value, value):
+            elif not castable(state.value, value):
                 reason = f"{value!r} is not a {type(state.value).__name__}"
             elif not is_a_choice(state, value):
                 # Refused here, before viser sets it: a handler reading the control later

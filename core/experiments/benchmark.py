@@ -75,22 +75,18 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     steps = round(seconds / config.control_dt)
     physics_steps = steps * config.control_every
     saved = SavedRun(session)
-
-    def restart() -> None:
-        saved.restore(session)
-
     targets = recorded_targets(session, steps)  # one pass recording the loop's motor targets
     closed, replay, bare = [], [], []
     for _ in range(REPEATS):
-        restart()
+        saved.restore(session)
         began = time.perf_counter()
         session.advance(steps)
         closed.append(time.perf_counter() - began)
-        restart()
+        saved.restore(session)
         began = time.perf_counter()
         session.replay_targets(targets)
         replay.append(time.perf_counter() - began)
-        restart()
+        saved.restore(session)
         began = time.perf_counter()
         mujoco.mj_step(model, data, physics_steps)
         bare.append(time.perf_counter() - began)

@@ -9,7 +9,7 @@ batched run is bit-identical to the same run done by itself.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -30,26 +30,25 @@ class SessionBatch:
     def __len__(self) -> int:
         return len(self.sessions)
 
-    def _advance_share(self, share: Sequence[Session], steps: int) -> None:
-        for session in share:
-            session.advance(steps)
+    def _on_threads(self, act: Callable[[int, Session], object]) -> None:
+        """``act(k, sessions[k])`` for every run, the runs split across the threads (run k
+        on thread k mod threads), returning when all are done."""
+
+        def share(first: int) -> None:
+            for k in range(first, len(self.sessions), self.threads):
+                act(k, self.sessions[k])
+
+        for future in [self._pool.submit(share, first) for first in range(self.threads)]:
+            future.result()
 
     def advance(self, steps: int) -> None:
         """Advance every run by ``steps`` control steps, the runs split across the threads."""
-        shares = [self.sessions[k :: self.threads] for k in range(self.threads)]
-        for future in [self._pool.submit(self._advance_share, s, steps) for s in shares]:
-            future.result()
+        self._on_threads(lambda k, session: session.advance(steps))
 
     def replay(self, targets: Sequence[np.ndarray]) -> None:
         """Physics alone for every run, ``targets[k]`` (T, R, 3) driving run k's servos
         (``Session.replay_targets``), the runs split across the threads as in ``advance``."""
-
-        def replay_share(k: int) -> None:
-            for index in range(k, len(self.sessions), self.threads):
-                self.sessions[index].replay_targets(targets[index])
-
-        for future in [self._pool.submit(replay_share, k) for k in range(self.threads)]:
-            future.result()
+        self._on_threads(lambda k, session: session.replay_targets(targets[k]))
 
     def run(self, seconds: float) -> list[Trajectory]:
         """Advance every run by ``seconds`` (in chunks, like ``Session.run``)."""
