@@ -7,22 +7,41 @@ RUNTIME_STAMP := $(VENV)/.runtime-$(HASH)
 TEST_STAMP := $(VENV)/.test-$(HASH)
 # Type stubs of the installed mujoco for pyright (its wheel has compiled modules, no .pyi).
 MUJOCO_STUBS := build/typings/mujoco/__init__.pyi
+# The closed loop in C: an editable install builds it in place; rebuilt when a source changes.
+LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core/controllers/*.h)
+LOOP_STAMP := $(VENV)/.loop-built
 
 .PHONY: serve test lint typecheck format bench screenshot clean
 
-$(BIN)/python:
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
+# A C compiler for the closed loop: installed from Debian when missing and we may (root).
+COMPILER := $(VENV)/.compiler
+$(COMPILER):
+	@command -v cc >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq build-essential python3-dev >/dev/null; \
+	  else echo "letitroll compiles its closed loop in C: install a C compiler (Debian: \
+	sudo apt-get install build-essential python3-dev)" >&2; exit 1; fi; }
+	@mkdir -p $(VENV) && touch $@
 
-$(RUNTIME_STAMP): $(BIN)/python pyproject.toml
+$(BIN)/python: | $(COMPILER)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip "setuptools>=77"
+
+$(RUNTIME_STAMP): $(BIN)/python pyproject.toml setup.py
 	$(BIN)/python -m pip install --quiet -e .
 	rm -f $(VENV)/.runtime-*
-	touch $@
+	touch $@ $(LOOP_STAMP)
 
-$(TEST_STAMP): $(BIN)/python pyproject.toml
+$(TEST_STAMP): $(BIN)/python pyproject.toml setup.py
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	rm -f $(VENV)/.test-* $(VENV)/.runtime-*
-	touch $@ $(RUNTIME_STAMP)
+	touch $@ $(RUNTIME_STAMP) $(LOOP_STAMP)
+
+# After an edit of the C loop: compile it again in place (what the editable install did).
+$(LOOP_STAMP): $(LOOP_SOURCES) | $(RUNTIME_STAMP)
+	$(BIN)/python setup.py --quiet build_ext --inplace
+	touch $@
 
 $(MUJOCO_STUBS): $(TEST_STAMP)
 	rm -rf build/typings.new
@@ -30,10 +49,10 @@ $(MUJOCO_STUBS): $(TEST_STAMP)
 	rm -rf build/typings
 	mv build/typings.new build/typings
 
-serve: $(RUNTIME_STAMP)
+serve: $(RUNTIME_STAMP) $(LOOP_STAMP)
 	$(BIN)/letitroll serve
 
-test: $(TEST_STAMP) $(MUJOCO_STUBS)
+test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pyright
@@ -49,7 +68,7 @@ format: $(TEST_STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-bench: $(RUNTIME_STAMP)
+bench: $(RUNTIME_STAMP) $(LOOP_STAMP)
 	$(BIN)/letitroll bench
 
 # static/lab.png for the README: the running lab photographed in headless chromium.
@@ -57,4 +76,4 @@ screenshot: $(TEST_STAMP)
 	$(BIN)/python -m app.screenshot static/lab.png
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info core/loop/_closed_loop*.so

@@ -1,15 +1,16 @@
-"""The controller class, its compiled twin, and the divergence guard."""
+"""The controller class, its C twin, and the divergence guard."""
 
 import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.controllers import homeokinetic
 from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 from core.controllers.homeokinetic import HomeokineticController
-from core.controllers.linalg import STEP_OK
 from core.loop import servo
+from core.loop.closed_loop import rule_parameters
+from core.loop.native import lib, struct_fields
+from core.loop.rule_step import RuleStepper
 from core.loop.session import Session
 
 
@@ -29,32 +30,46 @@ def test_know_nothing_start_is_small_and_random():
 
 
 @pytest.mark.parametrize("n", [3, 6, 9])
-def test_compiled_update_matches_reference_step(n):
-    """Same arithmetic in numba as in the numpy class, over many steps of a noisy signal."""
+def test_c_step_matches_reference_step(n):
+    """The same arithmetic in C as in the numpy class, over 500 steps of a noisy signal."""
     config = ControllerConfig(eps_c=0.1, eps_a=0.1, regularization=1e-3, update_clip=0.001)
     reference = make_controller(n, config)
     twin = ControllerArrays.zeros(1, n, 3)
     for name in ("C", "H", "A", "B"):
         getattr(twin, name)[...] = getattr(reference.arrays, name)
+    stepper = RuleStepper(config, twin)
     rng = np.random.default_rng(1)
-    work_nn, work_vectors = np.empty((3, n, n)), np.empty((5, max(n, 3)))
-    y = np.empty(3)
-    for step in range(400):
+    for step in range(500):
         x = np.sin(0.05 * step + np.arange(n)) + 0.05 * rng.standard_normal(n)
         expected = reference.step(x)
+        assert stepper.step(x) == lib.LTR_STEP_OK
+        np.testing.assert_allclose(stepper.y, expected, rtol=1e-12, atol=1e-12)
         if step > 0:
-            status, error = homeokinetic.controller_update(
-                twin.C[0], twin.H[0], twin.A[0], twin.B[0], twin.x_prev[0], twin.y_prev[0], x,
-                homeokinetic.kernel_params(config), twin.xi[0], work_nn, work_vectors,
-            )  # fmt: skip
-            assert status == STEP_OK
-            assert error == pytest.approx(reference.error, rel=1e-9)
-        assert homeokinetic.controller_output(twin.C[0], twin.H[0], x, y)
-        twin.x_prev[0], twin.y_prev[0] = x, y
-        np.testing.assert_allclose(y, expected, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(twin.C, reference.arrays.C, rtol=1e-10, atol=1e-12)
+            assert twin.error[0] == pytest.approx(reference.error, rel=1e-12)
+    for name in ("C", "H", "A", "B", "xi"):
+        np.testing.assert_allclose(
+            getattr(twin, name), getattr(reference.arrays, name), rtol=1e-12, atol=1e-12
+        )
     assert reference.reinitialisations == 0
     assert np.abs(reference.C).max() > 0.05, "the driving term should have grown C"
+
+
+def test_c_step_reports_a_loop_it_cannot_invert():
+    config = ControllerConfig(regularization=0.0)
+    arrays = ControllerArrays.zeros(1, 3, 3)  # C = A = 0: L = 0 and Q = 0 is not definite
+    stepper = RuleStepper(config, arrays)
+    assert stepper.step(np.array([0.0, 0.0, 1.0])) == lib.LTR_STEP_OK  # no last step yet
+    assert stepper.step(np.array([0.0, 0.1, 1.0])) == lib.LTR_STEP_DIVERGED
+
+
+def test_every_c_parameter_comes_from_the_config():
+    config = ControllerConfig(eps_c=0.2, eps_a=0.3, regularization=0.004, update_clip=None)
+    params = rule_parameters(config)
+    assert struct_fields("ltrHomeokineticParams") == (
+        "eps_c", "eps_a", "regularization", "update_clip", "model_update_clip"
+    )  # fmt: skip
+    assert (params.eps_c, params.eps_a, params.regularization) == (0.2, 0.3, 0.004)
+    assert params.update_clip == np.inf and params.model_update_clip == np.inf
 
 
 def test_reference_step_recovers_from_nan():

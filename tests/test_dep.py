@@ -1,4 +1,4 @@
-"""DEP: the compiled step against the numpy reference, its normalisation, its history and its
+"""DEP: the C step against the numpy reference, its normalisation, its history and its
 configuration. DEP is not a gradient rule, so there is no gradient to check."""
 
 from __future__ import annotations
@@ -8,7 +8,10 @@ import pytest
 from pydantic import ValidationError
 
 import core.controllers.dep as dep
-from core.controllers.linalg import STEP_OK
+from core.controllers.arrays import ControllerArrays
+from core.loop.closed_loop import rule_parameters
+from core.loop.native import lib, struct_fields
+from core.loop.rule_step import RuleStepper
 
 M = 3
 
@@ -71,35 +74,55 @@ COMPARED = {
 }
 
 
+TOLERANCE = {"rtol": 1e-12, "atol": 1e-12}
+
+
 @pytest.mark.parametrize("n", [3, 6, 9])
 @pytest.mark.parametrize("preset", sorted(COMPARED))
-def test_compiled_step_matches_numpy_reference(n: int, preset: str) -> None:
-    """500 steps, with a restart half-way: outputs, chi, E and the whole state to 1e-10."""
+def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
+    """500 steps, with a restart half-way: outputs, chi, E and the whole state to 1e-12."""
     config = COMPARED[preset]()
     xs = smooth_walk(np.random.default_rng(n), n, 500)
-    C, H, A, B = np.zeros((M, n)), np.zeros(M), np.zeros((n, M)), np.zeros(n)
-    row = np.zeros(dep.state_size(n, M, config))
-    dep.know_nothing(C, H, A, B, row, config)
-    ref_C, ref_H, ref_row = C.copy(), H.copy(), row.copy()
+    arrays = ControllerArrays.zeros(1, n, M, dep.state_size(n, M, config))
+    dep.DepController(arrays, 0, config, np.random.default_rng(0)).know_nothing()
+    ref_C, ref_H, A = arrays.C[0].copy(), arrays.H[0].copy(), arrays.A[0].copy()
+    ref_row = arrays.rule_state[0].copy()
     ref_C_update, ref_history = dep.unpack(ref_row, n, M)
-    params = dep.kernel_params(config)
-    y, chi = np.empty(M), np.empty(n)
+    stepper = RuleStepper(config, arrays)
     y_prev = np.zeros(M)
     for t, x in enumerate(xs):
         has_prev = t not in (0, 250)
+        if not has_prev:  # a restart without 'know nothing': y_prev is still the last y
+            arrays.has_prev[0] = 0
         y_ref, chi_ref, e_ref = dep.step(
             ref_C, ref_H, A, ref_C_update, ref_history, has_prev, y_prev, x, config
         )
-        status, error = dep.compiled_step(C, H, A, row, params, x, has_prev, y_prev, y, chi)
-        assert status == STEP_OK
-        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(chi, chi_ref, rtol=0, atol=1e-10)
-        assert abs(error - e_ref) <= 1e-10
-        np.testing.assert_allclose(C, ref_C, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(H, ref_H, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(row, ref_row, rtol=0, atol=1e-10)
-        y_prev = y.copy()
-    assert np.abs(H).max() > 0 and np.abs(C).max() > 0
+        assert stepper.step(x) == lib.LTR_STEP_OK
+        np.testing.assert_allclose(stepper.y, y_ref, **TOLERANCE)
+        np.testing.assert_allclose(arrays.xi[0], chi_ref, **TOLERANCE)
+        np.testing.assert_allclose(arrays.error[0], e_ref, **TOLERANCE)
+        np.testing.assert_allclose(arrays.C[0], ref_C, **TOLERANCE)
+        np.testing.assert_allclose(arrays.H[0], ref_H, **TOLERANCE)
+        np.testing.assert_allclose(arrays.rule_state[0], ref_row, **TOLERANCE)
+        np.testing.assert_array_equal(arrays.A[0], A)  # the model stays fixed
+        y_prev = y_ref.copy()
+    assert np.abs(arrays.H).max() > 0 and np.abs(arrays.C).max() > 0
+
+
+@pytest.mark.parametrize("preset", sorted(COMPARED))
+def test_every_struct_field_comes_from_the_config(preset: str) -> None:
+    config = COMPARED[preset]()
+    fields = struct_fields("ltrDepParams")
+    assert set(dep.native_params(config)) == set(fields)
+    params, values = rule_parameters(config), config.model_dump()
+    for name in fields:
+        assert name in values, f"ltrDepParams.{name} is not a DepConfig field"
+        assert getattr(params, name) == values[name]
+
+
+def test_c_history_layout_matches_the_module() -> None:
+    assert lib.LTR_DEP_HISTORY == dep.HISTORY
+    assert lib.LTR_DEP_MAX_TIME_DISTANCE == dep.MAX_TIME_DISTANCE
 
 
 @pytest.mark.parametrize(

@@ -1,9 +1,10 @@
-"""InvertMotorNStep: its updates against finite-difference gradients, the compiled step against
-the numpy step, the state row, the presets and the bounds of the configuration."""
+"""InvertMotorNStep: its updates against finite-difference gradients, the C step against the
+numpy step, the state row, the presets and the bounds of the configuration."""
 
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -11,7 +12,10 @@ import pytest
 from pydantic import ValidationError
 
 import core.controllers.invertmotornstep as imn
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK
+from core.controllers.arrays import ControllerArrays
+from core.loop.closed_loop import rule_parameters
+from core.loop.native import lib, struct_fields
+from core.loop.rule_step import RuleStepper
 
 M = 3
 SENSOR_COUNTS = [3, 6]
@@ -274,7 +278,7 @@ def test_model_guard_skips_learning() -> None:
     np.testing.assert_array_equal(state.B, B0)
 
 
-# --- the kernel's view: row, parameters, compiled step ------------------------------------------
+# --- the loop's view: row, parameters, C step ---------------------------------------------------
 
 
 def kernel_arrays(
@@ -334,20 +338,21 @@ def test_pack_unpack_round_trip() -> None:
         assert type(getattr(back, name)) is type(value), name
 
 
-def test_kernel_params_carry_every_field() -> None:
-    """Every field but the discriminator has its P_ index, holding its value as a float."""
+def test_c_params_carry_every_field() -> None:
+    """Each field of the C struct holds its config field's value; the config fields it leaves
+    out are the ones the step does not read (the running rates live in the row)."""
     config = imn.InvertMotorNStepConfig(
         steps=3, eps_c=0.2, eps_a=0.3, factor_b=0.4, adapt_rate=0.002, nom_update=0.006,
         root_e=1, loga_e=2, relative_e=True, noise_b=0.01, buffersize=20, c_init=0.5,
         clip_c=0.02, clip_h=0.2, clip_a=0.03, clip_b=0.04, eta_clip=0.6,
     )  # fmt: skip
-    params = imn.kernel_params(config)
-    assert params.shape == (imn.N_PARAMS,) and params.dtype == np.float64
-    fields = [name for name in type(config).model_fields if name != "rule"]
-    assert len(fields) == imn.N_PARAMS
-    assert sorted(getattr(imn, "P_" + name.upper()) for name in fields) == list(range(imn.N_PARAMS))
+    params = rule_parameters(config)
+    fields = struct_fields("ltrInvertMotorNStepParams")
+    config_fields = set(type(config).model_fields) - {"rule"}
+    assert set(fields) <= config_fields and len(set(fields)) == len(fields)
+    assert config_fields - set(fields) == {"eps_c", "eps_a", "c_init"}
     for name in fields:
-        assert params[getattr(imn, "P_" + name.upper())] == float(getattr(config, name)), name
+        assert getattr(params, name) == float(getattr(config, name)), name
 
 
 def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
@@ -370,56 +375,111 @@ COMPARED = {
 }
 
 
-@pytest.mark.parametrize("n", SENSOR_COUNTS)
+C_SENSOR_COUNTS = [3, 6, 9]  # every sensor kind: axis, ir, axis+ir
+
+
+def c_stepper(n: int, config: imn.InvertMotorNStepConfig) -> tuple[RuleStepper, ControllerArrays]:
+    """The C step on one robot's arrays, started by the controller's own ``know_nothing``."""
+    arrays = ControllerArrays.zeros(1, n, M, imn.state_size(n, M, config))
+    arrays.C[0], arrays.A[0], arrays.rule_state[0] = 9.0, 9.0, 9.0  # know_nothing must reset
+    imn.InvertMotorNStepController(arrays, 0, config, np.random.default_rng(0)).know_nothing()
+    return RuleStepper(config, arrays), arrays
+
+
+def uniform_from_normal(draws: np.ndarray) -> np.ndarray:
+    """The uniform u_b in [-1, 1) the C step makes of its standard normal draws."""
+    return np.array([math.erf(d / math.sqrt(2.0)) for d in draws])
+
+
+def assert_c_matches_reference(
+    stepper: RuleStepper,
+    arrays: ControllerArrays,
+    y_ref: np.ndarray,
+    state: imn.InvertMotorNStepState,
+) -> None:
+    """y, xi, E, the row and C, H, A, B of the C step agree with the reference's to 1e-12."""
+    close = {"rtol": 1e-12, "atol": 1e-12}
+    row = np.empty_like(arrays.rule_state[0])
+    imn.pack_state(state, row)
+    np.testing.assert_allclose(stepper.y, y_ref, **close)
+    np.testing.assert_allclose(arrays.xi[0], state.xsi, **close)
+    np.testing.assert_allclose(arrays.error[0], state.E, **close)
+    np.testing.assert_allclose(arrays.rule_state[0], row, **close)
+    for name in ("C", "H", "A", "B"):
+        np.testing.assert_allclose(
+            getattr(arrays, name)[0], getattr(state, name), **close, err_msg=name
+        )
+
+
+@pytest.mark.parametrize("n", C_SENSOR_COUNTS)
 @pytest.mark.parametrize("preset", sorted(COMPARED))
-def test_compiled_step_matches_numpy_step(n: int, preset: str) -> None:
-    """500 steps, most of them learning: outputs, errors and the whole state agree to 1e-10."""
+def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
+    """500 steps along the reference's path, most of them learning, each step taken by both
+    from the reference's state: y, xi, E and the whole state agree to 1e-12.
+
+    Each step starts from the reference's state because the two solve differently (Cholesky
+    in C, LU in numpy): left to themselves, rounding grows with the conditioning of A^T A
+    (to 4e-6 by step 500 at n = 9, set_b), which says nothing about the arithmetic.
+    """
     config = COMPARED[preset]()
     rng = np.random.default_rng(100 + n)
     T = 500
-    xs, u_bs = smooth_walk(rng, n, T), rng.uniform(-1, 1, (T, n))
+    xs, draws = smooth_walk(rng, n, T), rng.standard_normal((T, n))
     state = imn.init_state(config, n, M)
-    C, H, A, B, row = kernel_arrays(n, config)
-    params = imn.kernel_params(config)
-    work = np.full(imn.work_shape(n, M), np.nan)  # stale scratch must not matter
-    y, xi = np.empty(M), np.full(n, np.nan)
-    expected_row = np.empty_like(row)
+    stepper, arrays = c_stepper(n, config)
     eps_c = []
     for t in range(T):
-        y_ref = imn.step(state, config, xs[t], u_bs[t])
-        status, E = imn.compiled_step(C, H, A, B, row, params, xs[t], u_bs[t], y, xi, work)
-        assert status == STEP_OK
-        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(xi, state.xsi, rtol=0, atol=1e-10)
-        assert abs(E - state.E) <= 1e-10
-        if t % 25 == 0 or t == T - 1:
-            imn.pack_state(state, expected_row)
-            np.testing.assert_allclose(row, expected_row, rtol=0, atol=1e-10)
-            for mine, theirs in ((C, state.C), (H, state.H), (A, state.A), (B, state.B)):
-                np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-10)
+        for name in ("C", "H", "A", "B"):
+            getattr(arrays, name)[0] = getattr(state, name)
+        imn.pack_state(state, arrays.rule_state[0])
+        y_ref = imn.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
+        assert_c_matches_reference(stepper, arrays, y_ref, state)
         eps_c.append(state.eps_c)
     assert state.t == T and not np.array_equal(state.C, 1.0 * np.eye(M, n))
     if config.adapt_rate > 0:  # the adaptation ran
         assert len(set(eps_c)) > T - config.buffersize - 10
 
 
-def test_compiled_step_reports_divergence() -> None:
-    """A singular model (A^T A not positive definite) or a non-finite input is STEP_DIVERGED."""
+@pytest.mark.parametrize("n", SENSOR_COUNTS)
+@pytest.mark.parametrize("preset", sorted(COMPARED))
+def test_c_step_keeps_pace_with_numpy_step(n: int, preset: str) -> None:
+    """The C step left to its own state for 500 steps stays within 1e-10 of the reference:
+    everything it carries from step to step is in its arrays and row."""
+    config = COMPARED[preset]()
+    rng = np.random.default_rng(100 + n)
+    T = 500
+    xs, draws = smooth_walk(rng, n, T), rng.standard_normal((T, n))
+    state = imn.init_state(config, n, M)
+    stepper, arrays = c_stepper(n, config)
+    row = np.empty_like(arrays.rule_state[0])
+    close = {"rtol": 0, "atol": 1e-10}
+    for t in range(T):
+        y_ref = imn.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
+        np.testing.assert_allclose(stepper.y, y_ref, **close)
+        np.testing.assert_allclose(arrays.xi[0], state.xsi, **close)
+        assert abs(arrays.error[0] - state.E) <= 1e-10
+    imn.pack_state(state, row)
+    np.testing.assert_allclose(arrays.rule_state[0], row, **close)
+    for name in ("C", "H", "A", "B"):
+        np.testing.assert_allclose(getattr(arrays, name)[0], getattr(state, name), **close)
+
+
+def test_c_step_reports_divergence() -> None:
+    """A singular model (A^T A not positive definite) or a non-finite input is diverged."""
     config = imn.InvertMotorNStepConfig(buffersize=5)
     n = 3
-    C, H, A, B, row = kernel_arrays(n, config)
-    params = imn.kernel_params(config)
-    work = np.zeros(imn.work_shape(n, M))
-    y, xi = np.zeros(M), np.zeros(n)
-    x, u_b = np.full(n, 0.1), np.zeros(n)
+    stepper, arrays = c_stepper(n, config)
+    x, draws = np.full(n, 0.1), np.zeros(n)
     for _ in range(6):
-        assert imn.compiled_step(C, H, A, B, row, params, x, u_b, y, xi, work)[0] == STEP_OK
-    assert not xi.any()  # no learning yet
-    A[...] = 0.0
-    assert imn.compiled_step(C, H, A, B, row, params, x, u_b, y, xi, work)[0] == STEP_DIVERGED
-    C, H, A, B, row = kernel_arrays(n, config)
-    bad = np.array([np.nan, 0.0, 0.0])
-    assert imn.compiled_step(C, H, A, B, row, params, bad, u_b, y, xi, work)[0] == STEP_DIVERGED
+        assert stepper.step(x, draws) == lib.LTR_STEP_OK
+    assert not arrays.xi.any()  # no learning yet
+    arrays.A[0] = 0.0
+    assert stepper.step(x, draws) == lib.LTR_STEP_DIVERGED
+    assert math.isnan(arrays.error[0])
+    stepper, arrays = c_stepper(n, config)
+    assert stepper.step(np.array([np.nan, 0.0, 0.0]), draws) == lib.LTR_STEP_DIVERGED
 
 
 # --- configuration ------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-"""Sox: its updates against finite-difference gradients, the compiled step against the numpy
-reference, and its configuration."""
+"""Sox: its updates against finite-difference gradients, the C step (sox.c, through
+``RuleStepper``) against the numpy reference, and its configuration."""
 
 from __future__ import annotations
 
@@ -10,7 +10,10 @@ import pytest
 from pydantic import ValidationError
 
 import core.controllers.sox as sox
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK
+from core.controllers.arrays import ControllerArrays
+from core.loop.closed_loop import rule_parameters
+from core.loop.native import lib, struct_fields
+from core.loop.rule_step import RuleStepper
 
 M = 3
 SENSOR_COUNTS = [3, 6]
@@ -106,55 +109,70 @@ COMPARED = {
 }
 
 
-@pytest.mark.parametrize("n", SENSOR_COUNTS)
+C_SENSOR_COUNTS = [3, 6, 9]  # axis, ir and axis+ir sensors
+TOLERANCE = 1e-12  # C against numpy, absolute and relative
+# The C step solves with L's LU factors, the reference with np.linalg.pinv (an SVD): their
+# rounding differs by about cond(L) * 1e-16. The logarithmic, damped, sense-2 rule drives L
+# towards singular (cond(L) ~ 1e5 at n = 6, ~ 1e8 at n = 9; under 30 in the other cases),
+# so there E differs by up to 7e-12 (n = 6) and 4e-9 (n = 9) relative, and C by 1e-10.
+ILL_CONDITIONED_TOLERANCE = {("log_damped", 6): 1e-10, ("log_damped", 9): 1e-8}
+
+
+def started_arrays(n: int, config: sox.SoxConfig) -> ControllerArrays:
+    """One robot's arrays at Sox's start, as a session lays them out."""
+    arrays = ControllerArrays.zeros(1, n, M, sox.state_size(n, M, config))
+    a = arrays
+    sox.know_nothing(a.C[0], a.H[0], a.A[0], a.B[0], a.rule_state[0], config)
+    return arrays
+
+
+@pytest.mark.parametrize("n", C_SENSOR_COUNTS)
 @pytest.mark.parametrize("preset", sorted(COMPARED))
-def test_compiled_step_matches_numpy_reference(n: int, preset: str) -> None:
-    """500 steps: outputs, model errors, E and the whole state agree to 1e-10."""
+def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
+    """500 steps: outputs, model errors, E and the whole state agree to 1e-12 (looser only
+    where L is ill-conditioned, which the test checks)."""
     config = COMPARED[preset]()
+    tolerance = ILL_CONDITIONED_TOLERANCE.get((preset, n), TOLERANCE)
+
+    def assert_close(mine: np.ndarray | float, theirs: np.ndarray | float) -> None:
+        np.testing.assert_allclose(mine, theirs, rtol=tolerance, atol=tolerance)
+
     xs = smooth_walk(np.random.default_rng(50 + n), n, 500)
-    shapes = ((M, n), (M,), (n, M), (n,))
-    C, H, A, B = (np.zeros(shape) for shape in shapes)
-    row = np.zeros(sox.state_size(n, M, config))
-    sox.know_nothing(C, H, A, B, row, config)
-    ref = [array.copy() for array in (C, H, A, B)]
-    ref_S = sox.sensor_branch(row, n).copy()
-    start_C = C.copy()
-    params = sox.kernel_params(config)
-    work = np.full(sox.work_shape(n, M), np.nan)  # stale scratch must not matter
-    y, xi = np.empty(M), np.empty(n)
-    x_prev, y_prev = np.zeros(n), np.zeros(M)
-    for t, x in enumerate(xs):
-        first = t == 0
-        y_ref, xi_ref, e_ref = sox.step(
-            *ref, ref_S, start_C, None if first else x_prev, None if first else y_prev, x, config
-        )
-        status, error = sox.compiled_step(
-            C, H, A, B, row, params, x, x_prev, y_prev, not first, y, xi, work
-        )
-        assert status == STEP_OK
-        np.testing.assert_allclose(y, y_ref, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(xi, xi_ref, rtol=0, atol=1e-10)
-        assert abs(error - e_ref) <= 1e-10 * max(1.0, e_ref)
-        for mine, theirs in zip((C, H, A, B), ref, strict=True):
-            np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-10)
-        np.testing.assert_allclose(sox.sensor_branch(row, n), ref_S, rtol=0, atol=1e-10)
-        x_prev, y_prev = x, y.copy()
-    assert not np.allclose(C, start_C)  # it learnt
+    arrays = started_arrays(n, config)
+    stepper = RuleStepper(config, arrays)
+    stepper.work[:] = np.nan  # stale scratch must not matter
+    a = arrays
+    ref = [array[0].copy() for array in (a.C, a.H, a.A, a.B)]
+    ref_S = sox.sensor_branch(a.rule_state[0], n).copy()
+    start_C = a.C[0].copy()
+    x_prev: np.ndarray | None = None
+    y_prev: np.ndarray | None = None
+    worst_condition = 1.0
+    for x in xs:
+        if x_prev is not None:
+            L = sox.loop_jacobian(ref[0], ref[1], ref[2], ref_S, x_prev)[0]
+            worst_condition = max(worst_condition, float(np.linalg.cond(L)))
+        y_ref, xi_ref, e_ref = sox.step(*ref, ref_S, start_C, x_prev, y_prev, x, config)
+        assert stepper.step(x) == lib.LTR_STEP_OK
+        assert_close(stepper.y, y_ref)
+        assert_close(a.xi[0], xi_ref)
+        assert_close(a.error[0], e_ref)
+        for mine, theirs in zip((a.C, a.H, a.A, a.B), ref, strict=True):
+            assert_close(mine[0], theirs)
+        assert_close(sox.sensor_branch(a.rule_state[0], n), ref_S)
+        x_prev, y_prev = x, stepper.y.copy()
+    assert not np.allclose(a.C[0], start_C)  # it learnt
     if config.extended_model:
         assert not np.allclose(ref_S, config.s_init * np.eye(n))
+    assert (worst_condition > 1e4) == (tolerance > TOLERANCE)  # looser only when it must be
 
 
-def test_compiled_step_reports_a_non_finite_loop() -> None:
+def test_c_step_reports_a_non_finite_loop() -> None:
     n, config = 3, sox.SoxConfig()
-    C, H, A, B = np.eye(M, n), np.zeros(M), np.eye(n, M), np.zeros(n)
-    row = np.zeros(sox.state_size(n, M, config))
-    sox.know_nothing(C, H, A, B, row, config)
-    work, y, xi = np.zeros(sox.work_shape(n, M)), np.zeros(M), np.zeros(n)
-    x = np.array([np.nan, 0.0, 0.0])
-    status, _ = sox.compiled_step(
-        C, H, A, B, row, sox.kernel_params(config), x, np.zeros(n), y, True, y, xi, work
-    )
-    assert status == STEP_DIVERGED
+    arrays = started_arrays(n, config)
+    arrays.has_prev[0] = 1  # a last step at x = 0, y = 0
+    stepper = RuleStepper(config, arrays)
+    assert stepper.step(np.array([np.nan, 0.0, 0.0])) == lib.LTR_STEP_DIVERGED
 
 
 def test_know_nothing_is_the_documented_start() -> None:
@@ -168,15 +186,15 @@ def test_know_nothing_is_the_documented_start() -> None:
     assert not H.any() and not B.any()
 
 
-def test_kernel_params_carry_every_field() -> None:
+def test_c_params_take_every_field_from_the_config() -> None:
     config = sox.SoxConfig(eps_c=0.2, eps_a=0.3, sense=1.5, damping=0.001, c_init=0.7,
                            s_init=0.1, extended_model=False, logarithmic=True)  # fmt: skip
-    params = sox.kernel_params(config)
-    assert params.shape == (sox.N_PARAMS,)
-    assert params[sox.P_EPS_C] == 0.2 and params[sox.P_EPS_A] == 0.3
-    assert params[sox.P_SENSE] == 1.5 and params[sox.P_DAMPING] == 0.001
-    assert params[sox.P_C_INIT] == 0.7
-    assert params[sox.P_EXTENDED] == 0.0 and params[sox.P_LOGARITHMIC] == 1.0
+    fields = struct_fields("ltrSoxParams")
+    assert set(fields) <= set(sox.SoxConfig.model_fields)  # named like the config's fields
+    params = rule_parameters(config)
+    for name in fields:
+        assert getattr(params, name) == float(getattr(config, name)), name
+    assert params.extended_model == 0.0 and params.logarithmic == 1.0
 
 
 @pytest.mark.parametrize(
@@ -188,24 +206,21 @@ def test_out_of_range_rejected(bad: dict) -> None:
         sox.SoxConfig(**bad)
 
 
-def test_compiled_step_takes_the_pseudo_inverse_of_a_singular_loop() -> None:
-    """Six sensors, three motors and no sensor branch: L has rank 3, so the compiled step
-    falls back to the pseudo-inverse's limit, which matches np.linalg.pinv to about 1e-6."""
+def test_c_step_takes_the_pseudo_inverse_of_a_singular_loop() -> None:
+    """Six sensors, three motors and no sensor branch: L has rank 3, so the C step falls
+    back to the pseudo-inverse's limit, which matches np.linalg.pinv to about 1e-6."""
     n, config = 6, sox.SoxConfig(s_init=0.0, extended_model=False)
     C, H, A, S, B, x_prev, _ = random_state(n, 21)
     S[...] = 0.0
     rng = np.random.default_rng(4)
     y_prev, x = 0.5 * rng.uniform(-1, 1, M), 0.5 * rng.uniform(-1, 1, n)
     assert np.linalg.matrix_rank(sox.loop_jacobian(C, H, A, S, x_prev)[0]) == M
-    row = np.zeros(sox.state_size(n, M, config))
-    compiled = [array.copy() for array in (C, H, A, B)]
+    arrays = ControllerArrays.zeros(1, n, M, sox.state_size(n, M, config))
+    a = arrays
+    a.C[0], a.H[0], a.A[0], a.B[0] = C, H, A, B  # S = 0 in the zero rule state
+    a.x_prev[0], a.y_prev[0], a.has_prev[0] = x_prev, y_prev, 1
     _, _, e_ref = sox.step(C, H, A, B, S, C.copy(), x_prev, y_prev, x, config)
-    y, xi = np.empty(M), np.empty(n)
-    work = np.zeros(sox.work_shape(n, M))
-    status, error = sox.compiled_step(
-        *compiled, row, sox.kernel_params(config), x, x_prev, y_prev, True, y, xi, work
-    )
-    assert status == STEP_OK
-    assert error == pytest.approx(e_ref, rel=1e-6)
-    for mine, theirs in zip(compiled, (C, H, A, B), strict=True):
-        np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-6)
+    assert RuleStepper(config, arrays).step(x) == lib.LTR_STEP_OK
+    assert a.error[0] == pytest.approx(e_ref, rel=1e-6)
+    for mine, theirs in zip((a.C, a.H, a.A, a.B), (C, H, A, B), strict=True):
+        np.testing.assert_allclose(mine[0], theirs, rtol=0, atol=1e-6)

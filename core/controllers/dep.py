@@ -1,4 +1,4 @@
-"""DEP, differential extrinsic plasticity (Der and Martius, PNAS 2015), as numpy and numba.
+"""DEP, differential extrinsic plasticity (Der and Martius, PNAS 2015): the numpy reference.
 
 Written from the paper and the equations of LpzRobots' ``selforg/controller/dep.cpp``;
 nothing is copied, the notation is ours. We build LpzRobots' variant (one step of history
@@ -9,7 +9,8 @@ authors as the sphere; depRL's is tuned for musculoskeletal models at other rate
 
 Controller ``y = tanh(C x + H)``; the "model" A is fixed: the identity (for n >= 2m,
 the identity stacked, as the source does for paired sensors). One step with sensor values
-x_t, the history held as a shift register x_t, x_{t-1}, ... (``step`` and ``compiled_step``):
+x_t, the history held as a shift register x_t, x_{t-1}, ... (``step`` here; the closed loop
+runs the same arithmetic in C, ``ltr_dep_step`` in ``dep.c``, declared in ``dep.h``):
 
 1. ``chi = x_t - x_{t-1}`` (the sensor velocity), ``v = x_{t-d} - x_{t-d-1}`` with d the
    time distance, ``mu = A^T chi``;
@@ -25,21 +26,21 @@ other rules' model error holds chi, and the error E is ``chi^T chi``.
 Where we depart from the source: after 'know nothing' the history is filled with the first
 reading, so the first velocities are 0 (the source's buffers start at 0, which makes the
 first chi the whole reading).
+
+The rule-state row holds C_u (m, n) then the history (HISTORY, n), newest reading first
+(``unpack``); ``dep.h`` names the same layout for C.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Literal
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.controllers.arrays import CompiledRuleController
-from core.controllers.linalg import STEP_OK, clip
 
 Array = NDArray[np.float64]
 
@@ -135,7 +136,7 @@ def step(
 
 
 # --------------------------------------------------------------------------------------------
-# State, parameters and the compiled step
+# State and parameters (the step itself runs in C: dep.c)
 # --------------------------------------------------------------------------------------------
 
 
@@ -161,66 +162,15 @@ def know_nothing(C: Array, H: Array, A: Array, B: Array, row: Array, config: Dep
     C[...] = normalised(C_update, A, config.kappa) if config.c_init > 0 else 0.0
 
 
-P_KAPPA, P_URATE, P_TIME_DISTANCE, P_EPS_H = range(4)
-N_PARAMS = 4
-
-
-def kernel_params(config: DepConfig) -> Array:
-    """The config as the compiled step reads it (P_* indices)."""
-    p = np.zeros(N_PARAMS)
-    p[P_KAPPA], p[P_URATE] = config.kappa, config.urate
-    p[P_TIME_DISTANCE], p[P_EPS_H] = config.time_distance, config.eps_h
-    return p
-
-
-@numba.njit(cache=True, nogil=True)
-def compiled_step(
-    C: np.ndarray, H: np.ndarray, A: np.ndarray, row: np.ndarray, params: np.ndarray,
-    x: np.ndarray, has_prev: bool, y_prev: np.ndarray, y_out: np.ndarray, chi: np.ndarray,
-) -> tuple[int, float]:  # fmt: skip
-    """``step`` on the loop's arrays, allocating nothing: writes y_t and chi; (status, E)."""
-    m, n = C.shape
-    C_update = row[: m * n].reshape((m, n))
-    history = row[m * n : m * n + HISTORY * n].reshape((HISTORY, n))
-    if has_prev:
-        for s in range(HISTORY - 1, 0, -1):
-            for i in range(n):
-                history[s, i] = history[s - 1, i]
-        for i in range(n):
-            history[0, i] = x[i]
-    else:
-        for s in range(HISTORY):
-            for i in range(n):
-                history[s, i] = x[i]
-    d = int(params[P_TIME_DISTANCE])
-    urate, kappa, eps_h = params[P_URATE], params[P_KAPPA], params[P_EPS_H]
-    error = 0.0
-    for i in range(n):
-        chi[i] = history[0, i] - history[1, i]
-        error += chi[i] * chi[i]
-    for k in range(m):
-        mu = 0.0  # (A^T chi)_k
-        for i in range(n):
-            mu += A[i, k] * chi[i]
-        for j in range(n):
-            v = history[d, j] - history[d + 1, j]
-            C_update[k, j] += urate * (mu * v - C_update[k, j])
-        norm = 0.0  # |row k of C_u A|
-        for b in range(m):
-            total = 0.0
-            for j in range(n):
-                total += C_update[k, j] * A[j, b]
-            norm += total * total
-        scale = NORM_PREFACTOR * kappa / (math.sqrt(norm) + NORM_REGULARIZATION)
-        for j in range(n):
-            C[k, j] = C_update[k, j] * scale
-        H[k] -= clip(eps_h * y_prev[k], BIAS_CLIP) + BIAS_DECAY * H[k]
-    for k in range(m):
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x[j]
-        y_out[k] = math.tanh(z)
-    return STEP_OK, error
+def native_params(config: DepConfig) -> dict[str, float]:
+    """The config as ``ltrDepParams`` takes it: every field of the struct, time_distance an
+    integer (the struct's one int field; c_init is read only by ``know_nothing``)."""
+    return {
+        "kappa": config.kappa,
+        "urate": config.urate,
+        "time_distance": config.time_distance,
+        "eps_h": config.eps_h,
+    }
 
 
 class DepController(CompiledRuleController):

@@ -1,24 +1,21 @@
-"""The paper's homeokinetic controller: its config, a numpy reference step and its compiled twin.
+"""The paper's homeokinetic controller: its config and the numpy reference step.
 
 ``HomeokineticController.step`` is the rule of DESIGN.md in plain numpy, built on the pure
-functions of ``core.controllers.homeokinesis``; ``controller_update`` and
-``controller_output`` do the same arithmetic compiled, on the same arrays, for the closed
-loop (tests compare the two). State for all robots lives in one ``ControllerArrays``.
+functions of ``core.controllers.homeokinesis``: the specification. ``homeokinetic.c`` does the
+same arithmetic for the closed loop on the same arrays (tests compare the two to 1e-12). State
+for all robots lives in one ``ControllerArrays``.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.controllers.arrays import ControllerArrays
 from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
-from core.controllers.linalg import STEP_DIVERGED, STEP_OK, cholesky_solve, clip, gram_plus_ridge
 
 Array = NDArray[np.float64]
 
@@ -63,21 +60,6 @@ class HomeokineticConfig(BaseModel):
         le=1.0,
         description="Std of the small random C and A at 'know nothing'.",
     )
-
-
-# Indices into the parameter row that ``kernel_params`` makes for the compiled step.
-P_EPS_C, P_EPS_A, P_REGULARIZATION, P_CLIP, P_MODEL_CLIP = 0, 1, 2, 3, 4
-N_PARAMS = 5
-
-
-def kernel_params(config: HomeokineticConfig) -> Array:
-    """The config as the compiled step reads it (no clip is an infinite bound)."""
-    p = np.zeros(N_PARAMS)
-    p[P_EPS_C], p[P_EPS_A] = config.eps_c, config.eps_a
-    p[P_REGULARIZATION] = config.regularization
-    p[P_CLIP] = np.inf if config.update_clip is None else config.update_clip
-    p[P_MODEL_CLIP] = np.inf if config.model_update_clip is None else config.model_update_clip
-    return p
 
 
 def know_nothing(
@@ -190,98 +172,3 @@ class HomeokineticController:
         self.arrays.reinitialisations[self.robot] += 1
         self.know_nothing()
         return np.zeros(self.arrays.n_motors)
-
-
-@numba.njit(cache=True, nogil=True)
-def controller_update(
-    C: np.ndarray,
-    H: np.ndarray,
-    A: np.ndarray,
-    B: np.ndarray,
-    x_prev: np.ndarray,
-    y_prev: np.ndarray,
-    x: np.ndarray,
-    params: np.ndarray,
-    xi: np.ndarray,
-    work_nn: np.ndarray,
-    work_vectors: np.ndarray,
-) -> tuple[int, float]:
-    """One learning step in place (DESIGN.md's rule); returns (status, E).
-
-    ``params`` is the row ``kernel_params`` makes (rates, regularization, clips).
-    ``work_nn`` is (3, n, n) and ``work_vectors`` (5, max(n, m)) scratch space, so a step
-    allocates nothing.
-    """
-    m, n = C.shape
-    eps_c, eps_a = params[P_EPS_C], params[P_EPS_A]
-    regularization, update_clip = params[P_REGULARIZATION], params[P_CLIP]
-    model_clip = params[P_MODEL_CLIP]
-    L, Q, factor = work_nn[0], work_nn[1], work_nn[2]
-    eta, v, zeta, rho, y = (
-        work_vectors[0, :n],
-        work_vectors[1, :n],
-        work_vectors[2, :m],
-        work_vectors[3, :m],
-        work_vectors[4, :m],
-    )
-    for i in range(n):  # model error of the last step's prediction
-        prediction = B[i]
-        for k in range(m):
-            prediction += A[i, k] * y_prev[k]
-        xi[i] = x[i] - prediction
-    for k in range(m):  # y = tanh(C x_prev + H), kept as y; slope g' goes to zeta for now
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x_prev[j]
-        y[k] = math.tanh(z)
-        zeta[k] = 1.0 - y[k] * y[k]
-    for i in range(n):  # L = A diag(g') C
-        for j in range(n):
-            total = 0.0
-            for k in range(m):
-                total += A[i, k] * zeta[k] * C[k, j]
-            L[i, j] = total
-    gram_plus_ridge(L, regularization, Q)  # Q = L L^T + lambda I
-    if not cholesky_solve(Q, xi, factor, eta):
-        return STEP_DIVERGED, math.nan
-    error = 0.0
-    for i in range(n):
-        error += xi[i] * eta[i]
-    for j in range(n):  # v = L^T eta
-        total = 0.0
-        for i in range(n):
-            total += L[i, j] * eta[i]
-        v[j] = total
-    for k in range(m):  # zeta = g' * (A^T eta); rho = C v
-        total = 0.0
-        for i in range(n):
-            total += A[i, k] * eta[i]
-        zeta[k] *= total
-        total = 0.0
-        for j in range(n):
-            total += C[k, j] * v[j]
-        rho[k] = total
-    for k in range(m):
-        anti_hebbian = 2.0 * zeta[k] * rho[k] * y[k]
-        for j in range(n):
-            C[k, j] += clip(eps_c * (zeta[k] * v[j] - anti_hebbian * x_prev[j]), update_clip)
-        H[k] += clip(-eps_c * anti_hebbian, update_clip)
-    for i in range(n):
-        for k in range(m):
-            A[i, k] += clip(eps_a * xi[i] * y_prev[k], model_clip)
-        B[i] += clip(eps_a * xi[i], model_clip)
-    return STEP_OK, error
-
-
-@numba.njit(cache=True, nogil=True)
-def controller_output(C: np.ndarray, H: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
-    """y = tanh(C x + H) in place; False if any value is not finite."""
-    m, n = C.shape
-    finite = True
-    for k in range(m):
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x[j]
-        y[k] = math.tanh(z)
-        finite = finite and math.isfinite(y[k])
-    return finite

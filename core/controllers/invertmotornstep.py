@@ -1,4 +1,4 @@
-"""InvertMotorNStep, the authors' homeokinetic controller (LpzRobots), as numpy and numba.
+"""InvertMotorNStep, the authors' homeokinetic controller (LpzRobots): the numpy reference.
 
 Re-derived from the equations of LpzRobots' ``selforg/controller/invertmotornstep`` (the 2011
 to 2013 import: the 2006 controller the sphere paper ran is not in the repository's history,
@@ -10,7 +10,7 @@ C (m, n), H (m); forward model ``x' ~ A y + B`` with A (n, m), B (n). Every sens
 starts as the rectangular identity (extra sensors drive no motor at first) and A predicts all
 sensors from the motors.
 
-One step, t the counter on entry and bs the buffer size (``step`` and ``compiled_step``):
+One step, t the counter on entry and bs the buffer size (``step``; invertmotornstep.c):
 
 1. ``x_buf[t] = x``; ``y = tanh(C x + H)`` with the previous C, H (output before learning);
    ``y_buf[t] = y``.
@@ -67,10 +67,15 @@ Left out, because every sphere simulation leaves it at its default: sensor avera
 delay (s4avg = s4delay = 1), motor noise (noiseY = 0), a random part of the initial C
 (cNonDiag = 0), and management, teaching, active exploration, S matrices, sensor weights.
 
-The numpy ``step`` is the reference; ``compiled_step`` does the same arithmetic on one flat
-float64 row per robot (layout in ``state_offsets``) plus the C, H, A, B arrays the kernel
-shares with the other rule; the only difference is the linear solves (Cholesky there,
-``np.linalg.solve`` here), which agree to rounding.
+The numpy ``step`` is the specification. The closed loop runs ``ltr_invertmotornstep_step`` in
+``invertmotornstep.c``, the same arithmetic in the same order on one flat float64 row per robot
+(laid out by ``state_offsets``, the one definition of the row; the C step mirrors it) plus the
+C, H, A, B arrays every rule shares; it turns its n standard normal draws into the uniform u_b
+as ``erf(draw / sqrt(2))``. The only other difference is the linear solves (Cholesky there,
+``np.linalg.solve`` here): one step agrees to rounding, though over a long run with A^T A badly
+conditioned the rounding grows (the tests compare step by step). This module steps nothing for
+the loop: it sets the row up (``know_nothing``), reads it back (``unpack_state``) and takes
+live rate changes (``write_rates``).
 """
 
 from __future__ import annotations
@@ -81,25 +86,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from core.controllers.arrays import ControllerArrays
-from core.controllers.linalg import (
-    STEP_DIVERGED,
-    STEP_OK,
-    all_finite,
-    cholesky_solve,
-    clip,
-    gram_plus_ridge,
-)
 
 Array = NDArray[np.float64]
 
 __all__ = [
-    "N_PARAMS",
     "PRESETS",
     "STATE_FIELDS",
     "ControllerTerm",
@@ -108,7 +103,6 @@ __all__ = [
     "adapt_eps_a",
     "adapt_eps_c",
     "backprop_model_error",
-    "compiled_step",
     "controller_output",
     "controller_term",
     "controller_update",
@@ -117,7 +111,6 @@ __all__ = [
     "g_prime_clipped",
     "homeokinetic_error",
     "init_state",
-    "kernel_params",
     "know_nothing",
     "model_error",
     "model_update",
@@ -128,7 +121,6 @@ __all__ = [
     "state_size",
     "step",
     "unpack_state",
-    "work_shape",
     "write_rates",
 ]
 
@@ -582,7 +574,7 @@ def step(
 
 
 # --------------------------------------------------------------------------------------------
-# The kernel's view: one flat row per robot, a parameter vector, the compiled step
+# The closed loop's view: one flat row per robot, which the C step reads and writes
 # --------------------------------------------------------------------------------------------
 
 # Names of the offsets ``state_offsets`` returns, in its order (the total length follows).
@@ -601,13 +593,13 @@ STATE_FIELDS = (
 )
 
 
-@numba.njit(cache=True, nogil=True)
 def state_offsets(
     n: int, m: int, buffersize: int
 ) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int]:
     """Where each of STATE_FIELDS starts in a robot's row, then the row's length.
 
     Scalars come first, so they sit at the same place whatever n, m and the buffer size.
+    invertmotornstep.c mirrors this layout (its ROW_* and ``layout``); the tests compare rows.
     """
     t, xsi_norm_avg, eps_c, eps_a, reinforce_factor, xsi_norm, pain = 0, 1, 2, 3, 4, 5, 6
     v = 7
@@ -627,7 +619,7 @@ def state_size(n: int, m: int, config: InvertMotorNStepConfig) -> int:
 
 
 def pack_state(state: InvertMotorNStepState, out_row: Array) -> None:
-    """Write everything but C, H, A, B (separate kernel arrays) and xsi into ``out_row``."""
+    """Write everything but C, H, A, B (the loop's shared arrays) and xsi into ``out_row``."""
     n, m, bs = state.n, state.m, state.x_buf.shape[0]
     o = state_offsets(n, m, bs)
     out_row[: o[-1]] = 0.0
@@ -654,7 +646,7 @@ def unpack_state(
     config: InvertMotorNStepConfig,
     xi: Array | None = None,
 ) -> InvertMotorNStepState:
-    """A state (copies) from the kernel's arrays; xi, not kept in the row, defaults to zeros."""
+    """A state (copies) from the loop's arrays; xi, not kept in the row, defaults to zeros."""
     bs = config.buffersize
     o = state_offsets(n, m, bs)
     return InvertMotorNStepState(
@@ -702,264 +694,9 @@ def write_rates(row: Array, n: int, m: int, config: InvertMotorNStepConfig) -> N
     row[o[7]] = config.eps_a
 
 
-# Indices into the parameter vector of ``compiled_step`` (ints and bools stored as floats).
-P_STEPS, P_EPS_C, P_EPS_A, P_FACTOR_B, P_ADAPT_RATE, P_NOM_UPDATE = 0, 1, 2, 3, 4, 5
-P_ROOT_E, P_LOGA_E, P_RELATIVE_E, P_NOISE_B, P_BUFFERSIZE, P_C_INIT = 6, 7, 8, 9, 10, 11
-P_CLIP_C, P_CLIP_H, P_CLIP_A, P_CLIP_B, P_ETA_CLIP = 12, 13, 14, 15, 16
-N_PARAMS = 17
-
-
-def kernel_params(config: InvertMotorNStepConfig) -> Array:
-    """The configuration as the float64 vector ``compiled_step`` reads (P_* indices).
-
-    eps_c and eps_a here are the starting values: the running rates live in the row, so a
-    live change of a rate has to reach the row too (``write_rates``, as the source's setParam).
-    """
-    params = np.zeros(N_PARAMS)
-    params[P_STEPS] = config.steps
-    params[P_EPS_C] = config.eps_c
-    params[P_EPS_A] = config.eps_a
-    params[P_FACTOR_B] = config.factor_b
-    params[P_ADAPT_RATE] = config.adapt_rate
-    params[P_NOM_UPDATE] = config.nom_update
-    params[P_ROOT_E] = config.root_e
-    params[P_LOGA_E] = config.loga_e
-    params[P_RELATIVE_E] = 1.0 if config.relative_e else 0.0
-    params[P_NOISE_B] = config.noise_b
-    params[P_BUFFERSIZE] = config.buffersize
-    params[P_C_INIT] = config.c_init
-    params[P_CLIP_C] = config.clip_c
-    params[P_CLIP_H] = config.clip_h
-    params[P_CLIP_A] = config.clip_a
-    params[P_CLIP_B] = config.clip_b
-    params[P_ETA_CLIP] = config.eta_clip
-    return params
-
-
-# Rows of the scratch array ``work`` after its first 4 m rows (dC, R, M, factor).
-_W_ETA, _W_RHS, _W_DH, _W_ZETA, _W_CHI, _W_G2, _W_AV = range(7)
-_W_VECTORS = 7
-
-
-@numba.njit(cache=True, nogil=True)
-def work_shape(n: int, m: int) -> tuple[int, int]:
-    """Shape of the scratch array ``compiled_step`` needs: 4 (m, n) blocks and 7 vectors."""
-    return 4 * m + _W_VECTORS, max(n, m)
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _error_factor(e2: float, loga: bool, root: bool) -> float:
-    """Compiled twin of ``error_factor``."""
-    if root:
-        return ROOT_E_SCALE / math.sqrt(e2 + ERROR_OFFSET)
-    if loga:
-        return LOGA_E_SCALE / (e2 + ERROR_OFFSET)
-    return 1.0
-
-
-@numba.njit(cache=True, nogil=True)
-def compiled_step(
-    C: np.ndarray,
-    H: np.ndarray,
-    A: np.ndarray,
-    B: np.ndarray,
-    row: np.ndarray,
-    params: np.ndarray,
-    x: np.ndarray,
-    u_b: np.ndarray,
-    y_out: np.ndarray,
-    xi_out: np.ndarray,
-    work: np.ndarray,
-) -> tuple[int, float]:
-    """``step`` in place on the kernel's arrays; returns (STEP_OK or STEP_DIVERGED, |v|^2).
-
-    y_out (m,) gets y_t, xi_out (n,) the model error (zeros before learning starts); work is
-    scratch of ``work_shape(n, m)``, so nothing is allocated. STEP_DIVERGED: a solve met a
-    matrix that is not positive definite, or a value went non-finite; the state is then
-    half-updated and should be re-initialised.
-    """
-    m, n = C.shape
-    bs = int(params[P_BUFFERSIZE])
-    o_x, o_y, o_eta, o_v, o_t, o_avg, o_eps_c, o_eps_a, o_reinforce, o_xsi_norm, o_pain, _ = (
-        state_offsets(n, m, bs)
-    )
-    t = int(row[o_t])
-    now, prev = t % bs, (t - 1) % bs
-
-    # Output with the C, H of the last step, then buffer x and y.
-    finite = True
-    for j in range(n):
-        row[o_x + now * n + j] = x[j]
-    for k in range(m):
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x[j]
-        y_out[k] = math.tanh(z)
-        row[o_y + now * m + k] = y_out[k]
-        finite = finite and math.isfinite(y_out[k])
-    row[o_t] = t + 1
-    if t <= bs:  # the buffers are not full yet: no learning
-        for i in range(n):
-            xi_out[i] = 0.0
-        return (STEP_OK if finite else STEP_DIVERGED), 0.0
-
-    dC, R = work[:m, :n], work[m : 2 * m, :m]
-    M, factor = work[2 * m : 3 * m, :m], work[3 * m : 4 * m, :m]
-    vectors = work[4 * m :]
-    eta, rhs, dH = vectors[_W_ETA, :m], vectors[_W_RHS, :m], vectors[_W_DH, :m]
-    zeta, chi, g2 = vectors[_W_ZETA, :m], vectors[_W_CHI, :m], vectors[_W_G2, :m]
-    Av = vectors[_W_AV, :n]
-    v = row[o_v : o_v + m]
-
-    # a. Model error of the last output.
-    xsi_norm = 0.0
-    for i in range(n):
-        prediction = B[i]
-        for k in range(m):
-            prediction += A[i, k] * row[o_y + prev * m + k]
-        xi_out[i] = x[i] - prediction
-        xsi_norm += xi_out[i] * xi_out[i]
-    row[o_xsi_norm] = xsi_norm
-
-    # b. eta = clip((A^T A)^-1 A^T xi), optionally relative, into slot t - 1.
-    for a in range(m):
-        for b in range(a + 1):
-            total = 0.0
-            for i in range(n):
-                total += A[i, a] * A[i, b]
-            M[a, b] = total
-            M[b, a] = total
-        total = 0.0
-        for i in range(n):
-            total += A[i, a] * xi_out[i]
-        rhs[a] = total
-    if not cholesky_solve(M, rhs, factor, eta):
-        return STEP_DIVERGED, math.nan
-    eta_clip = params[P_ETA_CLIP]
-    relative = params[P_RELATIVE_E] != 0.0
-    for k in range(m):
-        value = clip(eta[k], eta_clip)
-        if relative:
-            value = value / (abs(y_out[k]) + RELATIVE_E_OFFSET)
-        row[o_eta + prev * m + k] = value
-
-    # c. Controller updates summed over the past steps; R = C A and M = R R^T + lambda I are
-    # the same for every summand (C, H, A change only after the sum).
-    eps_c = row[o_eps_c]
-    for a in range(m):
-        for b in range(m):
-            total = 0.0
-            for j in range(n):
-                total += C[a, j] * A[j, b]
-            R[a, b] = total
-    gram_plus_ridge(R, R_REGULARIZATION, M)
-    for k in range(m):
-        v[k] = 0.0
-        dH[k] = 0.0
-        for j in range(n):
-            dC[k, j] = 0.0
-    for s in range(1, int(params[P_STEPS]) + 1):
-        past = (t - s) % bs
-        o_xs, o_es = o_x + past * n, o_eta + past * m
-        for k in range(m):
-            z = H[k]
-            for j in range(n):
-                z += C[k, j] * row[o_xs + j]
-            shift = clip(math.tanh(row[o_es + k]) + v[k], SHIFT_LIMIT)
-            g = math.tanh(clip(z, Z_CLIP) + clip(shift, SHIFT_CLIP))
-            zeta[k] = shift / (1.0 - g * g)
-            g2[k] = -2.0 * g
-        if not cholesky_solve(M, zeta, factor, chi):
-            return STEP_DIVERGED, math.nan
-        for k in range(m):
-            total = 0.0
-            for a in range(m):
-                total += R[a, k] * chi[a]
-            v[k] = clip(total, SHIFT_LIMIT)
-        for i in range(n):
-            total = 0.0
-            for k in range(m):
-                total += A[i, k] * v[k]
-            Av[i] = total
-        for k in range(m):
-            rho = -(g2[k] * chi[k] * zeta[k])
-            for j in range(n):
-                dC[k, j] += eps_c * (chi[k] * Av[j] - rho * row[o_xs + j])
-            dH[k] += eps_c * -rho
-    E = 0.0
-    for k in range(m):
-        E += v[k] * v[k]
-    root_e, loga_e = int(params[P_ROOT_E]), int(params[P_LOGA_E])
-    scale = _error_factor(E, (loga_e & 1) != 0, (root_e & 1) != 0) * row[o_reinforce]
-    row[o_reinforce] = 1.0
-    size_c, size_h, norm_c = 0.0, 0.0, 0.0
-    for k in range(m):
-        for j in range(n):
-            dC[k, j] *= scale
-            size_c += abs(dC[k, j])
-            norm_c += abs(C[k, j])
-        dH[k] *= scale
-        size_h += abs(dH[k])
-
-    # d. eps_c adaptation (the new rate acts from the next step on).
-    adapt_rate = params[P_ADAPT_RATE]
-    if adapt_rate > 0:
-        size = size_c / (m * n) + size_h / m * ADAPT_H_WEIGHT
-        if size - norm_c / (m * n) * params[P_NOM_UPDATE] > 0:
-            eps_c = eps_c * (1.0 - ADAPT_C_DOWN * adapt_rate)
-        else:
-            eps_c = eps_c * (1.0 + adapt_rate)
-        row[o_eps_c] = min(EPS_C_MAX, eps_c)
-
-    # e. Apply the clipped controller updates.
-    clip_c, clip_h = params[P_CLIP_C], params[P_CLIP_H]
-    for k in range(m):
-        for j in range(n):
-            C[k, j] += clip(dC[k, j], clip_c)
-        H[k] += clip(dH[k], clip_h)
-
-    # f. The model, unless the error is far above its running mean.
-    avg = (1.0 - XSI_AVG_RATE) * row[o_avg] + XSI_AVG_RATE * xsi_norm
-    row[o_avg] = avg
-    if xsi_norm > XSI_GUARD_FACTOR * avg:
-        row[o_pain] = 1.0
-    else:
-        row[o_pain] = 0.0
-        eps_a = row[o_eps_a]
-        model_scale = _error_factor(xsi_norm, (loga_e & 2) != 0, (root_e & 2) != 0)
-        rate_a = eps_a * model_scale
-        rate_b = eps_a * params[P_FACTOR_B] * model_scale
-        noise_b = params[P_NOISE_B]
-        if adapt_rate != 0:
-            size_a, norm_a = 0.0, 0.0
-            for i in range(n):
-                for k in range(m):
-                    size_a += abs(rate_a * (xi_out[i] * row[o_y + prev * m + k]))
-                    norm_a += abs(A[i, k])
-            size_a /= n * m
-            norm_a /= n * m
-            if size_a < norm_a * ADAPT_A_LOW:
-                eps_a = eps_a * (1.0 + adapt_rate)
-            elif size_a > norm_a * ADAPT_A_HIGH:
-                eps_a = eps_a * (1.0 - ADAPT_A_DOWN * adapt_rate)
-            row[o_eps_a] = min(EPS_A_MAX, eps_a)
-        clip_a, clip_b = params[P_CLIP_A], params[P_CLIP_B]
-        for i in range(n):
-            for k in range(m):
-                A[i, k] += clip(rate_a * (xi_out[i] * row[o_y + prev * m + k]), clip_a)
-            update_b = rate_b * xi_out[i]
-            if noise_b > 0:
-                update_b += noise_b * u_b[i]
-            B[i] += clip(update_b, clip_b)
-
-    finite = finite and math.isfinite(E) and all_finite(C) and all_finite(H)
-    finite = finite and all_finite(A) and all_finite(B)
-    return (STEP_OK if finite else STEP_DIVERGED), E
-
-
 class InvertMotorNStepController:
     """One robot's InvertMotorNStep as a session drives it outside the compiled loop: start,
-    recover from divergence and take live rate changes; the stepping is compiled."""
+    recover from divergence and take live rate changes; the stepping is the C step's."""
 
     def __init__(
         self,

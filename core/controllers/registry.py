@@ -1,8 +1,9 @@
-"""The learning rules a session can run, by name: what the loop needs to know of each.
+"""The learning rules a session can run, by name: the one table the closed loop reads.
 
-Adding a rule: a module with its config (a pydantic model whose ``rule`` field names it),
-a numpy reference, a compiled step and the functions below; an entry here; a branch in
-``core.loop.kernel.run_control_steps``; and its config in ``core.config.ControllerConfig``.
+Each entry names the rule's C step and parameter struct (declared in its header
+``core/controllers/<rule>.h``), its state and scratch sizes and its random draws; the loop
+dispatches through the step's function pointer, so no C code lists the rules. DESIGN.md says
+step by step how to add one.
 """
 
 from __future__ import annotations
@@ -52,12 +53,15 @@ class RuleMatrix:
 class Rule:
     """A learning rule as the loop sees it."""
 
-    index: int  # the kernel's RULE_* value
     config: type  # its pydantic config model
-    kernel_params: Callable[[Any], NDArray[np.float64]]  # config -> the compiled step's row
+    c_step: str  # the C function of one step (an ltrRuleStep, in its header)
+    c_params: str  # the C struct of its parameters, filled from the config by field name
     state_size: Callable[[int, int, Any], int]  # (n, m, config) -> floats in its state row
     draws: Callable[[int, int], int]  # (n, m) -> random numbers per step beyond sensor noise
     controller: Callable[[ControllerArrays, int, Any, np.random.Generator], Controller]
+    # config -> the C struct's values by field name; None: the config's own fields
+    native_params: Callable[[Any], Mapping[str, float]] | None = None
+    work_size: Callable[[int, int, Any], int] = lambda n, m, config: 0  # scratch floats
     presets: Mapping[str, Callable[[], Any]] = field(default_factory=dict)  # named parameter sets
     # (C, A, rule-state row) -> the m eigenvalues of the rule's loop matrix, largest first
     loop_eigenvalues: Callable[[Array, Array, Array], NDArray[np.complex128]] = response_eigenvalues
@@ -67,26 +71,26 @@ class Rule:
 
 RULES: dict[str, Rule] = {
     "homeokinetic": Rule(
-        index=0,
         config=homeokinetic.HomeokineticConfig,
-        kernel_params=homeokinetic.kernel_params,
+        c_step="ltr_homeokinetic_step",
+        c_params="ltrHomeokineticParams",
         state_size=lambda n, m, config: 0,
         draws=lambda n, m: 0,
         controller=homeokinetic.HomeokineticController,
     ),
     "invertmotornstep": Rule(
-        index=1,
         config=invertmotornstep.InvertMotorNStepConfig,
-        kernel_params=invertmotornstep.kernel_params,
+        c_step="ltr_invertmotornstep_step",
+        c_params="ltrInvertMotorNStepParams",
         state_size=invertmotornstep.state_size,
         draws=lambda n, m: n,  # the model bias's noise (noise_b), uniform from normal draws
         controller=invertmotornstep.InvertMotorNStepController,
         presets=invertmotornstep.PRESETS,
     ),
     "sox": Rule(
-        index=2,
         config=sox.SoxConfig,
-        kernel_params=sox.kernel_params,
+        c_step="ltr_sox_step",
+        c_params="ltrSoxParams",
         state_size=sox.state_size,
         draws=lambda n, m: 0,
         controller=sox.SoxController,
@@ -98,9 +102,10 @@ RULES: dict[str, Rule] = {
         ),
     ),
     "dep": Rule(
-        index=3,
         config=dep.DepConfig,
-        kernel_params=dep.kernel_params,
+        c_step="ltr_dep_step",
+        c_params="ltrDepParams",
+        native_params=dep.native_params,  # time_distance is the struct's int field
         state_size=dep.state_size,
         draws=lambda n, m: 0,
         controller=dep.DepController,

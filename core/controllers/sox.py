@@ -1,4 +1,8 @@
-"""Sox, the homeokinetic rule of "The Playful Machine" (Der and Martius 2012), as numpy and numba.
+"""Sox, the homeokinetic rule of "The Playful Machine" (Der and Martius 2012), in numpy.
+
+The closed loop runs the C step ``ltr_sox_step`` in ``sox.c`` (struct ``ltrSoxParams`` in
+``sox.h``, filled from ``SoxConfig`` by field name); ``step`` here is its specification, and
+the tests hold the two together.
 
 Written from the book's chapter on homeokinesis and the equations of LpzRobots'
 ``selforg/controller/sox.cpp``; nothing is copied, the notation is ours. Beside the paper's
@@ -6,7 +10,7 @@ rule it has a sensor branch in the world model and the Moore-Penrose inverse of 
 Jacobian instead of a regularised one.
 
 Controller ``y = tanh(C x + H)``, world model ``x' = A y + S x + B``. One step with sensor
-values x_t (``step`` and ``compiled_step``):
+values x_t (``step`` here, ``ltr_sox_step`` in sox.c):
 
 1. ``y_t = tanh(C x_t + H)`` with the C, H of the last step (output before learning).
 2. When there is a last step (x_{t-1}, y_{t-1}):
@@ -35,36 +39,23 @@ Where we depart from the source, and why:
   of xi to y in the model update; it is left out, as are teaching, creativity and harmony
   (all 0 by default).
 - The source pulls C towards 1.2 I whatever C started at; we pull it towards its own start.
-- The compiled step solves with L's LU factors (for an invertible L, L^+ = L^-1) and, when
+- The C step solves with L's LU factors (for an invertible L, L^+ = L^-1) and, when
   a pivot says L is singular, uses ``L^T (L L^T + 1e-9 I)^-1``, the pseudo-inverse's limit;
-  both allocate nothing. The reference uses ``np.linalg.pinv``; they agree to rounding for
+  both on the stack. The reference uses ``np.linalg.pinv``; they agree to rounding for
   an invertible L and to about 1e-6 for a singular one (the ridge trades its bias against
   the rounding that the null space of L^T amplifies).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Literal
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from core.controllers.arrays import CompiledRuleController
-from core.controllers.linalg import (
-    STEP_DIVERGED,
-    STEP_OK,
-    all_finite,
-    cholesky_solve,
-    clip,
-    gram_plus_ridge,
-    lu_factor,
-    lu_solve,
-    lu_solve_transposed,
-)
 
 Array = NDArray[np.float64]
 
@@ -73,8 +64,8 @@ CLIP_MODEL = 0.1  # per-element bound on each A, S, B update
 LOG_ERROR_SCALE = 0.1  # the logarithmic error's factor LOG_ERROR_SCALE / (E + LOG_ERROR_OFFSET)
 LOG_ERROR_OFFSET = 0.001
 S_DAMPING_FACTOR = 10.0  # S forgets ten times as fast as B
-PINV_RIDGE = 1e-9  # the compiled pseudo-inverse's ridge when L is singular (rounding vs bias)
-SINGULAR_PIVOT = 1e-9  # an LU pivot below this times L's largest entry: L counts as singular
+# sox.c repeats these five (beside its solve's ridge and pivot tolerance, both 1e-9):
+# change them in both places.
 
 
 class SoxConfig(BaseModel):
@@ -202,7 +193,7 @@ def step(
 
 
 # --------------------------------------------------------------------------------------------
-# State, parameters and the compiled step
+# State and start (the compiled step is sox.c's ltr_sox_step)
 # --------------------------------------------------------------------------------------------
 
 
@@ -225,136 +216,6 @@ def know_nothing(C: Array, H: Array, A: Array, B: Array, row: Array, config: Sox
     B[...] = 0.0
     row[...] = 0.0
     sensor_branch(row, n)[...] = config.s_init * np.eye(n)
-
-
-P_EPS_C, P_EPS_A, P_SENSE, P_DAMPING, P_C_INIT, P_EXTENDED, P_LOGARITHMIC = range(7)
-N_PARAMS = 7
-
-
-def kernel_params(config: SoxConfig) -> Array:
-    """The config as the compiled step reads it (P_* indices; switches as 0/1)."""
-    p = np.zeros(N_PARAMS)
-    p[P_EPS_C], p[P_EPS_A], p[P_SENSE] = config.eps_c, config.eps_a, config.sense
-    p[P_DAMPING], p[P_C_INIT] = config.damping, config.c_init
-    p[P_EXTENDED] = 1.0 if config.extended_model else 0.0
-    p[P_LOGARITHMIC] = 1.0 if config.logarithmic else 0.0
-    return p
-
-
-_W_Y, _W_SLOPE, _W_XI_ETA, _W_V, _W_RHS, _W_CHI, _W_MU, _W_EPSREL, _W_PIVOTS = range(9)
-
-
-@numba.njit(cache=True, nogil=True)
-def work_shape(n: int, m: int) -> tuple[int, int]:
-    """Scratch space ``compiled_step`` needs: L, a factor and Q (n rows each), 9 vectors."""
-    return 3 * n + 9, max(n, m)
-
-
-@numba.njit(cache=True, nogil=True)
-def compiled_step(
-    C: np.ndarray, H: np.ndarray, A: np.ndarray, B: np.ndarray, row: np.ndarray,
-    params: np.ndarray, x: np.ndarray, x_prev: np.ndarray, y_prev: np.ndarray,
-    has_prev: bool, y_out: np.ndarray, xi: np.ndarray, work: np.ndarray,
-) -> tuple[int, float]:  # fmt: skip
-    """``step`` on the loop's arrays, allocating nothing: writes y_t and xi; (status, E)."""
-    m, n = C.shape
-    for k in range(m):  # output first, with the C, H of the last step
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x[j]
-        y_out[k] = math.tanh(z)
-    if not has_prev:
-        for i in range(n):
-            xi[i] = 0.0
-        return STEP_OK, 0.0
-    S = row[: n * n].reshape((n, n))
-    L, Q, factor = work[0:n], work[n : 2 * n], work[2 * n : 3 * n]
-    y, slope = work[3 * n + _W_Y, :m], work[3 * n + _W_SLOPE, :m]
-    eta, v, rhs = work[3 * n + _W_XI_ETA, :n], work[3 * n + _W_V, :n], work[3 * n + _W_RHS, :n]
-    chi, mu = work[3 * n + _W_CHI, :n], work[3 * n + _W_MU, :m]
-    epsrel = work[3 * n + _W_EPSREL, :m]
-    pivots = work[3 * n + _W_PIVOTS, :n]
-    eps_c, eps_a, sense = params[P_EPS_C], params[P_EPS_A], params[P_SENSE]
-    damping = params[P_DAMPING]
-    for i in range(n):  # xi = x_t - (A y_{t-1} + S x_{t-1} + B)
-        prediction = B[i]
-        for k in range(m):
-            prediction += A[i, k] * y_prev[k]
-        for j in range(n):
-            prediction += S[i, j] * x_prev[j]
-        xi[i] = x[i] - prediction
-    for k in range(m):
-        z = H[k]
-        for j in range(n):
-            z += C[k, j] * x_prev[j]
-        y[k] = math.tanh(z)
-        slope[k] = 1.0 - y[k] * y[k]
-    for i in range(n):  # L = A diag(g') C + S
-        for j in range(n):
-            total = S[i, j]
-            for k in range(m):
-                total += A[i, k] * slope[k] * C[k, j]
-            L[i, j] = total
-    if lu_factor(L, Q, pivots, SINGULAR_PIVOT):  # L invertible: L^+ = L^-1
-        lu_solve(Q, pivots, xi, v)  # v = L^-1 xi
-        lu_solve_transposed(Q, pivots, v, chi)  # chi = L^-T v
-    else:  # L^+ = L^T (L L^T + ridge I)^-1, the limit for a singular L
-        gram_plus_ridge(L, PINV_RIDGE, Q)
-        if not cholesky_solve(Q, xi, factor, eta):
-            return STEP_DIVERGED, math.nan
-        for j in range(n):  # v = L^T eta = L^+ xi
-            total = 0.0
-            for i in range(n):
-                total += L[i, j] * eta[i]
-            v[j] = total
-        for i in range(n):  # chi = (L^+)^T v = Q^-1 L v
-            total = 0.0
-            for j in range(n):
-                total += L[i, j] * v[j]
-            rhs[i] = total
-        if not cholesky_solve(Q, rhs, factor, chi):
-            return STEP_DIVERGED, math.nan
-    error = 0.0
-    for j in range(n):
-        error += v[j] * v[j]
-    for k in range(m):  # mu = g' (A^T chi); epsrel = 2 sense mu (C v)
-        total = 0.0
-        for i in range(n):
-            total += A[i, k] * chi[i]
-        mu[k] = slope[k] * total
-        total = 0.0
-        for j in range(n):
-            total += C[k, j] * v[j]
-        epsrel[k] = 2.0 * sense * mu[k] * total
-    factor_c = eps_c
-    if params[P_LOGARITHMIC] != 0.0:
-        factor_c *= LOG_ERROR_SCALE / (error + LOG_ERROR_OFFSET)
-    if eps_a > 0.0:
-        for i in range(n):
-            for k in range(m):
-                A[i, k] += clip(eps_a * xi[i] * y[k], CLIP_MODEL)
-                if damping != 0.0:
-                    gap = (1.0 if i == k else 0.0) - A[i, k]
-                    A[i, k] += clip(damping * gap * gap * gap, CLIP_MODEL)
-            if params[P_EXTENDED] != 0.0:
-                for j in range(n):
-                    update = eps_a * xi[i] * x_prev[j] - S_DAMPING_FACTOR * damping * S[i, j]
-                    S[i, j] += clip(update, CLIP_MODEL)
-            B[i] += clip(eps_a * xi[i] - damping * B[i], CLIP_MODEL)
-    if eps_c > 0.0:
-        c_init = params[P_C_INIT]
-        for k in range(m):
-            anti_hebbian = epsrel[k] * y[k]
-            for j in range(n):
-                C[k, j] += clip(factor_c * (mu[k] * v[j] - anti_hebbian * x_prev[j]),
-                                CLIP_CONTROLLER)  # fmt: skip
-                if damping != 0.0:
-                    gap = (c_init if k == j else 0.0) - C[k, j]
-                    C[k, j] += clip(damping * gap * gap * gap, CLIP_CONTROLLER)
-            H[k] += clip(-factor_c * anti_hebbian, CLIP_CONTROLLER)
-    finite = math.isfinite(error) and all_finite(C) and all_finite(H) and all_finite(A)
-    finite = finite and all_finite(B) and all_finite(S) and all_finite(y_out)
-    return (STEP_OK if finite else STEP_DIVERGED), error
 
 
 def loop_eigenvalues(C: Array, A: Array, row: Array) -> NDArray[np.complex128]:

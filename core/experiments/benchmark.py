@@ -102,7 +102,7 @@ def measure_loop(config: SessionConfig, seconds: float) -> dict[str, float]:
     }
 
 
-BATCH_SIZES = (2, 16, 64)
+BATCH_SIZES = (2, 16, 64)  # 16: the issue's target
 BATCH_WARMUP_SECONDS = 30.0  # rolling has emerged in most runs by then
 
 
@@ -136,20 +136,46 @@ def recorded_targets(session: Session, steps: int) -> np.ndarray:
     return np.ascontiguousarray(session.recorder.trajectory().motors * travel)
 
 
+INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
+
+
+def recorded_inputs(batch: SessionBatch, steps: int) -> np.ndarray:
+    """Every run's controls and applied forces at each physics step of its next ``steps``
+    control steps (K, physics steps, inputs): what physics alone needs to move the same way."""
+    first = batch.sessions[0]
+    size = mujoco.mj_stateSize(first.model, INPUTS)
+    physics_steps = steps * first.config.control_every
+    logs = np.zeros((len(batch), physics_steps, size))
+    for session, log in zip(batch.sessions, logs, strict=True):
+        session.input_log = log
+    batch.advance(steps)
+    for session in batch.sessions:
+        session.input_log = None
+    return logs
+
+
 def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dict[str, Any]:
     """Aggregate simulated seconds per wall second of K closed-loop runs at once on all cores
-    (peer settings, from rolling states), against physics alone replaying the same runs'
-    motor targets through their servos, K at once on the same threads: what batching and the
-    controllers cost over the physics of the same motion."""
+    (peer settings, from rolling states) on MuJoCo's batch, against MuJoCo's batch stepping
+    the same K models bare (``mjb_rollout``, plain ``mj_step``) with the controls and forces
+    the closed loop gave each physics step, on the same threads: what the servos, sensing
+    and learning cost over the physics of the same motion. The replay moves the spheres
+    exactly as the loop did, which the result says."""
+    from mujoco.batch import Batch
+
     result: dict[str, Any] = {}
     best_ratio, best_speed = 0.0, 0.0
     for size in sizes:
         configs = [peer_config("axis").model_copy(update={"seed": seed}) for seed in range(size)]
         steps = round(seconds / configs[0].control_dt)
+        physics_steps = steps * configs[0].control_every
         with SessionBatch(configs) as batch:
             batch.run(BATCH_WARMUP_SECONDS)
             saved = [SavedRun(session) for session in batch.sessions]
-            targets = [recorded_targets(session, steps) for session in batch.sessions]
+            inputs = recorded_inputs(batch, steps)
+            after = np.stack([s.data.qpos.copy() for s in batch.sessions])
+            bare = Batch(batch.sessions[0].model, size, nthread=batch.threads)
+            starts = np.stack([run.physics for run in saved])
             closed, replay = math.inf, math.inf
             for _ in range(REPEATS):  # alternately, best of each: drift hits both alike
                 for run, session in zip(saved, batch.sessions, strict=True):
@@ -157,21 +183,20 @@ def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dic
                 began = time.perf_counter()
                 batch.advance(steps)
                 closed = min(closed, time.perf_counter() - began)
-                for run, session in zip(saved, batch.sessions, strict=True):
-                    run.restore(session)
+                bare.state[:] = starts
                 began = time.perf_counter()
-                batch.replay(targets)
+                bare.rollout(physics_steps, control=inputs, control_spec=int(INPUTS), record=())
                 replay = min(replay, time.perf_counter() - began)
+            same = np.array_equal(bare.bind("qpos"), after)
         speed = size * seconds / closed
         result[f"batched_K{size}_sim_seconds_per_wall_second"] = round(speed, 1)
-        result[f"batched_K{size}_over_replayed_physics_ratio"] = round(replay / closed, 3)
+        result[f"batched_K{size}_over_bare_batch_ratio"] = round(replay / closed, 3)
+        result[f"batched_K{size}_bare_batch_moves_the_same"] = bool(same)
         if speed > best_speed:
             best_speed, best_ratio = speed, replay / closed
-            result["replayed_physics_all_cores_sim_seconds_per_wall_second"] = round(
-                size * seconds / replay, 1
-            )
+            result["bare_batch_sim_seconds_per_wall_second"] = round(size * seconds / replay, 1)
     result["batched_sim_seconds_per_wall_second"] = round(best_speed, 1)
-    result["batched_over_replayed_physics_all_cores_ratio"] = round(best_ratio, 3)
+    result["batched_over_bare_batch_ratio"] = round(best_ratio, 3)
     return result
 
 

@@ -1,12 +1,13 @@
 """``letitroll reproduce``: the paper's experiments over several seeds, in parallel.
 
 What each experiment is lives in paper.py; here every case (experiment, seed) runs as a plain
-headless session in a worker process, and the report is written from what the runs return.
+headless session, all of them on MuJoCo's batch (``run_many``) unless an executor is given,
+and the report is written from what the runs return.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
 
@@ -17,11 +18,12 @@ from core.controllers.registry import DEFAULT_RULE, controller_config
 from core.experiments.family import SEEDS as FAMILY_SEEDS
 from core.experiments.family import family_experiments
 from core.experiments.paper import EXPERIMENTS, Experiment
-from core.experiments.parallel import process_pool
 from core.experiments.report import write_report
 from core.experiments.results import CaseResult, Results
 from core.experiments.studies import STUDIES
 from core.experiments.summary import summarise
+from core.loop.batch import run_many
+from core.loop.recorder import Trajectory
 from core.loop.session import Session
 
 QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing
@@ -32,10 +34,16 @@ Progress = Callable[[int, int], None]  # (runs done, runs in all)
 def run_case(
     experiment: Experiment, seed: int, quick: bool, controller: BaseModel | None = None
 ) -> CaseResult:
-    """Run one experiment for one seed headless (in a worker process)."""
+    """Run one experiment for one seed headless (in a worker of an executor)."""
     seconds = experiment.duration(quick)
     session = Session(experiment.config(seed, controller))
-    trajectory = session.run(seconds)
+    return case_result(experiment, seed, session, session.run(seconds), seconds)
+
+
+def case_result(
+    experiment: Experiment, seed: int, session: Session, trajectory: Trajectory, seconds: float
+) -> CaseResult:
+    """What the report keeps of one finished run: its summary and thinned figure rows."""
     summary = summarise(session, trajectory, seconds)
     step = max(1, round(session.config.record_hz / FIGURE_RATE))
     rows = slice(None, None, step)
@@ -57,17 +65,20 @@ def run_all(
     cases = [(e, s) for e in experiments for s in range(seeds)]
     cases.sort(key=lambda case: -case[0].duration(quick))
     results: Results = {e.key: [] for e in experiments}
-    pool = executor or process_pool()
-    try:
-        futures = [pool.submit(run_case, e, s, quick, controller) for e, s in cases]
-        for done, future in enumerate(as_completed(futures), start=1):
-            result = future.result()
-            results[result.experiment].append(result)
-            if progress is not None:
-                progress(done, len(futures))
-    finally:
-        if executor is None:
-            pool.shutdown()
+    if executor is None:
+        configs = [e.config(s, controller) for e, s in cases]
+        durations = [e.duration(quick) for e, _ in cases]
+        finished: Iterable[CaseResult] = (
+            case_result(*cases[k], session, trajectory, durations[k])
+            for k, session, trajectory in run_many(configs, durations)
+        )
+    else:
+        futures = [executor.submit(run_case, e, s, quick, controller) for e, s in cases]
+        finished = (future.result() for future in as_completed(futures))
+    for done, result in enumerate(finished, start=1):
+        results[result.experiment].append(result)
+        if progress is not None:
+            progress(done, len(cases))
     for runs in results.values():
         runs.sort(key=lambda r: r.seed)
     return results

@@ -1,9 +1,10 @@
 """``letitroll sweep``: a grid of runs over eps_C, noise, sensors and seeds, mapping where
 and how soon rolling emerges.
 
-Runs go to any ``concurrent.futures.Executor``: a local process pool by default, or a Dask
-cluster (``dask.distributed``'s client executor). Each finished run is appended to
-``runs.csv`` at once, so a sweep started again on the same folder redoes nothing finished.
+Locally the runs go to MuJoCo's batch (``run_many``: many runs of one model on its thread
+pool, a value the grid varies given per run); with a Dask cluster each run is a task of its
+executor. Each finished run is appended to ``runs.csv`` at once, so a sweep started again on
+the same folder redoes nothing finished.
 """
 
 from __future__ import annotations
@@ -13,17 +14,20 @@ import io
 import itertools
 import math
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULES, controller_config
-from core.experiments.parallel import process_pool
 from core.files import append_line, cut_torn_line, save_figure, write_atomically
+
+if TYPE_CHECKING:  # the loop is imported when a sweep runs, not when the CLI reads a grid
+    from core.loop.recorder import Trajectory
+    from core.loop.session import Session
 
 PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -139,26 +143,61 @@ def eps_values(rule: str, grid: list[float]) -> list[float | None]:
     return list(grid) if "eps_c" in RULES[rule].config.model_fields else [None]
 
 
-def run_one(spec: RunSpec) -> dict[str, Any]:
-    """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
-    from core.experiments.summary import summarise
-    from core.loop.session import Session
+def crashed_row(spec: RunSpec, error: Exception) -> dict[str, Any]:
+    """The runs.csv row of a run that raised: a sweep records it and goes on."""
+    last = traceback.extract_tb(error.__traceback__)[-1]
+    message = f"{type(error).__name__}: {error} ({last.name})"
+    return {"key": spec.key, **spec.model_dump(), "status": "crashed", "error": message}
 
+
+def finished_row(spec: RunSpec, session: Session, trajectory: Trajectory) -> dict[str, Any]:
+    """The runs.csv row of a finished run: its parameters, metrics and status."""
+    from core.experiments.summary import summarise
+
+    summary = summarise(session, trajectory, spec.seconds)
     row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}
-    try:
-        session = Session(spec.config())
-        trajectory = session.run(spec.seconds)
-        summary = summarise(session, trajectory, spec.seconds)
-    except Exception as error:  # a sweep records a crashed run and goes on
-        last = traceback.extract_tb(error.__traceback__)[-1]
-        row |= {"status": "crashed", "error": f"{type(error).__name__}: {error} ({last.name})"}
-        return row
     row |= {name: summary.get(name) for name in METRICS}
     diverged = summary["reinitialisations"] > 0
     row["status"] = "diverged" if diverged else "ok"
     if diverged:
         row["error"] = f"controller re-initialised {summary['reinitialisations']} times"
     return row
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
+    from core.loop.session import Session
+
+    try:
+        session = Session(spec.config())
+        trajectory = session.run(spec.seconds)
+        return finished_row(spec, session, trajectory)
+    except Exception as error:
+        return crashed_row(spec, error)
+
+
+def run_batched(specs: Sequence[RunSpec]) -> Iterator[dict[str, Any]]:
+    """The rows of ``specs`` run on MuJoCo's batch, as each batch finishes. A run whose
+    config does not build is a crashed row; a batch that raises runs again one by one, so
+    that only the run at fault becomes a crashed row."""
+    from core.loop.batch import WAVE, run_many
+
+    configs, runnable = [], []
+    for spec in specs:
+        try:
+            configs.append(spec.config())
+            runnable.append(spec)
+        except Exception as error:
+            yield crashed_row(spec, error)
+    for first in range(0, len(runnable), WAVE):
+        wave = runnable[first : first + WAVE]
+        try:
+            done = list(run_many(configs[first : first + WAVE], [s.seconds for s in wave]))
+        except Exception:
+            yield from (run_one(spec) for spec in wave)
+            continue
+        for k, session, trajectory in done:
+            yield finished_row(wave[k], session, trajectory)
 
 
 def csv_line(row: dict[str, Any]) -> str:
@@ -204,16 +243,17 @@ def run_sweep(
     todo = [spec for spec in grid.runs() if spec.key not in done]
     if not table.is_file():
         write_atomically(table, csv_line(dict(zip(COLUMNS, COLUMNS, strict=True))))
-    pool = executor or (process_pool() if todo else None)
-    try:
-        futures = [pool.submit(run_one, spec) for spec in todo] if pool is not None else []
-        for count, future in enumerate(as_completed(futures), start=1):
-            append_line(table, csv_line(future.result()))  # one whole row per write
-            if progress is not None:
-                progress(count, len(futures))
-    finally:
-        if executor is None and pool is not None:
-            pool.shutdown()
+    if executor is None:
+        rows: Iterable[dict[str, Any]] = run_batched(todo)
+    else:
+        rows = (
+            future.result()
+            for future in as_completed(executor.submit(run_one, spec) for spec in todo)
+        )
+    for count, row in enumerate(rows, start=1):
+        append_line(table, csv_line(row))  # one whole row per write
+        if progress is not None:
+            progress(count, len(todo))
     draw_phase_diagram(read_rows(table), out / "phase_diagram.png")
     return len(todo)
 

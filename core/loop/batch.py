@@ -1,22 +1,67 @@
-"""Many independent runs in one process, advanced together on all cores.
+"""Many independent runs in one process, stepped together by MuJoCo's own batch (mjbatch.h).
 
-The compiled closed loop releases the GIL, so K sessions advanced by a thread pool run in
-parallel with no per-step synchronisation: each thread carries its share of runs a chunk of
-control steps at a time. Every run executes exactly the code a lone session does, so a
-batched run is bit-identical to the same run done by itself.
+Runs whose models have the same structure share one ``mjBatch``: a physical value that
+differs between them (a friction, a mass) becomes a per-simulation model field
+(``mjb_expand``), so the batch holds one model, not one per run. ``mjb_apply`` runs the C
+closed loop of every run on MuJoCo's thread pool; each run's learning state stays in its
+own Session's arrays and its physics state is its row of the batch's integration states, so
+a run in a batch executes exactly what the same run alone executes, bit for bit, at any
+thread count. Runs whose models cannot share a batch (another scene) get a batch of their own.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
 
+import mujoco
 import numpy as np
 
 from core.config import SessionConfig
+from core.loop import closed_loop
+from core.loop.native import ffi, lib
 from core.loop.recorder import Trajectory
-from core.loop.session import CHUNK_STEPS, Session
+from core.loop.session import CHUNK_STEPS, PreparedCall, Session
+
+STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def model_fields(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Every field ``mjb_expand`` accepts, by its name there (mjOption fields as 'opt.x')."""
+    from mujoco.batch import MODEL_FIELDS  # builds a probe batch: only when batching
+
+    values: dict[str, np.ndarray] = {}
+    for name in sorted(MODEL_FIELDS):
+        if name.startswith("opt."):
+            value = np.asarray(getattr(model.opt, name[4:]))
+            kind = np.float64 if value.dtype.kind == "f" else np.int32  # as mjOption keeps it
+            values[name] = value.astype(kind)
+        else:
+            values[name] = np.asarray(getattr(model, name))
+    return values
+
+
+def structure(model: mujoco.MjModel) -> tuple[Any, ...]:
+    """What runs sharing a batch must have in common: every size and every field that
+    cannot be given per-simulation values (the terrain's heights among them)."""
+    sizes = tuple(
+        (name, getattr(model, name))
+        for name in dir(model)
+        if name.startswith("n") and isinstance(getattr(model, name, None), int)
+    )
+    return (*sizes, model.hfield_data.tobytes(), model.mesh_vert.tobytes())
+
+
+@dataclass
+class _Group:
+    """One mjBatch and the runs it steps (their indices into ``SessionBatch.sessions``)."""
+
+    batch: Any  # cdata mjBatch *
+    members: list[int]
+    expanded: list[str]  # the model fields given per-simulation values
+    states: np.ndarray  # (nsim, nstate) live view of the batch's integration states
 
 
 class SessionBatch:
@@ -25,46 +70,129 @@ class SessionBatch:
     def __init__(self, configs: Sequence[SessionConfig], threads: int | None = None) -> None:
         self.sessions = [Session(config) for config in configs]
         self.threads = max(1, min(threads or os.cpu_count() or 1, len(self.sessions)))
-        self._pool = ThreadPoolExecutor(max_workers=self.threads)
+        self._groups: list[_Group] = []
+        by_structure: dict[tuple[Any, ...], list[int]] = {}
+        for k, session in enumerate(self.sessions):
+            by_structure.setdefault(structure(session.model), []).append(k)
+        for members in by_structure.values():
+            self._groups.append(self._make_group(members))
+
+    def _make_group(self, members: list[int]) -> _Group:
+        """An mjBatch over the first member's model, with the fields the others differ in
+        expanded to each run's own values."""
+        models = [self.sessions[k].model for k in members]
+        config = ffi.new("mjBatchConfig *", {"nthread": self.threads, "persistent": 0})
+        error = ffi.new("char[]", 500)
+        batch = lib.mjb_makeBatch(closed_loop.model_pointer(models[0]), len(members), config,
+                                  error, 500)  # fmt: skip
+        if batch == ffi.NULL:
+            raise RuntimeError(f"MuJoCo could not make a batch: {ffi.string(error).decode()}")
+        batch = ffi.gc(batch, lib.mjb_deleteBatch)
+        expanded = []
+        if len(models) > 1:
+            fields = [model_fields(model) for model in models]
+            for name, first in fields[0].items():
+                if all(np.array_equal(first, f[name]) for f in fields[1:]):
+                    continue
+                size, elemsize = ffi.new("int *"), ffi.new("int *")
+                raw = lib.mjb_expand(batch, name.encode(), size, elemsize)
+                if raw == ffi.NULL or elemsize[0] != first.dtype.itemsize:
+                    raise RuntimeError(f"MuJoCo cannot give {name} per-simulation values")
+                per_sim = np.frombuffer(
+                    ffi.buffer(raw, len(models) * size[0] * elemsize[0]), dtype=first.dtype
+                ).reshape(len(models), size[0])
+                for row, values in zip(per_sim, fields, strict=True):
+                    row[:] = values[name].ravel()
+                expanded.append(name)
+        nstate = lib.mjb_nstate(batch)
+        states = np.frombuffer(
+            ffi.buffer(lib.mjb_state(batch), len(members) * nstate * 8), dtype=np.float64
+        ).reshape(len(members), nstate)
+        return _Group(batch, members, expanded, states)
 
     def __len__(self) -> int:
         return len(self.sessions)
 
-    def _on_threads(self, act: Callable[[int, Session], object]) -> None:
-        """``act(k, sessions[k])`` for every run, the runs split across the threads (run k
-        on thread k mod threads), returning when all are done."""
+    @property
+    def expanded_fields(self) -> list[str]:
+        """The model fields given per-simulation values, over all batches."""
+        return sorted({name for group in self._groups for name in group.expanded})
 
-        def share(first: int) -> None:
-            for k in range(first, len(self.sessions), self.threads):
-                act(k, self.sessions[k])
+    def _run_group(self, group: _Group, calls: dict[int, PreparedCall]) -> None:
+        """Every member's call on the group's batch, to its end: a part ends early where a
+        robot diverged, and the call then goes on from there."""
+        sessions = [self.sessions[k] for k in group.members]
+        for row, session in zip(group.states, sessions, strict=True):
+            mujoco.mj_getState(session.model, session.data, row, STATE)
+        while any(calls[k].done < calls[k].steps for k in group.members):
+            loops = [s.loop_for(calls[k]) for k, s in zip(group.members, sessions, strict=True)]
+            pointers = ffi.new("ltrLoop *[]", [loop.loop for loop in loops])
+            failed = lib.ltr_run_batch(group.batch, pointers)
+            if failed:
+                statuses = lib.mjb_status(group.batch)
+                sim = next(i for i in range(len(sessions)) if statuses[i])
+                message = ffi.string(lib.mjb_error(group.batch, sim)).decode()
+                raise RuntimeError(f"MuJoCo failed in run {group.members[sim]}: {message}")
+            for k, session, loop in zip(group.members, sessions, loops, strict=True):
+                session.finish_part(calls[k], loop)
+        for row, session in zip(group.states, sessions, strict=True):
+            mujoco.mj_setState(session.model, session.data, row, STATE)
+            mujoco.mj_kinematics(session.model, session.data)  # poses for viewers
 
-        for future in [self._pool.submit(share, first) for first in range(self.threads)]:
-            future.result()
-
-    def advance(self, steps: int) -> None:
-        """Advance every run by ``steps`` control steps, the runs split across the threads."""
-        self._on_threads(lambda k, session: session.advance(steps))
+    def advance(self, steps: int | Sequence[int]) -> None:
+        """Advance every run by ``steps`` control steps (or run k by ``steps[k]``), all runs
+        of a batch at once."""
+        counts = [steps] * len(self.sessions) if isinstance(steps, int) else list(steps)
+        calls = {
+            k: s.prepare_call(n) for k, (s, n) in enumerate(zip(self.sessions, counts, strict=True))
+        }
+        for group in self._groups:
+            self._run_group(group, calls)
+        for k, session in enumerate(self.sessions):
+            session.finish_call(calls[k])
 
     def replay(self, targets: Sequence[np.ndarray]) -> None:
         """Physics alone for every run, ``targets[k]`` (T, R, 3) driving run k's servos
-        (``Session.replay_targets``), the runs split across the threads as in ``advance``."""
-        self._on_threads(lambda k, session: session.replay_targets(targets[k]))
+        (``Session.replay_targets``)."""
+        for session, rows in zip(self.sessions, targets, strict=True):
+            session.replay_targets(rows)
 
-    def run(self, seconds: float) -> list[Trajectory]:
-        """Advance every run by ``seconds`` (in chunks, like ``Session.run``)."""
-        total = round(seconds / self.sessions[0].config.control_dt)
-        done = 0
-        while done < total:
-            chunk = min(CHUNK_STEPS, total - done)
+    def run(self, seconds: float | Sequence[float]) -> list[Trajectory]:
+        """Advance every run by ``seconds`` (or run k by ``seconds[k]``), in chunks like
+        ``Session.run``; a run that has done its part waits for the others."""
+        durations = [seconds] * len(self) if isinstance(seconds, int | float) else seconds
+        totals = [
+            round(t / s.config.control_dt) for t, s in zip(durations, self.sessions, strict=True)
+        ]
+        done = [0] * len(self)
+        while any(d < t for d, t in zip(done, totals, strict=True)):
+            chunk = [min(CHUNK_STEPS, t - d) for d, t in zip(done, totals, strict=True)]
             self.advance(chunk)
-            done += chunk
+            done = [d + c for d, c in zip(done, chunk, strict=True)]
         return [session.recorder.trajectory() for session in self.sessions]
 
     def close(self) -> None:
-        self._pool.shutdown()
+        """Free the batches (also done when the object goes)."""
+        self._groups.clear()
 
     def __enter__(self) -> SessionBatch:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+WAVE = 16  # runs per batch in ``run_many``: all cores busy, memory of a few runs' rows
+
+
+def run_many(
+    configs: Sequence[SessionConfig], seconds: Sequence[float], threads: int | None = None
+) -> Iterator[tuple[int, Session, Trajectory]]:
+    """Run ``configs[k]`` for ``seconds[k]`` each, in batches of up to ``WAVE`` runs of
+    similar length; yields (k, session, trajectory) as each batch finishes."""
+    order = sorted(range(len(configs)), key=lambda k: -seconds[k])
+    for first in range(0, len(order), WAVE):
+        wave = order[first : first + WAVE]
+        with SessionBatch([configs[k] for k in wave], threads) as batch:
+            trajectories = batch.run([seconds[k] for k in wave])
+            yield from zip(wave, batch.sessions, trajectories, strict=True)

@@ -36,6 +36,10 @@ class Trajectory:
             response=np.empty((rows, robots, n_motors, n_motors)),
         )
 
+    def rows_from(self, first: int) -> Trajectory:
+        """Views of the rows from ``first`` on (still C-contiguous, for the loop to fill)."""
+        return Trajectory(*(getattr(self, f.name)[first:] for f in fields(self)))
+
     def select(self, rows: slice | NDArray[np.bool_] | NDArray[np.integer]) -> Trajectory:
         """Copies of the rows picked by a slice, a boolean mask or indices."""
         return Trajectory(*(getattr(self, f.name)[rows].copy() for f in fields(self)))

@@ -9,7 +9,8 @@ re-initialisations from one generator per robot.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import fields
+from dataclasses import dataclass, fields
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -25,7 +26,8 @@ from core.controllers.registry import (
     draws_per_step,
     state_width,
 )
-from core.loop import kernel, servo
+from core.loop import closed_loop, servo
+from core.loop.native import lib, pointer
 from core.loop.readout import Poses, Status, push_velocity
 from core.loop.recorder import Recorder, Trajectory
 from core.snapshot import Snapshot
@@ -33,7 +35,22 @@ from core.world.build import World, build_world
 from core.world.robot import AXES, MASS_GEOM_GROUP
 from core.world.scene import SceneError
 
-CHUNK_STEPS = 1000  # control steps per kernel call when running long stretches
+CHUNK_STEPS = 1000  # control steps per call of the compiled loop on long stretches
+
+
+@dataclass
+class PreparedCall:
+    """One call's worth of closed-loop work: its noise, its rows, its constants, and how much
+    of it is done (a robot that diverges ends a part early; the call goes on after it)."""
+
+    steps: int
+    white: np.ndarray  # (steps, R, draws) standard normal draws, in the generator's order
+    block: Trajectory  # room for the rows
+    physics: Any  # ltrPhysics
+    rules: list[tuple[Any, Any]]  # each robot's (rule config, C parameter struct)
+    work: np.ndarray  # the rules' scratch
+    done: int = 0
+    rows: int = 0
 
 
 def ray_geomgroup() -> np.ndarray:
@@ -62,6 +79,11 @@ class Session:
         self.data = mujoco.MjData(self.model)
         self.recorder = Recorder()
         self._geomgroup = ray_geomgroup()
+        self._bodies = closed_loop.bodies_array(self.world)
+        self._speed = np.zeros(config.robots)  # written by the loop after every call
+        self._xi_norm = np.zeros(config.robots)
+        # The bench's log of each physics step's inputs (see ltrLoop.input_log), or None.
+        self.input_log: np.ndarray | None = None
         self.emergence_time_s: float | None = None  # set by whoever detects it (lab, run)
         self.reset()
 
@@ -165,106 +187,101 @@ class Session:
             controller.know_nothing()
 
     # --------------------------------------------------------------- stepping
-    def _params(self) -> np.ndarray:
-        """The kernel's parameter vector, read from the configs at every call."""
-        s, r = self.config.sensors, self.config.robot
-        p = np.zeros(kernel.N_PARAMS)
-        p[kernel.P_RADIUS] = r.radius
-        p[kernel.P_IR_RANGE] = s.ir_range * 2.0 * r.radius
-        p[kernel.P_IR_EXPONENT] = s.ir_exponent
-        p[kernel.P_TRAVEL] = r.travel
-        p[kernel.P_NOISE_STD] = s.noise
-        p[kernel.P_NOISE_CORRELATION] = s.noise_correlation
-        p[kernel.P_CONTROL_DT] = self.config.control_dt
-        p[kernel.P_YAW_DAMPING] = r.yaw_damping
-        p[kernel.P_YAW_THRESHOLD] = r.yaw_damping_threshold
-        p[kernel.P_IR_INSET] = s.ir_inset
-        p[kernel.P_PHYSICS_DT] = self.config.physics_dt
-        p[kernel.P_SERVO_KP : kernel.P_SERVO_LIMIT + 1] = servo.servo_gains(
-            r.servo_kp, r.slider_mass, r.servo_kd, r.servo_ki, r.servo_force_limit
-        )
-        return p
-
-    def _rule_rows(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each robot's rule index and parameter row (zero-padded to the longest), read from
-        the config at every call."""
-        configs = self.config.robot_controllers()
-        ids = np.array([RULES[c.rule].index for c in configs], dtype=np.int64)
-        rows = [RULES[c.rule].kernel_params(c) for c in configs]
-        params = np.zeros((self.robot_count, max(len(row) for row in rows)))
-        for r, row in enumerate(rows):
-            params[r, : len(row)] = row
-        return ids, params
-
     @property
     def record_every(self) -> int:
         """Control steps between two recorded rows."""
         return max(1, round(1.0 / (self.config.record_hz * self.config.control_dt)))
 
-    def _robots(self, sensor_mode: int) -> kernel.Robots:
-        """Where the kernel finds each robot, and the servo state it updates in place."""
-        w = self.world
-        return kernel.Robots(
-            w.body_ids, w.qpos_adr, w.qvel_adr, w.ctrl_adr, sensor_mode, self._geomgroup,
-            w.slider_qpos, self.servo_state,
-        )  # fmt: skip
+    def _loop_constants(self) -> tuple[Any, Any]:
+        """The loop's physics struct and per-robot rule list, read from the configs at every
+        call so that a changed value takes effect at the next one."""
+        physics = closed_loop.physics_struct(self.config, self._geomgroup)
+        configs = self.config.robot_controllers()
+        rules = [(config, closed_loop.rule_parameters(config)) for config in configs]
+        return physics, rules
 
-    def _physics(self) -> kernel.Physics:
-        """The MuJoCo model and data as the kernel reads and writes them."""
-        d = self.data
-        return kernel.Physics(
-            self.model._address, d._address, d.xpos, d.xmat, d.qpos, d.qvel, d.xfrc_applied,
-            d.ctrl,
-        )  # fmt: skip
-
-    def replay_targets(self, targets: np.ndarray) -> None:
-        """Physics alone, one control step per row of ``targets`` (T, R, 3): the servos drive
-        each mass towards that row's place along its slider (metres). No sensing, learning
-        or recording; what the bench compares the loop with, and how tests hold masses."""
-        rows = np.ascontiguousarray(targets, dtype=np.float64)
-        kernel.replay_controls(len(rows), self._physics(), self._robots(0), self._params(), rows)
-
-    def advance(self, steps: int) -> None:
-        """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
+    def prepare_call(self, steps: int) -> PreparedCall:
+        """Everything one call of the closed loop needs for ``steps`` control steps: the
+        noise drawn for them, room for their rows, the filled ``ltrLoop``. A session runs it
+        itself (``advance``) or hands it to a batch."""
         if steps < 0:
             raise ValueError("steps must be >= 0")
         problem = sensitivity_problem(self.config)
         if problem:
             raise ValueError(problem)
         self._sync_controllers()
-        params = self._params()
-        mode = kernel.SENSOR_MODES[self.config.sensors.kind]
+        physics, rules = self._loop_constants()
         configs = self.config.robot_controllers()
-        draws = self.n_sensors + draws_per_step(configs, self.n_sensors, N_MOTORS)
+        n = self.n_sensors
+        draws = n + draws_per_step(configs, n, N_MOTORS)
         white = self.noise_rng.standard_normal((steps, self.robot_count, draws))
-        block = Trajectory.empty(
-            steps // self.record_every + 1, self.robot_count, self.n_sensors, N_MOTORS
+        block = Trajectory.empty(steps // self.record_every + 1, self.robot_count, n, N_MOTORS)
+        work = np.zeros(closed_loop.work_size(configs, n, N_MOTORS))
+        return PreparedCall(steps, white, block, physics, rules, work)
+
+    def _loop_for(self, call: PreparedCall) -> closed_loop.LoopStruct:
+        """The ``ltrLoop`` for what is left of ``call``, pointing into this session's arrays."""
+        inputs = closed_loop.LoopInputs(
+            step_count=self.step_count,
+            servo=self.servo_state,
+            white=call.white[call.done :],
+            noise_state=self.noise_state,
+            arrays=self.arrays,
+            rows=call.block.rows_from(call.rows),
+            record_every=self.record_every,
+            speed=self._speed,
+            xi_norm=self._xi_norm,
+            diverged=np.zeros(self.robot_count, dtype=np.uint8),
         )
-        a = self.arrays
-        rule_ids, rule_params = self._rule_rows()
-        physics = self._physics()
-        robots = self._robots(mode)
-        done_total, rows_total = 0, 0
-        while done_total < steps:
-            diverged = np.zeros(self.robot_count, dtype=np.uint8)
-            timing = kernel.Timing(
-                self.config.control_every, self.step_count, self.record_every, params
-            )
-            noise = kernel.Noise(white[done_total:], self.noise_state)
-            learning = kernel.Learning(
-                a.C, a.H, a.A, a.B, a.x_prev, a.y_prev, a.has_prev, a.xi, a.error, diverged,
-                rule_ids, rule_params, a.rule_state,
-            )  # fmt: skip
-            rows = kernel.Rows(*(getattr(block, f.name)[rows_total:] for f in fields(Trajectory)))
-            done, recorded = kernel.run_control_steps(
-                steps - done_total, physics, robots, timing, noise, learning, rows
-            )
-            done_total += done
-            rows_total += recorded
-            self.step_count += done
-            for r in np.flatnonzero(diverged):
-                self.controllers[r].recover()  # the kernel already put its motors at rest
-        self.recorder.add(block.select(slice(0, rows_total)))
+        loop = closed_loop.build_loop(
+            self.config, call.physics, self._bodies, call.rules, call.work, inputs
+        )
+        if self.input_log is not None:  # the part starts this far into the call's log
+            first = call.done * self.config.control_every
+            loop.loop.input_log = pointer(self.input_log[first:])
+        return loop
+
+    def loop_for(self, call: PreparedCall) -> closed_loop.LoopStruct:
+        """The loop struct a batch runs for this session, with the steps still to do."""
+        loop = self._loop_for(call)
+        loop.loop.steps_requested = call.steps - call.done
+        return loop
+
+    def finish_part(self, call: PreparedCall, loop: closed_loop.LoopStruct) -> None:
+        """Take what a run of ``loop`` did: count its steps and rows, re-initialise every
+        robot that diverged (the loop already put its motors at rest)."""
+        call.done += loop.steps_done
+        call.rows += loop.rows_recorded
+        self.step_count = int(loop.loop.step_count)
+        inputs: closed_loop.LoopInputs = loop.keep[2]
+        for r in np.flatnonzero(inputs.diverged):
+            self.controllers[r].recover()
+
+    def finish_call(self, call: PreparedCall) -> None:
+        """Hand the rows of a finished call to the recorder."""
+        self.recorder.add(call.block.select(slice(0, call.rows)))
+
+    def advance(self, steps: int) -> None:
+        """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
+        call = self.prepare_call(steps)
+        model, data = closed_loop.model_pointer(self.model), closed_loop.data_pointer(self.data)
+        while call.done < call.steps:
+            loop = self._loop_for(call)
+            lib.ltr_run(model, data, loop.loop, call.steps - call.done)
+            self.finish_part(call, loop)
+        self.finish_call(call)
+
+    def replay_targets(self, targets: np.ndarray) -> None:
+        """Physics alone, one control step per row of ``targets`` (T, R, 3): the servos drive
+        each mass towards that row's place along its slider (metres). No sensing, learning
+        or recording; what the bench compares the loop with, and how tests hold masses."""
+        rows = np.ascontiguousarray(targets, dtype=np.float64)
+        call = self.prepare_call(0)
+        loop = self._loop_for(call)
+        lib.ltr_replay(
+            closed_loop.model_pointer(self.model), closed_loop.data_pointer(self.data),
+            loop.loop, pointer(rows), len(rows), len(rows),
+        )  # fmt: skip
 
     def run(
         self, seconds: float, progress: Callable[[float, float], None] | None = None
@@ -282,16 +299,14 @@ class Session:
 
     # ---------------------------------------------------------------- reading
     def sensor_values(self) -> np.ndarray:
-        """Noise-free sensor values of every robot now (R, n), as the kernel reads them."""
+        """Noise-free sensor values of every robot now (R, n), as the loop reads them."""
         mujoco.mj_kinematics(self.model, self.data)  # poses of the current state
         out = np.zeros((self.robot_count, self.n_sensors))
-        params = self._params()
-        mode = kernel.SENSOR_MODES[self.config.sensors.kind]
+        loop = self._loop_for(self.prepare_call(0))
         for r in range(self.robot_count):
-            kernel.read_sensors(
-                self.model._address, self.data._address, int(self.world.body_ids[r]),
-                self.data.xpos, self.data.xmat, mode, params, self._geomgroup,
-                np.empty((6, 3)), np.empty(6), out[r],
+            lib.ltr_read_sensors(
+                closed_loop.model_pointer(self.model), closed_loop.data_pointer(self.data),
+                loop.loop, r, pointer(out[r]),
             )  # fmt: skip
         return out
 
@@ -393,14 +408,14 @@ class Session:
         )
 
     def status(self) -> Status:
-        """Copies of time, speeds and the learning state of every robot, for plots and panels."""
-        a, diameter = self.arrays, 2.0 * self.config.robot.radius
-        velocity = np.stack([self.data.qvel[v : v + 2] for v in self.world.qvel_adr])
+        """Copies of time, speeds and the learning state of every robot, for plots and panels
+        (speed and |xi| as the loop wrote them after its last call)."""
+        a = self.arrays
         return Status(
             time=self.time,
             step_count=self.step_count,
-            speed=np.linalg.norm(velocity, axis=1) / diameter,
-            xi_norm=np.linalg.norm(a.xi, axis=1),
+            speed=self._speed.copy(),
+            xi_norm=self._xi_norm.copy(),
             error=a.error.copy(),
             C=a.C.copy(),
             A=a.A.copy(),

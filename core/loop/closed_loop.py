@@ -1,0 +1,198 @@
+"""One run's closed loop as the C library sees it: an ``ltrLoop`` filled from a session.
+
+The C structs are declared once, in ``loop.h``; this module fills them by field name from the
+session's configs and arrays (``ControllerArrays`` for ``ltrLearning``, ``Trajectory`` for
+``ltrRows``), and checks at import that the two lists of names agree. The arrays stay owned
+by the session: the struct holds pointers into them, valid while ``LoopStruct`` keeps them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from core.config import SessionConfig
+from core.controllers.arrays import ControllerArrays
+from core.controllers.registry import RULES
+from core.loop.native import ffi, lib, pointer, struct_fields
+from core.loop.recorder import Trajectory
+from core.world.build import World
+
+SENSOR_KINDS = {
+    "axis": lib.LTR_SENSORS_AXIS,
+    "ir": lib.LTR_SENSORS_IR,
+    "axis+ir": lib.LTR_SENSORS_AXIS_IR,
+}
+_C_TYPES = {np.dtype(np.float64): "double *", np.dtype(np.uint8): "unsigned char *",
+            np.dtype(np.int64): "long long *"}  # fmt: skip
+
+
+def _check_same_fields(ctype: str, python_fields: Sequence[str]) -> None:
+    """Fail at import when a C struct and the Python dataclass it mirrors name other fields."""
+    c_fields = struct_fields(ctype)
+    if tuple(c_fields) != tuple(python_fields):
+        raise ImportError(f"{ctype} has fields {c_fields}, Python has {tuple(python_fields)}")
+
+
+_check_same_fields("ltrLearning", [f.name for f in fields(ControllerArrays)])
+_check_same_fields("ltrRows", ["record_every", "capacity", *(f.name for f in fields(Trajectory))])
+
+
+def _array_pointer(array: NDArray[Any]) -> Any:
+    return pointer(array, _C_TYPES[array.dtype])
+
+
+def native_values(config: Any) -> dict[str, float]:
+    """A rule config's fields as its C parameter struct takes them: None is an infinite
+    bound, booleans and integers are numbers."""
+    values: dict[str, float] = {}
+    for name, value in config.model_dump().items():
+        if value is None:
+            values[name] = math.inf
+        elif isinstance(value, bool | int | float):
+            values[name] = float(value)
+    return values
+
+
+def rule_parameters(config: Any) -> Any:
+    """The C parameter struct of ``config``'s rule, filled by field name; a field the config
+    (or the rule's ``native_params``) does not give is an error, not a silent zero."""
+    rule = RULES[config.rule]
+    values = rule.native_params(config) if rule.native_params else native_values(config)
+    params = ffi.new(f"{rule.c_params} *")
+    for name, field in ffi.typeof(rule.c_params).fields:
+        if name not in values:
+            raise ValueError(f"{rule.c_params}.{name} has no value from the {config.rule} config")
+        is_integer = field.type.kind == "primitive" and "int" in field.type.cname
+        setattr(params, name, int(values[name]) if is_integer else values[name])
+    return params
+
+
+def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
+    """``ltrPhysics`` from the session's robot, sensor and timing configs."""
+    s, r = config.sensors, config.robot
+    p = ffi.new("ltrPhysics *")
+    p.radius, p.travel = r.radius, r.travel
+    p.control_dt, p.physics_dt = config.control_dt, config.physics_dt
+    p.physics_per_control = config.control_every
+    p.yaw_damping, p.yaw_threshold = r.yaw_damping, r.yaw_damping_threshold
+    p.servo_kp = r.servo_kp * r.slider_mass  # KP scales with the mass it drives
+    p.servo_kd, p.servo_ki, p.servo_force_limit = r.servo_kd, r.servo_ki, r.servo_force_limit
+    p.sensor_kind = SENSOR_KINDS[s.kind]
+    p.ir_range = s.ir_range * 2.0 * r.radius
+    p.ir_exponent, p.ir_inset = s.ir_exponent, s.ir_inset
+    p.ray_groups = [int(g) for g in ray_groups]
+    p.noise_std, p.noise_correlation = s.noise, s.noise_correlation
+    return p[0]
+
+
+def bodies_array(world: World) -> Any:
+    """``ltrBody`` per robot: where its shell, joints and servos are in the model."""
+    bodies = ffi.new("ltrBody[]", len(world.body_ids))
+    for r, body in enumerate(bodies):
+        body.body = int(world.body_ids[r])
+        body.qpos_adr, body.qvel_adr = int(world.qpos_adr[r]), int(world.qvel_adr[r])
+        body.ctrl_adr = [int(a) for a in world.ctrl_adr[r]]
+        body.slider_qpos = [int(a) for a in world.slider_qpos[r]]
+    return bodies
+
+
+def work_size(configs: Sequence[Any], n: int, m: int) -> int:
+    """Scratch floats the loop's rules need, the largest of them (at least one)."""
+    return max([1, *(RULES[c.rule].work_size(n, m, c) for c in configs)])
+
+
+@dataclass
+class LoopStruct:
+    """An ``ltrLoop`` and everything its pointers point into, kept alive together."""
+
+    loop: Any  # cdata ltrLoop *
+    keep: list[Any]  # cffi objects and numpy arrays the struct points into
+
+    @property
+    def steps_done(self) -> int:
+        return int(self.loop.steps_done)
+
+    @property
+    def rows_recorded(self) -> int:
+        return int(self.loop.rows_recorded)
+
+
+@dataclass
+class LoopInputs:
+    """What one call of the loop reads and writes besides MuJoCo's data."""
+
+    step_count: int
+    servo: NDArray[np.float64]  # (R, 3, servo state)
+    white: NDArray[np.float64]  # (steps, R, per_robot) for this call
+    noise_state: NDArray[np.float64]  # (R, n)
+    arrays: ControllerArrays
+    rows: Trajectory
+    record_every: int
+    speed: NDArray[np.float64]  # (R,) out
+    xi_norm: NDArray[np.float64]  # (R,) out
+    diverged: NDArray[np.uint8]  # (R,) out
+
+
+def build_loop(
+    config: SessionConfig,
+    physics: Any,
+    bodies: Any,
+    rules: Sequence[tuple[Any, Any]],
+    work: NDArray[np.float64],
+    inputs: LoopInputs,
+) -> LoopStruct:
+    """Fill an ``ltrLoop`` for one call; ``rules`` holds each robot's (config, params)."""
+    arrays = inputs.arrays
+    loop = ffi.new("ltrLoop *")
+    loop.robots, loop.n, loop.m = arrays.robots, arrays.n_sensors, arrays.n_motors
+    loop.rule_state_width = arrays.rule_state.shape[1]
+    loop.step_count = inputs.step_count
+    loop.physics = physics
+    loop.bodies = bodies
+    keep: list[Any] = [bodies, work, inputs]
+    loop.servo = pointer(inputs.servo)
+    loop.noise.white = pointer(inputs.white)
+    loop.noise.per_robot = inputs.white.shape[2] if inputs.white.ndim == 3 else 0
+    loop.noise.state = pointer(inputs.noise_state)
+    for field in fields(ControllerArrays):
+        value = getattr(arrays, field.name)
+        if value.size == 0:  # a zero-width rule state: a valid pointer nobody reads
+            value = np.zeros(1)
+            keep.append(value)
+        setattr(loop.learning, field.name, _array_pointer(value))
+    rule_array = ffi.new("ltrRule[]", len(rules))
+    for entry, (rule_config, params) in zip(rule_array, rules, strict=True):
+        rule = RULES[rule_config.rule]
+        entry.step = getattr(lib, rule.c_step)
+        entry.params = params
+        entry.draws = rule.draws(arrays.n_sensors, arrays.n_motors)
+        keep.append(params)
+    loop.rules = rule_array
+    keep.append(rule_array)
+    loop.work = pointer(work)
+    rows = inputs.rows
+    loop.rows.record_every = inputs.record_every
+    loop.rows.capacity = len(rows.t)
+    for field in fields(Trajectory):
+        setattr(loop.rows, field.name, pointer(getattr(rows, field.name)))
+    loop.status.speed = pointer(inputs.speed)
+    loop.status.xi_norm = pointer(inputs.xi_norm)
+    loop.diverged = pointer(inputs.diverged, "unsigned char *")
+    return LoopStruct(loop, keep)
+
+
+def model_pointer(model: mujoco.MjModel) -> Any:
+    """MuJoCo's own mjModel* behind a Python MjModel."""
+    return ffi.cast("mjModel *", model._address)
+
+
+def data_pointer(data: mujoco.MjData) -> Any:
+    """MuJoCo's own mjData* behind a Python MjData."""
+    return ffi.cast("mjData *", data._address)

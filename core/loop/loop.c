@@ -1,0 +1,245 @@
+/* The closed loop in C: servos and yaw damping at every physics step, sensors, coloured noise,
+ * each robot's learning rule, motor targets, recorded rows and status values.
+ *
+ * One control step: mj_step1 (kinematics and collisions of the present state), then per robot
+ * the yaw damping, the sensors, the noise and the rule's step, then the servo forces and
+ * mj_step2, then physics_per_control - 1 more physics steps with fresh servo forces. Nothing
+ * here allocates: every buffer belongs to the caller (loop.h). */
+#include "loop.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#include "linalg.h"
+
+enum { SERVOS = 3, RAYS = 6 };
+static const double INTEGRAL_BOUND = 0.5;   /* on the PID's integral, in length units */
+static const double DERIVATIVE_BOUND = 0.9; /* on its derivative term, likewise */
+
+int ltr_mujoco_version(void) { return mjVERSION_HEADER; }
+
+/* LpzRobots' slider PID: F = clip(KP (e + I + D), +-limit), I += dt KI e bounded,
+ * D = KD de/dt bounded; the first step after a reset pushes nothing. */
+static void drive_servos(mjData* d, const ltrLoop* loop) {
+  const ltrPhysics* p = &loop->physics;
+  const double dt = p->physics_dt;
+  for (int r = 0; r < loop->robots; r++) {
+    const ltrBody* body = &loop->bodies[r];
+    for (int k = 0; k < SERVOS; k++) {
+      double* servo = loop->servo + (r * SERVOS + k) * LTR_SERVO_STATE;
+      double force = 0.0;
+      double error = servo[LTR_SERVO_TARGET] - d->qpos[body->slider_qpos[k]];
+      if (servo[LTR_SERVO_STARTED] != 0.0) {
+        double rate = (error - servo[LTR_SERVO_LAST_ERROR]) / dt;
+        double integral = servo[LTR_SERVO_INTEGRAL] + dt * p->servo_ki * error;
+        servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, INTEGRAL_BOUND);
+        double derivative = ltr_clip(p->servo_kd * rate, DERIVATIVE_BOUND);
+        force = p->servo_kp * (error + servo[LTR_SERVO_INTEGRAL] + derivative);
+        force = ltr_clip(force, p->servo_force_limit);
+      }
+      servo[LTR_SERVO_LAST_ERROR] = error;
+      servo[LTR_SERVO_STARTED] = 1.0;
+      d->ctrl[body->ctrl_adr[k]] = force;
+    }
+  }
+}
+
+/* LpzRobots' damping of spin about the vertical: a torque -gain w_z while |w_z| exceeds the
+ * threshold, held for the control step (through xfrc_applied). */
+static void damp_yaw(mjData* d, const ltrPhysics* p, const ltrBody* body) {
+  const double* xmat = d->xmat + 9 * body->body;
+  const double* omega = d->qvel + body->qvel_adr + 3; /* body frame */
+  double w_z = 0.0;
+  for (int k = 0; k < 3; k++) w_z += xmat[6 + k] * omega[k];
+  d->xfrc_applied[6 * body->body + 5] = fabs(w_z) > p->yaw_threshold ? -p->yaw_damping * w_z : 0.0;
+}
+
+void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robot, double* out) {
+  const ltrPhysics* p = &loop->physics;
+  const int body = loop->bodies[robot].body;
+  const double* xmat = d->xmat + 9 * body;
+  int offset = 0;
+  if (p->sensor_kind != LTR_SENSORS_IR) { /* row 2 of the rotation: z of the body's axes */
+    out[0] = xmat[6];
+    out[1] = xmat[7];
+    out[2] = xmat[8];
+    offset = 3;
+  }
+  if (p->sensor_kind == LTR_SENSORS_AXIS) return;
+  /* one ray per axis end (x+, x-, y+, y-, z+, z-) from the centre, which lies inside the
+   * shell (the sphere's own geoms are excluded, the masses' group is hidden) */
+  double directions[3 * RAYS], distances[RAYS];
+  int geoms[RAYS];
+  for (int axis = 0; axis < 3; axis++) {
+    for (int side = 0; side < 2; side++) {
+      double sign = side == 0 ? 1.0 : -1.0;
+      for (int row = 0; row < 3; row++) {
+        directions[3 * (2 * axis + side) + row] = sign * xmat[3 * row + axis];
+      }
+    }
+  }
+  const double start = p->radius - p->ir_inset; /* where a ray starts, from the centre */
+  mj_multiRay(m, d, d->xpos + 3 * body, directions, p->ray_groups, 1, body, geoms, distances,
+              NULL, RAYS, start + p->ir_range);
+  for (int ray = 0; ray < RAYS; ray++) {
+    double value = 0.0;
+    if (distances[ray] >= 0.0) {
+      double s = 1.0 - fmax(distances[ray] - start, 0.0) / p->ir_range;
+      if (s > 0.0) value = pow(s, p->ir_exponent);
+    }
+    out[offset + ray] = value;
+  }
+}
+
+/* Row `row`: time, centres, sensors, motors, |xi|, E and R = C A of every robot. */
+static void record_row(const mjData* d, const ltrLoop* loop, int row, long long global_step) {
+  const int R = loop->robots, n = loop->n, m = loop->m;
+  const ltrLearning* l = &loop->learning;
+  const ltrRows* rows = &loop->rows;
+  rows->t[row] = (double)global_step * loop->physics.control_dt;
+  for (int r = 0; r < R; r++) {
+    const int at = row * R + r;
+    for (int c = 0; c < 3; c++) rows->position[3 * at + c] = d->qpos[loop->bodies[r].qpos_adr + c];
+    for (int i = 0; i < n; i++) rows->sensors[n * at + i] = l->x_prev[n * r + i];
+    for (int k = 0; k < m; k++) rows->motors[m * at + k] = l->y_prev[m * r + k];
+    double norm = 0.0;
+    for (int i = 0; i < n; i++) norm += l->xi[n * r + i] * l->xi[n * r + i];
+    rows->xi_norm[at] = sqrt(norm);
+    rows->error[at] = l->error[r];
+    const double* C = l->C + r * m * n;
+    const double* A = l->A + r * n * m;
+    for (int a = 0; a < m; a++) { /* R = C A: its eigenvalues tell the feedback strength */
+      for (int b = 0; b < m; b++) {
+        double total = 0.0;
+        for (int j = 0; j < n; j++) total += C[a * n + j] * A[j * m + b];
+        rows->response[(at * m + a) * m + b] = total;
+      }
+    }
+  }
+}
+
+/* What the lab reads: each robot's horizontal speed (diameters/s) and |xi|. */
+static void write_status(const mjData* d, const ltrLoop* loop) {
+  const double diameter = 2.0 * loop->physics.radius;
+  for (int r = 0; r < loop->robots; r++) {
+    const double* v = d->qvel + loop->bodies[r].qvel_adr;
+    loop->status.speed[r] = sqrt(v[0] * v[0] + v[1] * v[1]) / diameter;
+    double norm = 0.0;
+    for (int i = 0; i < loop->n; i++) {
+      double xi = loop->learning.xi[loop->n * r + i];
+      norm += xi * xi;
+    }
+    loop->status.xi_norm[r] = sqrt(norm);
+  }
+}
+
+/* Sensors, noise and one rule step for robot r; 0 when its state went non-finite. */
+static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int step) {
+  const int n = loop->n, mm = loop->m;
+  const ltrPhysics* p = &loop->physics;
+  ltrLearning* l = &loop->learning;
+  double x[LTR_MAX_SENSORS], y[LTR_MAX_MOTORS];
+  if (p->yaw_damping > 0.0) damp_yaw(d, p, &loop->bodies[r]);
+  ltr_read_sensors(m, d, loop, r, x);
+  const double* white = loop->noise.white + ((size_t)step * loop->robots + r) * loop->noise.per_robot;
+  double* coloured = loop->noise.state + n * r;
+  const double c = p->noise_correlation;
+  const double innovation = p->noise_std * sqrt(1.0 - c * c);
+  for (int i = 0; i < n; i++) {
+    coloured[i] = c * coloured[i] + innovation * white[i];
+    x[i] += coloured[i];
+  }
+  double* state = l->rule_state + (size_t)r * loop->rule_state_width;
+  ltrRuleIO io = {
+      .n = n, .m = mm,
+      .C = l->C + r * mm * n, .H = l->H + r * mm, .A = l->A + r * n * mm, .B = l->B + r * n,
+      .x_prev = l->x_prev + r * n, .y_prev = l->y_prev + r * mm, .has_prev = l->has_prev[r],
+      .x = x, .draws = white + n, .state = state, .params = loop->rules[r].params,
+      .work = loop->work, .y = y, .xi = l->xi + r * n, .error = l->error + r,
+  };
+  int status = loop->rules[r].step(&io);
+  int finite = status == LTR_STEP_OK && ltr_all_finite(x, n) && ltr_all_finite(y, mm) &&
+               ltr_all_finite(io.A, n * mm) && ltr_all_finite(io.B, n) &&
+               ltr_all_finite(state, loop->rule_state_width);
+  if (!finite) { /* nothing non-finite reaches the actuators: the masses go to the centre */
+    for (int k = 0; k < SERVOS; k++) loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE] = 0.0;
+    return 0;
+  }
+  for (int i = 0; i < n; i++) l->x_prev[r * n + i] = x[i];
+  for (int k = 0; k < mm; k++) {
+    l->y_prev[r * mm + k] = y[k];
+    loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = p->travel * y[k];
+  }
+  l->has_prev[r] = 1;
+  return 1;
+}
+
+/* The bench's record of what physics alone must be given to move the same way. */
+static void log_inputs(const mjModel* m, const mjData* d, ltrLoop* loop, long long physics_step) {
+  if (loop->input_log == NULL) return;
+  const int spec = mjSTATE_CTRL | mjSTATE_XFRC_APPLIED;
+  mj_getState(m, d, loop->input_log + physics_step * mj_stateSize(m, spec), spec);
+}
+
+int ltr_run(const mjModel* m, mjData* d, ltrLoop* loop, int n_steps) {
+  loop->steps_done = 0;
+  loop->rows_recorded = 0;
+  int any_diverged = 0;
+  for (int step = 0; step < n_steps && !any_diverged; step++) {
+    /* kinematics and collisions of the present state first: the sensors see the present,
+     * and a run resumed from a saved integration state continues bit for bit */
+    mj_step1(m, d);
+    for (int r = 0; r < loop->robots; r++) {
+      if (!control_robot(m, d, loop, r, step)) {
+        loop->diverged[r] = 1;
+        any_diverged = 1; /* finish this step for every robot, then return */
+      }
+    }
+    const int per_control = loop->physics.physics_per_control;
+    drive_servos(d, loop);
+    log_inputs(m, d, loop, (long long)step * per_control);
+    mj_step2(m, d);
+    for (int k = 1; k < per_control; k++) {
+      mj_step1(m, d);
+      drive_servos(d, loop);
+      log_inputs(m, d, loop, (long long)step * per_control + k);
+      mj_step2(m, d);
+    }
+    loop->step_count++;
+    loop->steps_done++;
+    if (loop->step_count % loop->rows.record_every == 0 &&
+        loop->rows_recorded < loop->rows.capacity) {
+      record_row(d, loop, loop->rows_recorded, loop->step_count);
+      loop->rows_recorded++;
+    }
+  }
+  write_status(d, loop);
+  return loop->steps_done;
+}
+
+static void run_one(const mjModel* m, mjData* d, int sim, void* arg) {
+  ltrLoop* const* loops = (ltrLoop* const*)arg;
+  ltr_run(m, d, loops[sim], loops[sim]->steps_requested);
+}
+
+int ltr_run_batch(mjBatch* batch, ltrLoop* const* loops) {
+  return mjb_apply(batch, NULL, 0, run_one, (void*)loops, 1);
+}
+
+void ltr_replay(const mjModel* m, mjData* d, ltrLoop* loop, const double* targets, int n_rows,
+                int n_steps) {
+  const int R = loop->robots;
+  for (int step = 0; step < n_steps; step++) {
+    const double* row = targets + (size_t)(step < n_rows ? step : n_rows - 1) * R * SERVOS;
+    for (int r = 0; r < R; r++) {
+      for (int k = 0; k < SERVOS; k++) {
+        loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = row[r * SERVOS + k];
+      }
+    }
+    for (int k = 0; k < loop->physics.physics_per_control; k++) {
+      mj_step1(m, d);
+      drive_servos(d, loop);
+      mj_step2(m, d);
+    }
+  }
+}

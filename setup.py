@@ -1,0 +1,64 @@
+"""Builds the closed loop (core/loop/*.c, core/controllers/*.c) into one shared library, and
+its cffi module (core/loop/_loop_ffi.py) from the headers.
+
+The library is loaded through cffi (core/loop/native.py), so it is a plain shared object, not a
+CPython module: it is compiled against the C headers and the libmujoco that the installed
+mujoco-core wheel ships, and the version it was built against is checked at import.
+Everything else about the package is in pyproject.toml.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import mujoco
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+HERE = Path(__file__).resolve().parent
+MUJOCO_DIR = Path(mujoco.__file__).resolve().parent
+LIBMUJOCO = next(MUJOCO_DIR.glob("libmujoco.so*"), None) or next(
+    MUJOCO_DIR.glob("libmujoco*.dylib")
+)
+SOURCES = sorted(
+    str(path.relative_to(HERE))
+    for folder in ("core/loop", "core/controllers")
+    for path in (HERE / folder).glob("*.c")
+)
+
+
+def ffi_builder():
+    """core/loop/ffi_builder.py, loaded by path: the package cannot be imported yet."""
+    spec = importlib.util.spec_from_file_location("ffi_builder", HERE / "core/loop/ffi_builder.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class BuildSharedLibrary(build_ext):
+    """build_ext for a library with no Python entry point, plus its cffi module."""
+
+    def get_export_symbols(self, ext: Extension) -> list[str]:
+        return []
+
+    def run(self) -> None:
+        super().run()
+        folder = HERE / "core/loop" if self.inplace else Path(self.build_lib) / "core/loop"
+        folder.mkdir(parents=True, exist_ok=True)
+        ffi_builder().write_module(folder)
+
+
+closed_loop = Extension(
+    "core.loop._closed_loop",
+    sources=SOURCES,
+    depends=sorted(str(p.relative_to(HERE)) for p in HERE.glob("core/*/*.h")),
+    include_dirs=[str(MUJOCO_DIR / "include"), "core/loop", "core/controllers"],
+    # libmujoco is found at run time because `import mujoco` has loaded it by its soname.
+    extra_link_args=[str(LIBMUJOCO)],
+    # -O2 without fast-math: the same arithmetic as the numpy references, to rounding.
+    extra_compile_args=["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-unused-parameter"],
+)
+
+setup(ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary})
