@@ -57,8 +57,17 @@ closed_loop = Extension(
     include_dirs=[str(MUJOCO_DIR / "include"), "core/loop", "core/controllers"],
     # libmujoco is found at run time because `import mujoco` has loaded it by its soname.
     extra_link_args=[str(LIBMUJOCO)],
-    # -O2 without fast-math: the same arithmetic as the numpy references, to rounding.
-    extra_compile_args=["-O2", "-std=c11", "-Wall", "-Wextra", "-Wno-unused-parameter"],
+    # -O3 unrolls and vectorises the rules' small loops (a third of the instructions of -O2
+    # for the IR sphere's step); no fast-math and no fused multiply-adds, so each operation
+    # rounds as the numpy references' do, on every processor.
+    extra_compile_args=[
+        "-O3",
+        "-ffp-contract=off",
+        "-std=c11",
+        "-Wall",
+        "-Wextra",
+        "-Wno-unused-parameter",
+    ],
 )
 
 setup(ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary})

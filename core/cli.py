@@ -26,6 +26,13 @@ from typing import Any, Literal, NoReturn, TypeVar, get_args, get_origin
 from pydantic import BaseModel, Field, ValidationError
 from pydantic.fields import FieldInfo
 
+from core.loop.errors import NativeLoopError
+
+try:  # the compiled loop first: a missing or mismatched build is one line, not a traceback
+    import core.loop.native  # noqa: F401
+except NativeLoopError as error:
+    sys.exit(str(error))
+
 from core.config import SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
 from core.errors import first_error_line

@@ -16,16 +16,31 @@ from core.loop.batch import SessionBatch
 from core.loop.session import Session
 
 
-def test_batched_runs_are_bit_identical_to_the_same_runs_one_by_one():
-    """Same arithmetic (each run executes the lone session's compiled loop): to the bit."""
+@pytest.mark.parametrize("threads", [1, 2])
+def test_batched_runs_are_bit_identical_to_the_same_runs_one_by_one(threads):
+    """Each run of MuJoCo's batch executes the lone session's C loop: to the bit, whatever
+    the thread count, with a value one run changes given to it alone, and runs of unequal
+    length."""
     configs = [SessionConfig(seed=seed) for seed in range(5)]
     configs[3].sensors.kind = "ir"
-    with SessionBatch(configs, threads=2) as batch:
-        batched = batch.run(10.0)
-    for config, trajectory in zip(configs, batched, strict=True):
-        alone = Session(config).run(10.0)
+    configs[4].robot.friction = 0.9  # one run's own friction: an expanded model field
+    seconds = [10.0, 10.0, 7.0, 10.0, 10.0]
+    with SessionBatch(configs, threads=threads) as batch:
+        assert batch.expanded_fields == ["geom_friction"]
+        batched = batch.run(seconds)
+    for config, duration, trajectory in zip(configs, seconds, batched, strict=True):
+        alone = Session(config).run(duration)
         assert np.array_equal(trajectory.position, alone.position)
         assert np.array_equal(trajectory.motors, alone.motors)
+        assert np.array_equal(trajectory.response, alone.response)
+
+
+def test_runs_of_other_worlds_get_batches_of_their_own():
+    configs = [SessionConfig(seed=1), SessionConfig(scene="corridor", seed=1)]
+    with SessionBatch(configs, threads=2) as batch:
+        batched = batch.run(3.0)
+    for config, trajectory in zip(configs, batched, strict=True):
+        assert np.array_equal(trajectory.position, Session(config).run(3.0).position)
 
 
 GRID = Grid(sensors=["axis", "ir"], eps_c=[0.03, 0.1], noise=[0.0, 0.05], seeds=2, seconds=15)

@@ -125,7 +125,7 @@ def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     assert report["end_to_end_plane_axis_1min_wall_s"] > 0
     assert report["end_to_end_plane_axis_1min_sim_seconds_per_wall_second"] > 0
     assert report["end_to_end_plane_axis_4_runs_1min_x4_sim_seconds_per_wall_second"] > 0
-    assert report["batched_over_replayed_physics_all_cores_ratio"] > 0
+    assert report["batched_over_bare_batch_ratio"] > 0
     assert not any("lpzrobots" in key for key in report)  # no --peer given
 
 

@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from core.config import SessionConfig
-from core.loop.session import Session
+from core.loop.closed_loop import data_pointer, model_pointer
+from core.loop.native import lib, pointer
+from core.loop.session import Session, ray_geomgroup
 
 
 def session_with(kind: str, height: float | None = None, quat=None) -> Session:
@@ -72,3 +74,34 @@ def test_combined_sensors_are_axis_then_ir():
     combined = session_with("axis+ir").sensor_values()[0]
     np.testing.assert_allclose(combined[:3], session_with("axis").sensor_values()[0])
     np.testing.assert_allclose(combined[3:], session_with("ir").sensor_values()[0])
+
+
+@pytest.mark.parametrize("scene", ["plane", "basin", "corridor", "hills"])
+def test_the_loops_rays_hit_what_mujocos_multiray_hits_to_the_bit(scene):
+    """The loop culls geoms its own way, then asks MuJoCo's per-geom functions: every hit
+    within the cutoff is mj_multiRay's, distance for distance."""
+    config = SessionConfig(scene=scene, robots=2)
+    session = Session(config)
+    model, data = session.model, session.data
+    body, adr = int(session.world.body_ids[0]), session.world.qpos_adr[0]
+    groups, cutoff = ray_geomgroup(), 2.48
+    rng = np.random.default_rng(7)
+    hits = 0
+    for _ in range(200):  # the sphere anywhere over the world, rays in any direction
+        data.qpos[adr : adr + 2] = rng.uniform(-12, 12, 2)
+        data.qpos[adr + 2] = rng.uniform(0.3, 3.0)
+        mujoco.mj_kinematics(model, data)
+        point = data.xpos[body].copy()
+        rays = rng.standard_normal((6, 3))
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        expected, ours, geoms = np.zeros(6), np.zeros(6), np.zeros(6, dtype=np.int32)
+        mujoco.mj_multiRay(model, data, point, rays.ravel(), groups, 1, body, geoms, expected,
+                           None, 6, cutoff)  # fmt: skip
+        lib.ltr_cast_rays(model_pointer(model), data_pointer(data), pointer(point),
+                          pointer(rays), 6, pointer(groups, "unsigned char *"), body, cutoff,
+                          pointer(ours))  # fmt: skip
+        within = (expected >= 0) & (expected <= cutoff)
+        assert np.array_equal(ours[within], expected[within])
+        assert not np.any((ours >= 0) & (ours <= cutoff) & ~within)
+        hits += int(within.sum())
+    assert hits > 100, "the test should see walls, floors and bowls"

@@ -6,9 +6,11 @@
 
 #include "linalg.h"
 
-/* One learning step from (x_prev, y_prev) to x; 0 when Q is not positive definite. */
-static int learn(ltrRuleIO* io, const ltrHomeokineticParams* p) {
-  const int n = io->n, m = io->m;
+/* One learning step from (x_prev, y_prev) to x; 0 when Q is not positive definite. Inlined
+ * with constant sizes below, so that the compiler unrolls the small loops. */
+static inline __attribute__((always_inline)) int learn_sized(ltrRuleIO* io,
+    const ltrHomeokineticParams* p, const int n,
+                              const int m) {
   const double *x = io->x, *x_prev = io->x_prev, *y_prev = io->y_prev;
   double *C = io->C, *H = io->H, *A = io->A, *B = io->B, *xi = io->xi;
   double L[LTR_MAX_SENSORS * LTR_MAX_SENSORS], Q[LTR_MAX_SENSORS * LTR_MAX_SENSORS];
@@ -67,6 +69,19 @@ static int learn(ltrRuleIO* io, const ltrHomeokineticParams* p) {
   }
   *io->error = error;
   return 1;
+}
+
+/* The sensor kinds' sizes (axis, IR, axis+IR with three motors) as constants, else any. */
+static int learn(ltrRuleIO* io, const ltrHomeokineticParams* p) {
+  if (io->m == 3) {
+    switch (io->n) {
+      case 3: return learn_sized(io, p, 3, 3);
+      case 6: return learn_sized(io, p, 6, 3);
+      case 9: return learn_sized(io, p, 9, 3);
+      default: break;
+    }
+  }
+  return learn_sized(io, p, io->n, io->m);
 }
 
 int ltr_homeokinetic_step(ltrRuleIO* io) {

@@ -16,6 +16,7 @@ import numpy as np
 from core.experiments.summary import RunSummary
 from core.experiments.video import FollowCamera, VideoSettings, VideoWriter, filming
 from core.files import atomic_writer, write_atomically
+from core.loop.native import format_rows
 from core.loop.recorder import Trajectory
 from core.loop.session import Session
 from core.snapshot import RECENT_SECONDS
@@ -44,14 +45,14 @@ def trajectory_table(trajectory: Trajectory, robot: int = 0) -> np.ndarray:
     )
 
 
-CSV_DIGITS = 12  # significant digits: relative error 5e-12, twice as fast to write as repr
+CSV_DIGITS = 12  # significant digits: relative error 5e-12, far cheaper to write than repr
 
 
 def write_rows(handle: IO[str], table: np.ndarray) -> None:
-    """Rows as CSV text with CSV_DIGITS significant digits, one format per row, one write
-    (snapshots, not the CSV, carry the exact state)."""
-    row_format = ",".join([f"%.{CSV_DIGITS}g"] * table.shape[1]) + "\n"
-    handle.write("".join(map(row_format.__mod__, map(tuple, table.tolist()))))
+    """Rows as CSV text with CSV_DIGITS significant digits, in one write (snapshots, not the
+    CSV, carry the exact state). Formatted in C, which lets the loop's thread run meanwhile."""
+    if len(table):
+        handle.write(format_rows(table, CSV_DIGITS))
 
 
 def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> None:

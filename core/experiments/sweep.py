@@ -278,20 +278,18 @@ def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, str, floa
 
 
 def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
-    """For each sensor kind: share of seeds that rolled, and median emergence time, per cell."""
-    import matplotlib
+    """For each sensor kind: share of seeds that rolled, and median emergence time, per cell.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Drawn on a bare ``Figure``: pyplot's import alone costs a sweep about 0.4 s."""
     import numpy as np
+    from matplotlib.figure import Figure
 
     statistics = cell_statistics(rows)
     kinds = sorted({key[0] for key in statistics})
     if not kinds:
         return
-    figure, axes = plt.subplots(
-        len(kinds), 2, figsize=(10, 3.8 * len(kinds)), squeeze=False, constrained_layout=True
-    )
+    figure = Figure(figsize=(10, 3.8 * len(kinds)), layout="constrained")
+    axes = figure.subplots(len(kinds), 2, squeeze=False)
     for row_axes, kind in zip(axes, kinds, strict=True):
         eps = sorted(
             {key[1] for key in statistics if key[0] == kind},
@@ -317,7 +315,6 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
             axis.set_title(f"{kind}: {label}", fontsize=10)
             figure.colorbar(image, ax=axis)
     save_figure(figure, path, dpi=90)
-    plt.close(figure)
 
 
 def connect_cluster(address: str):

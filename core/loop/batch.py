@@ -26,6 +26,9 @@ from core.loop.recorder import Trajectory
 from core.loop.session import CHUNK_STEPS, PreparedCall, Session
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+# Control steps per batch call on long stretches: each call costs every run its Python set-up
+# (noise, room for rows, the loop struct), so a batch takes longer strides than a session.
+BATCH_CHUNK_STEPS = 5 * CHUNK_STEPS
 
 
 def model_fields(model: mujoco.MjModel) -> dict[str, np.ndarray]:
@@ -166,7 +169,7 @@ class SessionBatch:
         ]
         done = [0] * len(self)
         while any(d < t for d, t in zip(done, totals, strict=True)):
-            chunk = [min(CHUNK_STEPS, t - d) for d, t in zip(done, totals, strict=True)]
+            chunk = [min(BATCH_CHUNK_STEPS, t - d) for d, t in zip(done, totals, strict=True)]
             self.advance(chunk)
             done = [d + c for d, c in zip(done, chunk, strict=True)]
         return [session.recorder.trajectory() for session in self.sessions]

@@ -69,7 +69,6 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
   /* one ray per axis end (x+, x-, y+, y-, z+, z-) from the centre, which lies inside the
    * shell (the sphere's own geoms are excluded, the masses' group is hidden) */
   double directions[3 * RAYS], distances[RAYS];
-  int geoms[RAYS];
   for (int axis = 0; axis < 3; axis++) {
     for (int side = 0; side < 2; side++) {
       double sign = side == 0 ? 1.0 : -1.0;
@@ -79,8 +78,8 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
     }
   }
   const double start = p->radius - p->ir_inset; /* where a ray starts, from the centre */
-  mj_multiRay(m, d, d->xpos + 3 * body, directions, p->ray_groups, 1, body, geoms, distances,
-              NULL, RAYS, start + p->ir_range);
+  ltr_cast_rays(m, d, d->xpos + 3 * body, directions, RAYS, p->ray_groups, body,
+                start + p->ir_range, distances);
   for (int ray = 0; ray < RAYS; ray++) {
     double value = 0.0;
     if (distances[ray] >= 0.0) {

@@ -162,6 +162,20 @@ int ltr_run_batch(mjBatch* batch, ltrLoop* const* loops);
 void ltr_replay(const mjModel* m, mjData* d, ltrLoop* loop, const double* targets, int n_rows,
                 int n_steps);
 
+/* Rays from pnt along each unit vector of vec (nray x 3) against the geoms the groups mask
+ * shows, but those of bodyexclude: the distance to the nearest hit, -1 for none; hits beyond
+ * cutoff may read -1. mj_multiRay's answers (flg_static on), culled more cheaply. */
+void ltr_cast_rays(const mjModel* m, mjData* d, const mjtNum* pnt, const mjtNum* vec, int nray,
+                   const unsigned char* groups, int bodyexclude, mjtNum cutoff, mjtNum* dist);
+
+/* The most characters one CSV cell takes: sign, 17 digits, point, exponent, separator. */
+enum { LTR_CSV_CELL = 32 };
+
+/* rows x columns values (row-major) as CSV lines of `digits` significant digits ("%.*g"),
+ * into out; returns the characters written, or -1 when capacity is too small. */
+long long ltr_format_rows(const double* table, int rows, int columns, int digits, char* out,
+                          long long capacity);
+
 /* Noise-free sensor values of one robot now (n values), from d's current kinematics. */
 void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robot, double* out);
 

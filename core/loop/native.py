@@ -14,12 +14,10 @@ from typing import Any
 
 import mujoco  # loads libmujoco, which the loop library links to by its soname
 
+from core.loop.errors import NativeLoopError
+
 LOOP_DIR = Path(__file__).resolve().parent
 REBUILD = "install letitroll again (pip install --force-reinstall letitroll, or make) to compile it"
-
-
-class NativeLoopError(ImportError):
-    """The compiled loop is missing or was built for another MuJoCo."""
 
 
 def library_path() -> Path:
@@ -38,10 +36,12 @@ def _load() -> tuple[Any, Any]:
         raise NativeLoopError(f"letitroll's compiled loop is missing: {REBUILD}") from None
     library: Any = ffi.dlopen(str(library_path()))
     built, running = int(library.ltr_mujoco_version()), int(mujoco.mj_version())
+    built_name = f"{built // 1000000}.{built // 1000 % 1000}.{built % 1000}"
+    running_name = f"{running // 1000000}.{running // 1000 % 1000}.{running % 1000}"
     if built != running:
         raise NativeLoopError(
-            f"letitroll's compiled loop was built for MuJoCo {built} but MuJoCo {running} is "
-            f"installed: {REBUILD} against this MuJoCo"
+            f"letitroll's compiled loop was built for MuJoCo {built_name} but MuJoCo "
+            f"{running_name} is installed: {REBUILD} against this MuJoCo"
         )
     return ffi, library
 
@@ -55,6 +55,21 @@ def pointer(array: Any, ctype: str = "double *") -> Any:
     if not array.flags.c_contiguous:
         raise ValueError("the compiled loop takes C-contiguous arrays only")
     return ffi.cast(ctype, array.ctypes.data)
+
+
+def format_rows(table: Any, digits: int) -> str:
+    """A (rows, columns) float table as CSV lines with ``digits`` significant digits, the
+    text of ``"%.{digits}g"`` per value, formatted in C with Python's lock released."""
+    import numpy as np
+
+    table = np.ascontiguousarray(table, dtype=np.float64)
+    rows, columns = table.shape
+    capacity = rows * columns * int(lib.LTR_CSV_CELL) + 1
+    out = ffi.new("char[]", capacity)
+    used = lib.ltr_format_rows(pointer(table), rows, columns, digits, out, capacity)
+    if used < 0:
+        raise ValueError("CSV rows did not fit their buffer")
+    return ffi.unpack(out, used).decode("ascii")
 
 
 def struct_fields(ctype: str) -> tuple[str, ...]:

@@ -1,0 +1,21 @@
+"""The loop's CSV formatter writes what Python's own "%.12g" writes."""
+
+import numpy as np
+
+from core.experiments.headless_run import CSV_DIGITS
+from core.loop.native import format_rows
+
+
+def test_c_formatted_rows_are_pythons_text_to_the_character():
+    rng = np.random.default_rng(3)
+    scales = 10.0 ** rng.integers(-15, 15, (500, 6))
+    table = np.column_stack(
+        [rng.standard_normal((500, 6)) * scales, np.zeros(500), np.full(500, -1e-320)]
+    )
+    row = ",".join([f"%.{CSV_DIGITS}g"] * table.shape[1]) + "\n"
+    expected = "".join(row % tuple(values) for values in table.tolist())
+    assert format_rows(table, CSV_DIGITS) == expected
+
+
+def test_no_rows_is_no_text():
+    assert format_rows(np.zeros((0, 4)), CSV_DIGITS) == ""
