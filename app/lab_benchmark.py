@@ -57,7 +57,7 @@ def headless_rate(config: SessionConfig, wall: float) -> float:
     """Simulated s per wall s of a session advanced in the sim thread's own chunk size."""
     session = Session(config.model_copy(deep=True))
     began = time.perf_counter()
-    session.advance(1000)  # warm up (compiled kernel, caches) and time a step
+    session.advance(1000)  # warm up (caches) and time a step
     steps = max(1, int(MAX_WALL_PER_ADVANCE / ((time.perf_counter() - began) / 1000)))
     began, start = time.perf_counter(), session.time
     while time.perf_counter() - began < wall:

@@ -54,3 +54,23 @@ def test_recorder_take_hands_out_rows_once():
     assert len(session.recorder.take().t) == 0
     session.advance(100)
     assert session.recorder.take().t[0] > first.t[-1]
+
+
+def test_status_tells_the_state_now_after_a_reset_a_snapshot_and_a_push():
+    """The status reads the state it is asked in, not what the loop saw last."""
+    session = Session(SessionConfig(seed=2))
+    session.run(20.0)
+    diameter = 2.0 * session.config.robot.radius
+
+    def speed_now() -> float:
+        velocity = session.data.qvel[session.world.qvel_adr[0] :][:2]
+        return float(np.linalg.norm(velocity) / diameter)
+
+    assert session.status().speed[0] == speed_now() > 0.1
+    assert session.status().xi_norm[0] == np.linalg.norm(session.arrays.xi[0])
+    resumed = Session.from_snapshot(session.snapshot())
+    assert resumed.status().speed[0] == session.status().speed[0]
+    session.push()
+    assert session.status().speed[0] == speed_now()
+    session.reset()
+    assert session.status().speed[0] == 0.0 and session.status().xi_norm[0] == 0.0

@@ -214,3 +214,18 @@ def test_server_side_listing_and_plain_names(tmp_path):
     assert list_snapshots(tmp_path) == ["one.json.gz"]
     assert path_in_folder(tmp_path, "one.json.gz") == (tmp_path / "one.json.gz").resolve()
     assert list_snapshots(tmp_path / "missing") == []
+
+
+def test_a_snapshot_of_the_numba_loop_loads_and_continues():
+    """Saved by the loop before it was C (commit e63ef71: two spheres, IR, one running
+    InvertMotorNStep set A, 20 s in). It loads, continues, and goes where that loop went."""
+    data = Path(__file__).parent / "data"
+    session = Session.from_snapshot(read_snapshot(data / "numba_loop_snapshot.json.gz"))
+    assert session.time == pytest.approx(20.0)
+    assert [c.rule for c in session.config.robot_controllers()] == [
+        "homeokinetic", "invertmotornstep"
+    ]  # fmt: skip
+    trajectory = session.run(2.0)
+    expected = json.loads((data / "numba_loop_continuation.json").read_text())
+    assert np.isfinite(trajectory.position).all()
+    np.testing.assert_allclose(trajectory.position[-1], expected["positions"], atol=0.05)

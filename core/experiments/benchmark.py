@@ -17,7 +17,7 @@ import numpy as np
 
 from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
-from core.experiments.end_to_end import measure_end_to_end
+from core.experiments.end_to_end import measure_end_to_end, measure_start_up
 from core.experiments.summary import summarise
 from core.loop.batch import SessionBatch
 from core.loop.session import Session
@@ -256,6 +256,7 @@ def run_benchmarks(
     """Everything ``letitroll bench`` prints, as one flat dictionary; ``peer`` is LpzRobots'
     build folder, to time the end-to-end work in the authors' simulator too."""
     result: dict[str, Any] = {"settings": "physics_dt 0.01 s, controller every step"}
+    result |= measure_start_up()
     if end_to_end_minutes > 0:
         result |= measure_end_to_end(end_to_end_minutes, peer)
     paper_rule = measure_loop(peer_config("axis"), seconds)

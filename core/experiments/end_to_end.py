@@ -8,6 +8,7 @@ same run, so the ratios hold on a shared machine whose absolute speed drifts.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -94,13 +95,58 @@ def peer_environment(build: Path) -> dict[str, str]:
     return {**os.environ, "LD_LIBRARY_PATH": library if not old else f"{library}:{old}"}
 
 
+START_UP_REPEATS = 5  # best of: start-up is short and the machine noisy
+
+
+def user_environment() -> dict[str, str]:
+    """The environment a user's command runs in: this project importable, bytecode caches
+    kept (this sandbox sets PYTHONDONTWRITEBYTECODE; a user's Python does not)."""
+    project = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": str(project)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
+def fresh_copy(folder: Path) -> Path:
+    """The package as a fresh install has it, in ``folder``: its files and its compiled
+    loop, none of its bytecode yet (its dependencies keep theirs, as pip compiled them)."""
+    project = Path(__file__).resolve().parents[2]
+    copy = folder / "fresh"
+    for package in ("core", "scenes"):
+        shutil.copytree(project / package, copy / package, ignore=shutil.ignore_patterns(
+            "__pycache__"))  # fmt: skip
+    return copy
+
+
+def measure_start_up() -> dict[str, float]:
+    """What ``run --seconds 1`` costs over importing numpy and mujoco, alternately, best of
+    START_UP_REPEATS; and the first such run of a freshly installed copy (its bytecode not
+    yet written) over the later ones."""
+    env = user_environment()
+    imports = [sys.executable, "-c", "import numpy, mujoco"]
+    with tempfile.TemporaryDirectory(prefix="letitroll-start-") as folder:
+        fresh_env = {**env, "PYTHONPATH": str(fresh_copy(Path(folder)))}
+        out = str(Path(folder) / "run")
+        run = [sys.executable, "-m", "core.cli", "run", "--seconds", "1", "--out", out]
+        first = time_commands([run], Path(folder), fresh_env)
+        runs, bare = [], []
+        for _ in range(START_UP_REPEATS):
+            runs.append(time_commands([run], Path(folder), fresh_env))
+            bare.append(time_commands([imports], Path(folder), env))
+    return {
+        "start_up_run_1s_wall_s": round(min(runs), 3),
+        "start_up_import_numpy_mujoco_wall_s": round(min(bare), 3),
+        "start_up_run_1s_over_import_ratio": round(min(runs) / min(bare), 3),
+        "start_up_first_run_after_install_wall_s": round(first, 3),
+        "start_up_first_over_later_run_ratio": round(first / min(runs), 3),
+    }
+
+
 def measure_end_to_end(minutes: int, peer: Path | None = None) -> dict[str, float]:
     """Simulated seconds per wall second of each piece of work, whole processes, best of
     REPEATS; with ``peer`` (LpzRobots' build folder) theirs too and our ratio over theirs."""
     result: dict[str, float] = {}
-    project = Path(__file__).resolve().parents[2]
-    env = {**os.environ, "PYTHONPATH": str(project)}
-    env.pop("PYTHONDONTWRITEBYTECODE", None)  # a user's Python keeps its bytecode caches
+    env = user_environment()
     with tempfile.TemporaryDirectory(prefix="letitroll-bench-") as folder:
         for work in works(minutes):
             ours_s, theirs_s = [], []

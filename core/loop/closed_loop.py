@@ -135,8 +135,6 @@ class LoopInputs:
     arrays: ControllerArrays
     rows: Trajectory
     record_every: int
-    speed: NDArray[np.float64]  # (R,) out
-    xi_norm: NDArray[np.float64]  # (R,) out
     diverged: NDArray[np.uint8]  # (R,) out
 
 
@@ -182,8 +180,6 @@ def build_loop(
     loop.rows.capacity = len(rows.t)
     for field in fields(Trajectory):
         setattr(loop.rows, field.name, pointer(getattr(rows, field.name)))
-    loop.status.speed = pointer(inputs.speed)
-    loop.status.xi_norm = pointer(inputs.xi_norm)
     loop.diverged = pointer(inputs.diverged, "unsigned char *")
     return LoopStruct(loop, keep)
 

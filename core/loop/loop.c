@@ -117,18 +117,14 @@ static void record_row(const mjData* d, const ltrLoop* loop, int row, long long 
   }
 }
 
-/* What the lab reads: each robot's horizontal speed (diameters/s) and |xi|. */
-static void write_status(const mjData* d, const ltrLoop* loop) {
-  const double diameter = 2.0 * loop->physics.radius;
-  for (int r = 0; r < loop->robots; r++) {
-    const double* v = d->qvel + loop->bodies[r].qvel_adr;
-    loop->status.speed[r] = sqrt(v[0] * v[0] + v[1] * v[1]) / diameter;
+void ltr_status(const mjData* d, const ltrBody* bodies, int robots, double radius,
+                const double* xi, int n, ltrStatus* out) {
+  for (int r = 0; r < robots; r++) {
+    const double* v = d->qvel + bodies[r].qvel_adr; /* the free joint's linear velocity */
+    out->speed[r] = sqrt(v[0] * v[0] + v[1] * v[1]) / (2.0 * radius);
     double norm = 0.0;
-    for (int i = 0; i < loop->n; i++) {
-      double xi = loop->learning.xi[loop->n * r + i];
-      norm += xi * xi;
-    }
-    loop->status.xi_norm[r] = sqrt(norm);
+    for (int i = 0; i < n; i++) norm += xi[n * r + i] * xi[n * r + i];
+    out->xi_norm[r] = sqrt(norm);
   }
 }
 
@@ -212,7 +208,6 @@ int ltr_run(const mjModel* m, mjData* d, ltrLoop* loop, int n_steps) {
       loop->rows_recorded++;
     }
   }
-  write_status(d, loop);
   return loop->steps_done;
 }
 

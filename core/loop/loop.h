@@ -118,7 +118,7 @@ typedef struct {           /* room for recorded rows (Trajectory), and how often
   double* response;        /* (rows, R, m, m) R = C A */
 } ltrRows;
 
-typedef struct {           /* what the lab reads after a call, per robot */
+typedef struct {           /* what the lab reads of each robot, per robot */
   double* speed;           /* (R) horizontal speed of the centre, diameters per second */
   double* xi_norm;         /* (R) |xi| */
 } ltrStatus;
@@ -137,7 +137,6 @@ typedef struct {           /* one run's closed loop: everything but MuJoCo's mod
   const ltrRule* rules;    /* (R) */
   double* work;            /* scratch for the rules, the largest work size of them */
   ltrRows rows;
-  ltrStatus status;
   unsigned char* diverged; /* (R) out: set for a robot whose state went non-finite */
   mjtNum* input_log;       /* NULL, or (the bench) room for each physics step's controls and
                             * applied forces, mj_getState(mjSTATE_CTRL | mjSTATE_XFRC_APPLIED) */
@@ -175,6 +174,10 @@ enum { LTR_CSV_CELL = 32 };
  * into out; returns the characters written, or -1 when capacity is too small. */
 long long ltr_format_rows(const double* table, int rows, int columns, int digits, char* out,
                           long long capacity);
+
+/* Each robot's speed and |xi| now, from d and the learning state (n sensors per robot). */
+void ltr_status(const mjData* d, const ltrBody* bodies, int robots, double radius,
+                const double* xi, int n, ltrStatus* out);
 
 /* Noise-free sensor values of one robot now (n values), from d's current kinematics. */
 void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robot, double* out);

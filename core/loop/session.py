@@ -27,7 +27,7 @@ from core.controllers.registry import (
     state_width,
 )
 from core.loop import closed_loop, servo
-from core.loop.native import lib, pointer
+from core.loop.native import ffi, lib, pointer
 from core.loop.readout import Poses, Status, push_velocity
 from core.loop.recorder import Recorder, Trajectory
 from core.snapshot import Snapshot
@@ -80,8 +80,6 @@ class Session:
         self.recorder = Recorder()
         self._geomgroup = ray_geomgroup()
         self._bodies = closed_loop.bodies_array(self.world)
-        self._speed = np.zeros(config.robots)  # written by the loop after every call
-        self._xi_norm = np.zeros(config.robots)
         # The bench's log of each physics step's inputs (see ltrLoop.input_log), or None.
         self.input_log: np.ndarray | None = None
         self.emergence_time_s: float | None = None  # set by whoever detects it (lab, run)
@@ -229,8 +227,6 @@ class Session:
             arrays=self.arrays,
             rows=call.block.rows_from(call.rows),
             record_every=self.record_every,
-            speed=self._speed,
-            xi_norm=self._xi_norm,
             diverged=np.zeros(self.robot_count, dtype=np.uint8),
         )
         loop = closed_loop.build_loop(
@@ -408,14 +404,20 @@ class Session:
         )
 
     def status(self) -> Status:
-        """Copies of time, speeds and the learning state of every robot, for plots and panels
-        (speed and |xi| as the loop wrote them after its last call)."""
+        """Copies of time, speeds and the learning state of every robot now, for plots and
+        panels (speed and |xi| by the loop's own ``ltr_status``)."""
         a = self.arrays
+        speed, xi_norm = np.zeros(self.robot_count), np.zeros(self.robot_count)
+        values = ffi.new("ltrStatus *", {"speed": pointer(speed), "xi_norm": pointer(xi_norm)})
+        lib.ltr_status(
+            closed_loop.data_pointer(self.data), self._bodies, self.robot_count,
+            self.config.robot.radius, pointer(a.xi), self.n_sensors, values,
+        )  # fmt: skip
         return Status(
             time=self.time,
             step_count=self.step_count,
-            speed=self._speed.copy(),
-            xi_norm=self._xi_norm.copy(),
+            speed=speed,
+            xi_norm=xi_norm,
             error=a.error.copy(),
             C=a.C.copy(),
             A=a.A.copy(),
