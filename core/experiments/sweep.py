@@ -13,9 +13,11 @@ import csv
 import io
 import itertools
 import math
+import threading
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Executor, as_completed
+from importlib import import_module
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -241,6 +243,8 @@ def run_sweep(
         raise ValueError(f"{table} has other columns (an older letitroll?): use a new folder")
     done = finished_keys(table)
     todo = [spec for spec in grid.runs() if spec.key not in done]
+    # matplotlib's import (about 0.4 s) goes on beside the runs, which leave Python's lock.
+    threading.Thread(target=import_module, args=("matplotlib.figure",), daemon=True).start()
     if not table.is_file():
         write_atomically(table, csv_line(dict(zip(COLUMNS, COLUMNS, strict=True))))
     if executor is None:

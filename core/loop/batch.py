@@ -31,30 +31,61 @@ STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 BATCH_CHUNK_STEPS = 5 * CHUNK_STEPS
 
 
-def model_fields(model: mujoco.MjModel) -> dict[str, np.ndarray]:
-    """Every field ``mjb_expand`` accepts, by its name there (mjOption fields as 'opt.x')."""
-    from mujoco.batch import MODEL_FIELDS  # builds a probe batch: only when batching
-
+def model_arrays(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    """Every array of the model by the name ``mjb_expand`` knows it by (mjOption's fields
+    as 'opt.<name>', as mjOption keeps them: float64 or int32)."""
     values: dict[str, np.ndarray] = {}
-    for name in sorted(MODEL_FIELDS):
-        if name.startswith("opt."):
-            value = np.asarray(getattr(model.opt, name[4:]))
-            kind = np.float64 if value.dtype.kind == "f" else np.int32  # as mjOption keeps it
-            values[name] = value.astype(kind)
-        else:
-            values[name] = np.asarray(getattr(model, name))
+    for name in dir(model):
+        value = getattr(model, name, None) if not name.startswith("_") else None
+        if isinstance(value, np.ndarray):
+            values[name] = value
+    for name in dir(model.opt):
+        value = getattr(model.opt, name, None) if not name.startswith("_") else None
+        if isinstance(value, int | float | np.ndarray) and not isinstance(value, bool):
+            array = np.asarray(value)
+            values[f"opt.{name}"] = array.astype(
+                np.float64 if array.dtype.kind == "f" else np.int32
+            )
     return values
 
 
-def structure(model: mujoco.MjModel) -> tuple[Any, ...]:
-    """What runs sharing a batch must have in common: every size and every field that
-    cannot be given per-simulation values (the terrain's heights among them)."""
-    sizes = tuple(
-        (name, getattr(model, name))
+def sizes(model: mujoco.MjModel) -> tuple[tuple[str, int], ...]:
+    """The model's sizes (nq, nv, ngeom, ...): runs of one batch have the same."""
+    return tuple(
+        (name, value)
         for name in dir(model)
-        if name.startswith("n") and isinstance(getattr(model, name, None), int)
+        if name.startswith("n") and isinstance(value := getattr(model, name, None), int)
     )
-    return (*sizes, model.hfield_data.tobytes(), model.mesh_vert.tobytes())
+
+
+def share_a_batch(models: Sequence[mujoco.MjModel]) -> list[tuple[list[int], list[str]]]:
+    """The models split into groups that can share one batch, each with the fields its
+    models differ in (all of which ``mjb_expand`` can give per-simulation values): models of
+    other sizes, or that differ in a field that cannot be expanded (a terrain's heights, a
+    geom's type), go to groups of their own."""
+    by_sizes: dict[tuple[tuple[str, int], ...], list[int]] = {}
+    for k, model in enumerate(models):
+        by_sizes.setdefault(sizes(model), []).append(k)
+    groups: list[tuple[list[int], list[str]]] = []
+    for members in by_sizes.values():
+        arrays = [model_arrays(models[k]) for k in members]
+        differing = [
+            name
+            for name, first in arrays[0].items()
+            if any(not np.array_equal(first, other[name]) for other in arrays[1:])
+        ]
+        if not differing:  # the usual sweep over seeds: no probe of what can be expanded
+            groups.append((members, []))
+            continue
+        from mujoco.batch import MODEL_FIELDS  # its import builds a probe batch (0.2 s)
+
+        fixed = [name for name in differing if name not in MODEL_FIELDS]
+        expandable = [name for name in differing if name in MODEL_FIELDS]
+        by_fixed: dict[tuple[bytes, ...], list[int]] = {}
+        for k, values in zip(members, arrays, strict=True):
+            by_fixed.setdefault(tuple(values[n].tobytes() for n in fixed), []).append(k)
+        groups.extend((subgroup, expandable) for subgroup in by_fixed.values())
+    return groups
 
 
 @dataclass
@@ -73,16 +104,12 @@ class SessionBatch:
     def __init__(self, configs: Sequence[SessionConfig], threads: int | None = None) -> None:
         self.sessions = [Session(config) for config in configs]
         self.threads = max(1, min(threads or os.cpu_count() or 1, len(self.sessions)))
-        self._groups: list[_Group] = []
-        by_structure: dict[tuple[Any, ...], list[int]] = {}
-        for k, session in enumerate(self.sessions):
-            by_structure.setdefault(structure(session.model), []).append(k)
-        for members in by_structure.values():
-            self._groups.append(self._make_group(members))
+        models = [session.model for session in self.sessions]
+        self._groups = [self._make_group(m, fields) for m, fields in share_a_batch(models)]
 
-    def _make_group(self, members: list[int]) -> _Group:
-        """An mjBatch over the first member's model, with the fields the others differ in
-        expanded to each run's own values."""
+    def _make_group(self, members: list[int], fields: list[str]) -> _Group:
+        """An mjBatch over the first member's model, with ``fields`` (where the members'
+        models differ) expanded to each run's own values."""
         models = [self.sessions[k].model for k in members]
         config = ffi.new("mjBatchConfig *", {"nthread": self.threads, "persistent": 0})
         error = ffi.new("char[]", 500)
@@ -91,27 +118,23 @@ class SessionBatch:
         if batch == ffi.NULL:
             raise RuntimeError(f"MuJoCo could not make a batch: {ffi.string(error).decode()}")
         batch = ffi.gc(batch, lib.mjb_deleteBatch)
-        expanded = []
-        if len(models) > 1:
-            fields = [model_fields(model) for model in models]
-            for name, first in fields[0].items():
-                if all(np.array_equal(first, f[name]) for f in fields[1:]):
-                    continue
-                size, elemsize = ffi.new("int *"), ffi.new("int *")
-                raw = lib.mjb_expand(batch, name.encode(), size, elemsize)
-                if raw == ffi.NULL or elemsize[0] != first.dtype.itemsize:
-                    raise RuntimeError(f"MuJoCo cannot give {name} per-simulation values")
-                per_sim = np.frombuffer(
-                    ffi.buffer(raw, len(models) * size[0] * elemsize[0]), dtype=first.dtype
-                ).reshape(len(models), size[0])
-                for row, values in zip(per_sim, fields, strict=True):
-                    row[:] = values[name].ravel()
-                expanded.append(name)
+        arrays = [model_arrays(model) for model in models] if fields else []
+        for name in fields:
+            first = arrays[0][name]
+            size, elemsize = ffi.new("int *"), ffi.new("int *")
+            raw = lib.mjb_expand(batch, name.encode(), size, elemsize)
+            if raw == ffi.NULL or elemsize[0] != first.dtype.itemsize:
+                raise RuntimeError(f"MuJoCo cannot give {name} per-simulation values")
+            per_sim = np.frombuffer(
+                ffi.buffer(raw, len(models) * size[0] * elemsize[0]), dtype=first.dtype
+            ).reshape(len(models), size[0])
+            for row, values in zip(per_sim, arrays, strict=True):
+                row[:] = values[name].ravel()
         nstate = lib.mjb_nstate(batch)
         states = np.frombuffer(
             ffi.buffer(lib.mjb_state(batch), len(members) * nstate * 8), dtype=np.float64
         ).reshape(len(members), nstate)
-        return _Group(batch, members, expanded, states)
+        return _Group(batch, members, fields, states)
 
     def __len__(self) -> int:
         return len(self.sessions)

@@ -82,6 +82,11 @@ def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
     # 5.0 us) and moved the sphere the same way.
     spec.option.cone = CONES[config.cone]
     spec.option.impratio = config.impratio
+    # Constraint islands let the solver take each sphere's contacts apart: with one sphere
+    # there is nothing to split, and finding the islands costs 4.3 % of a physics step
+    # (instruction counts; with four spheres the islands save 3.9 %).
+    if config.robots == 1:
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
 
 
 def build_world(config: SessionConfig) -> World:
