@@ -545,8 +545,8 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--peer",
         metavar="DIR",
-        help="The build folder of LpzRobots (from ../shared/lpzrobots/build): time the same "
-        "work in the authors' simulator too and print our ratio over theirs.",
+        help="The build folder of LpzRobots, built headless (its install/ and src/): time "
+        "the same work in the authors' simulator too and print our ratio over theirs.",
     )
     parser.add_argument(
         "--lab", action="store_true", help="Measure serving the lab to a headless chromium."

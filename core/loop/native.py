@@ -50,11 +50,12 @@ ffi, lib = _load()
 
 
 def pointer(array: Any, ctype: str = "double *") -> Any:
-    """A cffi pointer to a C-contiguous numpy array's first element (the array must outlive
-    every use of the pointer)."""
+    """A cffi pointer to a C-contiguous numpy array's first element, for a field or an
+    argument of type ``ctype``. The pointer keeps the array alive while it lives itself; a
+    struct field set from it does not, so whoever fills a struct keeps the pointers."""
     if not array.flags.c_contiguous:
         raise ValueError("the compiled loop takes C-contiguous arrays only")
-    return ffi.cast(ctype, array.ctypes.data)
+    return ffi.from_buffer(ctype.replace("*", "[]"), array)
 
 
 def format_rows(table: Any, digits: int) -> str:
