@@ -8,7 +8,8 @@ TEST_STAMP := $(VENV)/.test-$(HASH)
 # Type stubs of the installed mujoco for pyright (its wheel has compiled modules, no .pyi).
 MUJOCO_STUBS := build/typings/mujoco/__init__.pyi
 # The closed loop in C: an editable install builds it in place; rebuilt when a source changes.
-LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core/controllers/*.h)
+LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core/controllers/*.h) \
+	core/loop/ffi_builder.py
 LOOP_STAMP := $(VENV)/.loop-built
 
 .PHONY: serve test lint typecheck format bench screenshot clean
@@ -76,4 +77,4 @@ screenshot: $(TEST_STAMP)
 	$(BIN)/python -m app.screenshot static/lab.png
 
 clean:
-	rm -rf $(VENV) build *.egg-info core/loop/_closed_loop*.so
+	rm -rf $(VENV) build *.egg-info core/loop/_closed_loop*.so core/loop/_loop_ffi.py

@@ -31,7 +31,7 @@ from core.loop.errors import NativeLoopError
 try:  # the compiled loop first: a missing or mismatched build is one line, not a traceback
     import core.loop.native  # noqa: F401
 except NativeLoopError as error:
-    sys.exit(str(error))
+    sys.exit(f"letitroll: {error}")
 
 from core.config import SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets

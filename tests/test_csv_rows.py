@@ -12,6 +12,8 @@ def test_c_formatted_rows_are_pythons_text_to_the_character():
     table = np.column_stack(
         [rng.standard_normal((500, 6)) * scales, np.zeros(500), np.full(500, -1e-320)]
     )
+    table[::7, 0], table[::11, 1], table[::13, 2] = np.nan, np.inf, -np.inf
+    table[::17, 3] = -np.nan  # a NaN with its sign set: Python writes no sign
     row = ",".join([f"%.{CSV_DIGITS}g"] * table.shape[1]) + "\n"
     expected = "".join(row % tuple(values) for values in table.tolist())
     assert format_rows(table, CSV_DIGITS) == expected

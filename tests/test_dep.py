@@ -113,7 +113,6 @@ def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
 def test_every_struct_field_comes_from_the_config(preset: str) -> None:
     config = COMPARED[preset]()
     fields = struct_fields("ltrDepParams")
-    assert set(dep.native_params(config)) == set(fields)
     params, values = rule_parameters(config), config.model_dump()
     for name in fields:
         assert name in values, f"ltrDepParams.{name} is not a DepConfig field"

@@ -33,4 +33,4 @@ def test_another_mujoco_is_refused_at_import_in_one_line_that_says_what_to_do():
     assert (
         f"built for MuJoCo {mujoco.__version__}" in lines[0] and "4.999.0 is installed" in lines[0]
     )
-    assert "install letitroll again" in lines[0]
+    assert lines[0].startswith("letitroll: ") and "install letitroll again" in lines[0]

@@ -14,14 +14,26 @@ import os
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 # What a build must not see or write to: local state and earlier build output.
+# The compiled loop and its cffi module too: the wheel must make its own.
 NOT_SOURCE = shutil.ignore_patterns(
-    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "runs", "snapshots"
+    ".git",
+    ".venv",
+    "build",
+    "dist",
+    "*.egg-info",
+    "__pycache__",
+    ".*_cache",
+    "runs",
+    "snapshots",
+    "_closed_loop*.so",
+    "_loop_ffi.py",
 )
 
 
@@ -55,6 +67,10 @@ def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) 
     dist = tmp_path / "dist"
     built = run([sys.executable, "-m", "build", "--wheel", "--outdir", dist, source], source, env)
     (wheel,) = dist.glob("letitroll-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = archive.namelist()
+    assert any(n.startswith("core/loop/_closed_loop") and n.endswith(".so") for n in names)
+    assert "core/loop/_loop_ffi.py" in names, "the wheel carries the loop's cffi module"
     # setuptools warns about deprecated metadata (a license table, say) while building.
     assert "Deprecat" not in built.stdout + built.stderr, built.stdout + built.stderr
 

@@ -162,17 +162,6 @@ def know_nothing(C: Array, H: Array, A: Array, B: Array, row: Array, config: Dep
     C[...] = normalised(C_update, A, config.kappa) if config.c_init > 0 else 0.0
 
 
-def native_params(config: DepConfig) -> dict[str, float]:
-    """The config as ``ltrDepParams`` takes it: every field of the struct, time_distance an
-    integer (the struct's one int field; c_init is read only by ``know_nothing``)."""
-    return {
-        "kappa": config.kappa,
-        "urate": config.urate,
-        "time_distance": config.time_distance,
-        "eps_h": config.eps_h,
-    }
-
-
 class DepController(CompiledRuleController):
     """One robot's DEP as a session drives it outside the compiled loop."""
 

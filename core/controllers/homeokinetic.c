@@ -23,10 +23,11 @@ static inline __attribute__((always_inline)) int learn_sized(ltrRuleIO* io,
     for (int k = 0; k < m; k++) prediction += A[i * m + k] * y_prev[k];
     xi[i] = x[i] - prediction;
   }
-  for (int k = 0; k < m; k++) { /* y = tanh(C x_prev + H); its slope g' goes to zeta for now */
-    double z = H[k];
-    for (int j = 0; j < n; j++) z += C[k * n + j] * x_prev[j];
-    y[k] = tanh(z);
+  /* y = tanh(C x_prev + H) with this C, H is the last step's output y_prev, computed by the
+   * same operations (ltr_homeokinetic_step below): taken as it is, not again; its slope g'
+   * goes to zeta for now */
+  for (int k = 0; k < m; k++) {
+    y[k] = y_prev[k];
     zeta[k] = 1.0 - y[k] * y[k];
   }
   for (int i = 0; i < n; i++) { /* L = A diag(g') C */

@@ -1,7 +1,7 @@
 """The learning rules a session can run, by name: the one table the closed loop reads.
 
 Each entry names the rule's C step and parameter struct (declared in its header
-``core/controllers/<rule>.h``), its state and scratch sizes and its random draws; the loop
+``core/controllers/<rule>.h``), the size of its state row and its random draws; the loop
 dispatches through the step's function pointer, so no C code lists the rules. DESIGN.md says
 step by step how to add one.
 """
@@ -61,7 +61,6 @@ class Rule:
     controller: Callable[[ControllerArrays, int, Any, np.random.Generator], Controller]
     # config -> the C struct's values by field name; None: the config's own fields
     native_params: Callable[[Any], Mapping[str, float]] | None = None
-    work_size: Callable[[int, int, Any], int] = lambda n, m, config: 0  # scratch floats
     presets: Mapping[str, Callable[[], Any]] = field(default_factory=dict)  # named parameter sets
     # (C, A, rule-state row) -> the m eigenvalues of the rule's loop matrix, largest first
     loop_eigenvalues: Callable[[Array, Array, Array], NDArray[np.complex128]] = response_eigenvalues
@@ -105,7 +104,6 @@ RULES: dict[str, Rule] = {
         config=dep.DepConfig,
         c_step="ltr_dep_step",
         c_params="ltrDepParams",
-        native_params=dep.native_params,  # time_distance is the struct's int field
         state_size=dep.state_size,
         draws=lambda n, m: 0,
         controller=dep.DepController,

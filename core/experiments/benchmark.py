@@ -19,6 +19,7 @@ from core.config import SensorKind, SessionConfig
 from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
 from core.experiments.end_to_end import measure_end_to_end, measure_start_up
 from core.experiments.summary import summarise
+from core.loop import closed_loop
 from core.loop.batch import SessionBatch
 from core.loop.session import Session
 
@@ -136,7 +137,7 @@ def recorded_targets(session: Session, steps: int) -> np.ndarray:
     return np.ascontiguousarray(session.recorder.trajectory().motors * travel)
 
 
-INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
+INPUTS = closed_loop.INPUTS
 
 
 def recorded_inputs(batch: SessionBatch, steps: int) -> np.ndarray:

@@ -100,10 +100,13 @@ START_UP_REPEATS = 5  # best of: start-up is short and the machine noisy
 
 def user_environment() -> dict[str, str]:
     """The environment a user's command runs in: this project importable, bytecode caches
-    kept (this sandbox sets PYTHONDONTWRITEBYTECODE; a user's Python does not)."""
+    kept (this sandbox sets PYTHONDONTWRITEBYTECODE; a user's Python does not), and no
+    MUJOCO_GL (letitroll's command sets its own; a user's shell has none)."""
     project = Path(__file__).resolve().parents[2]
     env = {**os.environ, "PYTHONPATH": str(project)}
     env.pop("PYTHONDONTWRITEBYTECODE", None)
+    if env.get("MUJOCO_GL") == "disable":  # as the command set it for itself
+        env.pop("MUJOCO_GL")
     return env
 
 
@@ -119,24 +122,29 @@ def fresh_copy(folder: Path) -> Path:
 
 
 def measure_start_up() -> dict[str, float]:
-    """What ``run --seconds 1`` costs over importing numpy and mujoco, alternately, best of
-    START_UP_REPEATS; and the first such run of a freshly installed copy (its bytecode not
-    yet written) over the later ones."""
+    """What ``run --seconds 1`` costs over importing numpy and mujoco as a user types it
+    (mujoco then loads GLFW), and over the same import without GLFW (as letitroll imports
+    mujoco), alternately, best of START_UP_REPEATS; and the first such run of a freshly
+    installed copy (its bytecode not yet written) over the later ones."""
     env = user_environment()
+    headless = {**env, "MUJOCO_GL": "disable"}
     imports = [sys.executable, "-c", "import numpy, mujoco"]
     with tempfile.TemporaryDirectory(prefix="letitroll-start-") as folder:
         fresh_env = {**env, "PYTHONPATH": str(fresh_copy(Path(folder)))}
         out = str(Path(folder) / "run")
         run = [sys.executable, "-m", "core.cli", "run", "--seconds", "1", "--out", out]
         first = time_commands([run], Path(folder), fresh_env)
-        runs, bare = [], []
+        runs, bare, bare_headless = [], [], []
         for _ in range(START_UP_REPEATS):
             runs.append(time_commands([run], Path(folder), fresh_env))
             bare.append(time_commands([imports], Path(folder), env))
+            bare_headless.append(time_commands([imports], Path(folder), headless))
     return {
         "start_up_run_1s_wall_s": round(min(runs), 3),
         "start_up_import_numpy_mujoco_wall_s": round(min(bare), 3),
         "start_up_run_1s_over_import_ratio": round(min(runs) / min(bare), 3),
+        "start_up_import_numpy_mujoco_without_glfw_wall_s": round(min(bare_headless), 3),
+        "start_up_run_1s_over_import_without_glfw_ratio": round(min(runs) / min(bare_headless), 3),
         "start_up_first_run_after_install_wall_s": round(first, 3),
         "start_up_first_over_later_run_ratio": round(first / min(runs), 3),
     }

@@ -19,7 +19,6 @@ from core.files import atomic_writer, write_atomically
 from core.loop.native import format_rows
 from core.loop.recorder import Trajectory
 from core.loop.session import Session
-from core.snapshot import RECENT_SECONDS
 
 
 def trajectory_header(n_sensors: int, n_motors: int) -> list[str]:
@@ -84,6 +83,8 @@ def run_experiment(
     seconds done, and KeyboardInterrupt is raised once the files are in place (the caller
     saves a snapshot to continue from).
     """
+    from core.snapshot import RECENT_SECONDS  # rows a snapshot keeps: the rest are forgotten
+
     started = session.time
     out.mkdir(parents=True, exist_ok=True)
     dt = session.config.control_dt

@@ -1,8 +1,8 @@
 """Parameter studies beside the paper's claims: one metric, IR against axis sensors, over
 controller settings, each next to what the authors' own simulator gave for the same setting.
 
-A study is declared once (``STUDIES``); ``reproduce`` runs its cases through the same pool as
-the experiments (each case is an ``Experiment`` made from the study), and the report renders
+A study is declared once (``STUDIES``); ``reproduce`` runs its cases as it runs the
+experiments (each case is an ``Experiment`` made from the study), and the report renders
 per-seed tables, a two-sided Mann-Whitney p per setting and a verdict on where the claim holds.
 """
 

@@ -1,1 +1,1 @@
-"""The running loop: a session, its compiled closed-loop kernel, batches and recording."""
+"""The running loop: a session, its closed loop in C, batches on MuJoCo's batch, recording."""

@@ -31,6 +31,13 @@ STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 BATCH_CHUNK_STEPS = 5 * CHUNK_STEPS
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (a container's share, not the host's count)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 def model_arrays(model: mujoco.MjModel) -> dict[str, np.ndarray]:
     """Every array of the model by the name ``mjb_expand`` knows it by (mjOption's fields
     as 'opt.<name>', as mjOption keeps them: float64 or int32)."""
@@ -103,7 +110,7 @@ class SessionBatch:
 
     def __init__(self, configs: Sequence[SessionConfig], threads: int | None = None) -> None:
         self.sessions = [Session(config) for config in configs]
-        self.threads = max(1, min(threads or os.cpu_count() or 1, len(self.sessions)))
+        self.threads = max(1, min(threads or usable_cores(), len(self.sessions)))
         models = [session.model for session in self.sessions]
         self._groups = [self._make_group(m, fields) for m, fields in share_a_batch(models)]
 
@@ -111,10 +118,9 @@ class SessionBatch:
         """An mjBatch over the first member's model, with ``fields`` (where the members'
         models differ) expanded to each run's own values."""
         models = [self.sessions[k].model for k in members]
-        config = ffi.new("mjBatchConfig *", {"nthread": self.threads, "persistent": 0})
         error = ffi.new("char[]", 500)
-        batch = lib.mjb_makeBatch(closed_loop.model_pointer(models[0]), len(members), config,
-                                  error, 500)  # fmt: skip
+        model = closed_loop.model_pointer(models[0])
+        batch = lib.ltr_make_batch(model, len(members), self.threads, error, 500)
         if batch == ffi.NULL:
             raise RuntimeError(f"MuJoCo could not make a batch: {ffi.string(error).decode()}")
         batch = ffi.gc(batch, lib.mjb_deleteBatch)
@@ -154,16 +160,20 @@ class SessionBatch:
             loops = [s.loop_for(calls[k]) for k, s in zip(group.members, sessions, strict=True)]
             pointers = ffi.new("ltrLoop *[]", [loop.loop for loop in loops])
             failed = lib.ltr_run_batch(group.batch, pointers)
-            if failed:
-                statuses = lib.mjb_status(group.batch)
+            statuses = lib.mjb_status(group.batch)
+            for i, (k, session, loop) in enumerate(
+                zip(group.members, sessions, loops, strict=True)
+            ):
+                if not statuses[i]:
+                    session.finish_part(calls[k], loop)
+            if failed:  # the others are whole; MuJoCo left a failed run's physics as it was
+                for row, session in zip(group.states, sessions, strict=True):
+                    mujoco.mj_setState(session.model, session.data, row, STATE)
                 sim = next(i for i in range(len(sessions)) if statuses[i])
                 message = ffi.string(lib.mjb_error(group.batch, sim)).decode()
                 raise RuntimeError(f"MuJoCo failed in run {group.members[sim]}: {message}")
-            for k, session, loop in zip(group.members, sessions, loops, strict=True):
-                session.finish_part(calls[k], loop)
         for row, session in zip(group.states, sessions, strict=True):
             mujoco.mj_setState(session.model, session.data, row, STATE)
-            mujoco.mj_kinematics(session.model, session.data)  # poses for viewers
 
     def advance(self, steps: int | Sequence[int]) -> None:
         """Advance every run by ``steps`` control steps (or run k by ``steps[k]``), all runs

@@ -9,7 +9,7 @@ by the session: the struct holds pointers into them, valid while ``LoopStruct`` 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -24,6 +24,8 @@ from core.loop.native import ffi, lib, pointer, struct_fields
 from core.loop.recorder import Trajectory
 from core.world.build import World
 
+# What the bench's log of a run's physics inputs holds per physics step (ltrLoop.input_log).
+INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 SENSOR_KINDS = {
     "axis": lib.LTR_SENSORS_AXIS,
     "ir": lib.LTR_SENSORS_IR,
@@ -48,6 +50,21 @@ def _array_pointer(array: NDArray[Any]) -> Any:
     return pointer(array, _C_TYPES[array.dtype])
 
 
+INTEGER_TYPES = frozenset({"int", "unsigned int", "long", "long long", "unsigned char"})
+
+
+def fill(struct: Any, ctype: str, values: Mapping[str, Any], source: str) -> Any:
+    """Set every field of a ``ctype`` struct from ``values`` by name; a field ``values`` does
+    not give is an error naming ``source``, never a silent zero."""
+    for name, field in ffi.typeof(ctype).fields:
+        if name not in values:
+            raise ValueError(f"{ctype}.{name} has no value from {source}")
+        value = values[name]
+        is_integer = field.type.kind == "primitive" and field.type.cname in INTEGER_TYPES
+        setattr(struct, name, int(value) if is_integer else value)
+    return struct
+
+
 def native_values(config: Any) -> dict[str, float]:
     """A rule config's fields as its C parameter struct takes them: None is an infinite
     bound, booleans and integers are numbers."""
@@ -65,31 +82,33 @@ def rule_parameters(config: Any) -> Any:
     (or the rule's ``native_params``) does not give is an error, not a silent zero."""
     rule = RULES[config.rule]
     values = rule.native_params(config) if rule.native_params else native_values(config)
-    params = ffi.new(f"{rule.c_params} *")
-    for name, field in ffi.typeof(rule.c_params).fields:
-        if name not in values:
-            raise ValueError(f"{rule.c_params}.{name} has no value from the {config.rule} config")
-        is_integer = field.type.kind == "primitive" and "int" in field.type.cname
-        setattr(params, name, int(values[name]) if is_integer else values[name])
-    return params
+    return fill(ffi.new(f"{rule.c_params} *"), rule.c_params, values, f"the {config.rule} config")
 
 
 def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
     """``ltrPhysics`` from the session's robot, sensor and timing configs."""
     s, r = config.sensors, config.robot
-    p = ffi.new("ltrPhysics *")
-    p.radius, p.travel = r.radius, r.travel
-    p.control_dt, p.physics_dt = config.control_dt, config.physics_dt
-    p.physics_per_control = config.control_every
-    p.yaw_damping, p.yaw_threshold = r.yaw_damping, r.yaw_damping_threshold
-    p.servo_kp = r.servo_kp * r.slider_mass  # KP scales with the mass it drives
-    p.servo_kd, p.servo_ki, p.servo_force_limit = r.servo_kd, r.servo_ki, r.servo_force_limit
-    p.sensor_kind = SENSOR_KINDS[s.kind]
-    p.ir_range = s.ir_range * 2.0 * r.radius
-    p.ir_exponent, p.ir_inset = s.ir_exponent, s.ir_inset
-    p.ray_groups = [int(g) for g in ray_groups]
-    p.noise_std, p.noise_correlation = s.noise, s.noise_correlation
-    return p[0]
+    values = {
+        "radius": r.radius,
+        "travel": r.travel,
+        "control_dt": config.control_dt,
+        "physics_dt": config.physics_dt,
+        "physics_per_control": config.control_every,
+        "yaw_damping": r.yaw_damping,
+        "yaw_threshold": r.yaw_damping_threshold,
+        "servo_kp": r.servo_kp * r.slider_mass,  # KP scales with the mass it drives
+        "servo_kd": r.servo_kd,
+        "servo_ki": r.servo_ki,
+        "servo_force_limit": r.servo_force_limit,
+        "sensor_kind": SENSOR_KINDS[s.kind],
+        "ir_range": s.ir_range * 2.0 * r.radius,  # in diameters in the config
+        "ir_exponent": s.ir_exponent,
+        "ir_inset": s.ir_inset,
+        "ray_groups": [int(g) for g in ray_groups],
+        "noise_std": s.noise,
+        "noise_correlation": s.noise_correlation,
+    }
+    return fill(ffi.new("ltrPhysics *"), "ltrPhysics", values, "the session config")[0]
 
 
 def bodies_array(world: World) -> Any:
@@ -101,27 +120,6 @@ def bodies_array(world: World) -> Any:
         body.ctrl_adr = [int(a) for a in world.ctrl_adr[r]]
         body.slider_qpos = [int(a) for a in world.slider_qpos[r]]
     return bodies
-
-
-def work_size(configs: Sequence[Any], n: int, m: int) -> int:
-    """Scratch floats the loop's rules need, the largest of them (at least one)."""
-    return max([1, *(RULES[c.rule].work_size(n, m, c) for c in configs)])
-
-
-@dataclass
-class LoopStruct:
-    """An ``ltrLoop`` and everything its pointers point into, kept alive together."""
-
-    loop: Any  # cdata ltrLoop *
-    keep: list[Any]  # cffi objects and numpy arrays the struct points into
-
-    @property
-    def steps_done(self) -> int:
-        return int(self.loop.steps_done)
-
-    @property
-    def rows_recorded(self) -> int:
-        return int(self.loop.rows_recorded)
 
 
 @dataclass
@@ -138,15 +136,28 @@ class LoopInputs:
     diverged: NDArray[np.uint8]  # (R,) out
 
 
+@dataclass
+class LoopStruct:
+    """An ``ltrLoop`` and everything its pointers point into, kept alive together."""
+
+    loop: Any  # cdata ltrLoop *
+    inputs: LoopInputs  # the arrays it reads and writes
+    keep: list[Any]  # the cffi objects its fields point into
+
+    @property
+    def steps_done(self) -> int:
+        return int(self.loop.steps_done)
+
+    @property
+    def rows_recorded(self) -> int:
+        return int(self.loop.rows_recorded)
+
+
 def build_loop(
-    config: SessionConfig,
-    physics: Any,
-    bodies: Any,
-    rules: Sequence[tuple[Any, Any]],
-    work: NDArray[np.float64],
-    inputs: LoopInputs,
+    physics: Any, bodies: Any, rules: Sequence[tuple[Any, Any]], inputs: LoopInputs
 ) -> LoopStruct:
-    """Fill an ``ltrLoop`` for one call; ``rules`` holds each robot's (config, params)."""
+    """Fill an ``ltrLoop`` for one run of the loop over ``inputs``; ``rules`` holds each
+    robot's (rule config, C parameter struct)."""
     arrays = inputs.arrays
     loop = ffi.new("ltrLoop *")
     loop.robots, loop.n, loop.m = arrays.robots, arrays.n_sensors, arrays.n_motors
@@ -154,10 +165,10 @@ def build_loop(
     loop.step_count = inputs.step_count
     loop.physics = physics
     loop.bodies = bodies
-    keep: list[Any] = [bodies, work, inputs]
+    keep: list[Any] = [bodies]
     loop.servo = pointer(inputs.servo)
     loop.noise.white = pointer(inputs.white)
-    loop.noise.per_robot = inputs.white.shape[2] if inputs.white.ndim == 3 else 0
+    loop.noise.per_robot = inputs.white.shape[2]
     loop.noise.state = pointer(inputs.noise_state)
     for field in fields(ControllerArrays):
         value = getattr(arrays, field.name)
@@ -170,18 +181,16 @@ def build_loop(
         rule = RULES[rule_config.rule]
         entry.step = getattr(lib, rule.c_step)
         entry.params = params
-        entry.draws = rule.draws(arrays.n_sensors, arrays.n_motors)
         keep.append(params)
     loop.rules = rule_array
     keep.append(rule_array)
-    loop.work = pointer(work)
     rows = inputs.rows
     loop.rows.record_every = inputs.record_every
     loop.rows.capacity = len(rows.t)
     for field in fields(Trajectory):
         setattr(loop.rows, field.name, pointer(getattr(rows, field.name)))
     loop.diverged = pointer(inputs.diverged, "unsigned char *")
-    return LoopStruct(loop, keep)
+    return LoopStruct(loop, inputs, keep)
 
 
 def model_pointer(model: mujoco.MjModel) -> Any:

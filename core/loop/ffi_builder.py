@@ -18,15 +18,13 @@ CONTROLLERS_DIR = LOOP_DIR.parent / "controllers"
 MODULE = "core.loop._loop_ffi"
 
 # The parts of MuJoCo's own API the Python side calls, as cffi sees them: the types stay
-# opaque (only pointers cross), the batch functions are mjbatch.h's.
+# opaque (only pointers cross; no MuJoCo struct is laid out here), the functions are
+# mjbatch.h's of the pinned MuJoCo (check them against it when the pin moves).
 MUJOCO_DECLARATIONS = """
 typedef double mjtNum;
 typedef struct mjModel_ mjModel;
 typedef struct mjData_ mjData;
 typedef struct mjBatch_ mjBatch;
-typedef struct { int nthread; unsigned char persistent; } mjBatchConfig;
-mjBatch* mjb_makeBatch(const mjModel* m, int nsim, const mjBatchConfig* config,
-                       char* error, int error_sz);
 void mjb_deleteBatch(mjBatch* b);
 int mjb_nstate(const mjBatch* b);
 mjtNum* mjb_state(mjBatch* b);

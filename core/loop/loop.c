@@ -18,11 +18,27 @@ static const double DERIVATIVE_BOUND = 0.9; /* on its derivative term, likewise 
 
 int ltr_mujoco_version(void) { return mjVERSION_HEADER; }
 
+void ltr_struct_sizes(long long* sizes) {
+  const long long all[LTR_STRUCTS] = {
+      sizeof(ltrPhysics), sizeof(ltrBody), sizeof(ltrLearning), sizeof(ltrRuleIO),
+      sizeof(ltrRule),    sizeof(ltrNoise), sizeof(ltrRows),    sizeof(ltrStatus),
+      sizeof(ltrLoop)};
+  for (int i = 0; i < LTR_STRUCTS; i++) sizes[i] = all[i];
+}
+
+mjBatch* ltr_make_batch(const mjModel* m, int nsim, int nthread, char* error, int error_size) {
+  mjBatchConfig config;
+  mjb_defaultConfig(&config);
+  config.nthread = nthread;
+  config.persistent = 0; /* each run is its row of integration states, as a session keeps */
+  return mjb_makeBatch(m, nsim, &config, error, error_size);
+}
+
 /* LpzRobots' slider PID: F = clip(KP (e + I + D), +-limit), I += dt KI e bounded,
  * D = KD de/dt bounded; the first step after a reset pushes nothing. */
 static void drive_servos(mjData* d, const ltrLoop* loop) {
   const ltrPhysics* p = &loop->physics;
-  const double dt = p->physics_dt;
+  const double dt = p->physics_dt, per_second = 1.0 / p->physics_dt;
   for (int r = 0; r < loop->robots; r++) {
     const ltrBody* body = &loop->bodies[r];
     for (int k = 0; k < SERVOS; k++) {
@@ -30,7 +46,7 @@ static void drive_servos(mjData* d, const ltrLoop* loop) {
       double force = 0.0;
       double error = servo[LTR_SERVO_TARGET] - d->qpos[body->slider_qpos[k]];
       if (servo[LTR_SERVO_STARTED] != 0.0) {
-        double rate = (error - servo[LTR_SERVO_LAST_ERROR]) / dt;
+        double rate = (error - servo[LTR_SERVO_LAST_ERROR]) * per_second;
         double integral = servo[LTR_SERVO_INTEGRAL] + dt * p->servo_ki * error;
         servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, INTEGRAL_BOUND);
         double derivative = ltr_clip(p->servo_kd * rate, DERIVATIVE_BOUND);
@@ -128,18 +144,19 @@ void ltr_status(const mjData* d, const ltrBody* bodies, int robots, double radiu
   }
 }
 
-/* Sensors, noise and one rule step for robot r; 0 when its state went non-finite. */
-static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int step) {
+/* Sensors, noise and one rule step for robot r; 0 when its state went non-finite.
+ * innovation is the noise's std of fresh noise per step, sigma sqrt(1 - c^2). */
+static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int step,
+                         double innovation) {
   const int n = loop->n, mm = loop->m;
   const ltrPhysics* p = &loop->physics;
   ltrLearning* l = &loop->learning;
   double x[LTR_MAX_SENSORS], y[LTR_MAX_MOTORS];
-  if (p->yaw_damping > 0.0) damp_yaw(d, p, &loop->bodies[r]);
+  damp_yaw(d, p, &loop->bodies[r]); /* with no damping it sets no torque */
   ltr_read_sensors(m, d, loop, r, x);
   const double* white = loop->noise.white + ((size_t)step * loop->robots + r) * loop->noise.per_robot;
   double* coloured = loop->noise.state + n * r;
   const double c = p->noise_correlation;
-  const double innovation = p->noise_std * sqrt(1.0 - c * c);
   for (int i = 0; i < n; i++) {
     coloured[i] = c * coloured[i] + innovation * white[i];
     x[i] += coloured[i];
@@ -150,10 +167,11 @@ static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int 
       .C = l->C + r * mm * n, .H = l->H + r * mm, .A = l->A + r * n * mm, .B = l->B + r * n,
       .x_prev = l->x_prev + r * n, .y_prev = l->y_prev + r * mm, .has_prev = l->has_prev[r],
       .x = x, .draws = white + n, .state = state, .params = loop->rules[r].params,
-      .work = loop->work, .y = y, .xi = l->xi + r * n, .error = l->error + r,
+      .y = y, .xi = l->xi + r * n, .error = l->error + r,
   };
   int status = loop->rules[r].step(&io);
   int finite = status == LTR_STEP_OK && ltr_all_finite(x, n) && ltr_all_finite(y, mm) &&
+               ltr_all_finite(io.C, mm * n) && ltr_all_finite(io.H, mm) &&
                ltr_all_finite(io.A, n * mm) && ltr_all_finite(io.B, n) &&
                ltr_all_finite(state, loop->rule_state_width);
   if (!finite) { /* nothing non-finite reaches the actuators: the masses go to the centre */
@@ -171,7 +189,7 @@ static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int 
 
 /* The bench's record of what physics alone must be given to move the same way. */
 static void log_inputs(const mjModel* m, const mjData* d, ltrLoop* loop, long long physics_step) {
-  if (loop->input_log == NULL) return;
+  if (loop->input_log == NULL || physics_step >= loop->input_log_rows) return;
   const int spec = mjSTATE_CTRL | mjSTATE_XFRC_APPLIED;
   mj_getState(m, d, loop->input_log + physics_step * mj_stateSize(m, spec), spec);
 }
@@ -180,12 +198,14 @@ int ltr_run(const mjModel* m, mjData* d, ltrLoop* loop, int n_steps) {
   loop->steps_done = 0;
   loop->rows_recorded = 0;
   int any_diverged = 0;
+  const double c = loop->physics.noise_correlation;
+  const double innovation = loop->physics.noise_std * sqrt(1.0 - c * c);
   for (int step = 0; step < n_steps && !any_diverged; step++) {
     /* kinematics and collisions of the present state first: the sensors see the present,
      * and a run resumed from a saved integration state continues bit for bit */
     mj_step1(m, d);
     for (int r = 0; r < loop->robots; r++) {
-      if (!control_robot(m, d, loop, r, step)) {
+      if (!control_robot(m, d, loop, r, step, innovation)) {
         loop->diverged[r] = 1;
         any_diverged = 1; /* finish this step for every robot, then return */
       }

@@ -1,8 +1,9 @@
 /* The closed loop's data: one plain struct per concern, every buffer owned by the caller.
  *
- * This header is read twice: by the C compiler, and by core/loop/native.py, which hands the
- * declarations (lines starting with '#' removed) to cffi, so Python fills these structs by
- * field name. Keep it plain C declarations: no macros in declarations, no includes below.
+ * This header is read twice: by the C compiler, and at build time by core/loop/ffi_builder.py,
+ * which hands the declarations (lines starting with '#' removed) to cffi, so Python fills these
+ * structs by field name. Keep it plain C declarations: no macros in declarations, no includes
+ * below.
  */
 #ifndef LETITROLL_LOOP_H_
 #define LETITROLL_LOOP_H_
@@ -85,7 +86,6 @@ typedef struct {           /* what one rule's step reads and writes for one robo
   const double* draws;     /* this step's standard normal draws beyond the sensor noise */
   double* state;           /* the rule's own state row */
   const void* params;      /* the rule's parameter struct */
-  double* work;            /* scratch, at least the rule's work size */
   double* y;               /* out (m): this step's motor values */
   double* xi;              /* out (n): the model error (left as it was when none) */
   double* error;           /* out: the rule's error (left as it was when none) */
@@ -97,7 +97,6 @@ typedef int (*ltrRuleStep)(ltrRuleIO* io);
 typedef struct {           /* the rule one robot runs */
   ltrRuleStep step;
   const void* params;      /* its parameter struct (the rule's own type) */
-  int draws;               /* standard normal draws per step it reads beyond the noise */
 } ltrRule;
 
 typedef struct {           /* the sensor noise: pre-drawn white noise and the AR(1) state */
@@ -135,11 +134,12 @@ typedef struct {           /* one run's closed loop: everything but MuJoCo's mod
   ltrNoise noise;
   ltrLearning learning;
   const ltrRule* rules;    /* (R) */
-  double* work;            /* scratch for the rules, the largest work size of them */
   ltrRows rows;
   unsigned char* diverged; /* (R) out: set for a robot whose state went non-finite */
   mjtNum* input_log;       /* NULL, or (the bench) room for each physics step's controls and
-                            * applied forces, mj_getState(mjSTATE_CTRL | mjSTATE_XFRC_APPLIED) */
+                            * applied forces, mj_getState(mjSTATE_CTRL | mjSTATE_XFRC_APPLIED),
+                            * from the call's first step on */
+  long long input_log_rows; /* physics steps input_log has room for */
   int steps_requested;     /* for ltr_run_batch: control steps to run */
   int steps_done;          /* out: control steps done by the last call */
   int rows_recorded;       /* out: rows written by the last call */
@@ -147,6 +147,16 @@ typedef struct {           /* one run's closed loop: everything but MuJoCo's mod
 
 /* The MuJoCo version the loop was compiled against (mjVERSION_HEADER). */
 int ltr_mujoco_version(void);
+
+/* The sizes of the structs above as the compiler laid them out, in this order: ltrPhysics,
+ * ltrBody, ltrLearning, ltrRuleIO, ltrRule, ltrNoise, ltrRows, ltrStatus, ltrLoop (a check
+ * that cffi reads the header as the compiler does). */
+enum { LTR_STRUCTS = 9 };
+void ltr_struct_sizes(long long* sizes);
+
+/* A batch of nsim simulations of a copy of m on nthread threads (one mjData per thread, each
+ * simulation its row of integration states); NULL with error written when MuJoCo refuses. */
+mjBatch* ltr_make_batch(const mjModel* m, int nsim, int nthread, char* error, int error_size);
 
 /* Run up to n_steps control steps; stop early after a step in which a robot diverged.
  * Returns the steps done (also in loop->steps_done). */

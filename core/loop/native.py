@@ -17,7 +17,10 @@ import mujoco  # loads libmujoco, which the loop library links to by its soname
 from core.loop.errors import NativeLoopError
 
 LOOP_DIR = Path(__file__).resolve().parent
-REBUILD = "install letitroll again (pip install --force-reinstall letitroll, or make) to compile it"
+REBUILD = (
+    "install letitroll again to compile it (in its checkout: make clean, then make serve or "
+    "make test; else pip install --force-reinstall --no-deps with what you installed from)"
+)
 
 
 def library_path() -> Path:
@@ -26,21 +29,38 @@ def library_path() -> Path:
         candidate = LOOP_DIR / f"_closed_loop{suffix}"
         if candidate.exists():
             return candidate
-    raise NativeLoopError(f"letitroll's compiled loop is missing: {REBUILD}")
+    raise NativeLoopError(f"the compiled loop is missing: {REBUILD}")
+
+
+STRUCTS = ("ltrPhysics", "ltrBody", "ltrLearning", "ltrRuleIO", "ltrRule", "ltrNoise",
+           "ltrRows", "ltrStatus", "ltrLoop")  # fmt: skip
+
+
+def check_struct_sizes(ffi: Any, library: Any) -> None:
+    """Refuse a library whose structs the compiler laid out otherwise than cffi reads them
+    (a header and a library from different builds)."""
+    sizes = ffi.new("long long[]", int(library.LTR_STRUCTS))
+    library.ltr_struct_sizes(sizes)
+    for name, size in zip(STRUCTS, sizes, strict=True):
+        if ffi.sizeof(name) != size:
+            raise NativeLoopError(
+                f"the compiled loop does not match its headers ({name}): {REBUILD}"
+            )
 
 
 def _load() -> tuple[Any, Any]:
     try:
         from core.loop._loop_ffi import ffi
     except ImportError:
-        raise NativeLoopError(f"letitroll's compiled loop is missing: {REBUILD}") from None
+        raise NativeLoopError(f"the compiled loop is missing: {REBUILD}") from None
     library: Any = ffi.dlopen(str(library_path()))
+    check_struct_sizes(ffi, library)
     built, running = int(library.ltr_mujoco_version()), int(mujoco.mj_version())
     built_name = f"{built // 1000000}.{built // 1000 % 1000}.{built % 1000}"
     running_name = f"{running // 1000000}.{running // 1000 % 1000}.{running % 1000}"
     if built != running:
         raise NativeLoopError(
-            f"letitroll's compiled loop was built for MuJoCo {built_name} but MuJoCo "
+            f"the compiled loop was built for MuJoCo {built_name} but MuJoCo "
             f"{running_name} is installed: {REBUILD} against this MuJoCo"
         )
     return ffi, library

@@ -27,7 +27,6 @@ class RuleStepper:
         n, m = arrays.n_sensors, arrays.n_motors
         self.params = rule_parameters(config)
         self.step_function = getattr(lib, rule.c_step)
-        self.work = np.zeros(max(1, rule.work_size(n, m, config)))
         self.draws_per_step = rule.draws(n, m)
         self.y = np.zeros(m)
         self._x = np.zeros(n)
@@ -53,7 +52,7 @@ class RuleStepper:
             setattr(io, name, pointer(value))
         io.x_prev, io.y_prev, io.has_prev = pointer(x_prev), pointer(y_prev), int(a.has_prev[r])
         io.x, io.draws, io.state = pointer(self._x), pointer(self._draws), pointer(self._state)
-        io.params, io.work = self.params, pointer(self.work)
+        io.params = self.params
         io.y, io.xi, io.error = pointer(self.y), pointer(xi), pointer(error)
         status = int(self.step_function(io))
         for name, value in rows.items():

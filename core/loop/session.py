@@ -10,13 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
 from core import metrics
-from core import snapshot as snapshot_format
 from core.config import N_MOTORS, RuleConfig, SensorKind, SessionConfig, sensitivity_problem
 from core.controllers.arrays import ControllerArrays
 from core.controllers.registry import (
@@ -30,10 +29,13 @@ from core.loop import closed_loop, servo
 from core.loop.native import ffi, lib, pointer
 from core.loop.readout import Poses, Status, push_velocity
 from core.loop.recorder import Recorder, Trajectory
-from core.snapshot import Snapshot
 from core.world.build import World, build_world
 from core.world.robot import AXES, MASS_GEOM_GROUP
 from core.world.scene import SceneError
+
+if TYPE_CHECKING:  # the snapshot document is imported when a snapshot is made or read
+    from core import snapshot as snapshot_format
+    from core.snapshot import Snapshot
 
 CHUNK_STEPS = 1000  # control steps per call of the compiled loop on long stretches
 
@@ -48,7 +50,6 @@ class PreparedCall:
     block: Trajectory  # room for the rows
     physics: Any  # ltrPhysics
     rules: list[tuple[Any, Any]]  # each robot's (rule config, C parameter struct)
-    work: np.ndarray  # the rules' scratch
     done: int = 0
     rows: int = 0
 
@@ -200,8 +201,8 @@ class Session:
 
     def prepare_call(self, steps: int) -> PreparedCall:
         """Everything one call of the closed loop needs for ``steps`` control steps: the
-        noise drawn for them, room for their rows, the filled ``ltrLoop``. A session runs it
-        itself (``advance``) or hands it to a batch."""
+        configs taken in, the noise drawn for them, room for their rows, the loop's constants.
+        A session runs it itself (``advance``) or hands it to a batch (``loop_for``)."""
         if steps < 0:
             raise ValueError("steps must be >= 0")
         problem = sensitivity_problem(self.config)
@@ -214,8 +215,15 @@ class Session:
         draws = n + draws_per_step(configs, n, N_MOTORS)
         white = self.noise_rng.standard_normal((steps, self.robot_count, draws))
         block = Trajectory.empty(steps // self.record_every + 1, self.robot_count, n, N_MOTORS)
-        work = np.zeros(closed_loop.work_size(configs, n, N_MOTORS))
-        return PreparedCall(steps, white, block, physics, rules, work)
+        return PreparedCall(steps, white, block, physics, rules)
+
+    def _still_call(self) -> PreparedCall:
+        """A call of no steps with the configs as they are, taking nothing in: what reading
+        the sensors and replaying targets build their loop struct from."""
+        physics, rules = self._loop_constants()
+        n, robots = self.n_sensors, self.robot_count
+        block = Trajectory.empty(1, robots, n, N_MOTORS)
+        return PreparedCall(0, np.zeros((1, robots, n)), block, physics, rules)
 
     def _loop_for(self, call: PreparedCall) -> closed_loop.LoopStruct:
         """The ``ltrLoop`` for what is left of ``call``, pointing into this session's arrays."""
@@ -229,12 +237,14 @@ class Session:
             record_every=self.record_every,
             diverged=np.zeros(self.robot_count, dtype=np.uint8),
         )
-        loop = closed_loop.build_loop(
-            self.config, call.physics, self._bodies, call.rules, call.work, inputs
-        )
+        loop = closed_loop.build_loop(call.physics, self._bodies, call.rules, inputs)
         if self.input_log is not None:  # the part starts this far into the call's log
             first = call.done * self.config.control_every
-            loop.loop.input_log = pointer(self.input_log[first:])
+            log = self.input_log[first:]
+            size = mujoco.mj_stateSize(self.model, closed_loop.INPUTS)
+            if log.ndim != 2 or log.shape[1] != size:
+                raise ValueError(f"input_log needs rows of {size} values (CTRL | XFRC_APPLIED)")
+            loop.loop.input_log, loop.loop.input_log_rows = pointer(log), len(log)
         return loop
 
     def loop_for(self, call: PreparedCall) -> closed_loop.LoopStruct:
@@ -249,8 +259,7 @@ class Session:
         call.done += loop.steps_done
         call.rows += loop.rows_recorded
         self.step_count = int(loop.loop.step_count)
-        inputs: closed_loop.LoopInputs = loop.keep[2]
-        for r in np.flatnonzero(inputs.diverged):
+        for r in np.flatnonzero(loop.inputs.diverged):
             self.controllers[r].recover()
 
     def finish_call(self, call: PreparedCall) -> None:
@@ -272,8 +281,7 @@ class Session:
         each mass towards that row's place along its slider (metres). No sensing, learning
         or recording; what the bench compares the loop with, and how tests hold masses."""
         rows = np.ascontiguousarray(targets, dtype=np.float64)
-        call = self.prepare_call(0)
-        loop = self._loop_for(call)
+        loop = self._loop_for(self._still_call())
         lib.ltr_replay(
             closed_loop.model_pointer(self.model), closed_loop.data_pointer(self.data),
             loop.loop, pointer(rows), len(rows), len(rows),
@@ -298,7 +306,7 @@ class Session:
         """Noise-free sensor values of every robot now (R, n), as the loop reads them."""
         mujoco.mj_kinematics(self.model, self.data)  # poses of the current state
         out = np.zeros((self.robot_count, self.n_sensors))
-        loop = self._loop_for(self.prepare_call(0))
+        loop = self._loop_for(self._still_call())
         for r in range(self.robot_count):
             lib.ltr_read_sensors(
                 closed_loop.model_pointer(self.model), closed_loop.data_pointer(self.data),
@@ -314,6 +322,8 @@ class Session:
     def snapshot(self, viewer: snapshot_format.ViewerBuffers | None = None) -> Snapshot:
         """Everything needed to resume this session exactly, as a checked Snapshot (with a
         viewer's plot buffers when one gives them)."""
+        from core import snapshot as snapshot_format
+
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, kind))
         mujoco.mj_getState(self.model, self.data, state, kind)
@@ -353,6 +363,8 @@ class Session:
     @classmethod
     def from_snapshot(cls, snapshot: Snapshot) -> Session:
         """A new session in exactly the state ``snapshot`` holds (its scene comes along)."""
+        from core import snapshot as snapshot_format
+
         config = snapshot.config.model_copy(deep=True)
         try:
             config.scene = snapshot_format.materialise_scene(snapshot.scene)
@@ -388,7 +400,9 @@ class Session:
 
     # ------------------------------------------------------ viewers (read-only)
     def poses(self) -> Poses:
-        """Copies of every robot's centre, orientation and mass positions, for drawing."""
+        """Copies of every robot's centre, orientation and mass positions, for drawing
+        (the masses' places computed for the state now)."""
+        mujoco.mj_kinematics(self.model, self.data)
         qpos, w = self.data.qpos, self.world
         mass_ids = np.array(
             [

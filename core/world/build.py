@@ -87,6 +87,9 @@ def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
     # (instruction counts; with four spheres the islands save 3.9 %).
     if config.robots == 1:
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    # A sleeping body's state is not part of the integration state a batch keeps per run, so
+    # sleep would make a batched run differ from the same run alone: a scene cannot ask for it.
+    spec.option.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
 
 def build_world(config: SessionConfig) -> World:
