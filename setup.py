@@ -63,6 +63,7 @@ closed_loop = Extension(
     extra_compile_args=[
         "-O3",
         "-ffp-contract=off",
+        "-fno-math-errno",  # sqrt as one instruction; no result changes
         "-std=c11",
         "-Wall",
         "-Wextra",

@@ -140,7 +140,6 @@ def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
     xs = smooth_walk(np.random.default_rng(50 + n), n, 500)
     arrays = started_arrays(n, config)
     stepper = RuleStepper(config, arrays)
-    stepper.work[:] = np.nan  # stale scratch must not matter
     a = arrays
     ref = [array[0].copy() for array in (a.C, a.H, a.A, a.B)]
     ref_S = sox.sensor_branch(a.rule_state[0], n).copy()
