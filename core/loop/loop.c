@@ -154,7 +154,8 @@ static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int 
   double x[LTR_MAX_SENSORS], y[LTR_MAX_MOTORS];
   damp_yaw(d, p, &loop->bodies[r]); /* with no damping it sets no torque */
   ltr_read_sensors(m, d, loop, r, x);
-  const double* white = loop->noise.white + ((size_t)step * loop->robots + r) * loop->noise.per_robot;
+  const double* white =
+      loop->noise.white + ((size_t)step * loop->robots + r) * loop->noise.per_robot;
   double* coloured = loop->noise.state + n * r;
   const double c = p->noise_correlation;
   for (int i = 0; i < n; i++) {
@@ -175,7 +176,9 @@ static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int 
                ltr_all_finite(io.A, n * mm) && ltr_all_finite(io.B, n) &&
                ltr_all_finite(state, loop->rule_state_width);
   if (!finite) { /* nothing non-finite reaches the actuators: the masses go to the centre */
-    for (int k = 0; k < SERVOS; k++) loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE] = 0.0;
+    for (int k = 0; k < SERVOS; k++) {
+      loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = 0.0;
+    }
     return 0;
   }
   for (int i = 0; i < n; i++) l->x_prev[r * n + i] = x[i];
