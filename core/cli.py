@@ -532,7 +532,10 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
         "--emergence-seeds", type=int, default=5, help="Seeds of the 120 s emergence check."
     )
     parser.add_argument(
-        "--batch-seconds", type=float, default=20.0, help="Simulated seconds per batched run."
+        "--batch-seconds",
+        type=float,
+        default=50.0,
+        help="Simulated seconds per batched run (50: one stride of a batch, as sweeps take).",
     )
     parser.add_argument(
         "--end-to-end-minutes",

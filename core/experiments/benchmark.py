@@ -250,7 +250,7 @@ def measure_video(seconds: float = 3.0) -> dict[str, Any]:
 def run_benchmarks(
     seconds: float = 300.0,
     emergence_seeds: int = 5,
-    batch_seconds: float = 20.0,
+    batch_seconds: float = 50.0,  # one BATCH_CHUNK_STEPS stride, as sweeps and reproduce step
     end_to_end_minutes: int = 60,
     peer: Path | None = None,
 ) -> dict[str, Any]:
