@@ -27,7 +27,7 @@ from core.snapshot import read_snapshot
 from tests.conftest import cli_environment
 
 Wait = Callable[..., None]
-RUN_SECONDS = 3000  # about 2 s of wall time: long enough to be killed in every phase
+RUN_SECONDS = 3000  # a second or two of wall time here: long enough to be killed in every phase
 ROWS = RUN_SECONDS * 20
 
 
@@ -75,19 +75,48 @@ def assert_whole_or_absent(out: Path, snapshot: Path) -> set[str]:
     return present
 
 
+def wait_until(done: Callable[[], bool], limit: float = 300.0) -> None:
+    """Poll ``done`` until it holds; fail after ``limit`` seconds (a generous bound, not a
+    guess at how fast this machine is)."""
+    deadline = time.monotonic() + limit
+    while not done():
+        assert time.monotonic() < deadline, "waited too long"
+        time.sleep(0.01)
+
+
 def test_a_run_killed_at_any_moment_leaves_whole_files_or_none(tmp_path: Path) -> None:
+    """Kills by events, whatever this machine's speed: at once (nothing written yet), once
+    the trajectory is being written, at moments spread over the run, and not at all."""
     rng = random.Random(11)
     seen: list[set[str]] = []
-    for attempt, delay in enumerate([0.4, 1.0, 1.6, 2.2, 2.8, 3.4, 6.0]):
-        out, snapshot = tmp_path / f"run{attempt}", tmp_path / f"end{attempt}.json.gz"
+
+    def attempt(index: int, kill: Callable[[subprocess.Popen[str], Path], None]) -> None:
+        out, snapshot = tmp_path / f"run{index}", tmp_path / f"end{index}.json.gz"
         process = spawn(
             "run", "--seconds", str(RUN_SECONDS), "--out", str(out),
             "--save-snapshot", str(snapshot), cwd=tmp_path,
         )  # fmt: skip
-        kill_after(process, delay + rng.uniform(0.0, 0.3))
+        kill(process, out)
         seen.append(assert_whole_or_absent(out, snapshot))
-    assert {"trajectory.csv", "summary.json", "end.json.gz"} in seen, "the last run finished"
-    assert set() in seen, "some kill came mid-run"
+
+    def at_once(process: subprocess.Popen[str], out: Path) -> None:
+        kill_after(process, 0.0)
+
+    def while_writing(process: subprocess.Popen[str], out: Path) -> None:
+        part = out / f"trajectory.csv{PART_SUFFIX}"
+        wait_until(lambda: part.exists() or process.poll() is not None)
+        kill_after(process, rng.uniform(0.0, 0.2))
+
+    def never(process: subprocess.Popen[str], out: Path) -> None:
+        process.communicate(timeout=300)
+
+    attempt(0, at_once)
+    attempt(1, while_writing)
+    for index, delay in enumerate([0.4, 1.0, 1.6, 2.2], start=2):
+        attempt(index, lambda process, out, delay=delay: kill_after(process, delay))
+    attempt(6, never)
+    assert seen[0] == set(), "a run killed at once leaves nothing"
+    assert seen[-1] == {"trajectory.csv", "summary.json", "end.json.gz"}, "an unkilled run"
 
 
 def test_sweep_rows_are_whole_and_a_killed_sweep_finishes_each_run_once(tmp_path: Path) -> None:
