@@ -292,8 +292,14 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
     kinds = sorted({key[0] for key in statistics})
     if not kinds:
         return
-    figure = Figure(figsize=(10, 3.8 * len(kinds)), layout="constrained")
+    # Fixed margins: the constrained layout engine alone took a sweep about 0.14 s.
+    height = 3.8 * len(kinds)
+    figure = Figure(figsize=(10, height))
     axes = figure.subplots(len(kinds), 2, squeeze=False)
+    figure.subplots_adjust(
+        left=0.08, right=0.97, bottom=0.55 / height, top=1 - 0.35 / height, wspace=0.3,
+        hspace=1.0 / height * len(kinds),
+    )  # fmt: skip
     for row_axes, kind in zip(axes, kinds, strict=True):
         eps = sorted(
             {key[1] for key in statistics if key[0] == kind},
