@@ -12,7 +12,7 @@ LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core
 	core/loop/ffi_builder.py
 LOOP_STAMP := $(VENV)/.loop-built
 
-.PHONY: serve test lint typecheck format bench screenshot clean
+.PHONY: serve test test-fast lint typecheck format bench screenshot clean
 
 # A C compiler for the closed loop: installed from Debian when missing and we may (root).
 COMPILER := $(VENV)/.compiler
@@ -58,6 +58,10 @@ test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/pyright
 	$(BIN)/python -m pytest -q
+
+# The core's tests while working: no browser, no whole processes or wheel (about a minute).
+test-fast: $(TEST_STAMP) $(LOOP_STAMP)
+	$(BIN)/python -m pytest -q -m "not slow" --ignore-glob='tests/test_lab_*'
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check .

@@ -12,6 +12,7 @@ from core.controllers.arrays import ControllerArrays
 from core.loop.closed_loop import rule_parameters
 from core.loop.native import lib, struct_fields
 from core.loop.rule_step import RuleStepper
+from tests.signals import smooth_walk
 
 M = 3
 
@@ -55,16 +56,6 @@ def test_first_step_after_know_nothing_sees_no_velocity() -> None:
     C_update, history = dep.unpack(row, n, M)
     y, chi, error = dep.step(C, H, A, C_update, history, False, np.zeros(M), np.ones(n), config)
     assert error == 0.0 and not chi.any() and not y.any()
-
-
-def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
-    position, velocity = np.zeros(n), np.zeros(n)
-    xs = np.empty((T, n))
-    for t in range(T):
-        velocity = 0.9 * velocity + 0.3 * rng.standard_normal(n)
-        position = position + 0.1 * velocity
-        xs[t] = np.tanh(position)
-    return xs
 
 
 COMPARED = {

@@ -16,20 +16,16 @@ from core.controllers.arrays import ControllerArrays
 from core.loop.closed_loop import rule_parameters
 from core.loop.native import lib, struct_fields
 from core.loop.rule_step import RuleStepper
+from tests.signals import central_gradient, smooth_walk
+
+
+def fd_grad(f: Callable[[np.ndarray], float], P: np.ndarray) -> np.ndarray:
+    """The numerical gradient at this module's step (1e-5)."""
+    return central_gradient(f, P, 1e-5)
+
 
 M = 3
 SENSOR_COUNTS = [3, 6]
-
-
-def fd_grad(f: Callable[[np.ndarray], float], P: np.ndarray, h: float = 1e-5) -> np.ndarray:
-    """Central finite-difference gradient of scalar f with respect to every element of P."""
-    G = np.zeros_like(P)
-    for index in np.ndindex(P.shape):
-        up, down = P.copy(), P.copy()
-        up[index] += h
-        down[index] -= h
-        G[index] = (f(up) - f(down)) / (2 * h)
-    return G
 
 
 def assert_close(a: np.ndarray, b: np.ndarray, rtol: float = 1e-6) -> None:
@@ -353,17 +349,6 @@ def test_c_params_carry_every_field() -> None:
     assert config_fields - set(fields) == {"eps_c", "eps_a", "c_init"}
     for name in fields:
         assert getattr(params, name) == float(getattr(config, name)), name
-
-
-def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
-    """Sensor values from a smooth random walk (integrated AR(1) velocity), bounded by tanh."""
-    position, velocity = np.zeros(n), np.zeros(n)
-    xs = np.empty((T, n))
-    for t in range(T):
-        velocity = 0.9 * velocity + 0.3 * rng.standard_normal(n)
-        position = position + 0.1 * velocity
-        xs[t] = np.tanh(position)
-    return xs
 
 
 COMPARED = {

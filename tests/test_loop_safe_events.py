@@ -48,9 +48,15 @@ def test_set_on_the_loop_is_the_plain_set(loop):
 
 
 def test_set_after_the_loop_closed_is_harmless():
+    """A viewer gone with its loop: set() neither raises (a plain call_soon_threadsafe on a
+    closed loop would) nor changes the event, which no one can wait on any more."""
     loop = asyncio.new_event_loop()
     loop.close()
-    loop_safe_events.LoopSafeEvent(loop).set()
+    with pytest.raises(RuntimeError):  # what the event shields its caller from
+        loop.call_soon_threadsafe(lambda: None)
+    event = loop_safe_events.LoopSafeEvent(loop)
+    event.set()
+    assert not event.is_set()
 
 
 def test_every_buffer_of_a_lab_server_gets_a_loop_safe_event():

@@ -8,11 +8,14 @@ from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
+import pytest
+
 from core.experiments.paper import EXPERIMENTS
 
 Cli = Callable[..., subprocess.CompletedProcess[str]]
 
 
+@pytest.mark.slow
 def test_quick_reproduction_writes_report_and_figures(letitroll: Cli, tmp_path: Path) -> None:
     out = tmp_path / "repro"
     result = letitroll("reproduce", "--quick", "--seeds", "2", "--out", str(out), timeout=600)

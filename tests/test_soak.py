@@ -7,9 +7,12 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import cli_environment
 
 
+@pytest.mark.slow
 def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "core.cli", "bench", "--soak", "0.25", "--clients", "3"],

@@ -14,20 +14,16 @@ from core.controllers.arrays import ControllerArrays
 from core.loop.closed_loop import rule_parameters
 from core.loop.native import lib, struct_fields
 from core.loop.rule_step import RuleStepper
+from tests.signals import central_gradient, smooth_walk
+
+
+def fd_grad(f: Callable[[np.ndarray], float], P: np.ndarray) -> np.ndarray:
+    """The numerical gradient at this module's step (1e-6)."""
+    return central_gradient(f, P, 1e-6)
+
 
 M = 3
 SENSOR_COUNTS = [3, 6]
-
-
-def fd_grad(f: Callable[[np.ndarray], float], P: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """Central finite-difference gradient of scalar f with respect to every element of P."""
-    G = np.zeros_like(P)
-    for index in np.ndindex(P.shape):
-        up, down = P.copy(), P.copy()
-        up[index] += h
-        down[index] -= h
-        G[index] = (f(up) - f(down)) / (2 * h)
-    return G
 
 
 def random_state(n: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -88,17 +84,6 @@ def test_pseudo_inverse_handles_a_singular_loop() -> None:
     config = sox.SoxConfig()
     y, _, error = sox.step(C, H, A, B, S, C.copy(), x, np.zeros(M), x * 0.9, config)
     assert np.isfinite(error) and np.isfinite(C).all() and np.isfinite(y).all()
-
-
-def smooth_walk(rng: np.random.Generator, n: int, T: int) -> np.ndarray:
-    """Sensor values from a smooth random walk, bounded by tanh."""
-    position, velocity = np.zeros(n), np.zeros(n)
-    xs = np.empty((T, n))
-    for t in range(T):
-        velocity = 0.9 * velocity + 0.3 * rng.standard_normal(n)
-        position = position + 0.1 * velocity
-        xs[t] = np.tanh(position)
-    return xs
 
 
 COMPARED = {

@@ -26,6 +26,7 @@ def frames_of(path: Path) -> tuple[dict, list[np.ndarray]]:
     return meta, frames
 
 
+@pytest.mark.slow
 def test_run_films_the_rolling_sphere_as_h264(letitroll: Cli, tmp_path: Path) -> None:
     result = letitroll(
         "run", "--seconds", "4", "--seed", "1", "--out", "out", "--video", "film.mp4",
