@@ -21,12 +21,13 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import pytest
 
-from app import screenshot
-from app.server import Lab
 from core.config import SessionConfig
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the lab's fixtures import the app when a lab test asks for them, so the
+    # core's tests run without viser
     from playwright.sync_api import Browser, Page
+
+    from app.server import Lab
 
 ROOT = Path(__file__).resolve().parent.parent  # the checkout under test
 
@@ -247,6 +248,8 @@ def start_lab(
 
     def start_lab(config: SessionConfig) -> Lab:
         folder = tmp_path_factory.mktemp("snapshots")
+        from app.server import Lab
+
         lab = Lab(config, port=free_port(), studio_lighting=False, snapshots=folder)
         labs.append(lab.start())
         wait_for_server(f"http://127.0.0.1:{lab.port}")
@@ -272,6 +275,8 @@ def browser_missing(reason: str) -> NoReturn:
 @pytest.fixture(scope="session")
 def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
     """Debian's headless chromium driven by playwright, shared by every browser test."""
+    from app import screenshot  # where chromium is and how the lab starts it
+
     if not os.path.exists(screenshot.CHROMIUM):
         browser_missing(
             f"chromium is not installed ({screenshot.CHROMIUM}; apt-get install chromium)"

@@ -121,3 +121,14 @@ def test_sweep_command_line_and_its_bad_arguments(
         result = sweep(*bad)
         assert result.returncode != 0 and "Traceback" not in result.stderr
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_a_sweeps_eps_c_is_bounded_by_each_rules_own_field():
+    """InvertMotorNStep and Sox take eps_C up to 5; the paper's rule up to 1."""
+    from core.experiments.sweep import RunSpec
+
+    common = {"scene": "plane", "sensors": "axis", "noise": 0.05, "seed": 0, "seconds": 1.0}
+    for rule in ("invertmotornstep", "sox"):
+        assert RunSpec(controller=rule, eps_c=3.0, **common).config().controller.eps_c == 3.0
+    with pytest.raises(ValueError, match="less than or equal to 1"):
+        RunSpec(controller="homeokinetic", eps_c=3.0, **common)

@@ -59,15 +59,25 @@ class RunSpec(BaseModel):
     controller: str = DEFAULT_RULE
     preset: str = "default"
     sensors: SensorKind
-    eps_c: float | None = Field(ge=0, le=1, description="None for a rule without eps_c (DEP).")
+    eps_c: float | None = Field(
+        default=None, description="None for a rule without eps_c (DEP); bounded by the rule's own."
+    )
     noise: float = Field(ge=0, le=1)
     seed: int = Field(ge=0)
     seconds: float = Field(gt=0)
 
     @model_validator(mode="after")
     def _known_rule_and_preset(self) -> RunSpec:
-        controller_config(self.controller, self.preset)  # ValueError naming the known ones
+        self.controller_settings()  # ValueError naming the known rules, presets or the bound
         return self
+
+    def controller_settings(self) -> Any:
+        """The rule's config with this run's eps_c, validated by the rule's own field (its
+        bounds differ between rules: InvertMotorNStep and Sox take up to 5)."""
+        controller = controller_config(self.controller, self.preset)
+        if self.eps_c is None:
+            return controller
+        return type(controller).model_validate(controller.model_dump() | {"eps_c": self.eps_c})
 
     @property
     def key(self) -> str:
@@ -82,14 +92,9 @@ class RunSpec(BaseModel):
 
     def config(self) -> SessionConfig:
         config = SessionConfig(scene=self.scene, seed=self.seed)
-        config.controller = controller_config(self.controller, self.preset)
+        config.controller = self.controller_settings()
         config.sensors.kind = self.sensors
         config.sensors.noise = self.noise
-        if self.eps_c is not None:  # validated as the rule's own field
-            controller = config.controller
-            config.controller = type(controller).model_validate(
-                controller.model_dump() | {"eps_c": self.eps_c}
-            )
         return config
 
 
