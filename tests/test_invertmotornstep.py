@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -396,6 +397,16 @@ def assert_c_matches_reference(
         )
 
 
+def compared_run(n: int, preset: str) -> tuple[Any, np.ndarray, np.ndarray, Any, Any, Any]:
+    """What both comparisons start from: the preset's config, 500 steps of a smooth sensor
+    signal with their normal draws, the reference's fresh state, a C stepper and its arrays."""
+    config = COMPARED[preset]()
+    rng = np.random.default_rng(100 + n)
+    xs, draws = smooth_walk(rng, n, 500), rng.standard_normal((500, n))
+    stepper, arrays = c_stepper(n, config)
+    return config, xs, draws, imn.init_state(config, n, M), stepper, arrays
+
+
 @pytest.mark.parametrize("n", C_SENSOR_COUNTS)
 @pytest.mark.parametrize("preset", sorted(COMPARED))
 def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
@@ -406,12 +417,8 @@ def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
     in C, LU in numpy): left to themselves, rounding grows with the conditioning of A^T A
     (to 4e-6 by step 500 at n = 9, set_b), which says nothing about the arithmetic.
     """
-    config = COMPARED[preset]()
-    rng = np.random.default_rng(100 + n)
-    T = 500
-    xs, draws = smooth_walk(rng, n, T), rng.standard_normal((T, n))
-    state = imn.init_state(config, n, M)
-    stepper, arrays = c_stepper(n, config)
+    config, xs, draws, state, stepper, arrays = compared_run(n, preset)
+    T = len(xs)
     eps_c = []
     for t in range(T):
         for name in ("C", "H", "A", "B"):
@@ -431,12 +438,8 @@ def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
 def test_c_step_keeps_pace_with_numpy_step(n: int, preset: str) -> None:
     """The C step left to its own state for 500 steps stays within 1e-10 of the reference:
     everything it carries from step to step is in its arrays and row."""
-    config = COMPARED[preset]()
-    rng = np.random.default_rng(100 + n)
-    T = 500
-    xs, draws = smooth_walk(rng, n, T), rng.standard_normal((T, n))
-    state = imn.init_state(config, n, M)
-    stepper, arrays = c_stepper(n, config)
+    config, xs, draws, state, stepper, arrays = compared_run(n, preset)
+    T = len(xs)
     row = np.empty_like(arrays.rule_state[0])
     close = {"rtol": 0, "atol": 1e-10}
     for t in range(T):

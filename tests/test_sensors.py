@@ -98,7 +98,7 @@ def test_the_loops_rays_hit_what_mujocos_multiray_hits_to_the_bit(scene):
         mujoco.mj_multiRay(model, data, point, rays.ravel(), groups, 1, body, geoms, expected,
                            None, 6, cutoff)  # fmt: skip
         lib.ltr_cast_rays(model_pointer(model), data_pointer(data), pointer(point),
-                          pointer(rays), 6, pointer(groups, "unsigned char *"), body, cutoff,
+                          pointer(rays), 6, pointer(groups), body, cutoff,
                           pointer(ours))  # fmt: skip
         within = (expected >= 0) & (expected <= cutoff)
         assert np.array_equal(ours[within], expected[within])

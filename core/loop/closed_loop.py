@@ -31,8 +31,6 @@ SENSOR_KINDS = {
     "ir": lib.LTR_SENSORS_IR,
     "axis+ir": lib.LTR_SENSORS_AXIS_IR,
 }
-_C_TYPES = {np.dtype(np.float64): "double *", np.dtype(np.uint8): "unsigned char *",
-            np.dtype(np.int64): "long long *"}  # fmt: skip
 
 
 def _check_same_fields(ctype: str, python_fields: Sequence[str]) -> None:
@@ -44,10 +42,6 @@ def _check_same_fields(ctype: str, python_fields: Sequence[str]) -> None:
 
 _check_same_fields("ltrLearning", [f.name for f in fields(ControllerArrays)])
 _check_same_fields("ltrRows", ["record_every", "capacity", *(f.name for f in fields(Trajectory))])
-
-
-def _array_pointer(array: NDArray[Any]) -> Any:
-    return pointer(array, _C_TYPES[array.dtype])
 
 
 INTEGER_TYPES = frozenset({"int", "unsigned int", "long", "long long", "unsigned char"})
@@ -175,7 +169,7 @@ def build_loop(
         if value.size == 0:  # a zero-width rule state: a valid pointer nobody reads
             value = np.zeros(1)
             keep.append(value)
-        setattr(loop.learning, field.name, _array_pointer(value))
+        setattr(loop.learning, field.name, pointer(value))
     rule_array = ffi.new("ltrRule[]", len(rules))
     for entry, (rule_config, params) in zip(rule_array, rules, strict=True):
         rule = RULES[rule_config.rule]
@@ -189,7 +183,7 @@ def build_loop(
     loop.rows.capacity = len(rows.t)
     for field in fields(Trajectory):
         setattr(loop.rows, field.name, pointer(getattr(rows, field.name)))
-    loop.diverged = pointer(inputs.diverged, "unsigned char *")
+    loop.diverged = pointer(inputs.diverged)
     return LoopStruct(loop, inputs, keep)
 
 

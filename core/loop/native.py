@@ -69,13 +69,20 @@ def _load() -> tuple[Any, Any]:
 ffi, lib = _load()
 
 
-def pointer(array: Any, ctype: str = "double *") -> Any:
-    """A cffi pointer to a C-contiguous numpy array's first element, for a field or an
-    argument of type ``ctype``. The pointer keeps the array alive while it lives itself; a
-    struct field set from it does not, so whoever fills a struct keeps the pointers."""
+# The C element type of each numpy dtype the loop's buffers have.
+C_TYPES = {"float64": "double[]", "uint8": "unsigned char[]", "int64": "long long[]"}
+
+
+def pointer(array: Any) -> Any:
+    """A cffi pointer to a C-contiguous numpy array's first element, typed by the array's
+    dtype (one the loop's buffers have, else an error). The pointer keeps the array alive
+    while it lives itself; a struct field set from it does not, so whoever fills a struct
+    keeps the pointers."""
     if not array.flags.c_contiguous:
         raise ValueError("the compiled loop takes C-contiguous arrays only")
-    return ffi.from_buffer(ctype.replace("*", "[]"), array)
+    if array.dtype.name not in C_TYPES:
+        raise TypeError(f"the compiled loop takes no {array.dtype} arrays")
+    return ffi.from_buffer(C_TYPES[array.dtype.name], array)
 
 
 def format_rows(table: Any, digits: int) -> str:
