@@ -11,6 +11,9 @@ MUJOCO_STUBS := build/typings/mujoco/__init__.pyi
 LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core/controllers/*.h) \
 	core/loop/ffi_builder.py
 LOOP_STAMP := $(VENV)/.loop-built
+# pyright resolves `import letitroll...` through a link named letitroll to this folder (the
+# editable install maps the name with an import hook that static tools cannot follow).
+IMPORT_ROOT := build/import-root/letitroll
 
 .PHONY: serve test test-fast lint typecheck format bench screenshot clean
 
@@ -50,10 +53,14 @@ $(MUJOCO_STUBS): $(TEST_STAMP)
 	rm -rf build/typings
 	mv build/typings.new build/typings
 
+$(IMPORT_ROOT):
+	mkdir -p $(dir $@)
+	ln -sfn ../.. $@
+
 serve: $(RUNTIME_STAMP) $(LOOP_STAMP)
 	$(BIN)/letitroll serve
 
-test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP)
+test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP) | $(IMPORT_ROOT)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pyright
@@ -66,7 +73,7 @@ test-fast: $(TEST_STAMP) $(LOOP_STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check .
 
-typecheck: $(TEST_STAMP) $(MUJOCO_STUBS)
+typecheck: $(TEST_STAMP) $(MUJOCO_STUBS) | $(IMPORT_ROOT)
 	$(BIN)/pyright
 
 format: $(TEST_STAMP)
@@ -78,7 +85,7 @@ bench: $(RUNTIME_STAMP) $(LOOP_STAMP)
 
 # static/lab.png for the README: the running lab photographed in headless chromium.
 screenshot: $(TEST_STAMP)
-	$(BIN)/python -m app.screenshot static/lab.png
+	$(BIN)/python -m letitroll.app.screenshot static/lab.png
 
 clean:
 	rm -rf $(VENV) build *.egg-info core/loop/_closed_loop*.so core/loop/_loop_ffi.py

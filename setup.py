@@ -1,5 +1,5 @@
 """Builds the closed loop (core/loop/*.c, core/controllers/*.c) into one shared library, and
-its cffi module (core/loop/_loop_ffi.py) from the headers.
+its cffi module (core/loop/_loop_ffi.py) from the headers: both are letitroll.core.loop's.
 
 The library is loaded through cffi (core/loop/native.py), so it is a plain shared object, not a
 CPython module: it is compiled against the C headers and the libmujoco that the installed
@@ -15,6 +15,7 @@ from pathlib import Path
 import mujoco
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
 MUJOCO_DIR = Path(mujoco.__file__).resolve().parent
@@ -45,13 +46,26 @@ class BuildSharedLibrary(build_ext):
 
     def run(self) -> None:
         super().run()
-        folder = HERE / "core/loop" if self.inplace else Path(self.build_lib) / "core/loop"
+        folder = (
+            HERE / "core/loop" if self.inplace else Path(self.build_lib) / "letitroll/core/loop"
+        )
         folder.mkdir(parents=True, exist_ok=True)
         ffi_builder().write_module(folder)
 
 
+class BuildPackage(build_py):
+    """build_py for a package whose folder is the repository's root: of the root's own
+    modules only ``__init__`` and ``__main__`` are letitroll's (setup.py is not)."""
+
+    def find_package_modules(self, package: str, package_dir: str) -> list[tuple[str, str, str]]:
+        modules = super().find_package_modules(package, package_dir)
+        if package != "letitroll":
+            return modules
+        return [entry for entry in modules if entry[1] in ("__init__", "__main__")]
+
+
 closed_loop = Extension(
-    "core.loop._closed_loop",
+    "letitroll.core.loop._closed_loop",
     sources=SOURCES,
     depends=sorted(str(p.relative_to(HERE)) for p in HERE.glob("core/*/*.h")),
     include_dirs=[str(MUJOCO_DIR / "include"), "core/loop", "core/controllers"],
@@ -71,4 +85,6 @@ closed_loop = Extension(
     ],
 )
 
-setup(ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary})
+setup(
+    ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary, "build_py": BuildPackage}
+)

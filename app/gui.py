@@ -15,15 +15,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import annotated_types
 import viser
 from pydantic import BaseModel
 
-from app.scene_view import FOLLOW_DISTANCE
-from app.sim_thread import MAX_SPEED, Frame, SimulationThread, describe
-from core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
-from core.controllers.registry import RULE_NAMES, controller_config, presets
-from core.loop.session import Session
+from letitroll.app.scene_view import FOLLOW_DISTANCE
+from letitroll.app.sim_thread import MAX_SPEED, Frame, SimulationThread, describe
+from letitroll.core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
+from letitroll.core.controllers.registry import RULE_NAMES, controller_config, presets
+from letitroll.core.fields import field_bounds as core_field_bounds
+from letitroll.core.loop.session import Session
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
 CAMERA_MODES = ("follow", "overview")
@@ -33,14 +33,9 @@ SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
 
 
 def field_bounds(model: type[BaseModel], name: str) -> tuple[float, float]:
-    """The (lower, upper) bounds of a pydantic field, from its ge/gt/le/lt constraints."""
-    low, high = -math.inf, math.inf
-    for constraint in model.model_fields[name].metadata:
-        if isinstance(constraint, annotated_types.Ge | annotated_types.Gt):
-            low = float(getattr(constraint, "ge", getattr(constraint, "gt", low)))
-        if isinstance(constraint, annotated_types.Le | annotated_types.Lt):
-            high = float(getattr(constraint, "le", getattr(constraint, "lt", high)))
-    return low, high
+    """The (lower, upper) bounds of a field of ``model``, as the CLI's help states them."""
+    bounds = core_field_bounds(model.model_fields[name])
+    return bounds.low, bounds.high
 
 
 def describe_field(model: type[BaseModel], name: str) -> str:

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from core import metrics
-from core.loop.readout import Status
-from core.loop.recorder import Trajectory
-from core.snapshot import SeriesSnapshot, ViewerBuffers
+from letitroll.core import metrics
+from letitroll.core.loop.readout import Status
+from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.snapshot import SeriesSnapshot, ViewerBuffers
 
 Array = NDArray[np.float64]
 

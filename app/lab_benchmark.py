@@ -14,12 +14,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS
-from app.server import Lab
-from app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
-from app.traffic import measure_tab_traffic
-from core.config import SessionConfig
-from core.loop.session import Session
+from letitroll.app.screenshot import CHROMIUM, CHROMIUM_ARGS
+from letitroll.app.server import Lab
+from letitroll.app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
+from letitroll.app.traffic import measure_tab_traffic
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
 
 TURNS = 3
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")

@@ -16,8 +16,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from core.experiments.video import VideoError, VideoSettings, filming
-from core.world.build import World
+from letitroll.core.experiments.video import VideoError, VideoSettings, filming
+from letitroll.core.world.build import World
 
 FPS = 30.0  # the publisher's pose rate: one frame per published frame
 MAX_FRAMES = int(FPS * 600)  # ten minutes; a longer recording stops by itself

@@ -19,19 +19,19 @@ import viser
 from viser._messages import SetCameraLookAtMessage, SetCameraPositionMessage
 from viser.infra import StateSerializer
 
-from app import loop_safe_events
-from app.gui import Controls, refusing
-from app.input_guard import guard_gui_input
-from app.plots import Plots
-from app.recording import LabRecorder
-from app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
-from app.sim_thread import Frame, Layout, SimulationThread
-from app.snapshot_panel import SnapshotPanel
-from core.config import SessionConfig
-from core.controllers.registry import DEFAULT_RULE
-from core.loop.session import Session
-from core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
-from core.world.scene import available_scenes
+from letitroll.app import loop_safe_events
+from letitroll.app.gui import Controls, refusing
+from letitroll.app.input_guard import guard_gui_input
+from letitroll.app.plots import Plots
+from letitroll.app.recording import LabRecorder
+from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
+from letitroll.app.sim_thread import Frame, Layout, SimulationThread
+from letitroll.app.snapshot_panel import SnapshotPanel
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.registry import DEFAULT_RULE
+from letitroll.core.loop.session import Session
+from letitroll.core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
+from letitroll.core.world.scene import available_scenes
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per status update: 10 Hz

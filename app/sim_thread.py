@@ -20,14 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import ValidationError
 
-from app.history import History
-from core.config import N_MOTORS, SessionConfig, merged_settings
-from core.errors import first_error_line
-from core.loop.readout import Poses, Status
-from core.loop.session import Session
-from core.snapshot import Snapshot
-from core.world.build import World
-from core.world.scene import SceneInfo, load_scene_info
+from letitroll.app.history import History
+from letitroll.core.config import N_MOTORS, SessionConfig, merged_settings
+from letitroll.core.errors import first_error_line
+from letitroll.core.loop.readout import Poses, Status
+from letitroll.core.loop.session import Session
+from letitroll.core.snapshot import Snapshot
+from letitroll.core.world.build import World
+from letitroll.core.world.scene import SceneInfo, load_scene_info
 
 MAX_SPEED = math.inf
 MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long

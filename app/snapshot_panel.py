@@ -12,9 +12,9 @@ from pathlib import Path
 
 import viser
 
-from app.gui import refusing
-from app.sim_thread import SimulationThread
-from core.snapshot import (
+from letitroll.app.gui import refusing
+from letitroll.app.sim_thread import SimulationThread
+from letitroll.core.snapshot import (
     Snapshot,
     SnapshotError,
     list_snapshots,

@@ -1,1 +1,2 @@
-"""letitroll's core: robot, sensors, homeokinetic controller and session; knows nothing of viser."""
+"""letitroll.core: robots, worlds, learning rules, the compiled loop and the experiments;
+it never imports the lab (letitroll.app), the command line (letitroll.cli) or viser."""

@@ -10,10 +10,10 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
-from core.controllers.dep import DepConfig
-from core.controllers.homeokinetic import HomeokineticConfig
-from core.controllers.invertmotornstep import InvertMotorNStepConfig
-from core.controllers.sox import SoxConfig
+from letitroll.core.controllers.dep import DepConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.core.controllers.invertmotornstep import InvertMotorNStepConfig
+from letitroll.core.controllers.sox import SoxConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
@@ -292,7 +292,9 @@ def sensitivity_problem(config: SessionConfig) -> str | None:
 def merged_settings(base: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
     """A SessionConfig dump with ``settings`` laid over it: nested dicts merge field by field,
     and a controller naming another rule starts from that rule's defaults."""
-    from core.controllers.registry import controller_config  # the registry imports configs
+    from letitroll.core.controllers.registry import (
+        controller_config,  # the registry imports configs
+    )
 
     merged = {key: dict(value) if isinstance(value, dict) else value for key, value in base.items()}
     for key, value in settings.items():

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from core.metrics import EMERGENCE_SPEED, EMERGENCE_WINDOW, LAP_RUN_BACKTRACK
+from letitroll.core.metrics import EMERGENCE_SPEED, EMERGENCE_WINDOW, LAP_RUN_BACKTRACK
 
 Array = NDArray[np.float64]
 Rows = NDArray[np.int64]

@@ -21,11 +21,11 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from core.config import N_MOTORS, SessionConfig
-from core.errors import first_error_line
-from core.files import write_atomically
-from core.loop.servo import SERVO_STATE
-from core.world.scene import SCENES_DIR, resolve_scene
+from letitroll.core.config import N_MOTORS, SessionConfig
+from letitroll.core.errors import first_error_line
+from letitroll.core.files import write_atomically
+from letitroll.core.loop.servo import SERVO_STATE
+from letitroll.core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024  # on disk or uploaded, and again after gunzip
@@ -179,7 +179,7 @@ class Snapshot(_Strict):
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:
-        from core.controllers.registry import state_width
+        from letitroll.core.controllers.registry import state_width
 
         R, m, n = self.config.robots, N_MOTORS, self.config.n_sensors
         state_size = state_width(self.config.robot_controllers(), n, m)

@@ -21,13 +21,13 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import pytest
 
-from core.config import SessionConfig
+from letitroll.core.config import SessionConfig
 
 if TYPE_CHECKING:  # the lab's fixtures import the app when a lab test asks for them, so the
     # core's tests run without viser
     from playwright.sync_api import Browser, Page
 
-    from app.server import Lab
+    from letitroll.app.server import Lab
 
 ROOT = Path(__file__).resolve().parent.parent  # the checkout under test
 
@@ -134,20 +134,21 @@ def wait_for_server() -> Callable[..., bytes]:
 
 
 def cli_environment() -> dict[str, str]:
-    """This process's environment with the checkout under test first on the import path."""
-    path = os.environ.get("PYTHONPATH")
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *([path] if path else [])])}
+    """This process's environment: the checkout under test is the installed letitroll
+    (``make test`` installs it editable), so a child process imports the same files."""
+    return dict(os.environ)
 
 
 @pytest.fixture
 def letitroll(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
-    """A function running ``python -m core.cli ARGS`` in ``tmp_path`` (or ``cwd``), to the end."""
+    """A function running ``python -m letitroll.cli ARGS`` in ``tmp_path`` (or ``cwd``) to
+    the end."""
 
     def letitroll(
         *args: str, cwd: Path | None = None, timeout: float = 300
     ) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
-            [sys.executable, "-m", "core.cli", *args],
+            [sys.executable, "-m", "letitroll.cli", *args],
             capture_output=True,
             text=True,
             cwd=cwd or tmp_path,
@@ -165,7 +166,7 @@ def serve(tmp_path: Path) -> Iterator[Callable[..., subprocess.Popen[str]]]:
 
     def serve(*args: str) -> subprocess.Popen[str]:
         process = subprocess.Popen(
-            [sys.executable, "-m", "core.cli", "serve", *args],
+            [sys.executable, "-m", "letitroll.cli", "serve", *args],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -248,7 +249,7 @@ def start_lab(
 
     def start_lab(config: SessionConfig) -> Lab:
         folder = tmp_path_factory.mktemp("snapshots")
-        from app.server import Lab
+        from letitroll.app.server import Lab
 
         lab = Lab(config, port=free_port(), studio_lighting=False, snapshots=folder)
         labs.append(lab.start())
@@ -275,7 +276,7 @@ def browser_missing(reason: str) -> NoReturn:
 @pytest.fixture(scope="session")
 def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
     """Debian's headless chromium driven by playwright, shared by every browser test."""
-    from app import screenshot  # where chromium is and how the lab starts it
+    from letitroll.app import screenshot  # where chromium is and how the lab starts it
 
     if not os.path.exists(screenshot.CHROMIUM):
         browser_missing(

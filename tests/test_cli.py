@@ -142,7 +142,7 @@ def flat(text: str) -> str:
 
 
 def test_top_level_help_lists_every_command_in_one_line_without_markup(letitroll: Cli) -> None:
-    from core.cli import COMMANDS
+    from letitroll.cli.main import COMMANDS
 
     result = letitroll("--help")
     assert result.returncode == 0, result.stderr
@@ -161,7 +161,7 @@ def test_every_command_help_is_plain_text(letitroll: Cli, command: str) -> None:
 
 
 def test_run_help_shows_the_field_description_default_and_range(letitroll: Cli) -> None:
-    from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
+    from letitroll.core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 
     field = ControllerConfig.model_fields["eps_c"]
     result = letitroll("run", "--help")
@@ -169,33 +169,36 @@ def test_run_help_shows_the_field_description_default_and_range(letitroll: Cli) 
     text = flat(result.stdout)
     entry = text[text.index(f"--eps-c EPS_C {field.description}") :].split("--eps-a")[0]
     rule_default = f"Default: the rule's ({field.default} for homeokinetic). "
-    assert entry.endswith(f" Range: 0 <= value <= 1. {rule_default}")
+    ranges = "0 <= value <= 1 (homeokinetic); 0 <= value <= 5 (invertmotornstep, sox)"
+    assert entry.endswith(f" Range: {ranges}. {rule_default}")  # each rule's own bounds
 
 
 def test_help_follows_a_changed_field_description(monkeypatch, capsys):
-    from core import cli
-    from core.config import SensorConfig
-    from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
+    from letitroll.cli import main
+    from letitroll.core.config import SensorConfig
+    from letitroll.core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
 
     field = ControllerConfig.model_fields["eps_c"]
     monkeypatch.setattr(field, "description", "Now 100% new.")
     with pytest.raises(SystemExit):
-        cli.main(["run", "--help"])
+        main(["run", "--help"])
     text = flat(capsys.readouterr().out)
-    assert (
-        f"--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1. Default: the rule's ({field.default}"
-        in text
-    )
+    assert "--eps-c EPS_C Now 100% new. Range: 0 <= value <= 1 (homeokinetic); " in text
     sensors = SensorConfig.model_fields["kind"].description
     assert f"--sensors SENSORS {sensors} Choices: axis, ir, axis+ir. Default: axis." in text
 
 
 def test_every_model_flag_is_an_argument_and_names_its_errors():
-    from core import cli
+    from letitroll.cli.main import build_parser
+    from letitroll.cli.options import UserError, flag_names
+    from letitroll.cli.run import RUN_OPTIONS
+    from letitroll.cli.session_flags import session_config
 
-    parser = cli.build_parser()
+    parser = build_parser()
     args = parser.parse_args(["run", "--eps-c", "3", "--robots", "2"])
     assert args.robots == 2
-    with pytest.raises(cli.UserError, match=r"^--eps-c: .*less than or equal to 1 \(got 3.0\)$"):
-        cli.session_config(args)
-    assert cli.flag_names(cli.RUN_OPTIONS)[("controller", "eps_c")] == "--eps-c"
+    with pytest.raises(UserError, match=r"^--eps-c: .*less than or equal to 1 \(got 3.0\)$"):
+        session_config(args)
+    inmns = parser.parse_args(["run", "--eps-c", "3", "--controller", "invertmotornstep"])
+    assert session_config(inmns).controller.eps_c == 3  # its own bound, 5, not the first rule's
+    assert flag_names(RUN_OPTIONS)[("controller", "eps_c")] == "--eps-c"

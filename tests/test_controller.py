@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from core.config import SessionConfig
-from core.controllers.arrays import ControllerArrays
-from core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
-from core.controllers.homeokinetic import HomeokineticController
-from core.loop import servo
-from core.loop.closed_loop import rule_parameters
-from core.loop.native import lib, struct_fields
-from core.loop.rule_step import RuleStepper
-from core.loop.session import Session
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig as ControllerConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticController
+from letitroll.core.loop import servo
+from letitroll.core.loop.closed_loop import rule_parameters
+from letitroll.core.loop.native import lib, struct_fields
+from letitroll.core.loop.rule_step import RuleStepper
+from letitroll.core.loop.session import Session
 
 
 def make_controller(n: int, config: ControllerConfig, seed: int = 0) -> HomeokineticController:

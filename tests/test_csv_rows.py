@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from core.experiments.headless_run import CSV_DIGITS
-from core.loop.native import format_rows
+from letitroll.core.experiments.headless_run import CSV_DIGITS
+from letitroll.core.loop.native import format_rows
 
 
 def test_c_formatted_rows_are_pythons_text_to_the_character():

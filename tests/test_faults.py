@@ -19,11 +19,11 @@ from pathlib import Path
 
 import pytest
 
-from app.server import Lab
-from core.config import SessionConfig
-from core.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
-from core.files import PART_SUFFIX, append_line, cut_torn_line
-from core.snapshot import read_snapshot
+from letitroll.app.server import Lab
+from letitroll.core.config import SessionConfig
+from letitroll.core.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
+from letitroll.core.files import PART_SUFFIX, append_line, cut_torn_line
+from letitroll.core.snapshot import read_snapshot
 from tests.conftest import cli_environment
 
 Wait = Callable[..., None]
@@ -33,7 +33,7 @@ ROWS = RUN_SECONDS * 20
 
 def spawn(*args: str, cwd: Path) -> subprocess.Popen[str]:
     return subprocess.Popen(
-        [sys.executable, "-m", "core.cli", *args],
+        [sys.executable, "-m", "letitroll.cli", *args],
         cwd=cwd,
         env=cli_environment(),
         stdout=subprocess.PIPE,
@@ -129,7 +129,7 @@ def test_sweep_rows_are_whole_and_a_killed_sweep_finishes_each_run_once(tmp_path
         if (out / "runs.csv").exists():
             assert (out / "runs.csv").read_bytes().endswith(b"\n")
     finished = subprocess.run(
-        [sys.executable, "-m", "core.cli", *args], cwd=tmp_path, env=cli_environment(),
+        [sys.executable, "-m", "letitroll.cli", *args], cwd=tmp_path, env=cli_environment(),
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert finished.returncode == 0, finished.stderr
@@ -174,7 +174,7 @@ def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> 
     snapshot = read_snapshot(tmp_path / "long" / "interrupted.json.gz")
     assert snapshot.step_count * 0.01 == pytest.approx(summary["seconds"])
     resumed = subprocess.run(
-        [sys.executable, "-m", "core.cli", "run", "--from", "long/interrupted.json.gz",
+        [sys.executable, "-m", "letitroll.cli", "run", "--from", "long/interrupted.json.gz",
          "--seconds", "5", "--out", "more"],
         cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=120,
     )  # fmt: skip
@@ -203,7 +203,7 @@ def test_a_folder_that_cannot_be_written_gives_one_message_and_the_lab_goes_on(
     def full_disk(path: Path, data: str | bytes) -> None:
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr("core.snapshot.write_atomically", full_disk)
+    monkeypatch.setattr("letitroll.core.snapshot.write_atomically", full_disk)
     lab.snapshots.folder = tmp_path / "full"
     lab.controls.message = ""
     lab.sim.save_snapshot(lab.snapshots._store)
@@ -231,7 +231,7 @@ def test_a_reproduction_killed_late_leaves_no_torn_report_or_figure(tmp_path: Pa
 def peak_rss_mb(tmp_path: Path, seconds: int) -> float:
     """Peak memory of a whole `letitroll run --seconds S` in a process of its own."""
     script = (
-        "import resource, sys; from core.cli import main; code = main(sys.argv[1:]); "
+        "import resource, sys; from letitroll.cli import main; code = main(sys.argv[1:]); "
         "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
         "sys.exit(code)"
     )

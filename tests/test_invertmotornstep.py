@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-import core.controllers.invertmotornstep as imn
-from core.controllers.arrays import ControllerArrays
-from core.loop.closed_loop import rule_parameters
-from core.loop.native import lib, struct_fields
-from core.loop.rule_step import RuleStepper
+import letitroll.core.controllers.invertmotornstep as imn
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.loop.closed_loop import rule_parameters
+from letitroll.core.loop.native import lib, struct_fields
+from letitroll.core.loop.rule_step import RuleStepper
 from tests.signals import central_gradient, smooth_walk
 
 

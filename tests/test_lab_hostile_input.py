@@ -17,8 +17,8 @@ import pytest
 import viser
 from websockets.sync.client import ClientConnection, connect
 
-from app.server import Lab
-from core.config import SessionConfig
+from letitroll.app.server import Lab
+from letitroll.core.config import SessionConfig
 
 Wait = Callable[..., None]
 BAD_NUMBERS: list[Any] = [math.nan, math.inf, -math.inf, 1e308, -1e308, -50, "abc", [1, 2], None]

@@ -9,9 +9,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pytest
 
-from app.server import Lab
-from core.config import SessionConfig
-from core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.app.server import Lab
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 
 if TYPE_CHECKING:
     from playwright.sync_api import Locator, Page

@@ -10,10 +10,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pytest
 
-from app.server import Lab
-from core.config import SessionConfig
-from core.loop.session import Session
-from core.snapshot import list_snapshots, parse_snapshot
+from letitroll.app.server import Lab
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
+from letitroll.core.snapshot import list_snapshots, parse_snapshot
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page

@@ -8,9 +8,9 @@ from collections.abc import Callable
 
 import pytest
 
-from app.server import Lab
-from app.traffic import measure_tab_traffic
-from core.config import SessionConfig
+from letitroll.app.server import Lab
+from letitroll.app.traffic import measure_tab_traffic
+from letitroll.core.config import SessionConfig
 
 MAX_KILOBYTES_PER_SECOND = 250.0
 

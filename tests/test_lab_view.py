@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 import viser
 
-from app.gui import field_bounds
-from app.history import History, ThinnedSeries
-from app.meshes import static_geom_meshes
-from app.plots import Plots
-from app.scene_view import terrain_mesh
-from core.config import SessionConfig
-from core.controllers.homeokinetic import HomeokineticConfig
-from core.loop.recorder import Trajectory
-from core.loop.session import Session
+from letitroll.app.gui import field_bounds
+from letitroll.app.history import History, ThinnedSeries
+from letitroll.app.meshes import static_geom_meshes
+from letitroll.app.plots import Plots
+from letitroll.app.scene_view import terrain_mesh
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.loop.session import Session
 
 
 def test_every_static_geom_becomes_a_world_mesh(all_geoms_scene: Path):
@@ -109,7 +109,7 @@ def test_plots_never_send_an_empty_series():
 
 def test_an_infinite_floor_follows_the_sphere_in_whole_steps(start_lab) -> None:
     """The plane's floor is infinite: its drawn piece and grid move under a far sphere."""
-    from app.scene_view import GROUND_STEP
+    from letitroll.app.scene_view import GROUND_STEP
 
     lab = start_lab(SessionConfig(seed=1))
     view = lab.scene

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from app.server import Lab
-from core.config import SessionConfig
+from letitroll.app.server import Lab
+from letitroll.core.config import SessionConfig
 
 if TYPE_CHECKING:
     from playwright.sync_api import Browser, Page

@@ -1,4 +1,5 @@
-"""The architecture as the code has it: core never imports the app or viser; no import cycles."""
+"""The architecture as the code has it: the command line sits above the lab and the core, the
+core never imports the lab or viser, and no module imports itself through others."""
 
 from __future__ import annotations
 
@@ -6,12 +7,14 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("core", "app", "scenes")
+# Each folder of the repository and the package it installs as.
+PACKAGES = {"cli": "letitroll.cli", "core": "letitroll.core", "app": "letitroll.app",
+            "scenes": "letitroll.scenes"}  # fmt: skip
 
 
 def module_name(path: Path) -> str:
     parts = path.relative_to(ROOT).with_suffix("").parts
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+    return ".".join(["letitroll", *(parts[:-1] if parts[-1] == "__init__" else parts)])
 
 
 def imports(path: Path) -> set[str]:
@@ -26,28 +29,49 @@ def imports(path: Path) -> set[str]:
     return names
 
 
+def python_files(folder: str) -> list[Path]:
+    return sorted((ROOT / folder).rglob("*.py"))
+
+
 def import_graph() -> dict[str, set[str]]:
-    files = [path for package in PACKAGES for path in (ROOT / package).rglob("*.py")]
+    files = [path for folder in PACKAGES for path in python_files(folder)]
     modules = {module_name(path): path for path in files}
     return {name: imports(path) & set(modules) - {name} for name, path in modules.items()}
 
 
-# The command line is the one door from core to the app: `serve` and `bench --lab` import it
-# lazily, so `letitroll run` never loads viser.
-APP_DOOR = ROOT / "core" / "cli.py"
+def test_every_module_imports_the_packages_by_their_installed_names() -> None:
+    """No ``import core`` or ``from app ...``: those names are not installed."""
+    bare = tuple(PACKAGES)
+    for folder in PACKAGES:
+        for path in python_files(folder):
+            for name in imports(path):
+                top = name.split(".")[0]
+                assert top not in bare, f"{path.relative_to(ROOT)} imports {name}"
 
 
-def test_core_knows_nothing_of_the_app_or_viser() -> None:
-    files = (ROOT / "core").rglob("*.py")
-    for path in files:
-        if path == APP_DOOR:
-            top_level = {
-                n.module for n in ast.parse(path.read_text()).body if isinstance(n, ast.ImportFrom)
-            }
-            assert not any(str(m).startswith(("app", "viser")) for m in top_level)
-            continue
+def test_the_core_knows_nothing_of_the_command_line_the_lab_or_viser() -> None:
+    for path in python_files("core"):
         for name in imports(path):
-            assert not name.startswith(("app", "viser")), f"{path.name} imports {name}"
+            assert not name.startswith(("letitroll.app", "letitroll.cli", "viser")), (
+                f"{path.relative_to(ROOT)} imports {name}"
+            )
+
+
+def test_the_lab_knows_nothing_of_the_command_line() -> None:
+    for path in python_files("app"):
+        for name in imports(path):
+            assert not name.startswith("letitroll.cli"), f"{path.relative_to(ROOT)} imports {name}"
+
+
+def test_the_command_line_loads_the_lab_only_inside_the_commands_that_serve_it() -> None:
+    """``letitroll run`` never imports viser: the lab is imported lazily, in functions."""
+    for path in python_files("cli"):
+        top_level = {
+            node.module
+            for node in ast.parse(path.read_text()).body
+            if isinstance(node, ast.ImportFrom) and node.module
+        }
+        assert not any(m.startswith(("letitroll.app", "viser")) for m in top_level), path.name
 
 
 def test_no_module_imports_itself_through_others() -> None:

@@ -10,7 +10,7 @@ import pytest
 import viser
 from viser.infra import _async_message_buffer
 
-from app import loop_safe_events
+from letitroll.app import loop_safe_events
 
 
 @pytest.fixture

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from core import metrics
+from letitroll.core import metrics
 
 T = np.linspace(0.0, 120.0, 2401)  # 20 rows per second
 

@@ -9,17 +9,17 @@ from functools import cache
 import numpy as np
 import pytest
 
-from core import metrics
-from core.config import SessionConfig
-from core.loop.session import Session
-from core.metrics_stream import (
+from letitroll.core import metrics
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
+from letitroll.core.metrics_stream import (
     HEIGHT_BIN,
     BasinStream,
     CorridorStream,
     MotionStream,
     WellStream,
 )
-from core.world.scene import load_scene_info
+from letitroll.core.world.scene import load_scene_info
 
 CHUNKINGS = ["whole", 1, 7, "random"]
 

@@ -5,15 +5,15 @@ import sys
 
 import mujoco
 
-from core.loop import native
-from core.loop.native import lib
+from letitroll.core.loop import native
+from letitroll.core.loop.native import lib
 
 OTHER_MUJOCO = """
 import mujoco
 mujoco.mj_version = lambda: 4999000
 import sys
 sys.argv = ["letitroll", "run", "--seconds", "1"]
-import core.cli
+import letitroll.cli
 """
 
 

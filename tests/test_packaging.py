@@ -1,4 +1,5 @@
-"""The wheel as a user gets it: built from a copy of the checkout, installed in a fresh venv.
+"""The wheel as a user gets it: built from a copy of the checkout, installed in a fresh venv
+beside another distribution that has top-level ``core`` and ``app`` packages.
 
 One test pays the whole cost (about a minute, most of it pip installing the dependencies from
 the local mirror). Nothing is cached between runs, so a missing package file or dependency
@@ -37,6 +38,29 @@ NOT_SOURCE = shutil.ignore_patterns(
 )
 
 
+SQUATTER_PYPROJECT = """
+[build-system]
+requires = ["setuptools>=77"]
+build-backend = "setuptools.build_meta"
+
+[project]
+name = "squatter"
+version = "1.0"
+
+[tool.setuptools]
+packages = ["core", "app"]
+"""
+# Both distributions in one process: the squatter's core and app, and letitroll's session.
+WHO_IS_WHO = """
+import core, app
+from letitroll import Session, SessionConfig
+session = Session(SessionConfig())
+session.advance(10)
+import letitroll.core
+print(core.WHO, app.WHO, letitroll.core.__file__)
+"""
+
+
 def clean_environment(tmp_path: Path) -> dict[str, str]:
     """This environment without our import path or venv, pip writing no cache."""
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
@@ -69,8 +93,14 @@ def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) 
     (wheel,) = dist.glob("letitroll-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         names = archive.namelist()
-    assert any(n.startswith("core/loop/_closed_loop") and n.endswith(".so") for n in names)
-    assert "core/loop/_loop_ffi.py" in names, "the wheel carries the loop's cffi module"
+    tops = {name.split("/")[0] for name in names if not name.split("/")[0].endswith(".dist-info")}
+    assert tops == {"letitroll"}, f"one namespace, nothing else at the top: {tops}"
+    loop = "letitroll/core/loop/"
+    assert any(n.startswith(f"{loop}_closed_loop") and n.endswith(".so") for n in names)
+    assert f"{loop}_loop_ffi.py" in names, "the wheel carries the loop's cffi module"
+    assert "letitroll/scenes/corridor.xml" in names and "letitroll/cli/main.py" in names
+    for stray in ("setup.py", "README.md", "Makefile", "tests/conftest.py"):
+        assert f"letitroll/{stray}" not in names, f"the repository's {stray} is not a module"
     # setuptools warns about deprecated metadata (a license table, say) while building.
     assert "Deprecat" not in built.stdout + built.stderr, built.stdout + built.stderr
 
@@ -80,10 +110,19 @@ def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) 
     installed = run([python, "-m", "pip", "install", wheel], tmp_path, env)
     assert "Deprecat" not in installed.stdout + installed.stderr, installed.stderr
 
+    # Another distribution with the commonest top-level names, installed after ours.
+    squatter = tmp_path / "squatter"
+    for package in ("core", "app"):
+        (squatter / package).mkdir(parents=True)
+        (squatter / package / "__init__.py").write_text(f"WHO = 'squatter {package}'\n")
+    (squatter / "pyproject.toml").write_text(SQUATTER_PYPROJECT)
+    run([python, "-m", "pip", "install", squatter], tmp_path, env)
+
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    where = run([python, "-c", "import core, scenes; print(core.__file__)"], elsewhere, env)
-    assert Path(where.stdout.strip()).is_relative_to(venv), "the venv imports its own copy"
+    where = run([python, "-c", WHO_IS_WHO], elsewhere, env).stdout.split()
+    assert where[:2] == ["squatter", "core"] and where[2:4] == ["squatter", "app"], where
+    assert Path(where[4]).is_relative_to(venv), "the venv imports its own copy of letitroll"
 
     run([letitroll, "run", "--seconds", "2", "--out", "OUT"], elsewhere, env)
     with (elsewhere / "OUT" / "trajectory.csv").open() as handle:

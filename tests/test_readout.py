@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from core.config import SessionConfig
-from core.loop.readout import PUSH_SPEED
-from core.loop.session import Session
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.readout import PUSH_SPEED
+from letitroll.core.loop.session import Session
 
 
 def test_poses_status_and_push():

@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from core import metrics
-from core.config import SessionConfig
-from core.controllers.registry import controller_config
-from core.experiments.summary import summarise
-from core.loop.session import Session
+from letitroll.core import metrics
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.registry import controller_config
+from letitroll.core.experiments.summary import summarise
+from letitroll.core.loop.session import Session
 
 SEEDS = 5
 SECONDS = 120.0

@@ -4,10 +4,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from core.config import SessionConfig
-from core.loop.closed_loop import data_pointer, model_pointer
-from core.loop.native import lib, pointer
-from core.loop.session import Session, ray_geomgroup
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.closed_loop import data_pointer, model_pointer
+from letitroll.core.loop.native import lib, pointer
+from letitroll.core.loop.session import Session, ray_geomgroup
 
 
 def session_with(kind: str, height: float | None = None, quat=None) -> Session:

@@ -43,7 +43,7 @@ def test_serve_rejects_a_bad_port_in_one_line(
 
 
 def test_serving_beyond_loopback_warns_that_anyone_can_control_it():
-    from app.server import exposure_warning
+    from letitroll.app.server import exposure_warning
 
     assert exposure_warning("127.0.0.1", 8 << 20) is None
     assert exposure_warning("localhost", 8 << 20) is None

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.config import SessionConfig
-from core.loop.session import Session
-from core.world.robot import SLIDER_STOP
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
+from letitroll.core.world.robot import SLIDER_STOP
 
 
 def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:
@@ -145,7 +145,7 @@ def test_noise_has_the_set_strength_and_colour(correlation):
 
 
 def test_a_changed_rule_buffer_restarts_the_rule_instead_of_reading_a_wrong_layout():
-    from core.controllers.registry import controller_config
+    from letitroll.core.controllers.registry import controller_config
 
     config = SessionConfig(seed=1)
     config.controller = controller_config("invertmotornstep")
@@ -160,7 +160,7 @@ def test_a_changed_rule_buffer_restarts_the_rule_instead_of_reading_a_wrong_layo
 
 
 def test_each_sphere_runs_its_own_rule_and_a_switch_leaves_the_others_learning():
-    from core.controllers.registry import controller_config
+    from letitroll.core.controllers.registry import controller_config
 
     config = SessionConfig(seed=2, robots=3)
     config.sphere_controllers = {1: controller_config("sox"), 2: controller_config("dep")}
@@ -182,7 +182,7 @@ def test_each_sphere_runs_its_own_rule_and_a_switch_leaves_the_others_learning()
 def test_mixed_rules_give_the_same_run_as_each_rule_alone():
     """A sphere's rule row and its draws do not depend on what its neighbours run: sphere 0
     with DEP next to a Sox sphere equals DEP next to a DEP sphere (same noise draws)."""
-    from core.controllers.registry import controller_config
+    from letitroll.core.controllers.registry import controller_config
 
     runs = []
     for neighbour in ("sox", "dep"):

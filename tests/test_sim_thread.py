@@ -8,10 +8,10 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from app.sim_thread import SimulationThread
-from core.config import SessionConfig
-from core.controllers.homeokinetic import HomeokineticConfig
-from core.loop.session import Session
+from letitroll.app.sim_thread import SimulationThread
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.core.loop.session import Session
 
 
 class RecordingSimulation(SimulationThread):
@@ -111,7 +111,7 @@ def test_rebuild_requests_queued_together_build_one_world(
 def test_choosing_a_scene_applies_its_recommended_settings_and_says_so(
     sim: RecordingSimulation, wait_for: Callable[..., None]
 ) -> None:
-    from core.world.scene import load_scene_info
+    from letitroll.core.world.scene import load_scene_info
 
     recommended = load_scene_info("corridor").recommended
     assert recommended, "the corridor's sidecar recommends settings"

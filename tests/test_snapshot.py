@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.config import SessionConfig
-from core.controllers.registry import controller_config
-from core.loop.session import Session
-from core.snapshot import (
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.registry import controller_config
+from letitroll.core.loop.session import Session
+from letitroll.core.snapshot import (
     DEFAULT_MAX_BYTES,
     SnapshotError,
     parse_snapshot,
@@ -198,14 +198,14 @@ def test_cli_rejects_a_bad_snapshot_in_one_line(letitroll: Cli, tmp_path: Path) 
      "a\\b.json"],
 )  # fmt: skip
 def test_server_side_names_cannot_escape_their_folder(tmp_path, name):
-    from core.snapshot import path_in_folder
+    from letitroll.core.snapshot import path_in_folder
 
     with pytest.raises(SnapshotError):
         path_in_folder(tmp_path, name)
 
 
 def test_server_side_listing_and_plain_names(tmp_path):
-    from core.snapshot import list_snapshots, path_in_folder
+    from letitroll.core.snapshot import list_snapshots, path_in_folder
 
     session = Session(SessionConfig(seed=1))
     session.run(1.0)

@@ -15,7 +15,7 @@ from tests.conftest import cli_environment
 @pytest.mark.slow
 def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "core.cli", "bench", "--soak", "0.25", "--clients", "3"],
+        [sys.executable, "-m", "letitroll.cli", "bench", "--soak", "0.25", "--clients", "3"],
         cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
@@ -28,7 +28,7 @@ def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
 
 def test_soak_refuses_a_bad_duration(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "core.cli", "bench", "--soak", "-1"],
+        [sys.executable, "-m", "letitroll.cli", "bench", "--soak", "-1"],
         cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert result.returncode == 2 and "Traceback" not in result.stderr

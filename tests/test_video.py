@@ -13,7 +13,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from core.experiments import video
+from letitroll.core.experiments import video
 
 Cli = Callable[..., subprocess.CompletedProcess[str]]
 

@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from core.config import SessionConfig
-from core.loop.session import Session
-from core.world.scene import SceneError, available_scenes, load_scene_info
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
+from letitroll.core.world.scene import SceneError, available_scenes, load_scene_info
 
 WORLDS = ["plane", "basin", "corridor", "hills"]
 

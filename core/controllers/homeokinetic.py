@@ -14,8 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.controllers.arrays import ControllerArrays
-from core.controllers.homeokinesis import homeokinetic_error, learning_gradients
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.homeokinesis import homeokinetic_error, learning_gradients
 
 Array = NDArray[np.float64]
 

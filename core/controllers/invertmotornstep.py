@@ -90,7 +90,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
-from core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.arrays import ControllerArrays
 
 Array = NDArray[np.float64]
 

@@ -15,8 +15,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from core.controllers import dep, homeokinetic, invertmotornstep, sox
-from core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers import dep, homeokinetic, invertmotornstep, sox
+from letitroll.core.controllers.arrays import ControllerArrays
 
 Array = NDArray[np.float64]
 

@@ -15,13 +15,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from core.config import SensorKind, SessionConfig
-from core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
-from core.experiments.end_to_end import measure_end_to_end, measure_start_up
-from core.experiments.summary import summarise
-from core.loop import closed_loop
-from core.loop.batch import SessionBatch
-from core.loop.session import Session
+from letitroll.core.config import SensorKind, SessionConfig
+from letitroll.core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
+from letitroll.core.experiments.end_to_end import measure_end_to_end, measure_start_up
+from letitroll.core.experiments.summary import summarise
+from letitroll.core.loop import closed_loop
+from letitroll.core.loop.batch import SessionBatch
+from letitroll.core.loop.session import Session
 
 WARMUP_SECONDS = 20.0  # let rolling emerge first, so both loops step a rolling sphere
 REPEATS = 3
@@ -220,8 +220,8 @@ def measure_video(seconds: float = 3.0) -> dict[str, Any]:
     wall second, and the simulated seconds filmed per wall second."""
     import tempfile
 
-    from core.experiments.headless_run import film
-    from core.experiments.video import VideoError, VideoSettings
+    from letitroll.core.experiments.headless_run import film
+    from letitroll.core.experiments.video import VideoError, VideoSettings
 
     session = Session(peer_config("axis"))
     session.run(WARMUP_SECONDS)

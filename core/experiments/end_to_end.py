@@ -18,8 +18,8 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.config import SensorConfig
-from core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.core.config import SensorConfig
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 
 REPEATS = 2  # best of: a whole process is noisier than a kernel loop
 PEER_SIMULATIONS = {"plane": "sphericalrobot", "corridor": "sphere_corridor"}
@@ -54,7 +54,7 @@ def works(minutes: int) -> tuple[Work, ...]:
 def ours(work: Work, out: Path) -> list[list[str]]:
     """The letitroll commands of ``work``: one ``run``, or one ``sweep`` of several seeds."""
     script = Path(sys.executable).with_name("letitroll")  # what a user types
-    command = [str(script)] if script.exists() else [sys.executable, "-m", "core.cli"]
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "letitroll.cli"]
     common = ["--scene", work.scene, "--sensors", work.sensors, "--seconds", f"{work.minutes * 60}"]
     if work.runs == 1:
         return [[*command, "run", *common, "--out", str(out)]]
@@ -99,11 +99,10 @@ START_UP_REPEATS = 5  # best of: start-up is short and the machine noisy
 
 
 def user_environment() -> dict[str, str]:
-    """The environment a user's command runs in: this project importable, bytecode caches
-    kept (this sandbox sets PYTHONDONTWRITEBYTECODE; a user's Python does not), and no
+    """The environment a user's command runs in: this project importable as installed, bytecode
+    caches kept (this sandbox sets PYTHONDONTWRITEBYTECODE; a user's Python does not), and no
     MUJOCO_GL (letitroll's command sets its own; a user's shell has none)."""
-    project = Path(__file__).resolve().parents[2]
-    env = {**os.environ, "PYTHONPATH": str(project)}
+    env = dict(os.environ)
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     if env.get("MUJOCO_GL") == "disable":  # as the command set it for itself
         env.pop("MUJOCO_GL")
@@ -115,9 +114,12 @@ def fresh_copy(folder: Path) -> Path:
     loop, none of its bytecode yet (its dependencies keep theirs, as pip compiled them)."""
     project = Path(__file__).resolve().parents[2]
     copy = folder / "fresh"
-    for package in ("core", "scenes"):
-        shutil.copytree(project / package, copy / package, ignore=shutil.ignore_patterns(
+    package = copy / "letitroll"
+    for name in ("cli", "core", "scenes"):
+        shutil.copytree(project / name, package / name, ignore=shutil.ignore_patterns(
             "__pycache__"))  # fmt: skip
+    for name in ("__init__.py", "__main__.py"):
+        shutil.copy2(project / name, package / name)
     return copy
 
 
@@ -132,7 +134,7 @@ def measure_start_up() -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="letitroll-start-") as folder:
         fresh_env = {**env, "PYTHONPATH": str(fresh_copy(Path(folder)))}
         out = str(Path(folder) / "run")
-        run = [sys.executable, "-m", "core.cli", "run", "--seconds", "1", "--out", out]
+        run = [sys.executable, "-m", "letitroll.cli", "run", "--seconds", "1", "--out", out]
         first = time_commands([run], Path(folder), fresh_env)
         runs, bare, bare_headless = [], [], []
         for _ in range(START_UP_REPEATS):

@@ -16,12 +16,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from core.config import SensorKind
-from core.controllers.registry import RULE_NAMES, controller_config
-from core.experiments.judges import judge_none
-from core.experiments.paper import Experiment
-from core.experiments.results import Results, values
-from core.files import save_figure
+from letitroll.core.config import SensorKind
+from letitroll.core.controllers.registry import RULE_NAMES, controller_config
+from letitroll.core.experiments.judges import judge_none
+from letitroll.core.experiments.paper import Experiment
+from letitroll.core.experiments.results import Results, values
+from letitroll.core.files import save_figure
 
 SEEDS = 5
 SECONDS = 10 * 60.0

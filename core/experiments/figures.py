@@ -16,9 +16,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from core.experiments.results import Outcome
-from core.files import save_figure
-from core.world.scene import load_scene_info
+from letitroll.core.experiments.results import Outcome
+from letitroll.core.files import save_figure
+from letitroll.core.world.scene import load_scene_info
 
 
 def _grid(count: int) -> tuple[Figure, list[Axes]]:

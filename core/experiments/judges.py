@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.experiments.results import CaseResult, Results, Verdict, spread, values
+from letitroll.core.experiments.results import CaseResult, Results, Verdict, spread, values
 
 
 def judge_straight_and_curvy(runs: list[CaseResult], results: Results) -> Verdict:

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
-from core.experiments.family import family_section
-from core.experiments.paper import Experiment
-from core.experiments.results import Outcome, Results, values
-from core.experiments.studies import Study, study_section
-from core.files import write_atomically
+from letitroll.core.experiments.family import family_section
+from letitroll.core.experiments.paper import Experiment
+from letitroll.core.experiments.results import Outcome, Results, values
+from letitroll.core.experiments.studies import Study, study_section
+from letitroll.core.files import write_atomically
 
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"
 

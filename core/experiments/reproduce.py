@@ -14,17 +14,17 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
-from core.controllers.registry import DEFAULT_RULE, controller_config
-from core.experiments.family import SEEDS as FAMILY_SEEDS
-from core.experiments.family import family_experiments
-from core.experiments.paper import EXPERIMENTS, Experiment
-from core.experiments.report import write_report
-from core.experiments.results import CaseResult, Results
-from core.experiments.studies import STUDIES
-from core.experiments.summary import summarise
-from core.loop.batch import run_many
-from core.loop.recorder import Trajectory
-from core.loop.session import Session
+from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
+from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
+from letitroll.core.experiments.family import family_experiments
+from letitroll.core.experiments.paper import EXPERIMENTS, Experiment
+from letitroll.core.experiments.report import write_report
+from letitroll.core.experiments.results import CaseResult, Results
+from letitroll.core.experiments.studies import STUDIES
+from letitroll.core.experiments.summary import summarise
+from letitroll.core.loop.batch import run_many
+from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.loop.session import Session
 
 QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing
 FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures

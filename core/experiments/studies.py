@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.config import SensorKind
-from core.experiments.judges import judge_none
-from core.experiments.paper import SET_A, SET_B, Experiment
-from core.experiments.results import Results, values
+from letitroll.core.config import SensorKind
+from letitroll.core.experiments.judges import judge_none
+from letitroll.core.experiments.paper import SET_A, SET_B, Experiment
+from letitroll.core.experiments.results import Results, values
 
 
 class Variant(BaseModel):

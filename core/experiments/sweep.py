@@ -23,13 +23,13 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from core.config import SensorKind, SessionConfig
-from core.controllers.registry import DEFAULT_RULE, RULES, controller_config
-from core.files import append_line, cut_torn_line, save_figure, write_atomically
+from letitroll.core.config import SensorKind, SessionConfig
+from letitroll.core.controllers.registry import DEFAULT_RULE, RULES, controller_config
+from letitroll.core.files import append_line, cut_torn_line, save_figure, write_atomically
 
 if TYPE_CHECKING:  # the loop is imported when a sweep runs, not when the CLI reads a grid
-    from core.loop.recorder import Trajectory
-    from core.loop.session import Session
+    from letitroll.core.loop.recorder import Trajectory
+    from letitroll.core.loop.session import Session
 
 PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -159,7 +159,7 @@ def crashed_row(spec: RunSpec, error: Exception) -> dict[str, Any]:
 
 def finished_row(spec: RunSpec, session: Session, trajectory: Trajectory) -> dict[str, Any]:
     """The runs.csv row of a finished run: its parameters, metrics and status."""
-    from core.experiments.summary import summarise
+    from letitroll.core.experiments.summary import summarise
 
     summary = summarise(session, trajectory, spec.seconds)
     row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}
@@ -173,7 +173,7 @@ def finished_row(spec: RunSpec, session: Session, trajectory: Trajectory) -> dic
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
-    from core.loop.session import Session
+    from letitroll.core.loop.session import Session
 
     try:
         session = Session(spec.config())
@@ -187,7 +187,7 @@ def run_batched(specs: Sequence[RunSpec]) -> Iterator[dict[str, Any]]:
     """The rows of ``specs`` run on MuJoCo's batch, as each batch finishes. A run whose
     config does not build is a crashed row; a batch that raises runs again one by one, so
     that only the run at fault becomes a crashed row."""
-    from core.loop.batch import WAVE, run_many
+    from letitroll.core.loop.batch import WAVE, run_many
 
     configs, runnable = [], []
     for spec in specs:

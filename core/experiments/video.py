@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.files import PART_SUFFIX, part_path
+from letitroll.core.files import PART_SUFFIX, part_path
 
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, as the lab's camera
 GRID_HALF = 10  # grid lines (one per diameter) drawn this many each side of the sphere

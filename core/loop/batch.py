@@ -19,11 +19,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from core.config import SessionConfig
-from core.loop import closed_loop
-from core.loop.native import ffi, lib
-from core.loop.recorder import Trajectory
-from core.loop.session import CHUNK_STEPS, PreparedCall, Session
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop import closed_loop
+from letitroll.core.loop.native import ffi, lib
+from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.loop.session import CHUNK_STEPS, PreparedCall, Session
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # Control steps per batch call on long stretches: each call costs every run its Python set-up

@@ -17,12 +17,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from core.config import SessionConfig
-from core.controllers.arrays import ControllerArrays
-from core.controllers.registry import RULES
-from core.loop.native import ffi, lib, pointer, struct_fields
-from core.loop.recorder import Trajectory
-from core.world.build import World
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.registry import RULES
+from letitroll.core.loop.native import ffi, lib, pointer, struct_fields
+from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.world.build import World
 
 # What the bench's log of a run's physics inputs holds per physics step (ltrLoop.input_log).
 INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED

@@ -15,7 +15,7 @@ import cffi
 
 LOOP_DIR = Path(__file__).resolve().parent
 CONTROLLERS_DIR = LOOP_DIR.parent / "controllers"
-MODULE = "core.loop._loop_ffi"
+MODULE = "letitroll.core.loop._loop_ffi"
 
 # The parts of MuJoCo's own API the Python side calls, as cffi sees them: the types stay
 # opaque (only pointers cross; no MuJoCo struct is laid out here), the functions are

@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from core.controllers.arrays import ControllerArrays
-from core.controllers.registry import RULES
-from core.loop.closed_loop import rule_parameters
-from core.loop.native import ffi, lib, pointer
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.registry import RULES
+from letitroll.core.loop.closed_loop import rule_parameters
+from letitroll.core.loop.native import ffi, lib, pointer
 
 
 class RuleStepper:

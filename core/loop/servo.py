@@ -16,7 +16,7 @@ loop.h's.
 
 from __future__ import annotations
 
-from core.loop.native import lib
+from letitroll.core.loop.native import lib
 
 # One servo's state, the last axis of the (R, 3, SERVO_STATE) array a Session keeps.
 TARGET = int(lib.LTR_SERVO_TARGET)

@@ -15,27 +15,33 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from core import metrics
-from core.config import N_MOTORS, RuleConfig, SensorKind, SessionConfig, sensitivity_problem
-from core.controllers.arrays import ControllerArrays
-from core.controllers.registry import (
+from letitroll.core import metrics
+from letitroll.core.config import (
+    N_MOTORS,
+    RuleConfig,
+    SensorKind,
+    SessionConfig,
+    sensitivity_problem,
+)
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.registry import (
     RULES,
     Controller,
     controller_config,
     draws_per_step,
     state_width,
 )
-from core.loop import closed_loop, servo
-from core.loop.native import ffi, lib, pointer
-from core.loop.readout import Poses, Status, push_velocity
-from core.loop.recorder import Recorder, Trajectory
-from core.world.build import World, build_world
-from core.world.robot import AXES, MASS_GEOM_GROUP
-from core.world.scene import SceneError
+from letitroll.core.loop import closed_loop, servo
+from letitroll.core.loop.native import ffi, lib, pointer
+from letitroll.core.loop.readout import Poses, Status, push_velocity
+from letitroll.core.loop.recorder import Recorder, Trajectory
+from letitroll.core.world.build import World, build_world
+from letitroll.core.world.robot import AXES, MASS_GEOM_GROUP
+from letitroll.core.world.scene import SceneError
 
 if TYPE_CHECKING:  # the snapshot document is imported when a snapshot is made or read
-    from core import snapshot as snapshot_format
-    from core.snapshot import Snapshot
+    from letitroll.core import snapshot as snapshot_format
+    from letitroll.core.snapshot import Snapshot
 
 CHUNK_STEPS = 1000  # control steps per call of the compiled loop on long stretches
 
@@ -322,7 +328,7 @@ class Session:
     def snapshot(self, viewer: snapshot_format.ViewerBuffers | None = None) -> Snapshot:
         """Everything needed to resume this session exactly, as a checked Snapshot (with a
         viewer's plot buffers when one gives them)."""
-        from core import snapshot as snapshot_format
+        from letitroll.core import snapshot as snapshot_format
 
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, kind))
@@ -363,7 +369,7 @@ class Session:
     @classmethod
     def from_snapshot(cls, snapshot: Snapshot) -> Session:
         """A new session in exactly the state ``snapshot`` holds (its scene comes along)."""
-        from core import snapshot as snapshot_format
+        from letitroll.core import snapshot as snapshot_format
 
         config = snapshot.config.model_copy(deep=True)
         try:

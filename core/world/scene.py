@@ -13,11 +13,11 @@ from typing import Any, Literal
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from core.errors import first_error_line
+from letitroll.core.errors import first_error_line
 
 # The shipped scenes are package data of the ``scenes`` package, so they are found the same way
 # from a source checkout, an editable install and a wheel (which pip always unpacks to files).
-SCENES_DIR = Path(str(resources.files("scenes")))
+SCENES_DIR = Path(str(resources.files("letitroll.scenes")))
 
 Point = tuple[float, float]
 

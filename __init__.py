@@ -1,0 +1,43 @@
+"""letitroll: a spherical robot that learns to roll by itself (homeokinesis in MuJoCo).
+
+The names a program or notebook needs, imported on first use so that ``import letitroll``
+stays cheap::
+
+    from letitroll import Session, SessionConfig
+
+    session = Session(SessionConfig(scene="corridor"))
+    session.advance(1000)  # control steps
+
+The packages: ``letitroll.core`` (robot, worlds, rules, the compiled loop, experiments; no
+viser), ``letitroll.app`` (the lab in the browser), ``letitroll.scenes`` (the worlds as MJCF)
+and ``letitroll.cli`` (the ``letitroll`` command).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from letitroll.core.config import SensorConfig, SessionConfig
+    from letitroll.core.loop.session import Session
+    from letitroll.core.snapshot import read_snapshot, write_snapshot
+
+# Each public name and the module that holds it.
+_HOMES = {
+    "Session": "letitroll.core.loop.session",
+    "SessionConfig": "letitroll.core.config",
+    "SensorConfig": "letitroll.core.config",
+    "read_snapshot": "letitroll.core.snapshot",
+    "write_snapshot": "letitroll.core.snapshot",
+}
+__all__ = ["SensorConfig", "Session", "SessionConfig", "read_snapshot", "write_snapshot"]
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module the first time it is asked for."""
+    if name not in _HOMES:
+        raise AttributeError(f"module 'letitroll' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_HOMES[name]), name)
+    globals()[name] = value
+    return value

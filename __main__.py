@@ -1,0 +1,7 @@
+"""``python -m letitroll``: the command line, as the ``letitroll`` script runs it."""
+
+import sys
+
+from letitroll.cli import main
+
+sys.exit(main())
