@@ -13,6 +13,8 @@ import pytest
 from pydantic import ValidationError
 
 import letitroll.core.controllers.invertmotornstep as imn
+import letitroll.core.controllers.invertmotornstep_maths as imn_maths
+import letitroll.core.controllers.invertmotornstep_state as imn_state
 from letitroll.core.controllers.arrays import ControllerArrays
 from letitroll.core.loop.closed_loop import rule_parameters
 from letitroll.core.loop.native import lib, struct_fields
@@ -51,15 +53,15 @@ def random_params(n: int, seed: int) -> tuple:
 
 
 @pytest.mark.parametrize("n", SENSOR_COUNTS)
-@pytest.mark.parametrize("lam", [imn.R_REGULARIZATION, 0.0])
-def test_controller_term_is_gradient_of_homeokinetic_error(n: int, lam: float) -> None:
+@pytest.mark.parametrize("lam", [imn_maths.R_REGULARIZATION, 0.0])
+def test_controller_term_is_gradient_of_the_summand_error(n: int, lam: float) -> None:
     """One summand's pieces are -1/2 dE/dC and -1/2 dE/dH with the shift held fixed."""
     _, C, A, H, _, x, eta = random_params(n, 1 + n)
-    term = imn.controller_term(C, H, A, x, eta, np.zeros(M), lam)
-    assert np.all(np.abs(term.v) < imn.SHIFT_LIMIT)  # no clip binds: the gradient is exact
-    assert np.all(np.abs(C @ x + H) < imn.Z_CLIP)
-    gC = fd_grad(lambda P: imn.homeokinetic_error(P, H, A, x, term.shift, lam), C)
-    gH = fd_grad(lambda P: imn.homeokinetic_error(C, P, A, x, term.shift, lam), H)
+    term = imn_maths.controller_term(C, H, A, x, eta, np.zeros(M), lam)
+    assert np.all(np.abs(term.v) < imn_maths.SHIFT_LIMIT)  # no clip binds: the gradient is exact
+    assert np.all(np.abs(C @ x + H) < imn_maths.Z_CLIP)
+    gC = fd_grad(lambda P: imn_maths.summand_error(P, H, A, x, term.shift, lam), C)
+    gH = fd_grad(lambda P: imn_maths.summand_error(C, P, A, x, term.shift, lam), H)
     assert_close(term.grad_c, -0.5 * gC)
     assert_close(term.grad_h, -0.5 * gH)
 
@@ -71,14 +73,14 @@ def test_controller_update_sums_the_summands_gradients(n: int) -> None:
     x_hist = 0.5 * rng.uniform(-1, 1, (2, n))
     eta_hist = 0.3 * rng.uniform(-1, 1, (2, M))
     eps = 0.1
-    dC, dH, v = imn.controller_update(C, H, A, x_hist, eta_hist, eps, 1.0, False, False)
-    first = imn.controller_term(C, H, A, x_hist[0], eta_hist[0], np.zeros(M))
-    second = imn.controller_term(C, H, A, x_hist[1], eta_hist[1], first.v)
+    dC, dH, v = imn_maths.controller_update(C, H, A, x_hist, eta_hist, eps, 1.0, False, False)
+    first = imn_maths.controller_term(C, H, A, x_hist[0], eta_hist[0], np.zeros(M))
+    second = imn_maths.controller_term(C, H, A, x_hist[1], eta_hist[1], first.v)
     np.testing.assert_allclose(second.shift, np.clip(np.tanh(eta_hist[1]) + first.v, -1, 1))
     np.testing.assert_allclose(v, second.v)
 
     def total(Cp: np.ndarray, Hp: np.ndarray) -> float:
-        return imn.homeokinetic_error(Cp, Hp, A, x_hist[0], first.shift) + imn.homeokinetic_error(
+        return imn_maths.summand_error(Cp, Hp, A, x_hist[0], first.shift) + imn_maths.summand_error(
             Cp, Hp, A, x_hist[1], second.shift
         )
 
@@ -93,13 +95,13 @@ def test_controller_update_error_variants(n: int, root_e: int, loga_e: int) -> N
     _, C, A, H, _, x, eta = random_params(n, 20 + n)
     eps = 0.1
     loga, root = (loga_e & 1) != 0, (root_e & 1) != 0
-    dC, dH, v = imn.controller_update(C, H, A, x[None], eta[None], eps, 1.0, loga, root, 0.0)
+    dC, dH, v = imn_maths.controller_update(C, H, A, x[None], eta[None], eps, 1.0, loga, root, 0.0)
     shift = np.clip(np.tanh(eta), -1, 1)
-    E0 = imn.homeokinetic_error(C, H, A, x, shift, 0.0)
+    E0 = imn_maths.summand_error(C, H, A, x, shift, 0.0)
     assert abs(E0 - float(v @ v)) < 1e-10 * max(E0, 1.0)
 
     def U(Cp: np.ndarray, Hp: np.ndarray) -> float:
-        return imn.scaled_error(imn.homeokinetic_error(Cp, Hp, A, x, shift, 0.0), loga, root)
+        return imn_maths.scaled_error(imn_maths.summand_error(Cp, Hp, A, x, shift, 0.0), loga, root)
 
     assert_close(dC, -0.5 * eps * fd_grad(lambda P: U(P, H), C))
     assert_close(dH, -0.5 * eps * fd_grad(lambda P: U(C, P), H))
@@ -108,7 +110,7 @@ def test_controller_update_error_variants(n: int, root_e: int, loga_e: int) -> N
 def test_reinforce_factor_zero_voids_the_update() -> None:
     """The constructor's reinforce factor 0 makes the first controller update zero."""
     _, C, A, H, _, x, eta = random_params(3, 5)
-    dC, dH, _ = imn.controller_update(C, H, A, x[None], eta[None], 0.1, 0.0, False, False)
+    dC, dH, _ = imn_maths.controller_update(C, H, A, x[None], eta[None], 0.1, 0.0, False, False)
     assert not dC.any() and not dH.any()
 
 
@@ -121,22 +123,25 @@ def test_g2_over_g1_is_log_derivative_of_g_prime() -> None:
     shift = np.full_like(z, 0.3)
     h = 1e-6
     numeric = (
-        np.log(imn.g_prime_clipped(z + h, shift)) - np.log(imn.g_prime_clipped(z - h, shift))
+        np.log(imn_maths.g_prime_clipped(z + h, shift))
+        - np.log(imn_maths.g_prime_clipped(z - h, shift))
     ) / (2 * h)
-    np.testing.assert_allclose(imn.g2_over_g1_clipped(z, shift), numeric, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        imn_maths.g2_over_g1_clipped(z, shift), numeric, rtol=1e-6, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("n", SENSOR_COUNTS)
 def test_eta_minimises_model_reconstruction_error(n: int) -> None:
     """Unclipped eta is the least-squares solution: d/d eta |A eta - xi|^2 = 0."""
     rng, _, A, _, _, _, _ = random_params(n, 30 + n)
-    xsi = 0.05 * rng.uniform(-1, 1, n)
-    eta = imn.backprop_model_error(A, xsi, eta_clip=10.0)
-    gradient = fd_grad(lambda e: float(np.sum((A @ e - xsi) ** 2)), eta)
+    xi = 0.05 * rng.uniform(-1, 1, n)
+    eta = imn_maths.backprop_model_error(A, xi, eta_clip=10.0)
+    gradient = fd_grad(lambda e: float(np.sum((A @ e - xi) ** 2)), eta)
     assert np.max(np.abs(gradient)) < 1e-8
     if n == M:
-        np.testing.assert_allclose(A @ eta, xsi, atol=1e-12)
-    assert np.max(np.abs(imn.backprop_model_error(A, 100 * xsi, eta_clip=0.5))) <= 0.5
+        np.testing.assert_allclose(A @ eta, xi, atol=1e-12)
+    assert np.max(np.abs(imn_maths.backprop_model_error(A, 100 * xi, eta_clip=0.5))) <= 0.5
 
 
 # --- model gradients ----------------------------------------------------------------------------
@@ -149,18 +154,18 @@ def test_model_update_is_gradient(n: int, root_e: int, loga_e: int) -> None:
     rng, _, A, _, B, _, _ = random_params(n, 40 + n)
     y = 0.7 * rng.uniform(-1, 1, M)
     x_now = A @ y + B + 0.05 * rng.uniform(-1, 1, n)
-    xsi = imn.model_error(A, B, x_now, y)
+    xi = imn_maths.model_error(A, B, x_now, y)
     eps_a, factor_b = 0.05, 0.2
     loga, root = (loga_e & 2) != 0, (root_e & 2) != 0
-    dA, dB = imn.model_update(xsi, y, eps_a, factor_b, np.zeros(n), loga, root)
+    dA, dB = imn_maths.model_update(xi, y, eps_a, factor_b, np.zeros(n), loga, root)
 
     def U(Ap: np.ndarray, Bp: np.ndarray) -> float:
-        e = imn.model_error(Ap, Bp, x_now, y)
-        return imn.scaled_error(float(e @ e), loga, root)
+        e = imn_maths.model_error(Ap, Bp, x_now, y)
+        return imn_maths.scaled_error(float(e @ e), loga, root)
 
     assert_close(dA, -0.5 * eps_a * fd_grad(lambda P: U(P, B), A))
     assert_close(dB, -0.5 * eps_a * factor_b * fd_grad(lambda P: U(A, P), B))
-    _, dB_noisy = imn.model_update(xsi, y, eps_a, factor_b, np.full(n, 1e-3), loga, root)
+    _, dB_noisy = imn_maths.model_update(xi, y, eps_a, factor_b, np.full(n, 1e-3), loga, root)
     np.testing.assert_allclose(dB_noisy - dB, 1e-3)
 
 
@@ -171,13 +176,13 @@ def test_rate_adaptation_rules() -> None:
     """eps_c: x(1 + r) below the nominal size, x(1 - 10 r) above, cap 5; eps_a: a dead band."""
     r, nominal = 0.001, 0.005
     C, none, big = np.eye(3), np.zeros((3, 3)), np.ones((3, 3))
-    assert imn.adapt_eps_c(0.1, C, none, np.zeros(3), r, nominal) == pytest.approx(0.1001)
-    assert imn.adapt_eps_c(0.1, C, big, np.zeros(3), r, nominal) == pytest.approx(0.099)
-    assert imn.adapt_eps_c(4.999, C, none, np.zeros(3), r, nominal) == 5.0
+    assert imn_maths.adapt_eps_c(0.1, C, none, np.zeros(3), r, nominal) == pytest.approx(0.1001)
+    assert imn_maths.adapt_eps_c(0.1, C, big, np.zeros(3), r, nominal) == pytest.approx(0.099)
+    assert imn_maths.adapt_eps_c(4.999, C, none, np.zeros(3), r, nominal) == 5.0
     A, norm = np.eye(3), 1.0 / 3.0
-    assert imn.adapt_eps_a(0.1, A, np.full((3, 3), norm / 5000), r) == pytest.approx(0.1001)
-    assert imn.adapt_eps_a(0.1, A, np.full((3, 3), norm / 500), r) == 0.1
-    assert imn.adapt_eps_a(0.1, A, np.full((3, 3), norm / 100), r) == pytest.approx(0.0995)
+    assert imn_maths.adapt_eps_a(0.1, A, np.full((3, 3), norm / 5000), r) == pytest.approx(0.1001)
+    assert imn_maths.adapt_eps_a(0.1, A, np.full((3, 3), norm / 500), r) == 0.1
+    assert imn_maths.adapt_eps_a(0.1, A, np.full((3, 3), norm / 100), r) == pytest.approx(0.0995)
 
 
 # --- the numpy step -----------------------------------------------------------------------------
@@ -185,16 +190,16 @@ def test_rate_adaptation_rules() -> None:
 
 def run(
     config: imn.InvertMotorNStepConfig, n: int, T: int, seed: int
-) -> tuple[np.ndarray, imn.InvertMotorNStepState]:
+) -> tuple[np.ndarray, imn_state.InvertMotorNStepState]:
     """Drive the step with a toy linear world x_{t+1} = W y_t + noise; outputs and state."""
-    state = imn.init_state(config, n, M)
+    state = imn_state.init_state(config, n, M)
     rng = np.random.default_rng(seed)
     W = 0.8 * np.eye(n, M) + 0.1 * rng.uniform(-1, 1, (n, M))
     y = np.zeros(M)
     ys = []
     for _ in range(T):
         x = W @ y + 0.05 * rng.uniform(-1, 1, n)
-        y = imn.step(state, config, x, rng.uniform(-1, 1, n))
+        y = imn_state.step(state, config, x, rng.uniform(-1, 1, n))
         ys.append(y)
     return np.array(ys), state
 
@@ -216,18 +221,18 @@ def test_step_deterministic_and_finite(n: int, preset: str) -> None:
 def test_no_learning_before_buffer_full_and_first_update_zero() -> None:
     """The first buffersize + 1 calls change nothing; the next leaves C, H alone but not A."""
     config = imn.InvertMotorNStepConfig(buffersize=10, noise_b=0.0)
-    state = imn.init_state(config, 3, M)
+    state = imn_state.init_state(config, 3, M)
     C0, A0 = state.C.copy(), state.A.copy()
     rng = np.random.default_rng(0)
     for _ in range(11):  # t = 0 .. 10
-        imn.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))
+        imn_state.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))
     np.testing.assert_array_equal(state.C, C0)
     np.testing.assert_array_equal(state.A, A0)
-    imn.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))  # t = 11 learns
+    imn_state.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))  # t = 11 learns
     np.testing.assert_array_equal(state.C, C0)  # reinforce factor 0
     assert not np.array_equal(state.A, A0)
     assert state.reinforce_factor == 1.0
-    imn.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))
+    imn_state.step(state, config, rng.uniform(-1, 1, 3), np.zeros(3))
     assert not np.array_equal(state.C, C0)
 
 
@@ -235,29 +240,29 @@ def test_step_matches_manual_update() -> None:
     """One learning step: output with the old C, then C and H, then A and B, as documented."""
     config = imn.InvertMotorNStepConfig(buffersize=5, noise_b=0.001)
     n, bs = 6, 5
-    state = imn.init_state(config, n, M)
+    state = imn_state.init_state(config, n, M)
     rng = np.random.default_rng(3)
     for _ in range(8):
-        imn.step(state, config, 0.2 * rng.uniform(-1, 1, n), rng.uniform(-1, 1, n))
+        imn_state.step(state, config, 0.2 * rng.uniform(-1, 1, n), rng.uniform(-1, 1, n))
     before = state.copy()
     x, u_b = 0.2 * rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
-    y = imn.step(state, config, x, u_b)
+    y = imn_state.step(state, config, x, u_b)
     t = before.t
     np.testing.assert_allclose(y, np.tanh(before.C @ x + before.H))
     y_prev = before.y_buf[(t - 1) % bs]
-    xsi = x - before.A @ y_prev - before.B
-    eta = np.clip(np.linalg.solve(before.A.T @ before.A, before.A.T @ xsi), -0.5, 0.5)
+    xi = x - before.A @ y_prev - before.B
+    eta = np.clip(np.linalg.solve(before.A.T @ before.A, before.A.T @ xi), -0.5, 0.5)
     np.testing.assert_allclose(state.eta_buf[(t - 1) % bs], eta)
-    dC, dH, _ = imn.controller_update(
+    dC, dH, _ = imn_maths.controller_update(
         before.C, before.H, before.A, before.x_buf[[(t - 1) % bs]], eta[None], before.eps_c,
         1.0, False, False,
     )  # fmt: skip
     np.testing.assert_allclose(state.C, before.C + np.clip(dC, -0.01, 0.01))
     np.testing.assert_allclose(state.H, before.H + np.clip(dH, -0.1, 0.1))
-    avg = 0.999 * before.xsi_norm_avg + 0.001 * float(xsi @ xsi)
-    assert state.xsi_norm_avg == pytest.approx(avg)
-    assert float(xsi @ xsi) <= 5 * avg  # the model learns in this step
-    dA, dB = imn.model_update(xsi, y_prev, before.eps_a, 0.2, 0.001 * u_b, False, False)
+    avg = 0.999 * before.xi_norm_avg + 0.001 * float(xi @ xi)
+    assert state.xi_norm_avg == pytest.approx(avg)
+    assert float(xi @ xi) <= 5 * avg  # the model learns in this step
+    dA, dB = imn_maths.model_update(xi, y_prev, before.eps_a, 0.2, 0.001 * u_b, False, False)
     np.testing.assert_allclose(state.A, before.A + np.clip(dA, -0.01, 0.01))
     np.testing.assert_allclose(state.B, before.B + np.clip(dB, -0.01, 0.01))
 
@@ -265,11 +270,11 @@ def test_step_matches_manual_update() -> None:
 def test_model_guard_skips_learning() -> None:
     """A step whose |xi|^2 exceeds 5x its running mean leaves A and B alone."""
     config = imn.InvertMotorNStepConfig(buffersize=5)
-    state = imn.init_state(config, 3, M)
+    state = imn_state.init_state(config, 3, M)
     for _ in range(7):
-        imn.step(state, config, np.zeros(3), np.zeros(3))
+        imn_state.step(state, config, np.zeros(3), np.zeros(3))
     A0, B0 = state.A.copy(), state.B.copy()
-    imn.step(state, config, np.full(3, 5.0), np.zeros(3))  # |xi|^2 = 75 >> 5 * ~0.2
+    imn_state.step(state, config, np.full(3, 5.0), np.zeros(3))  # |xi|^2 = 75 >> 5 * ~0.2
     assert state.pain
     np.testing.assert_array_equal(state.A, A0)
     np.testing.assert_array_equal(state.B, B0)
@@ -283,26 +288,26 @@ def kernel_arrays(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """C, H, A, B and one state row, reset by ``know_nothing``."""
     C, H, A, B = np.full((M, n), 9.0), np.full(M, 9.0), np.full((n, M), 9.0), np.full(n, 9.0)
-    row = np.full(imn.state_size(n, M, config), 9.0)
-    imn.know_nothing(C, H, A, B, row, n, M, config)
+    row = np.full(imn_state.state_size(n, M, config), 9.0)
+    imn_state.know_nothing(C, H, A, B, row, config)
     return C, H, A, B, row
 
 
 @pytest.mark.parametrize("n", SENSOR_COUNTS)
-def test_state_offsets_tile_the_row(n: int) -> None:
-    """The fields lie side by side without gaps or overlaps, and fill state_size exactly."""
+def test_the_row_layout_tiles_the_row(n: int) -> None:
+    """The fields lie side by side without gaps or overlaps, the scalars first, each as long
+    as its shape, and fill state_size exactly."""
     bs = 7
-    offsets = imn.state_offsets(n, M, bs)
-    lengths = dict.fromkeys(imn.STATE_FIELDS, 1) | {
-        "x_buf": bs * n, "y_buf": bs * M, "eta_buf": bs * M, "v": M,
-    }  # fmt: skip
-    spans = sorted(
-        (offsets[i], offsets[i] + lengths[name]) for i, name in enumerate(imn.STATE_FIELDS)
-    )
+    layout = imn_state.row_layout(n, M, bs)
+    spans = [(part.start, part.stop) for part, _ in layout.values()]
     assert spans[0][0] == 0
     assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
+    assert [name for name, (_, shape) in layout.items() if not shape] == list(imn_state.SCALARS)
+    for part, shape in layout.values():
+        assert part.stop - part.start == math.prod(shape)
+    assert layout["x_buf"][1] == (bs, n) and layout["eta_buf"][1] == (bs, M)
     config = imn.InvertMotorNStepConfig(buffersize=bs)
-    assert spans[-1][1] == offsets[-1] == imn.state_size(n, M, config)
+    assert spans[-1][1] == imn_state.state_size(n, M, config)
 
 
 @pytest.mark.parametrize("n", SENSOR_COUNTS)
@@ -313,12 +318,12 @@ def test_know_nothing_gives_the_documented_state(n: int) -> None:
     np.testing.assert_array_equal(C, 0.7 * np.eye(M, n))
     np.testing.assert_array_equal(A, np.eye(n, M))
     assert not H.any() and not B.any()
-    state = imn.unpack_state(C, H, A, B, row, n, M, config)
+    state = imn_state.unpack_state(C, H, A, B, row, n, M, config)
     assert not state.x_buf.any() and not state.y_buf.any() and not state.eta_buf.any()
     assert not state.v.any()
-    assert state.t == 0 and state.xsi_norm_avg == 0.2 and state.reinforce_factor == 0.0
+    assert state.t == 0 and state.xi_norm_avg == 0.2 and state.reinforce_factor == 0.0
     assert state.eps_c == 0.03 and state.eps_a == 0.02
-    assert state.xsi_norm == 0.0 and not state.pain
+    assert state.xi_norm == 0.0 and not state.pain
 
 
 def test_pack_unpack_round_trip() -> None:
@@ -327,9 +332,9 @@ def test_pack_unpack_round_trip() -> None:
     n = 6
     _, state = run(config, n, 120, seed=4)
     state.pain = True  # make every scalar differ from its initial value
-    row = np.zeros(imn.state_size(n, M, config))
-    imn.pack_state(state, row)
-    back = imn.unpack_state(state.C, state.H, state.A, state.B, row, n, M, config, state.xsi)
+    row = np.zeros(imn_state.state_size(n, M, config))
+    imn_state.pack_state(state, row)
+    back = imn_state.unpack_state(state.C, state.H, state.A, state.B, row, n, M, config, state.xi)
     for name, value in vars(state).items():
         np.testing.assert_array_equal(getattr(back, name), value, err_msg=name)
         assert type(getattr(back, name)) is type(value), name
@@ -366,9 +371,9 @@ C_SENSOR_COUNTS = [3, 6, 9]  # every sensor kind: axis, ir, axis+ir
 
 def c_stepper(n: int, config: imn.InvertMotorNStepConfig) -> tuple[RuleStepper, ControllerArrays]:
     """The C step on one robot's arrays, started by the controller's own ``know_nothing``."""
-    arrays = ControllerArrays.zeros(1, n, M, imn.state_size(n, M, config))
+    arrays = ControllerArrays.zeros(1, n, M, imn_state.state_size(n, M, config))
     arrays.C[0], arrays.A[0], arrays.rule_state[0] = 9.0, 9.0, 9.0  # know_nothing must reset
-    imn.InvertMotorNStepController(arrays, 0, config, np.random.default_rng(0)).know_nothing()
+    imn_state.InvertMotorNStepController(arrays, 0, config, np.random.default_rng(0)).know_nothing()
     return RuleStepper(config, arrays), arrays
 
 
@@ -381,14 +386,14 @@ def assert_c_matches_reference(
     stepper: RuleStepper,
     arrays: ControllerArrays,
     y_ref: np.ndarray,
-    state: imn.InvertMotorNStepState,
+    state: imn_state.InvertMotorNStepState,
 ) -> None:
     """y, xi, E, the row and C, H, A, B of the C step agree with the reference's to 1e-12."""
     close = {"rtol": 1e-12, "atol": 1e-12}
     row = np.empty_like(arrays.rule_state[0])
-    imn.pack_state(state, row)
+    imn_state.pack_state(state, row)
     np.testing.assert_allclose(stepper.y, y_ref, **close)
-    np.testing.assert_allclose(arrays.xi[0], state.xsi, **close)
+    np.testing.assert_allclose(arrays.xi[0], state.xi, **close)
     np.testing.assert_allclose(arrays.error[0], state.E, **close)
     np.testing.assert_allclose(arrays.rule_state[0], row, **close)
     for name in ("C", "H", "A", "B"):
@@ -404,7 +409,7 @@ def compared_run(n: int, preset: str) -> tuple[Any, np.ndarray, np.ndarray, Any,
     rng = np.random.default_rng(100 + n)
     xs, draws = smooth_walk(rng, n, 500), rng.standard_normal((500, n))
     stepper, arrays = c_stepper(n, config)
-    return config, xs, draws, imn.init_state(config, n, M), stepper, arrays
+    return config, xs, draws, imn_state.init_state(config, n, M), stepper, arrays
 
 
 @pytest.mark.parametrize("n", C_SENSOR_COUNTS)
@@ -423,8 +428,8 @@ def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
     for t in range(T):
         for name in ("C", "H", "A", "B"):
             getattr(arrays, name)[0] = getattr(state, name)
-        imn.pack_state(state, arrays.rule_state[0])
-        y_ref = imn.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        imn_state.pack_state(state, arrays.rule_state[0])
+        y_ref = imn_state.step(state, config, xs[t], uniform_from_normal(draws[t]))
         assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
         assert_c_matches_reference(stepper, arrays, y_ref, state)
         eps_c.append(state.eps_c)
@@ -443,12 +448,12 @@ def test_c_step_keeps_pace_with_numpy_step(n: int, preset: str) -> None:
     row = np.empty_like(arrays.rule_state[0])
     close = {"rtol": 0, "atol": 1e-10}
     for t in range(T):
-        y_ref = imn.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        y_ref = imn_state.step(state, config, xs[t], uniform_from_normal(draws[t]))
         assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
         np.testing.assert_allclose(stepper.y, y_ref, **close)
-        np.testing.assert_allclose(arrays.xi[0], state.xsi, **close)
+        np.testing.assert_allclose(arrays.xi[0], state.xi, **close)
         assert abs(arrays.error[0] - state.E) <= 1e-10
-    imn.pack_state(state, row)
+    imn_state.pack_state(state, row)
     np.testing.assert_allclose(arrays.rule_state[0], row, **close)
     for name in ("C", "H", "A", "B"):
         np.testing.assert_allclose(getattr(arrays, name)[0], getattr(state, name), **close)
@@ -496,8 +501,8 @@ def test_live_assignment_is_validated() -> None:
     C, H, A, B, row = kernel_arrays(3, config)
     config.eps_c = 0.5
     assert config.eps_c == 0.5
-    imn.write_rates(row, 3, M, config)
-    assert imn.unpack_state(C, H, A, B, row, 3, M, config).eps_c == 0.5
+    imn_state.write_rates(row, 3, M, config)
+    assert imn_state.unpack_state(C, H, A, B, row, 3, M, config).eps_c == 0.5
     with pytest.raises(ValidationError):
         config.eps_c = -1.0
     config.steps = 4

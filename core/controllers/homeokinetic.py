@@ -1,9 +1,12 @@
-"""The paper's homeokinetic controller: its config and the numpy reference step.
+"""The paper's homeokinetic rule: its config, its maths as pure functions, the numpy reference.
 
-``HomeokineticController.step`` is the rule of DESIGN.md in plain numpy, built on the pure
-functions of ``core.controllers.homeokinesis``: the specification. ``homeokinetic.c`` does the
-same arithmetic for the closed loop on the same arrays (tests compare the two to 1e-12). State
-for all robots lives in one ``ControllerArrays``.
+Controller ``y = tanh(C x + H)`` with C (m x n), H (m); world model ``x' = A y + B`` with
+A (n x m). The error ``E = xi^T Q^-1 xi`` with ``Q = L L^T + lambda I`` and the Jacobian
+``L = A diag(g') C`` of the sensorimotor loop (DESIGN.md, "The learning rule, exactly").
+``homeokinetic_error`` and ``learning_gradients`` are that maths; ``HomeokineticController``
+steps it in plain numpy, the specification. ``homeokinetic.c`` does the same arithmetic for the
+closed loop on the same arrays (tests compare the two to 1e-12). State for all robots lives in
+one ``ControllerArrays``.
 """
 
 from __future__ import annotations
@@ -15,9 +18,48 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from letitroll.core.controllers.arrays import ControllerArrays
-from letitroll.core.controllers.homeokinesis import homeokinetic_error, learning_gradients
 
 Array = NDArray[np.float64]
+
+
+def _loop_jacobian(C: Array, H: Array, A: Array, x: Array) -> tuple[Array, Array, Array]:
+    """Return (L, g', y) at sensor value x: L = A diag(g') C, g' = 1 - y^2, y = tanh(C x + H)."""
+    y = np.tanh(C @ x + H)
+    slope = 1.0 - y * y
+    L = A @ (slope[:, None] * C)
+    return L, slope, y
+
+
+def _sensitivity(L: Array, regularization: float) -> Array:
+    """Q = L L^T + lambda I, the (regularised) sensitivity matrix of the loop."""
+    return L @ L.T + regularization * np.eye(L.shape[0])
+
+
+def homeokinetic_error(
+    C: Array, H: Array, A: Array, x: Array, xi: Array, regularization: float
+) -> float:
+    """E = xi^T Q^-1 xi: small when the loop is sensitive (large L) and predictable (small xi)."""
+    L, _, _ = _loop_jacobian(C, H, A, x)
+    Q = _sensitivity(L, regularization)
+    return float(xi @ np.linalg.solve(Q, xi))
+
+
+def learning_gradients(
+    C: Array, H: Array, A: Array, x: Array, xi: Array, regularization: float
+) -> tuple[Array, Array]:
+    """Update directions (dC, dH) = -1/2 dE/d(C, H): the paper's Eq. 11 without eps.
+
+    For square invertible L and lambda = 0, v = L^T Q^-1 xi reduces to the paper's L^-1 xi.
+    """
+    L, slope, y = _loop_jacobian(C, H, A, x)
+    eta = np.linalg.solve(_sensitivity(L, regularization), xi)
+    v = L.T @ eta
+    zeta = slope * (A.T @ eta)
+    rho = C @ v
+    anti_hebbian = 2.0 * zeta * rho * y
+    dC = np.outer(zeta, v) - np.outer(anti_hebbian, x)
+    dH = -anti_hebbian
+    return dC, dH
 
 
 class HomeokineticConfig(BaseModel):

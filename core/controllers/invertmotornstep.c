@@ -1,7 +1,7 @@
 /* InvertMotorNStep, one step in place: invertmotornstep.py's module docstring gives the
  * steps 1 to 3 and the letters a to f used below, its numpy ``step`` is the specification.
- * Everything beyond C, H, A, B lives in the robot's state row, laid out by ``state_offsets``
- * in invertmotornstep.py (mirrored by ``Layout`` here; the tests compare whole rows). */
+ * Everything beyond C, H, A, B lives in the robot's state row, laid out by ``row_layout``
+ * in invertmotornstep_state.py (mirrored by ``Layout`` here; the tests compare whole rows). */
 #include "invertmotornstep.h"
 
 #include <math.h>
@@ -20,8 +20,8 @@ static const double ADAPT_A_DOWN = 5.0;
 static const double ADAPT_A_LOW = 1.0 / 2500.0;
 static const double ADAPT_A_HIGH = 1.0 / 250.0;
 static const double ADAPT_H_WEIGHT = 0.05;
-static const double XSI_AVG_RATE = 0.001;
-static const double XSI_GUARD_FACTOR = 5.0;
+static const double XI_AVG_RATE = 0.001;
+static const double XI_GUARD_FACTOR = 5.0;
 static const double ROOT_E_SCALE = 0.1;
 static const double LOGA_E_SCALE = 0.01;
 static const double ERROR_OFFSET = 1e-6;
@@ -30,11 +30,11 @@ static const double RELATIVE_E_OFFSET = 0.1;
 /* Where each part of the state row starts: scalars first, then v and the ring buffers. */
 enum {
   ROW_T = 0,
-  ROW_XSI_NORM_AVG = 1,
+  ROW_XI_NORM_AVG = 1,
   ROW_EPS_C = 2,
   ROW_EPS_A = 3,
   ROW_REINFORCE_FACTOR = 4,
-  ROW_XSI_NORM = 5,
+  ROW_XI_NORM = 5,
   ROW_PAIN = 6,
   ROW_V = 7
 };
@@ -100,14 +100,14 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   double* v = row + ROW_V;
 
   /* a. Model error of the last output. */
-  double xsi_norm = 0.0;
+  double xi_norm = 0.0;
   for (int i = 0; i < n; i++) {
     double prediction = B[i];
     for (int k = 0; k < m; k++) prediction += A[i * m + k] * y_prev[k];
     xi[i] = x[i] - prediction;
-    xsi_norm += xi[i] * xi[i];
+    xi_norm += xi[i] * xi[i];
   }
-  row[ROW_XSI_NORM] = xsi_norm;
+  row[ROW_XI_NORM] = xi_norm;
 
   /* b. eta = clip((A^T A)^-1 A^T xi), optionally relative, into slot t - 1. */
   for (int a = 0; a < m; a++) {
@@ -215,14 +215,14 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   }
 
   /* f. The model, unless the error is far above its running mean. */
-  const double avg = (1.0 - XSI_AVG_RATE) * row[ROW_XSI_NORM_AVG] + XSI_AVG_RATE * xsi_norm;
-  row[ROW_XSI_NORM_AVG] = avg;
-  if (xsi_norm > XSI_GUARD_FACTOR * avg) {
+  const double avg = (1.0 - XI_AVG_RATE) * row[ROW_XI_NORM_AVG] + XI_AVG_RATE * xi_norm;
+  row[ROW_XI_NORM_AVG] = avg;
+  if (xi_norm > XI_GUARD_FACTOR * avg) {
     row[ROW_PAIN] = 1.0;
   } else {
     row[ROW_PAIN] = 0.0;
     double eps_a = row[ROW_EPS_A];
-    const double model_scale = error_factor(xsi_norm, (loga_e & 2) != 0, (root_e & 2) != 0);
+    const double model_scale = error_factor(xi_norm, (loga_e & 2) != 0, (root_e & 2) != 0);
     const double rate_a = eps_a * model_scale;
     const double rate_b = eps_a * p->factor_b * model_scale;
     if (adapt_rate != 0) {

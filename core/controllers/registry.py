@@ -15,7 +15,13 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.controllers import dep, homeokinetic, invertmotornstep, sox
+from letitroll.core.controllers import (
+    dep,
+    homeokinetic,
+    invertmotornstep,
+    invertmotornstep_state,
+    sox,
+)
 from letitroll.core.controllers.arrays import ControllerArrays
 
 Array = NDArray[np.float64]
@@ -81,9 +87,9 @@ RULES: dict[str, Rule] = {
         config=invertmotornstep.InvertMotorNStepConfig,
         c_step="ltr_invertmotornstep_step",
         c_params="ltrInvertMotorNStepParams",
-        state_size=invertmotornstep.state_size,
+        state_size=invertmotornstep_state.state_size,
         draws=lambda n, m: n,  # the model bias's noise (noise_b), uniform from normal draws
-        controller=invertmotornstep.InvertMotorNStepController,
+        controller=invertmotornstep_state.InvertMotorNStepController,
         presets=invertmotornstep.PRESETS,
     ),
     "sox": Rule(

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from letitroll.core.controllers.homeokinesis import homeokinetic_error, learning_gradients
+from letitroll.core.controllers.homeokinetic import homeokinetic_error, learning_gradients
 
 N_MOTORS = 3
 CASES = [(3, 0.0), (3, 1e-3), (3, 1e-2), (6, 1e-3), (6, 1e-2), (9, 1e-3), (9, 1e-2)]
