@@ -17,10 +17,24 @@ def module_name(path: Path) -> str:
     return ".".join(["letitroll", *(parts[:-1] if parts[-1] == "__init__" else parts)])
 
 
+def type_checking_only(tree: ast.AST) -> set[ast.AST]:
+    """The import nodes under ``if TYPE_CHECKING:``: read by type checkers, never run."""
+    guarded: set[ast.AST] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING":
+            guarded.update(n for child in node.body for n in ast.walk(child))
+    return guarded
+
+
 def imports(path: Path) -> set[str]:
-    """Every module named by an import in ``path``, lazy ones inside functions included."""
+    """Every module an import in ``path`` runs, lazy ones inside functions included (those
+    only a type checker reads, under ``if TYPE_CHECKING:``, left out)."""
     names: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    guarded = type_checking_only(tree)
+    for node in ast.walk(tree):
+        if node in guarded:
+            continue
         if isinstance(node, ast.ImportFrom) and node.module:
             names.add(node.module)
             names.update(f"{node.module}.{alias.name}" for alias in node.names)

@@ -1,4 +1,4 @@
-"""Read-only snapshots of a session for viewers: where everything is and how learning goes.
+"""Read-only copies of a session for viewers: where everything is and how learning goes.
 
 They are copies, so a viewer in another thread can hold them while the session runs on.
 """
@@ -6,9 +6,20 @@ They are copies, so a viewer in another thread can hold them while the session r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
+
+from letitroll.core.config import N_MOTORS
+from letitroll.core.controllers.registry import RULES
+from letitroll.core.loop import closed_loop
+from letitroll.core.loop.native import ffi, lib, pointer
+from letitroll.core.world.robot import AXES
+
+if TYPE_CHECKING:
+    from letitroll.core.loop.session import Session
 
 Array = NDArray[np.float64]
 
@@ -46,3 +57,68 @@ def push_velocity(rng: np.random.Generator, diameter: float) -> Array:
     """A random horizontal kick: PUSH_SPEED diameters per second in a random direction."""
     angle = rng.uniform(0.0, 2.0 * np.pi)
     return PUSH_SPEED * diameter * np.array([np.cos(angle), np.sin(angle), 0.0])
+
+
+def poses_of(session: Session) -> Poses:
+    """Copies of every robot's centre, orientation and mass positions, for drawing
+    (the masses' places computed for the state now)."""
+    mujoco.mj_kinematics(session.model, session.data)
+    qpos, w = session.data.qpos, session.world
+    mass_ids = np.array(
+        [[session.model.body(names.mass_body(axis)).id for axis in AXES] for names in w.robot_names]
+    )
+    return Poses(
+        centre=np.stack([qpos[a : a + 3] for a in w.qpos_adr]).copy(),
+        wxyz=np.stack([qpos[a + 3 : a + 7] for a in w.qpos_adr]).copy(),
+        masses=session.data.xpos[mass_ids].copy(),
+        qpos=session.data.qpos.copy(),
+    )
+
+
+def status_of(session: Session) -> Status:
+    """Copies of time, speeds and the learning state of every robot now, for plots and
+    panels (speed and |xi| by the loop's own ``ltr_status``)."""
+    a = session.arrays
+    speed, xi_norm = np.zeros(session.robot_count), np.zeros(session.robot_count)
+    values = ffi.new("ltrStatus *", {"speed": pointer(speed), "xi_norm": pointer(xi_norm)})
+    lib.ltr_status(
+        closed_loop.data_pointer(session.data), session._bodies, session.robot_count,
+        session.config.robot.radius, pointer(a.xi), session.n_sensors, values,
+    )  # fmt: skip
+    return Status(
+        time=session.time,
+        step_count=session.step_count,
+        speed=speed,
+        xi_norm=xi_norm,
+        error=a.error.copy(),
+        C=a.C.copy(),
+        A=a.A.copy(),
+        eigenvalues=loop_eigenvalues(session),
+        reinitialisations=a.reinitialisations.copy(),
+        rules=tuple(c.rule for c in session.config.robot_controllers()),
+        extra=extra_matrices(session),
+    )
+
+
+def extra_matrices(session: Session) -> Array:
+    """Each robot's extra matrix (its rule's ``extra_matrix``: S for Sox, C_u for DEP) in
+    the top-left of an (R, n, n) array; zeros for a rule that has none."""
+    a, n = session.arrays, session.n_sensors
+    out = np.zeros((session.robot_count, n, n))
+    for r, c in enumerate(session.config.robot_controllers()):
+        extra = RULES[c.rule].extra_matrix
+        if extra is not None:
+            matrix = extra.read(a.rule_state[r], n, N_MOTORS)
+            out[r, : matrix.shape[0], : matrix.shape[1]] = matrix
+    return out
+
+
+def loop_eigenvalues(session: Session) -> NDArray[np.complex128]:
+    """Eigenvalues of each robot's loop matrix (R, m), by its rule, largest first."""
+    a = session.arrays
+    return np.stack(
+        [
+            RULES[c.rule].loop_eigenvalues(a.C[r], a.A[r], a.rule_state[r])
+            for r, c in enumerate(session.config.robot_controllers())
+        ]
+    )

@@ -1,6 +1,7 @@
 """A Session: the compiled world, its robots' controllers and the seeded generators.
 
-It advances by control steps through the compiled closed loop. One seed makes a run
+It advances by control steps through the compiled closed loop; ``session_snapshot`` saves
+and restores it, ``readout`` copies what viewers draw. One seed makes a run
 reproducible to the bit, however the steps are chunked (``advance(1000)`` equals ten
 ``advance(100)``): noise is drawn in order from one generator, controller
 re-initialisations from one generator per robot.
@@ -9,13 +10,12 @@ re-initialisations from one generator per robot.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
-from letitroll.core import metrics
 from letitroll.core.config import (
     N_MOTORS,
     RuleConfig,
@@ -31,17 +31,15 @@ from letitroll.core.controllers.registry import (
     draws_per_step,
     state_width,
 )
-from letitroll.core.loop import closed_loop, servo
-from letitroll.core.loop.native import ffi, lib, pointer
+from letitroll.core.loop import closed_loop, readout, servo
+from letitroll.core.loop.native import lib, pointer
 from letitroll.core.loop.readout import Poses, Status, push_velocity
 from letitroll.core.loop.recorder import Recorder, Trajectory
 from letitroll.core.world.build import World, build_world
-from letitroll.core.world.robot import AXES, MASS_GEOM_GROUP
-from letitroll.core.world.scene import SceneError
+from letitroll.core.world.robot import MASS_GEOM_GROUP
 
 if TYPE_CHECKING:  # the snapshot document is imported when a snapshot is made or read
-    from letitroll.core import snapshot as snapshot_format
-    from letitroll.core.snapshot import Snapshot
+    from letitroll.core.snapshot import Snapshot, ViewerBuffers
 
 CHUNK_STEPS = 1000  # control steps per call of the compiled loop on long stretches
 
@@ -325,149 +323,27 @@ class Session:
         return np.stack([self.data.qpos[a : a + 3] for a in self.world.qpos_adr])
 
     # -------------------------------------------------------------- snapshots
-    def snapshot(self, viewer: snapshot_format.ViewerBuffers | None = None) -> Snapshot:
-        """Everything needed to resume this session exactly, as a checked Snapshot (with a
-        viewer's plot buffers when one gives them)."""
-        from letitroll.core import snapshot as snapshot_format
+    def snapshot(self, viewer: ViewerBuffers | None = None) -> Snapshot:
+        """Everything needed to resume this session exactly (session_snapshot.py)."""
+        from letitroll.core.loop.session_snapshot import snapshot_of
 
-        kind = mujoco.mjtState.mjSTATE_INTEGRATION
-        state = np.empty(mujoco.mj_stateSize(self.model, kind))
-        mujoco.mj_getState(self.model, self.data, state, kind)
-        trajectory = self.recorder.trajectory()
-        recent = (
-            trajectory.t >= self.time - snapshot_format.RECENT_SECONDS
-            if len(trajectory.t)
-            else slice(0, 0)
-        )
-        emergence = self.emergence_time_s
-        if emergence is None and len(trajectory.t):
-            emergence = metrics.emergence_time(trajectory.t, trajectory.position[:, 0, :2])
-        learning = {f.name: getattr(self.arrays, f.name).tolist() for f in fields(ControllerArrays)}
-        return snapshot_format.Snapshot(
-            format_version=snapshot_format.FORMAT_VERSION,
-            app_version=snapshot_format.app_version(),
-            created=snapshot_format.now(),
-            scene=snapshot_format.scene_copy(self.config.scene),
-            config=self.config.model_copy(deep=True),
-            physics_state=state.tolist(),
-            step_count=self.step_count,
-            controllers=snapshot_format.ControllerSnapshot(
-                **learning, noise_state=self.noise_state.tolist()
-            ),
-            noise_generator=snapshot_format.GeneratorState.of(self.noise_rng),
-            controller_generators=[
-                snapshot_format.GeneratorState.of(g) for g in self.controller_rngs
-            ],
-            emergence_time_s=emergence,
-            servo_state=self.servo_state.tolist(),
-            recording=snapshot_format.RecordingSnapshot(
-                **{f.name: getattr(trajectory, f.name)[recent].tolist() for f in fields(Trajectory)}
-            ),
-            viewer=viewer,
-        )
+        return snapshot_of(self, viewer)
 
     @classmethod
     def from_snapshot(cls, snapshot: Snapshot) -> Session:
-        """A new session in exactly the state ``snapshot`` holds (its scene comes along)."""
-        from letitroll.core import snapshot as snapshot_format
+        """A new session in exactly the state ``snapshot`` holds (session_snapshot.py)."""
+        from letitroll.core.loop.session_snapshot import session_from
 
-        config = snapshot.config.model_copy(deep=True)
-        try:
-            config.scene = snapshot_format.materialise_scene(snapshot.scene)
-            session = cls(config)
-        except (SceneError, OSError) as error:
-            raise snapshot_format.SnapshotError(
-                f"snapshot's scene does not load: {error}"
-            ) from None
-        kind = mujoco.mjtState.mjSTATE_INTEGRATION
-        size = mujoco.mj_stateSize(session.model, kind)
-        if len(snapshot.physics_state) != size:
-            raise snapshot_format.SnapshotError(
-                f"physics_state has {len(snapshot.physics_state)} values, the scene needs {size}"
-            )
-        mujoco.mj_setState(session.model, session.data, np.array(snapshot.physics_state), kind)
-        for field in fields(ControllerArrays):
-            getattr(session.arrays, field.name)[...] = getattr(snapshot.controllers, field.name)
-        session.noise_state[...] = snapshot.controllers.noise_state
-        session.noise_rng = snapshot.noise_generator.generator()
-        session.controller_rngs = [g.generator() for g in snapshot.controller_generators]
-        for controller, generator in zip(session.controllers, session.controller_rngs, strict=True):
-            controller.rng = generator
-        session.step_count = snapshot.step_count
-        if snapshot.servo_state is not None:  # older snapshots: the servos start afresh
-            session.servo_state[...] = snapshot.servo_state
-        session.emergence_time_s = snapshot.emergence_time_s
-        rows = snapshot.recording
-        if rows.t:
-            session.recorder.add(
-                Trajectory(*(np.asarray(getattr(rows, f.name)) for f in fields(Trajectory)))
-            )
-        return session
+        return session_from(snapshot, cls)
 
     # ------------------------------------------------------ viewers (read-only)
     def poses(self) -> Poses:
-        """Copies of every robot's centre, orientation and mass positions, for drawing
-        (the masses' places computed for the state now)."""
-        mujoco.mj_kinematics(self.model, self.data)
-        qpos, w = self.data.qpos, self.world
-        mass_ids = np.array(
-            [
-                [self.model.body(names.mass_body(axis)).id for axis in AXES]
-                for names in w.robot_names
-            ]
-        )
-        return Poses(
-            centre=np.stack([qpos[a : a + 3] for a in w.qpos_adr]).copy(),
-            wxyz=np.stack([qpos[a + 3 : a + 7] for a in w.qpos_adr]).copy(),
-            masses=self.data.xpos[mass_ids].copy(),
-            qpos=self.data.qpos.copy(),
-        )
+        """Copies of every robot's centre, orientation and mass positions (readout.py)."""
+        return readout.poses_of(self)
 
     def status(self) -> Status:
-        """Copies of time, speeds and the learning state of every robot now, for plots and
-        panels (speed and |xi| by the loop's own ``ltr_status``)."""
-        a = self.arrays
-        speed, xi_norm = np.zeros(self.robot_count), np.zeros(self.robot_count)
-        values = ffi.new("ltrStatus *", {"speed": pointer(speed), "xi_norm": pointer(xi_norm)})
-        lib.ltr_status(
-            closed_loop.data_pointer(self.data), self._bodies, self.robot_count,
-            self.config.robot.radius, pointer(a.xi), self.n_sensors, values,
-        )  # fmt: skip
-        return Status(
-            time=self.time,
-            step_count=self.step_count,
-            speed=speed,
-            xi_norm=xi_norm,
-            error=a.error.copy(),
-            C=a.C.copy(),
-            A=a.A.copy(),
-            eigenvalues=self.loop_eigenvalues(),
-            reinitialisations=a.reinitialisations.copy(),
-            rules=tuple(c.rule for c in self.config.robot_controllers()),
-            extra=self.extra_matrices(),
-        )
-
-    def extra_matrices(self) -> np.ndarray:
-        """Each robot's extra matrix (its rule's ``extra_matrix``: S for Sox, C_u for DEP) in
-        the top-left of an (R, n, n) array; zeros for a rule that has none."""
-        a, n = self.arrays, self.n_sensors
-        out = np.zeros((self.robot_count, n, n))
-        for r, c in enumerate(self.config.robot_controllers()):
-            extra = RULES[c.rule].extra_matrix
-            if extra is not None:
-                matrix = extra.read(a.rule_state[r], n, N_MOTORS)
-                out[r, : matrix.shape[0], : matrix.shape[1]] = matrix
-        return out
-
-    def loop_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of each robot's loop matrix (R, m), by its rule, largest first."""
-        a = self.arrays
-        return np.stack(
-            [
-                RULES[c.rule].loop_eigenvalues(a.C[r], a.A[r], a.rule_state[r])
-                for r, c in enumerate(self.config.robot_controllers())
-            ]
-        )
+        """Copies of time, speeds and every robot's learning state (readout.py)."""
+        return readout.status_of(self)
 
     def push(self, rng: np.random.Generator | None = None) -> None:
         """Kick every sphere sideways in a random direction; by default the kick is drawn from
