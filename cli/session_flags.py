@@ -69,10 +69,14 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
 
 
 def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
-    """--controller (the learning rule; a comma list when ``many``) and --preset."""
+    """--rule (the learning rule; a comma list when ``many``; --controller is its older
+    name) and --preset."""
     rules = ", ".join(RULE_NAMES)
     parser.add_argument(
+        "--rule",
         "--controller",
+        dest="controller",
+        metavar="RULE" + ("S" if many else ""),
         default=DEFAULT_RULE,
         choices=None if many else RULE_NAMES,
         help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "

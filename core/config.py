@@ -1,14 +1,29 @@
-"""The configuration of a run, one pydantic model per concern.
+"""The configuration of a run, one pydantic model per concern: the robot, its sensors and the
+session that holds them and the controllers' configs.
 
 The same models feed the command line, the GUI sliders (their bounds come from the field
-constraints) and the snapshot file, so every value has exactly one home: here.
+constraints, read by ``core/fields.py``) and the snapshot file, so every value of a session
+has exactly one home. Here live the robot's, the sensors' and the session's; each learning
+rule's own parameters live beside its maths (``core/controllers/<rule>.py``, joined here in
+``ControllerConfig``). Values that are not part of a session have their homes where they are
+used: a scene's geometry and recommendations (``SceneInfo``, core/world/scene.py), a sweep's
+grid (``Grid``, core/experiments/sweep.py), a film's size and rate (``VideoSettings``,
+core/experiments/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import (
+    AliasChoices,
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    model_validator,
+)
 
 from letitroll.core.controllers.dep import DepConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
@@ -19,7 +34,7 @@ SensorKind = Literal["axis", "ir", "axis+ir"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
 SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
 N_MOTORS = 3  # one servo per internal mass
-MAX_ROBOTS = 16  # spheres one world may hold
+MAX_ROBOTS = 16  # robots one world may hold
 
 
 class _Model(BaseModel):
@@ -213,7 +228,7 @@ class SessionConfig(_Model):
         default=1,
         ge=1,
         le=MAX_ROBOTS,
-        description="Number of spheres, each with its own controller.",
+        description="Number of robots, each with its own controller.",
     )
     seed: int = Field(
         default=0, ge=0, lt=2**63, description="Drives every random number of the run."
@@ -239,10 +254,12 @@ class SessionConfig(_Model):
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
     controller: ControllerConfig = Field(default_factory=HomeokineticConfig)
-    sphere_controllers: dict[Annotated[int, Field(ge=0, lt=MAX_ROBOTS)], ControllerConfig] = Field(
+    own_controllers: dict[Annotated[int, Field(ge=0, lt=MAX_ROBOTS)], ControllerConfig] = Field(
         default_factory=dict,
-        description="Spheres that run a rule of their own, by index from 0 (indices beyond "
-        "the spheres in the world are ignored); the others run `controller`.",
+        # Snapshots written before 2026-12-16 call it sphere_controllers.
+        validation_alias=AliasChoices("own_controllers", "sphere_controllers"),
+        description="Robots that run a controller of their own, by index from 0 (indices "
+        "beyond the robots in the world are ignored); the others run `controller`.",
     )
 
     @model_validator(mode="after")
@@ -253,19 +270,19 @@ class SessionConfig(_Model):
         return self
 
     def controller_of(self, robot: int) -> RuleConfig:
-        """The rule and parameters sphere ``robot`` runs."""
-        return self.sphere_controllers.get(robot, self.controller)
+        """The controller config (rule and parameters) robot ``robot`` runs."""
+        return self.own_controllers.get(robot, self.controller)
 
     def own_controller(self, robot: int) -> RuleConfig:
-        """Sphere ``robot``'s own config, split off from the shared one on first use, so that
-        a change to it changes that sphere only."""
-        if robot not in self.sphere_controllers:
+        """Robot ``robot``'s own controller config, split off from the shared one on first
+        use, so that a change to it changes that robot only."""
+        if robot not in self.own_controllers:
             own = self.controller.model_copy()
-            self.sphere_controllers = {**self.sphere_controllers, robot: own}
-        return self.sphere_controllers[robot]
+            self.own_controllers = {**self.own_controllers, robot: own}
+        return self.own_controllers[robot]
 
     def robot_controllers(self) -> list[RuleConfig]:
-        """Every sphere's controller config, in sphere order."""
+        """Every robot's controller config, in robot order."""
         return [self.controller_of(r) for r in range(self.robots)]
 
     @property
@@ -282,7 +299,7 @@ class SessionConfig(_Model):
 def sensitivity_problem(config: SessionConfig) -> str | None:
     """Why the paper's rule cannot run as configured, or None: with more sensors than motors
     its L is singular, so Q = L L^T + lambda I needs lambda > 0."""
-    for controller in [config.controller, *config.sphere_controllers.values()]:
+    for controller in [config.controller, *config.own_controllers.values()]:
         regularization = getattr(controller, "regularization", None)
         if regularization is not None and regularization <= 0 and config.n_sensors > N_MOTORS:
             return "regularization must be > 0 with more sensors than motors (ir, axis+ir)"

@@ -202,3 +202,16 @@ def test_every_model_flag_is_an_argument_and_names_its_errors():
     inmns = parser.parse_args(["run", "--eps-c", "3", "--controller", "invertmotornstep"])
     assert session_config(inmns).controller.eps_c == 3  # its own bound, 5, not the first rule's
     assert flag_names(RUN_OPTIONS)[("controller", "eps_c")] == "--eps-c"
+
+
+def test_rule_is_the_flag_and_controller_its_older_name():
+    from letitroll.cli.main import build_parser
+    from letitroll.cli.session_flags import session_config
+
+    parser = build_parser()
+    by_rule = session_config(parser.parse_args(["run", "--rule", "sox", "--eps-c", "2"]))
+    by_old_name = session_config(parser.parse_args(["run", "--controller", "sox", "--eps-c", "2"]))
+    assert by_rule.controller.rule == by_old_name.controller.rule == "sox"
+    assert by_rule == by_old_name
+    swept = parser.parse_args(["sweep", "--rule", "sox,dep"])
+    assert swept.controller == "sox,dep"

@@ -84,5 +84,5 @@ def test_all_spheres_rule_replaces_each_spheres_own(
     choose(page, lab, "rule", "dep")
     config = lab.session.config
     wait_for(lambda: [c.rule for c in config.robot_controllers()] == ["dep", "dep"], what="DEP")
-    assert config.sphere_controllers == {}
+    assert config.own_controllers == {}
     wait_for(lambda: "kappa" in lab.controls.inputs, what="DEP's parameters")

@@ -163,7 +163,7 @@ def test_each_sphere_runs_its_own_rule_and_a_switch_leaves_the_others_learning()
     from letitroll.core.controllers.registry import controller_config
 
     config = SessionConfig(seed=2, robots=3)
-    config.sphere_controllers = {1: controller_config("sox"), 2: controller_config("dep")}
+    config.own_controllers = {1: controller_config("sox"), 2: controller_config("dep")}
     session = Session(config)
     session.advance(500)
     assert session.status().rules == ("homeokinetic", "sox", "dep")
@@ -188,7 +188,7 @@ def test_mixed_rules_give_the_same_run_as_each_rule_alone():
     for neighbour in ("sox", "dep"):
         config = SessionConfig(seed=7, robots=2)
         config.controller = controller_config("dep")
-        config.sphere_controllers = {1: controller_config(neighbour)}
+        config.own_controllers = {1: controller_config(neighbour)}
         session = Session(config)
         session.advance(5)
         runs.append(session.arrays.y_prev[0].copy())

@@ -75,7 +75,7 @@ def test_resuming_in_a_new_process_continues_to_the_bit(
 def test_round_trip_keeps_every_field(tmp_path, kind, rule):
     config = SessionConfig(seed=2, robots=2)
     if rule == "mixed":  # each sphere its own rule
-        config.sphere_controllers = {1: controller_config("sox")}
+        config.own_controllers = {1: controller_config("sox")}
     else:
         config.controller = controller_config(rule)
     config.sensors.kind = kind

@@ -114,7 +114,7 @@ typedef struct {           /* room for recorded rows (Trajectory), and how often
   double* motors;          /* (rows, R, m) */
   double* xi_norm;         /* (rows, R) */
   double* error;           /* (rows, R) */
-  double* response;        /* (rows, R, m, m) R = C A */
+  double* response;        /* (rows, R, m, m) the response matrix C A */
 } ltrRows;
 
 typedef struct {           /* what the lab reads of each robot, per robot */

@@ -12,8 +12,8 @@ Array = NDArray[np.float64]
 
 @dataclass
 class Trajectory:
-    """Recorded rows: time (T,), centre (T, R, 3), sensors (T, R, n), motors (T, R, m), |xi|,
-    E (T, R) and the response matrix R = C A (T, R, m, m)."""
+    """Recorded rows, R the number of robots: time (T,), centre (T, R, 3), sensors (T, R, n),
+    motors (T, R, m), |xi|, E (T, R) and the response matrix C A (T, R, m, m)."""
 
     t: Array
     position: Array

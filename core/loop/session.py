@@ -171,12 +171,12 @@ class Session:
         config = controller_config(rule, preset)
         if robot is None:
             self.config.controller = config
-            self.config.sphere_controllers = {}
+            self.config.own_controllers = {}
             self._init_controllers()
             return
         if not 0 <= robot < self.robot_count:
             raise ValueError(f"no sphere {robot} (the world has {self.robot_count})")
-        self.config.sphere_controllers = {**self.config.sphere_controllers, robot: config}
+        self.config.own_controllers = {**self.config.own_controllers, robot: config}
         self._sync_controllers()
 
     def set_sensors(self, kind: SensorKind) -> None:
