@@ -8,9 +8,10 @@ control for good. A client may only ever set a control's value. This guard sees 
 GUI update first: it drops what cannot be taken, says so once, and sends the control's real
 value back so every tab shows the session's value.
 
-viser 1.1 has no public hook for raw input, so the guard uses three private names (the
-websocket server's handler table, the GUI's uuid table and a handle's ``_queue_update``);
-``tests/test_lab_hostile_input.py`` fails if any of them changes.
+viser 1.1 has no public hook for raw input, so the guard uses private names (the websocket
+server's handler table, the GUI's uuid table, a handle's ``_impl`` and ``_queue_update``). It
+checks them before use: where they differ, one warning says the lab runs without the guard
+(``app/viser_private.py``); ``tests/test_lab_hostile_input.py`` fails if any of them changes.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from typing import Any
 
 import viser
 from viser import _messages
+
+from letitroll.app.viser_private import shape_differs
 
 JS_SAFE_INTEGER = 2**53  # beyond this a browser cannot hold an integer (msgpack: 2**64)
 
@@ -53,17 +56,25 @@ def is_a_choice(state: Any, value: Any) -> bool:
 
 def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> None:
     """Check every GUI update before viser handles it (see the module docstring)."""
-    gui = server.gui
-    uuids: dict[str, Any] = gui._gui_input_handle_from_uuid  # private: see the docstring
+    uuids = getattr(server.gui, "_gui_input_handle_from_uuid", None)  # private: see above
+    handlers = getattr(getattr(server, "_websock_server", None), "_incoming_handlers", None)
+    message_type = getattr(_messages, "GuiUpdateMessage", None)
+    if not isinstance(uuids, dict) or not isinstance(handlers, dict) or message_type is None:
+        shape_differs("its GUI input tables", "the guard against malformed GUI input")
+        return
 
     def check(client_id: int, message: object) -> None:
-        if not isinstance(message, _messages.GuiUpdateMessage):
+        if not isinstance(message, message_type):
             return
-        handle = uuids.get(message.uuid)
-        if handle is None or not isinstance(message.updates, dict):
+        handle = uuids.get(getattr(message, "uuid", None))
+        updates = getattr(message, "updates", None)
+        if handle is None or not isinstance(updates, dict):
             return
-        state = handle._impl
-        for name, value in list(message.updates.items()):
+        state = getattr(handle, "_impl", None)
+        if state is None or not hasattr(handle, "_queue_update"):
+            shape_differs("its GUI handles", "the guard against malformed GUI input")
+            return
+        for name, value in list(updates.items()):
             if name != "value":  # the rest of a handle's state is viser's own (callbacks, ids)
                 reason = f"a client may set its value only, not {name!r}"
             elif not castable(state.value, value):
@@ -74,10 +85,9 @@ def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> N
                 reason = f"{value!r} is not a choice"
             else:
                 continue
-            del message.updates[name]
+            del updates[name]
             note(f"{getattr(handle, 'label', 'a control')}: refused ({reason})")
             if name == "value":
                 handle._queue_update("value", state.value)
 
-    handlers = server._websock_server._incoming_handlers
-    handlers.setdefault(_messages.GuiUpdateMessage, []).insert(0, check)
+    handlers.setdefault(message_type, []).insert(0, check)

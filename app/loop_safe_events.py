@@ -8,7 +8,9 @@ viewers saw two). Here each buffer's event is one whose ``set`` from another thr
 handed to the event loop instead, which is where asyncio wants it; on the loop itself it is
 the plain ``set``. Nothing is lost: the waiters wake one loop turn later.
 
-This patches a private class of viser (``viser.infra._async_message_buffer``);
+This patches a private class of viser (``viser.infra._async_message_buffer``). It checks the
+class's shape first, and each buffer's after viser made it: where either differs, one warning
+says the lab goes on with viser's own events (``app/viser_private.py``);
 ``tests/test_loop_safe_events.py`` fails if its shape changes.
 """
 
@@ -21,7 +23,10 @@ from typing import Any
 
 from viser.infra import _async_message_buffer
 
-Buffer = _async_message_buffer.AsyncMessageBuffer
+from letitroll.app.viser_private import shape_differs
+
+Buffer: Any = getattr(_async_message_buffer, "AsyncMessageBuffer", None)
+FEATURE = "events safe to set from the publishing thread"
 
 
 class LoopSafeEvent(asyncio.Event):
@@ -45,6 +50,9 @@ class LoopSafeEvent(asyncio.Event):
 
 def install() -> None:
     """Give every message buffer viser makes from now on a LoopSafeEvent (idempotent)."""
+    if Buffer is None or not callable(getattr(Buffer, "push", None)):
+        shape_differs("its message buffer class", FEATURE)
+        return
     if getattr(Buffer.__init__, "loop_safe", False):
         return
     original = Buffer.__init__
@@ -52,7 +60,13 @@ def install() -> None:
     @functools.wraps(original)
     def init(self: Any, *args: Any, **kwargs: Any) -> None:
         original(self, *args, **kwargs)
-        self.message_event = LoopSafeEvent(self.event_loop)
+        loop = getattr(self, "event_loop", None)
+        if not isinstance(getattr(self, "message_event", None), asyncio.Event) or not isinstance(
+            loop, asyncio.AbstractEventLoop
+        ):
+            shape_differs("its message buffers", FEATURE)
+            return
+        self.message_event = LoopSafeEvent(loop)
 
     init.loop_safe = True  # type: ignore[attr-defined]
     Buffer.__init__ = init  # type: ignore[method-assign]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import threading
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 import viser
@@ -70,3 +71,53 @@ def test_every_buffer_of_a_lab_server_gets_a_loop_safe_event():
         assert buffer.message_event.home_loop is buffer.event_loop
     finally:
         server.stop()
+
+
+@pytest.fixture
+def fresh_warnings(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each test sees viser_private's one-warning-per-part afresh."""
+    from letitroll.app import viser_private
+
+    monkeypatch.setattr(viser_private, "_warned", set())
+
+
+def test_a_buffer_class_of_another_shape_is_left_alone_with_one_warning(
+    monkeypatch: pytest.MonkeyPatch, fresh_warnings: None
+) -> None:
+    class Elsewhere:  # a viser whose buffer has no push: nothing to patch
+        def __init__(self) -> None:
+            self.ready = True
+
+    monkeypatch.setattr(loop_safe_events, "Buffer", Elsewhere)
+    with pytest.warns(RuntimeWarning, match="goes on without events safe to set"):
+        loop_safe_events.install()
+        loop_safe_events.install()  # still one warning
+    assert Elsewhere().ready and not getattr(Elsewhere.__init__, "loop_safe", False)
+
+
+def test_a_buffer_without_an_event_keeps_viser_s_own_with_one_warning(
+    monkeypatch: pytest.MonkeyPatch, fresh_warnings: None
+) -> None:
+    class NoEvent:  # has push, but keeps its event under another name
+        def __init__(self) -> None:
+            self.wakeup = asyncio.Event()
+
+        def push(self, message: object) -> None: ...
+
+    monkeypatch.setattr(loop_safe_events, "Buffer", NoEvent)
+    loop_safe_events.install()
+    with pytest.warns(RuntimeWarning, match="in its message buffers"):
+        buffer = NoEvent()
+    assert isinstance(buffer.wakeup, asyncio.Event) and not hasattr(buffer, "message_event")
+
+
+def test_the_input_guard_stands_aside_with_one_warning_when_viser_differs(
+    fresh_warnings: None,
+) -> None:
+    from types import SimpleNamespace
+
+    from letitroll.app.input_guard import guard_gui_input
+
+    server: Any = SimpleNamespace(gui=SimpleNamespace(), _websock_server=SimpleNamespace())
+    with pytest.warns(RuntimeWarning, match="without the guard against malformed GUI input"):
+        guard_gui_input(server, note=lambda text: None)
