@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import tempfile
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -21,6 +22,23 @@ from letitroll.core.world.build import World
 
 FPS = 30.0  # the publisher's pose rate: one frame per published frame
 MAX_FRAMES = int(FPS * 600)  # ten minutes; a longer recording stops by itself
+
+
+class RenderClock:
+    """How far a render is and how long the rest will take at the pace so far, as a status
+    line every ``interval`` wall seconds (None in between)."""
+
+    def __init__(self, total: int, interval: float = 2.0) -> None:
+        self.total, self.interval = total, interval
+        self.started = self.last = time.perf_counter()
+
+    def tick(self, done: int) -> str | None:
+        now = time.perf_counter()
+        if now - self.last < self.interval or done >= self.total:
+            return None
+        self.last = now
+        left = (self.total - done) * (now - self.started) / done
+        return f"rendering the video: {100 * done // self.total}%, about {left:.0f} s left"
 
 
 class LabRecorder:
@@ -82,12 +100,15 @@ class LabRecorder:
                     camera,
                     writer,
                 ):
+                    clock = RenderClock(len(frames))
+                    self.note(f"rendering the video of {len(frames) / FPS:.1f} s")
                     for index, qpos in enumerate(frames):
                         data.qpos[:] = qpos
                         mujoco.mj_kinematics(world.model, data)
                         writer.add(camera.frame(data))
-                        if index and index % int(10 * FPS) == 0:
-                            self.note(f"rendering the video: {100 * index // len(frames)}%")
+                        line = clock.tick(index + 1)
+                        if line is not None:
+                            self.note(line)
                 deliver(f"letitroll-{len(frames) / FPS:.0f}s.mp4", path.read_bytes())
             self.note(f"the video of {len(frames) / FPS:.1f} s is ready (downloaded)")
         except VideoError as error:

@@ -14,6 +14,10 @@ from letitroll.cli.options import Option, UserError, validated
 from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, session_config
 from letitroll.core.errors import first_error_line
 
+# 25 frames a second land on whole control steps (one every 4 at 10 ms; 30 gave 33.3) and
+# cost a quarter less to render than 33.3: see core.experiments.video.
+DEFAULT_FPS = 25.0
+
 
 class RunPlan(BaseModel):
     """How long to run and how to film it (not part of a session's config)."""
@@ -22,7 +26,7 @@ class RunPlan(BaseModel):
         default=300.0, gt=0, le=10_000_000, description="Simulated seconds to run."
     )
     video_fps: float = Field(
-        default=30.0,
+        default=DEFAULT_FPS,
         gt=0,
         le=100,
         description="Frames per second of --video (at most one "
@@ -66,12 +70,22 @@ class Progress:
         self.shown = True
         speed = done / max(now - self.started, 1e-9)
         end = "\n" if finished or not sys.stderr.isatty() else "\r"
+        left = "" if finished else f", about {time_left((total - done) / speed)} left"
         print(
-            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed_text(speed)} real time)",
+            f"letitroll: {done:.0f}/{total:.0f} simulated s ({speed_text(speed)} real time{left})",
             end=end,
             file=sys.stderr,
             flush=True,
         )
+
+
+def time_left(seconds: float) -> str:
+    """Seconds as "40 s", "3 min" or "2.5 h"."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def video_request(args: argparse.Namespace, plan: RunPlan) -> tuple[Path, Any] | None:

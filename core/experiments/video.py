@@ -9,6 +9,8 @@ The context is made directly, so it does not matter which MUJOCO_GL mujoco was i
 from __future__ import annotations
 
 import contextlib
+import copy
+import itertools
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,13 +21,41 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from letitroll.core.files import PART_SUFFIX, part_path
+from letitroll.core.world.terrain import HeightMap, relief_colour
 
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, as the lab's camera
 GRID_HALF = 10  # grid lines (one per diameter) drawn this many each side of the sphere
 GRID_RGBA = np.array([0.35, 0.37, 0.4, 1.0], dtype=np.float32)
 TRAIL_RGBA = np.array([0.92, 0.37, 0.0, 1.0], dtype=np.float32)
 TRAIL_FRAMES = 300  # frames of the sphere's recent path drawn on the ground
+TRAIL_STRIDE = 2  # one trail segment every this many frames
 AZIMUTH, ELEVATION = 233.0, -38.0  # degrees: from the south-west and above, as the lab's
+# When a wall or a hill is in the way the camera climbs through these elevations (degrees;
+# straight down last) and comes back down EASE_DEGREES a frame once the view is clear.
+ELEVATIONS = (ELEVATION, -48.0, -58.0, -68.0, -78.0, -89.0)
+EASE_DEGREES = 0.5
+RIM, RIM_ANGLES = 1.1, np.radians(np.arange(0, 360, 45))  # rays past the sphere's outline
+RAY_GROUPS = np.array([1, 1, 1, 0, 0, 0], dtype=np.uint8)  # what hides the sphere: not its masses
+WALL_ALPHA = 0.35  # walls and obstacles see-through, as the lab draws them
+RELIEF_GRID_HALF = 6  # on a relief, grid lines this many diameters each side of the sphere
+RELIEF_GRID_RGBA = np.array([0.15, 0.2, 0.15, 1.0], dtype=np.float32)
+FLOOR_SHADE = 0.85  # a floor in plain colour, a little darker: lit from above it looks white
+LINE, ZERO, EYE = mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.eye(3).ravel()
+UP = np.array([0.0, 0.0, 1.0])
+LIFT = 0.03  # lines drawn this far above the relief so the surface does not swallow them
+# Rendering on the CPU (Mesa's llvmpipe), at 640x480 in the corridor (ms a frame, shared
+# 2-core machine): as MuJoCo's defaults (4 samples, shadows of 4096 pixels, reflections,
+# skybox) 100-150; without shadows 45-50; also without multisampling 25; with none of them
+# 10-15. Shadows are also what speckled the wall tops, so films go without them.
+RENDER_FLAGS_OFF = (
+    mujoco.mjtRndFlag.mjRND_SHADOW,
+    mujoco.mjtRndFlag.mjRND_REFLECTION,
+    mujoco.mjtRndFlag.mjRND_SKYBOX,
+)
+# libx264 on 200 frames of the corridor at 640x480 (ffmpeg's CPU, ms a frame, kB a frame):
+# CRF 15 preset medium (before) 14.6, 6.0; CRF 23 medium 13.4, 3.8; CRF 20 veryfast 6.6, 5.6;
+# CRF 23 ultrafast 3.0, 15.3. Veryfast at CRF 20 halves the cost at about the same size.
+ENCODER_OPTIONS = ["-preset", "veryfast", "-crf", "20"]
 MISSING_RENDERER = (
     "--video needs an OpenGL renderer without a screen: install Debian's libegl1 and "
     "libgl1-mesa-dri (or libosmesa6)"
@@ -41,7 +71,7 @@ class VideoSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    fps: float = Field(default=30.0, gt=0.0, le=100.0, description="Video frames per second.")
+    fps: float = Field(default=25.0, gt=0.0, le=100.0, description="Video frames per second.")
     width: int = Field(default=640, ge=16, le=3840, multiple_of=2, description="Pixels wide.")
     height: int = Field(default=480, ge=16, le=2160, multiple_of=2, description="Pixels high.")
 
@@ -67,16 +97,70 @@ def gl_context(width: int, height: int) -> Any:
     raise VideoError(f"{MISSING_RENDERER} ({', '.join(problems)})")
 
 
+def plain_colour(model: mujoco.MjModel, geom: int) -> np.ndarray:
+    """The RGBA a geom shows, its material's texture averaged into one colour."""
+    material = int(model.geom_matid[geom])
+    if material < 0:
+        return model.geom_rgba[geom].copy()
+    rgba = model.mat_rgba[material].copy()
+    texture = int(model.mat_texid[material, int(mujoco.mjtTextureRole.mjTEXROLE_RGB)])
+    if texture >= 0:
+        channels = int(model.tex_nchannel[texture])
+        count = int(model.tex_width[texture] * model.tex_height[texture] * channels)
+        adr = int(model.tex_adr[texture])
+        pixels = model.tex_data[adr : adr + count].reshape(-1, channels)
+        rgba[:3] *= pixels[:, :3].mean(axis=0) / 255.0
+    return rgba
+
+
+def film_model(model: mujoco.MjModel, relief: HeightMap | None) -> mujoco.MjModel:
+    """A copy of ``model`` for filming only (its physics is never stepped): walls and other
+    obstacles see-through as in the lab, heightfield tiles coloured by their height, floors in
+    one colour as the lab draws them (a textured floor costs 4-5 ms a frame) and no
+    multisampling (see ``RENDER_FLAGS_OFF``)."""
+    film = copy.deepcopy(model)
+    film.vis.quality.offsamples = 0
+    G = mujoco.mjtGeom
+    for geom in range(film.ngeom):
+        kind = int(film.geom_type[geom])
+        if int(film.geom_bodyid[geom]) != 0:
+            continue
+        rgba = plain_colour(film, geom)
+        if kind == G.mjGEOM_PLANE:  # the grid lines of FollowCamera show the motion
+            rgba[:3] *= FLOOR_SHADE
+        elif kind == G.mjGEOM_HFIELD:
+            if relief is None:
+                continue
+            field = int(film.geom_dataid[geom])
+            adr, count = (
+                int(film.hfield_adr[field]),
+                int(film.hfield_nrow[field] * film.hfield_ncol[field]),
+            )
+            top = float(film.hfield_size[field][2])
+            mean = float(film.hfield_data[adr : adr + count].mean()) * top + film.geom_pos[geom][2]
+            rgba[:3] = relief_colour(relief.level(mean))
+        else:
+            rgba[3] = min(float(rgba[3]), WALL_ALPHA)
+        film.geom_matid[geom] = -1
+        film.geom_rgba[geom] = rgba
+    return film
+
+
 class FollowCamera:
-    """Renders frames of a model with a free camera looking at one body from a fixed angle."""
+    """Renders frames of a model with a free camera looking at one body from a fixed
+    direction, raised whenever a wall or hill would come between it and the body."""
 
     def __init__(self, model: mujoco.MjModel, settings: VideoSettings, body: int, radius: float):
-        self.model, self.settings, self.body = model, settings, body
+        self.settings, self.body = settings, body
+        self.relief = HeightMap.of(model)
+        self.model = film_model(model, self.relief)
         self.context = gl_context(settings.width, settings.height)
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, settings.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, settings.height)
-        self.scene = mujoco.MjvScene(model, maxgeom=10_000)
-        self.render_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, settings.width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, settings.height)
+        self.scene = mujoco.MjvScene(self.model, maxgeom=10_000)
+        for flag in RENDER_FLAGS_OFF:
+            self.scene.flags[flag] = 0
+        self.render_context = mujoco.MjrContext(self.model, mujoco.mjtFontScale.mjFONTSCALE_150)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.render_context)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -88,11 +172,55 @@ class FollowCamera:
         self.trail: list[np.ndarray] = []
         self.viewport = mujoco.MjrRect(0, 0, settings.width, settings.height)
         self.pixels = np.empty((settings.height, settings.width, 3), dtype=np.uint8)
+        self._hit = np.zeros(1, dtype=np.int32)
+
+    def position(self, centre: np.ndarray, elevation: float | None = None) -> np.ndarray:
+        """Where the camera is when it looks at ``centre`` (from the current elevation)."""
+        azimuth = np.radians(self.camera.azimuth)
+        tilt = np.radians(self.camera.elevation if elevation is None else elevation)
+        forward = np.array([np.cos(tilt) * np.cos(azimuth), np.cos(tilt) * np.sin(azimuth),
+                            np.sin(tilt)])  # fmt: skip
+        return centre - self.camera.distance * forward
+
+    def clear(self, data: mujoco.MjData, centre: np.ndarray, elevation: float) -> bool:
+        """Whether nothing but the body itself lies between the camera at ``elevation`` and
+        the body's centre or a ring just outside its silhouette (rays of mj_ray, groups 0-2)."""
+        eye = self.position(centre, elevation)
+        view = centre - eye
+        view /= np.linalg.norm(view)
+        side = np.cross(view, [0.0, 0.0, 1.0])
+        side /= max(float(np.linalg.norm(side)), 1e-9)
+        up = np.cross(side, view)
+        rim = RIM * self.radius
+        for offset in (
+            np.zeros(3),
+            *(rim * (np.cos(a) * side + np.sin(a) * up) for a in RIM_ANGLES),
+        ):
+            start = centre + offset
+            ray = eye - start
+            length = float(np.linalg.norm(ray))
+            distance = mujoco.mj_ray(self.model, data, start, ray / length, RAY_GROUPS, True,
+                                     self.body, self._hit)  # fmt: skip
+            if 0.0 <= distance < length:
+                return False
+        return True
+
+    def aim(self, data: mujoco.MjData, centre: np.ndarray) -> None:
+        """Look at ``centre`` from the shallowest elevation with a clear view; climb at once
+        when the view is blocked, come down a few degrees a frame once it is clear again."""
+        wanted = next((e for e in ELEVATIONS if self.clear(data, centre, e)), ELEVATIONS[-1])
+        if wanted <= self.camera.elevation:
+            self.camera.elevation = wanted
+        else:
+            eased = min(wanted, self.camera.elevation + EASE_DEGREES)
+            if self.clear(data, centre, eased):
+                self.camera.elevation = eased
+        self.camera.lookat[:] = centre
 
     def frame(self, data: mujoco.MjData) -> np.ndarray:
         """The picture of ``data`` now (height, width, 3) uint8, top row first."""
         centre = data.xpos[self.body].copy()
-        self.camera.lookat[:] = centre
+        self.aim(data, centre)
         mujoco.mjv_updateScene(
             self.model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
             self.scene,
@@ -103,27 +231,35 @@ class FollowCamera:
         return self.pixels[::-1]
 
     def _decorate(self, centre: np.ndarray) -> None:
-        """A ground grid around the sphere (rolling shows against it) and its recent path."""
-        ground = centre[2] - self.radius + 0.025  # the soft contact lets it sink 2 cm
-        diameter = 2.0 * self.radius
-        base = np.floor(centre[:2] / diameter) * diameter
-        ends = (base[:, None] + diameter * np.array([-GRID_HALF, GRID_HALF])).T  # (2, 2)
-        for k in range(-GRID_HALF, GRID_HALF + 1):
-            x, y = base + k * diameter
-            self._line((x, ends[0, 1], ground), (x, ends[1, 1], ground), GRID_RGBA, 1.0)
-            self._line((ends[0, 0], y, ground), (ends[1, 0], y, ground), GRID_RGBA, 1.0)
+        """A ground grid around the sphere (rolling shows against it; on a relief it follows
+        the surface) and the sphere's recent path on the ground."""
         self.trail = [*self.trail[-(TRAIL_FRAMES - 1) :], centre]
-        for a, b in zip(self.trail[:-1], self.trail[1:], strict=True):
-            self._line((a[0], a[1], ground), (b[0], b[1], ground), TRAIL_RGBA, 3.0)
+        path = np.array(self.trail[::-TRAIL_STRIDE][::-1])  # every few frames, newest last
+        if self.relief is not None:
+            for a, b in self.relief.grid_lines(centre, RELIEF_GRID_HALF) + UP * LIFT:
+                self._line(a, b, RELIEF_GRID_RGBA, 1.0)
+            path[:, 2] = self.relief.at(path[:, 0], path[:, 1]) + 2 * LIFT
+        else:
+            ground = centre[2] - self.radius + 0.025  # the soft contact lets it sink 2 cm
+            diameter = 2.0 * self.radius
+            base = np.floor(centre[:2] / diameter) * diameter
+            ends = (base[:, None] + diameter * np.array([-GRID_HALF, GRID_HALF])).T  # (2, 2)
+            for k in range(-GRID_HALF, GRID_HALF + 1):
+                x, y = base + k * diameter
+                self._line((x, ends[0, 1], ground), (x, ends[1, 1], ground), GRID_RGBA, 1.0)
+                self._line((ends[0, 0], y, ground), (ends[1, 0], y, ground), GRID_RGBA, 1.0)
+            path[:, 2] = ground
+        for a, b in itertools.pairwise(path):
+            self._line(a, b, TRAIL_RGBA, 3.0)
 
-    def _line(self, a: tuple, b: tuple, rgba: np.ndarray, width: float) -> None:
+    def _line(self, a: Any, b: Any, rgba: np.ndarray, width: float) -> None:
         scene = self.scene
         if scene.ngeom >= scene.maxgeom:
             return
         geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3),
-                            np.eye(3).ravel(), rgba)  # fmt: skip
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, width, np.array(a), np.array(b))
+        mujoco.mjv_initGeom(geom, LINE, ZERO, ZERO, EYE, rgba)
+        mujoco.mjv_connector(geom, LINE, width, np.asarray(a, dtype=float),
+                             np.asarray(b, dtype=float))  # fmt: skip
         scene.ngeom += 1
 
     def close(self) -> None:
@@ -146,8 +282,9 @@ class VideoWriter:
             str(self.temporary), (settings.width, settings.height),
             fps=fps,  # pyright: ignore[reportArgumentType] - typed int, ffmpeg takes 33.33
             codec="libx264",
-            pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=2, quality=7,
-            ffmpeg_log_level="error",
+            pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=2,
+            quality=None,  # pyright: ignore[reportArgumentType] - the CRF is in ENCODER_OPTIONS
+            output_params=ENCODER_OPTIONS, ffmpeg_log_level="error",
         )  # fmt: skip
         self._writer.send(None)  # start ffmpeg
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -28,6 +29,94 @@ FLOOR_MATERIAL = """  <asset>
 {extra_assets}  </asset>"""
 
 GENERATOR = "`python -m letitroll.core.world.terrain`"  # named in each file it writes
+
+# Colours of the relief, from the lowest point of a terrain (level 0) to the highest (1):
+# dark green in the hollows, light sand on the tops, so height reads in any view.
+RELIEF_RAMP = np.array([[0.22, 0.40, 0.30], [0.50, 0.66, 0.42], [0.93, 0.87, 0.64]])
+
+
+def relief_colour(level: Array) -> Array:
+    """RGB (0..1) of the relief at ``level`` (0 lowest .. 1 highest), shape (..., 3)."""
+    t = np.clip(np.asarray(level, dtype=float), 0.0, 1.0) * (len(RELIEF_RAMP) - 1)
+    index = np.minimum(t.astype(int), len(RELIEF_RAMP) - 2)
+    fraction = (t - index)[..., None]
+    return RELIEF_RAMP[index] * (1 - fraction) + RELIEF_RAMP[index + 1] * fraction
+
+
+class HeightMap:
+    """The top surface of a model's static heightfields on one lattice, for drawing lines
+    that follow the ground (None from ``of`` when the model has no such relief)."""
+
+    def __init__(self, xs: Array, ys: Array, heights: Array) -> None:
+        self.xs, self.ys, self.heights = xs, ys, heights  # heights[row along y, column along x]
+        self.low, self.high = float(heights.min()), float(heights.max())
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> HeightMap | None:
+        """Every axis-aligned heightfield of the world body joined, or None if there is none
+        or they do not share one lattice."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        points = []
+        for geom in range(model.ngeom):
+            if model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_HFIELD or model.geom_bodyid[geom]:
+                continue
+            if not np.allclose(data.geom_xmat[geom], np.eye(3).ravel()):
+                return None
+            field = int(model.geom_dataid[geom])
+            nrow, ncol = int(model.hfield_nrow[field]), int(model.hfield_ncol[field])
+            sx, sy, top, _ = model.hfield_size[field]
+            adr = int(model.hfield_adr[field])
+            z = model.hfield_data[adr : adr + nrow * ncol].reshape(nrow, ncol) * top
+            x, y = np.meshgrid(np.linspace(-sx, sx, ncol), np.linspace(-sy, sy, nrow))
+            centre = data.geom_xpos[geom]
+            points.append(np.column_stack([(x + centre[0]).ravel(), (y + centre[1]).ravel(),
+                                           (z + centre[2]).ravel()]))  # fmt: skip
+        if not points:
+            return None
+        every = np.concatenate(points)
+        xs, column = np.unique(np.round(every[:, 0], 6), return_inverse=True)
+        ys, row = np.unique(np.round(every[:, 1], 6), return_inverse=True)
+        xs, ys = xs.astype(np.float64), ys.astype(np.float64)
+        heights = np.full((len(ys), len(xs)), np.nan)
+        heights[row, column] = every[:, 2]
+        if np.isnan(heights).any():
+            return None
+        return cls(xs, ys, heights)
+
+    def at(self, x: Array, y: Array) -> Array:
+        """Heights at points (x, y) by bilinear interpolation (clamped at the edges)."""
+        x = np.clip(np.asarray(x, dtype=float), self.xs[0], self.xs[-1])
+        y = np.clip(np.asarray(y, dtype=float), self.ys[0], self.ys[-1])
+        j = np.clip(np.searchsorted(self.xs, x) - 1, 0, len(self.xs) - 2)
+        i = np.clip(np.searchsorted(self.ys, y) - 1, 0, len(self.ys) - 2)
+        u = (x - self.xs[j]) / (self.xs[j + 1] - self.xs[j])
+        v = (y - self.ys[i]) / (self.ys[i + 1] - self.ys[i])
+        h = self.heights
+        return (h[i, j] * (1 - u) * (1 - v) + h[i, j + 1] * u * (1 - v)
+                + h[i + 1, j] * (1 - u) * v + h[i + 1, j + 1] * u * v)  # fmt: skip
+
+    def level(self, z: Array) -> Array:
+        """Heights as 0 (lowest) .. 1 (highest) of this terrain."""
+        return (np.asarray(z) - self.low) / max(self.high - self.low, 1e-9)
+
+    def grid_lines(
+        self, centre: Array, half: float, spacing: float = 1.0, step: float = 1.0
+    ) -> Array:
+        """Segments (K, 2, 3) of a grid every ``spacing`` within ``half`` of ``centre`` (x, y)
+        that follows the surface, sampled every ``step`` along each line."""
+        base = np.round(np.asarray(centre[:2]) / spacing) * spacing
+        offsets = np.arange(-half, half + 1e-9, spacing)
+        along = np.arange(-half, half + 1e-9, step)
+        segments = []
+        for axis in (0, 1):
+            lines = base[axis] + offsets  # x of lines along y (axis 0), then y of lines along x
+            run = base[1 - axis] + along
+            a, b = np.meshgrid(lines, run, indexing="ij")  # (lines, samples)
+            x, y = (a, b) if axis == 0 else (b, a)
+            points = np.stack([x, y, self.at(x, y)], axis=-1)
+            segments.append(np.stack([points[:, :-1], points[:, 1:]], axis=2).reshape(-1, 2, 3))
+        return np.concatenate(segments)
 
 
 def bowl_heights(half_size: float, samples: int, radius: float, depth: float) -> Array:
