@@ -108,13 +108,14 @@ def test_the_sphere_is_in_view_in_every_frame_of_a_corridor_run() -> None:
 
 def test_the_film_model_has_see_through_walls_and_leaves_the_physics_alone() -> None:
     session = corridor_session()
-    before = session.model.geom_rgba.copy(), session.model.geom_matid.copy()
+    before = session.model.geom_rgba.copy(), session.model.mat_rgba.copy()
     film = video.film_model(session.model, HeightMap.of(session.model))
     walls = obstacles(film)
-    assert len(walls) == 192 and (film.geom_rgba[walls, 3] <= video.WALL_ALPHA).all()
-    assert (film.geom_matid[walls] == -1).all()
+    materials = film.geom_matid[walls]
+    alpha = np.where(materials >= 0, film.mat_rgba[materials, 3], film.geom_rgba[walls, 3])
+    assert len(walls) == 192 and (alpha <= video.WALL_ALPHA).all()
     np.testing.assert_array_equal(session.model.geom_rgba, before[0])
-    np.testing.assert_array_equal(session.model.geom_matid, before[1])
+    np.testing.assert_array_equal(session.model.mat_rgba, before[1])
     np.testing.assert_array_equal(film.geom_size, session.model.geom_size)
 
 

@@ -37,9 +37,11 @@ EASE_DEGREES = 0.5
 RIM, RIM_ANGLES = 1.1, np.radians(np.arange(0, 360, 45))  # rays past the sphere's outline
 RAY_GROUPS = np.array([1, 1, 1, 0, 0, 0], dtype=np.uint8)  # what hides the sphere: not its masses
 WALL_ALPHA = 0.35  # walls and obstacles see-through, as the lab draws them
+WALL_GLOW = 0.2  # emission of a wall's material
 RELIEF_GRID_HALF = 6  # on a relief, grid lines this many diameters each side of the sphere
 RELIEF_GRID_RGBA = np.array([0.15, 0.2, 0.15, 1.0], dtype=np.float32)
 FLOOR_SHADE = 0.85  # a floor in plain colour, a little darker: lit from above it looks white
+FLOOR_SPECULAR = 0.1
 LINE, ZERO, EYE = mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.eye(3).ravel()
 UP = np.array([0.0, 0.0, 1.0])
 LIFT = 0.03  # lines drawn this far above the relief so the surface does not swallow them
@@ -54,8 +56,9 @@ RENDER_FLAGS_OFF = (
 )
 # libx264 on 200 frames of the corridor at 640x480 (ffmpeg's CPU, ms a frame, kB a frame):
 # CRF 15 preset medium (before) 14.6, 6.0; CRF 23 medium 13.4, 3.8; CRF 20 veryfast 6.6, 5.6;
-# CRF 23 ultrafast 3.0, 15.3. Veryfast at CRF 20 halves the cost at about the same size.
-ENCODER_OPTIONS = ["-preset", "veryfast", "-crf", "20"]
+# CRF 23 veryfast 6.4, 4.5; CRF 23 ultrafast 3.0, 15.3. Veryfast halves the cost; CRF 23
+# (x264's default) keeps a minute of the corridor, with its see-through walls, under 10 MB.
+ENCODER_OPTIONS = ["-preset", "veryfast", "-crf", "23"]
 MISSING_RENDERER = (
     "--video needs an OpenGL renderer without a screen: install Debian's libegl1 and "
     "libgl1-mesa-dri (or libosmesa6)"
@@ -126,8 +129,14 @@ def film_model(model: mujoco.MjModel, relief: HeightMap | None) -> mujoco.MjMode
         if int(film.geom_bodyid[geom]) != 0:
             continue
         rgba = plain_colour(film, geom)
-        if kind == G.mjGEOM_PLANE:  # the grid lines of FollowCamera show the motion
-            rgba[:3] *= FLOOR_SHADE
+        material = int(film.geom_matid[geom])
+        if kind == G.mjGEOM_PLANE and material >= 0:  # FollowCamera's grid shows the motion
+            film.mat_texid[material] = -1
+            film.mat_rgba[material] = rgba * [FLOOR_SHADE, FLOOR_SHADE, FLOOR_SHADE, 1.0]
+            film.mat_specular[material] = FLOOR_SPECULAR  # no glare of the headlight
+            continue
+        if kind == G.mjGEOM_PLANE:
+            continue
         elif kind == G.mjGEOM_HFIELD:
             if relief is None:
                 continue
@@ -139,6 +148,10 @@ def film_model(model: mujoco.MjModel, relief: HeightMap | None) -> mujoco.MjMode
             top = float(film.hfield_size[field][2])
             mean = float(film.hfield_data[adr : adr + count].mean()) * top + film.geom_pos[geom][2]
             rgba[:3] = relief_colour(relief.level(mean))
+        elif material >= 0:  # a wall: its sides face away from the sun, so it glows a little
+            film.mat_rgba[material, 3] = min(float(film.mat_rgba[material, 3]), WALL_ALPHA)
+            film.mat_emission[material] = max(float(film.mat_emission[material]), WALL_GLOW)
+            continue
         else:
             rgba[3] = min(float(rgba[3]), WALL_ALPHA)
         film.geom_matid[geom] = -1
