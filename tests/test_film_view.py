@@ -79,7 +79,7 @@ def first_hit_from_camera(camera: video.FollowCamera, data: mujoco.MjData) -> in
     centre = data.xpos[camera.body]
     hit = np.zeros(1, dtype=np.int32)
     direction = (centre - eye) / np.linalg.norm(centre - eye)
-    mujoco.mj_ray(camera.model, data, eye, direction, None, 1, -1, hit)
+    mujoco.mj_ray(camera.model, data, eye, direction, None, True, -1, hit)
     return int(hit[0])
 
 
