@@ -20,11 +20,13 @@ from letitroll.app.meshes import GeomMesh, static_geom_meshes
 from letitroll.core.loop.readout import Poses
 from letitroll.core.world.build import World
 from letitroll.core.world.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
+from letitroll.core.world.terrain import HeightMap, relief_colour
 
 GROUND_STEP = 10.0  # an infinite floor's drawn piece moves in steps of two grid sections
 TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))
 MASS_DRAW_SCALE = 1.5  # masses drawn a little larger than their collision-free visual radius
-HFIELD_SHADE = (0.55, 1.1)  # colour factor at the lowest and the highest point of the terrain
+RELIEF_GRID_RGB = (45, 62, 45)  # the grid that follows a relief, one line per diameter
+RELIEF_GRID_LIFT = 0.03  # drawn this far above the surface so the surface does not hide it
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
@@ -53,8 +55,9 @@ class RobotNodes:
 
 
 def terrain_mesh(meshes: list[GeomMesh]) -> trimesh.Trimesh:
-    """The solid geoms joined into one mesh with vertex colours; heightfields are shaded by
-    height (darker low, lighter high), so the relief reads even under flat lighting."""
+    """The solid geoms joined into one mesh with vertex colours; heightfields are coloured by
+    height (dark green low, light sand high, the film's colours), so the relief reads even
+    under flat lighting and in a close view."""
     heights = [m.mesh.vertices[:, 2] for m in meshes if m.kind == "hfield"]
     low = min((h.min() for h in heights), default=0.0)
     high = max((h.max() for h in heights), default=1.0)
@@ -64,13 +67,23 @@ def terrain_mesh(meshes: list[GeomMesh]) -> trimesh.Trimesh:
         colour = np.tile(np.array(rgb255(geom.rgba), dtype=float), (len(part.vertices), 1))
         if geom.kind == "hfield":
             level = (part.vertices[:, 2] - low) / max(high - low, 1e-9)
-            colour *= (HFIELD_SHADE[0] + (HFIELD_SHADE[1] - HFIELD_SHADE[0]) * level)[:, None]
+            colour = 255.0 * relief_colour(level)
         rgb = np.clip(colour, 0, 255).astype(np.uint8)
         part.visual = trimesh.visual.ColorVisuals(part, vertex_colors=rgb)
         parts.append(part)
     joined = trimesh.util.concatenate(parts)
     assert isinstance(joined, trimesh.Trimesh)  # typed Geometry; Trimesh parts join to one
     return joined
+
+
+def relief_grid(relief: HeightMap) -> NDArray[np.float32]:
+    """Segments (K, 2, 3) of a grid over the whole relief, one line per diameter, following
+    the surface (sampled every half diameter) just above it."""
+    centre = np.array([relief.xs.mean(), relief.ys.mean()])
+    half = float(min(np.ptp(relief.xs), np.ptp(relief.ys))) / 2
+    segments = relief.grid_lines(centre, np.floor(half), step=0.5)
+    segments[..., 2] += RELIEF_GRID_LIFT
+    return segments.astype(np.float32)
 
 
 def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
@@ -125,6 +138,14 @@ class SceneView:
         walls = [g for g in opaque if g.kind != "hfield"]
         if ground:  # one node for all terrain: hundreds of tiles draw as one
             self.handles.append(scene.add_mesh_trimesh("/world/terrain", terrain_mesh(ground)))
+            relief = HeightMap.of(world.model)
+            if relief is not None:
+                self.handles.append(
+                    scene.add_line_segments(
+                        "/world/relief_grid", relief_grid(relief), RELIEF_GRID_RGB,
+                        thickness=1.5, thickness_units="screen",
+                    )
+                )  # fmt: skip
         if walls:  # see-through, so a wall between the camera and a sphere hides nothing
             joined = terrain_mesh(walls)
             self.handles.append(

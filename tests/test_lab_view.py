@@ -12,11 +12,13 @@ from letitroll.app.gui import field_bounds
 from letitroll.app.history import History, ThinnedSeries
 from letitroll.app.meshes import static_geom_meshes
 from letitroll.app.plots import Plots
-from letitroll.app.scene_view import terrain_mesh
+from letitroll.app.recording import RenderClock
+from letitroll.app.scene_view import RELIEF_GRID_LIFT, relief_grid, terrain_mesh
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.loop.session import Session
+from letitroll.core.world.terrain import HeightMap
 
 
 def test_every_static_geom_becomes_a_world_mesh(all_geoms_scene: Path):
@@ -53,6 +55,38 @@ def test_terrain_is_one_mesh_shaded_by_height(all_geoms_scene: Path):
     block = meshes.index(next(m for m in meshes if m.name == "block"))
     first = sum(len(m.mesh.vertices) for m in meshes[:block])
     assert tuple(joined.visual.vertex_colors[first, :3]) == (255, 0, 0)
+
+
+def test_the_basin_reads_as_a_bowl_from_close_by():
+    """Colour by height from dark green at the bottom to light sand at the rim, and a grid
+    that follows the surface: in a view of a few diameters the slope shows."""
+    model = Session(SessionConfig(scene="basin")).model
+    ground = [m for m in static_geom_meshes(model) if m.kind == "hfield"]
+    joined = terrain_mesh(ground)
+    z = joined.vertices[:, 2]
+    brightness = joined.visual.vertex_colors[:, :3].astype(int).sum(axis=1)
+    bottom, rim = brightness[z < 0.05], brightness[(z > 1.9) & (z < 2.1)]
+    assert rim.min() > bottom.max() + 150
+    near = np.hypot(joined.vertices[:, 0], joined.vertices[:, 1]) < 4  # a follow view's reach
+    assert np.ptp(brightness[near]) > 40  # the slope shows even near the bottom
+    relief = HeightMap.of(model)
+    assert relief is not None
+    grid = relief_grid(relief).reshape(-1, 3).astype(float)
+    np.testing.assert_allclose(grid[:, 2] - RELIEF_GRID_LIFT, relief.at(grid[:, 0], grid[:, 1]),
+                               atol=1e-5)  # fmt: skip
+    assert grid[:, 0].min() == -12 and grid[:, 0].max() == 12  # over the whole field
+    assert len(np.unique(grid[:, 0][grid[:, 0] == np.round(grid[:, 0])])) == 25  # every diameter
+
+
+def test_the_render_status_says_how_long_is_left(monkeypatch: pytest.MonkeyPatch):
+    now = [100.0]
+    monkeypatch.setattr("letitroll.app.recording.time.perf_counter", lambda: now[0])
+    clock = RenderClock(total=300, interval=2.0)
+    now[0] += 1.0
+    assert clock.tick(10) is None  # not every frame
+    now[0] += 2.0
+    assert clock.tick(100) == "rendering the video: 33%, about 6 s left"  # 3 s for 100 frames
+    assert clock.tick(300) is None  # done: the next line says so
 
 
 def test_thinned_series_stays_bounded_and_ordered():

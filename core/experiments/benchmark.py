@@ -215,36 +215,50 @@ def emergence_check(seeds: int) -> dict[str, Any]:
     }
 
 
-def measure_video(seconds: float = 3.0) -> dict[str, Any]:
-    """What filming costs (``run --video`` at its defaults): frames rendered and encoded per
-    wall second, and the simulated seconds filmed per wall second."""
+FILM_WORLDS: tuple[tuple[str, SensorKind, str], ...] = (
+    ("plane", "axis", DEFAULT_RULE),
+    ("corridor", "ir", "invertmotornstep"),  # the corridor's experiment: round along the walls
+)
+
+
+def measure_video(seconds: float = 10.0) -> dict[str, Any]:
+    """What filming costs (``run --video`` at its defaults), in the plane and in the corridor
+    (its walls are the most to draw): the film's wall time over the simulated time it shows
+    (below 1: faster than real time), stepping, rendering and encoding together, and the CPU
+    time of this process and ffmpeg over the simulated time (what a core has to give)."""
+    import resource
     import tempfile
 
     from letitroll.core.experiments.headless_run import film
     from letitroll.core.experiments.video import VideoError, VideoSettings
 
-    session = Session(peer_config("axis"))
-    session.run(WARMUP_SECONDS)
     settings = VideoSettings()
-    dt = session.config.control_dt
-    k = settings.steps_per_frame(dt)
-    frames = max(1, round(seconds / (k * dt)))
-    try:
-        with (
-            tempfile.TemporaryDirectory() as folder,
-            film(session, (Path(folder) / "bench.mp4", settings)) as filming,
-        ):
-            assert filming is not None
-            began = time.perf_counter()
-            filming.advance(frames * k)
-            elapsed = time.perf_counter() - began
-    except VideoError as error:
-        return {"video": f"unavailable: {error}"}
-    return {
-        "video_settings": f"{settings.width}x{settings.height}, {1.0 / (k * dt):.4g} frames/s",
-        "video_frames_per_wall_second": round(frames / elapsed, 2),
-        "video_sim_seconds_per_wall_second": round(frames * k * dt / elapsed, 3),
-    }
+    result: dict[str, Any] = {}
+    for scene, sensors, rule in FILM_WORLDS:
+        session = Session(peer_config(sensors, scene, rule))
+        session.run(WARMUP_SECONDS)
+        dt = session.config.control_dt
+        k = settings.steps_per_frame(dt)
+        frames = max(1, round(seconds / (k * dt)))
+        shown = frames * k * dt
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        try:
+            with tempfile.TemporaryDirectory() as folder:
+                began, cpu = time.perf_counter(), time.process_time()
+                with film(session, (Path(folder) / "bench.mp4", settings)) as filming:
+                    assert filming is not None
+                    filming.advance(frames * k)
+                elapsed, cpu = time.perf_counter() - began, time.process_time() - cpu
+        except VideoError as error:
+            return {"video": f"unavailable: {error}"}
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)  # ffmpeg, once it has exited
+        encoder = after.ru_utime + after.ru_stime - children.ru_utime - children.ru_stime
+        result["video_settings"] = (
+            f"{settings.width}x{settings.height}, {1.0 / (k * dt):.4g} frames/s"
+        )
+        result[f"film_wall_over_simulated_ratio_{scene}"] = round(elapsed / shown, 3)
+        result[f"film_cpu_over_simulated_ratio_{scene}"] = round((cpu + encoder) / shown, 3)
+    return result
 
 
 def run_benchmarks(

@@ -54,11 +54,13 @@ RENDER_FLAGS_OFF = (
     mujoco.mjtRndFlag.mjRND_REFLECTION,
     mujoco.mjtRndFlag.mjRND_SKYBOX,
 )
-# libx264 on 200 frames of the corridor at 640x480 (ffmpeg's CPU, ms a frame, kB a frame):
-# CRF 15 preset medium (before) 14.6, 6.0; CRF 23 medium 13.4, 3.8; CRF 20 veryfast 6.6, 5.6;
-# CRF 23 veryfast 6.4, 4.5; CRF 23 ultrafast 3.0, 15.3. Veryfast halves the cost; CRF 23
-# (x264's default) keeps a minute of the corridor, with its see-through walls, under 10 MB.
-ENCODER_OPTIONS = ["-preset", "veryfast", "-crf", "23"]
+# libx264, ffmpeg's CPU in ms a frame and kB a frame, 640x480: on 200 frames of the corridor
+# as rendered before: CRF 15 preset medium (before) 14.6, 6.0; CRF 23 medium 13.4, 3.8;
+# CRF 23 veryfast 6.4, 4.5; CRF 23 ultrafast 3.0, 15.3. On the see-through corridor at 25
+# frames/s: CRF 23 veryfast 8.4, 6.5 (7.6 on one thread); superfast 5.5, 14.5. Veryfast
+# halves the cost at the same size; CRF 23 (x264's default) keeps a minute of the corridor
+# under 10 MB; one thread leaves the other core to the renderer and wastes no CPU on sync.
+ENCODER_OPTIONS = ["-preset", "veryfast", "-crf", "23", "-threads", "1"]
 MISSING_RENDERER = (
     "--video needs an OpenGL renderer without a screen: install Debian's libegl1 and "
     "libgl1-mesa-dri (or libosmesa6)"

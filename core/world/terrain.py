@@ -36,8 +36,11 @@ RELIEF_RAMP = np.array([[0.22, 0.40, 0.30], [0.50, 0.66, 0.42], [0.93, 0.87, 0.6
 
 
 def relief_colour(level: Array) -> Array:
-    """RGB (0..1) of the relief at ``level`` (0 lowest .. 1 highest), shape (..., 3)."""
-    t = np.clip(np.asarray(level, dtype=float), 0.0, 1.0) * (len(RELIEF_RAMP) - 1)
+    """RGB (0..1) of the relief at ``level`` (0 lowest .. 1 highest), shape (..., 3).
+
+    The ramp runs on the square root of the level, so the hollows, where a sphere spends
+    its time, get as much of it as the tops: the bottom of the bowl is not one green."""
+    t = np.sqrt(np.clip(np.asarray(level, dtype=float), 0.0, 1.0)) * (len(RELIEF_RAMP) - 1)
     index = np.minimum(t.astype(int), len(RELIEF_RAMP) - 2)
     fraction = (t - index)[..., None]
     return RELIEF_RAMP[index] * (1 - fraction) + RELIEF_RAMP[index + 1] * fraction
