@@ -105,6 +105,7 @@ class LabRecorder:
                     for index, qpos in enumerate(frames):
                         data.qpos[:] = qpos
                         mujoco.mj_kinematics(world.model, data)
+                        mujoco.mj_camlight(world.model, data)  # the sun: without it, dusk
                         writer.add(camera.frame(data))
                         line = clock.tick(index + 1)
                         if line is not None:
