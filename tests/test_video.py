@@ -63,3 +63,28 @@ def test_without_a_renderer_the_message_names_what_to_install(
     monkeypatch.setitem(sys.modules, "mujoco.osmesa", None)
     with pytest.raises(video.VideoError, match="libegl1 and libgl1-mesa-dri"):
         video.gl_context(64, 48)
+
+
+@pytest.mark.slow
+def test_bench_reports_the_film_as_ratios_over_simulated_time() -> None:
+    from letitroll.core.experiments.benchmark import measure_video
+
+    result = measure_video(seconds=1.0)
+    assert result["video_settings"] == "640x480, 25 frames/s"
+    for scene in ("plane", "corridor"):
+        for kind in ("wall", "cpu"):
+            assert result[f"film_{kind}_over_simulated_ratio_{scene}"] > 0  # measured, any speed
+
+
+def test_progress_says_how_long_is_left(capsys: pytest.CaptureFixture[str]) -> None:
+    from letitroll.cli.run import Progress
+
+    progress = Progress(interval=0.0)
+    progress.started -= 10.0  # ten wall seconds for the first 20 simulated: half real time
+    progress(20.0, 60.0)
+    progress(60.0, 60.0)
+    first, last = capsys.readouterr().err.strip().splitlines()
+    assert first.startswith("letitroll: 20/60 simulated s (") and first.endswith(
+        "real time, about 20 s left)"
+    )
+    assert "left" not in last
