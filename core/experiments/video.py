@@ -48,7 +48,10 @@ LIFT = 0.03  # lines drawn this far above the relief so the surface does not swa
 # Rendering on the CPU (Mesa's llvmpipe), at 640x480 in the corridor (ms a frame, shared
 # 2-core machine): as MuJoCo's defaults (4 samples, shadows of 4096 pixels, reflections,
 # skybox) 100-150; without shadows 45-50; also without multisampling 25; with none of them
-# 10-15. Shadows are also what speckled the wall tops, so films go without them.
+# 10-15. Shadows are also what speckled the wall tops, so films go without them. EGL and
+# OSMesa are both Mesa's llvmpipe here: 12.2 and 11.1 ms of CPU a frame with these settings,
+# 167 and 157 with the defaults. Two threads rendering at once were no faster than one
+# (llvmpipe already rasterises on both cores), so frames are rendered one after another.
 RENDER_FLAGS_OFF = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
     mujoco.mjtRndFlag.mjRND_REFLECTION,
