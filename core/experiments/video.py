@@ -4,6 +4,11 @@ sphere, encoded as H.264 MP4 by the ffmpeg that ships with imageio-ffmpeg.
 Rendering needs an OpenGL context without a screen: EGL (Debian's libegl1 and
 libgl1-mesa-dri, which render on the CPU when there is no GPU) or else OSMesa (libosmesa6).
 The context is made directly, so it does not matter which MUJOCO_GL mujoco was imported with.
+
+The camera draws its own copy of the model (``film_model``): walls see-through, terrain
+coloured by height, the cheap renderer settings measured below; the copy is never stepped,
+so the physics is the scene's. Before each frame it climbs if a wall or a hill would come
+between it and the sphere (``FollowCamera.aim``).
 """
 
 from __future__ import annotations
