@@ -1,0 +1,232 @@
+/* sphere_corridor: the LpzRobots sphere (Sphererobot3Masses, three masses on sliders) driven by
+ * InvertMotorNStep, in letitroll's circular corridor or on the bare plane. Part of letitroll
+ * (tools/lpzrobots), built by tools/lpzrobots/build against an LpzRobots tree; written against
+ * LpzRobots' public classes. `letitroll bench --peer` times it against `letitroll run`.
+ *
+ * Options (besides LpzRobots' own: -nographics -simtime MIN -r SEED -threads N -set {k=v,...}):
+ *   -sensors axis|ir  axis (default): the z-components of the body's three axes in world
+ *                     coordinates (AxisOrientationSensor, ZProjection), 3 values;
+ *                     ir: those 3, then 6 IR rangefinders (IRSensor) looking along the body's
+ *                     +y -y -x +x -z +z (the robot's irAxis1..3, in the order it mounts
+ *                     them), range 2 diameters from just inside the shell, 9 values.
+ *                     The motor values are not fed back as sensors (motorsensor off).
+ *   -irexp E          IR value ((range - distance) / range)^E, 0 beyond range (default 1,
+ *                     the robot's irCharacter; letitroll's own IR sensor uses 1.5)
+ *   -ctrl default|era InvertMotorNStep with its stock parameters (default), or the set of the
+ *                     2006 sphere experiments: steps 2, epsC 0.01, epsA 0.005, adaptrate 0.001,
+ *                     rootE 3, logaE 2
+ *   -noise X          strength of the white uniform noise One2OneWiring adds to each sensor
+ *                     (the global "noise" parameter; default 0.03)
+ *   -corners N        straight wall segments per wall (default 60)
+ *   -plane            no walls: the sphere on the ground plane alone
+ *   -poslog FILE      write the sphere's centre every -logdt simulated seconds
+ *   -logdt S          interval of the pose log (default 0.1)
+ *
+ * Everything else is LpzRobots' default: sphere diameter 1 (the length unit; so letitroll's
+ * diameters), sphere mass 0.3, three masses of 1 moving +-0.2 diameters, physics step 0.01 s,
+ * the controller stepped every physics step, gravity -9.81.
+ *
+ * World: LpzRobots' ground plane (z = 0). Unless -plane, two walls of N boxes each (0.4 thick,
+ * 1.5 high, fixed): a regular N-gon whose faces look outwards at distance 9 from the origin and
+ * one whose faces look inwards at distance 11, so the corridor's centre line has radius 10
+ * (diameter 20 sphere diameters) and its clear width is 2 diameters, as letitroll's corridor.
+ * The sphere starts at rest, axes aligned with the world's, resting on the ground at (10, 0).
+ *
+ * Pose log (-poslog): plain text. One header line starting with '#', then one line per
+ * interval, the first at t = 0:
+ *   t x y z
+ * t the simulated time in seconds, x y z the sphere centre in world coordinates in sphere
+ * diameters (z = 0.5 when it rests on the ground), separated by single spaces.
+ */
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include <ode_robots/axisorientationsensor.h>
+#include <ode_robots/irsensor.h>
+#include <ode_robots/odeagent.h>
+#include <ode_robots/passivebox.h>
+#include <ode_robots/simulation.h>
+#include <ode_robots/sphererobot3masses.h>
+#include <selforg/invertmotornstep.h>
+#include <selforg/noisegenerator.h>
+#include <selforg/one2onewiring.h>
+
+using namespace lpzrobots;
+
+namespace {
+
+// The robot makes its six rangefinders by cloning a template; IRSensor does not override
+// RaySensor::clone, so the clones would report raw distances. This one clones as itself.
+class ClonedIRSensor : public IRSensor {
+ public:
+  explicit ClonedIRSensor(double exponent) : IRSensor(exponent) {}
+  RaySensor* clone() const override { return new ClonedIRSensor(exponent); }
+};
+
+// The value after flag `name` on the command line, or 0 when the flag is absent.
+const char* value_of(int argc, char** argv, const char* name) {
+  for (int i = 1; i + 1 < argc; i++)
+    if (strcmp(argv[i], name) == 0) return argv[i + 1];
+  return 0;
+}
+
+bool has_flag(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; i++)
+    if (strcmp(argv[i], name) == 0) return true;
+  return false;
+}
+
+struct Options {
+  bool ir = false;
+  bool era = false;
+  bool walls = true;
+  int corners = 60;
+  double noise = 0.03;
+  double ir_exponent = 1.0;
+  double log_dt = 0.1;
+  const char* pose_log = 0;
+};
+
+const double inner_face = 9.0, outer_face = 11.0;  // sphere diameters
+const double wall_thickness = 0.4, wall_height = 1.5;
+
+class CorridorSim : public Simulation {
+ public:
+  explicit CorridorSim(const Options& options) : options(options) {}
+
+  void start(const OdeHandle& odeHandle, const OsgHandle& osgHandle, GlobalData& global) override {
+    global.odeConfig.setParam("noise", options.noise);
+    if (options.walls) {
+      add_wall(odeHandle, osgHandle, global, inner_face, false);
+      add_wall(odeHandle, osgHandle, global, outer_face, true);
+    }
+
+    Sphererobot3MassesConf conf = Sphererobot3Masses::getDefaultConf();
+    conf.motorsensor = false;
+    conf.addSensor(new AxisOrientationSensor(AxisOrientationSensor::ZProjection));
+    if (options.ir) {
+      conf.irAxis1 = conf.irAxis2 = conf.irAxis3 = true;
+      conf.irsensorscale = 2;  // range, in diameters
+      conf.irCharacter = options.ir_exponent;
+      conf.irSensorTempl = new ClonedIRSensor(options.ir_exponent);
+    }
+    sphere = new Sphererobot3Masses(odeHandle, osgHandle.changeColor(Color(0, 0, 0.45)), conf,
+                                    "Sphere", 0.3);
+    sphere->place(Pos(options.walls ? (inner_face + outer_face) / 2 : 0, 0, 0));
+
+    InvertMotorNStep* controller = new InvertMotorNStep(InvertMotorNStep::getDefaultConf());
+    if (options.era) {
+      const struct { const char* key; double value; } era[] = {
+          {"steps", 2}, {"epsC", 0.01}, {"epsA", 0.005},
+          {"adaptrate", 0.001}, {"rootE", 3}, {"logaE", 2}};
+      for (const auto& p : era)
+        if (!controller->setParam(p.key, p.value))
+          fprintf(stderr, "sphere_corridor: InvertMotorNStep has no parameter %s\n", p.key);
+    }
+
+    OdeAgent* agent = new OdeAgent(global);
+    agent->init(controller, sphere, new One2OneWiring(new WhiteUniformNoise()));
+    global.agents.push_back(agent);
+    global.configs.push_back(controller);
+    global.configs.push_back(sphere);
+
+    if (options.pose_log) {
+      log = fopen(options.pose_log, "w");
+      if (!log) {
+        perror(options.pose_log);
+        exit(1);
+      }
+      fprintf(log, "# sphere_corridor pose log: t x y z (s, sphere diameters)\n");
+      write_pose(0.0);
+      next_log = options.log_dt;
+    }
+  }
+
+  void addCallback(GlobalData& global, bool draw, bool pause, bool control) override {
+    // t accumulates 0.01 steps: allow for the rounding when comparing with the next log time
+    if (log && global.time >= next_log - 1e-9) {
+      write_pose(global.time);
+      next_log += options.log_dt;
+    }
+  }
+
+  void end(GlobalData& global) override {
+    if (log) fclose(log);
+    log = 0;
+  }
+
+  void usage() const override {
+    printf("  sphere_corridor: -sensors axis|ir  -irexp E  -ctrl default|era  -noise X\n"
+           "                   -corners N  -plane  -poslog FILE  -logdt S"
+           "  (see the header of main.cpp)\n");
+  }
+
+ private:
+  // A regular N-gon of fixed boxes whose faces towards the corridor lie at distance `face`.
+  void add_wall(const OdeHandle& odeHandle, const OsgHandle& osgHandle, GlobalData& global,
+                double face, bool outer) {
+    const double half_angle = M_PI / options.corners;
+    // The outer wall's boxes are as long as their outside face, so their corners overlap
+    // behind the wall; the inner wall's end where their corridor faces meet.
+    const double length = 2 * tan(half_angle) * (outer ? face + wall_thickness : face);
+    const double centre = outer ? face + wall_thickness / 2 : face - wall_thickness / 2;
+    const OsgHandle look = osgHandle.changeColor(Color(0.75, 0.62, 0.5));
+    for (int i = 0; i < options.corners; i++) {
+      const double a = 2 * half_angle * i;
+      PassiveBox* box =
+          new PassiveBox(odeHandle, look, osg::Vec3(wall_thickness, length, wall_height), 0.0);
+      box->setPose(osg::Matrix::rotate(a, 0, 0, 1) *
+                   osg::Matrix::translate(centre * cos(a), centre * sin(a), wall_height / 2));
+      global.obstacles.push_back(box);
+    }
+  }
+
+  void write_pose(double t) {
+    const Position p = sphere->getPosition();
+    fprintf(log, "%.2f %.6f %.6f %.6f\n", t, p.x, p.y, p.z);
+  }
+
+  Options options;
+  Sphererobot3Masses* sphere = 0;
+  FILE* log = 0;
+  double next_log = 0;
+};
+
+int fail(const char* message, const char* value) {
+  fprintf(stderr, "sphere_corridor: %s%s\n", message, value ? value : "");
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  const char* v;
+  if ((v = value_of(argc, argv, "-sensors"))) {
+    if (strcmp(v, "ir") == 0) options.ir = true;
+    else if (strcmp(v, "axis") != 0) return fail("-sensors takes axis or ir, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-ctrl"))) {
+    if (strcmp(v, "era") == 0) options.era = true;
+    else if (strcmp(v, "default") != 0) return fail("-ctrl takes default or era, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-corners"))) {
+    options.corners = atoi(v);
+    if (options.corners < 3) return fail("-corners must be 3 or more, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-noise"))) options.noise = atof(v);
+  if ((v = value_of(argc, argv, "-irexp"))) options.ir_exponent = atof(v);
+  if ((v = value_of(argc, argv, "-logdt"))) {
+    options.log_dt = atof(v);
+    if (!(options.log_dt > 0)) return fail("-logdt must be > 0, not ", v);
+  }
+  options.pose_log = value_of(argc, argv, "-poslog");
+  options.walls = !has_flag(argc, argv, "-plane");
+
+  CorridorSim sim(options);
+  sim.setCaption(options.walls ? "letitroll: sphere in the circular corridor"
+                               : "letitroll: sphere on the plane");
+  return sim.run(argc, argv) ? 0 : 1;
+}
