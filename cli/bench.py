@@ -34,7 +34,10 @@ def command_bench(args: argparse.Namespace) -> int:
         raise UserError(f"--end-to-end-minutes {args.end_to_end_minutes}: must be 0 or more")
     peer = None if args.peer is None else Path(args.peer)
     if peer is not None and not (peer / "install" / "lib").is_dir():
-        raise UserError(f"--peer {peer}: not an LpzRobots build folder (no install/lib)")
+        raise UserError(
+            f"--peer {peer}: not an LpzRobots build folder (no install/lib); "
+            "tools/lpzrobots/build makes one"
+        )
     result = run_benchmarks(
         seconds=args.seconds,
         emergence_seeds=args.emergence_seeds,
@@ -71,8 +74,9 @@ def add_bench(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--peer",
         metavar="DIR",
-        help="The build folder of LpzRobots, built headless (its install/ and src/): time "
-        "the same work in the authors' simulator too and print our ratio over theirs.",
+        help="The build folder of LpzRobots that tools/lpzrobots/build makes and prints "
+        "(its install/ and src/; see the README's LpzRobots side by side): time the same work "
+        "in the authors' simulator too and print our ratio over theirs.",
     )
     parser.add_argument(
         "--lab", action="store_true", help="Measure serving the lab to a headless chromium."
