@@ -4,11 +4,13 @@
  * LpzRobots' public classes. `letitroll bench --peer` times it against `letitroll run`.
  *
  * Options (besides LpzRobots' own: -nographics -simtime MIN -r SEED -threads N -set {k=v,...}):
- *   -sensors axis|ir  axis (default): the z-components of the body's three axes in world
+ *   -sensors axis|ir|axis+ir  as letitroll's --sensors:
+ *                     axis (default): the z-components of the body's three axes in world
  *                     coordinates (AxisOrientationSensor, ZProjection), 3 values;
- *                     ir: those 3, then 6 IR rangefinders (IRSensor) looking along the body's
+ *                     ir: 6 IR rangefinders (IRSensor) looking along the body's
  *                     +y -y -x +x -z +z (the robot's irAxis1..3, in the order it mounts
- *                     them), range 2 diameters from just inside the shell, 9 values.
+ *                     them), range 2 diameters from just inside the shell, 6 values;
+ *                     axis+ir: the 3 axis values, then the 6 IR values.
  *                     The motor values are not fed back as sensors (motorsensor off).
  *   -irexp E          IR value ((range - distance) / range)^E, 0 beyond range (default 1,
  *                     the robot's irCharacter; letitroll's own IR sensor uses 1.5)
@@ -79,6 +81,7 @@ bool has_flag(int argc, char** argv, const char* name) {
 }
 
 struct Options {
+  bool axis = true;
   bool ir = false;
   bool era = false;
   bool walls = true;
@@ -105,7 +108,8 @@ class CorridorSim : public Simulation {
 
     Sphererobot3MassesConf conf = Sphererobot3Masses::getDefaultConf();
     conf.motorsensor = false;
-    conf.addSensor(new AxisOrientationSensor(AxisOrientationSensor::ZProjection));
+    if (options.axis)
+      conf.addSensor(new AxisOrientationSensor(AxisOrientationSensor::ZProjection));
     if (options.ir) {
       conf.irAxis1 = conf.irAxis2 = conf.irAxis3 = true;
       conf.irsensorscale = 2;  // range, in diameters
@@ -158,7 +162,7 @@ class CorridorSim : public Simulation {
   }
 
   void usage() const override {
-    printf("  sphere_corridor: -sensors axis|ir  -irexp E  -ctrl default|era  -noise X\n"
+    printf("  sphere_corridor: -sensors axis|ir|axis+ir  -irexp E  -ctrl default|era  -noise X\n"
            "                   -corners N  -plane  -poslog FILE  -logdt S"
            "  (see the header of main.cpp)\n");
   }
@@ -205,8 +209,10 @@ int main(int argc, char** argv) {
   Options options;
   const char* v;
   if ((v = value_of(argc, argv, "-sensors"))) {
-    if (strcmp(v, "ir") == 0) options.ir = true;
-    else if (strcmp(v, "axis") != 0) return fail("-sensors takes axis or ir, not ", v);
+    options.axis = strcmp(v, "axis") == 0 || strcmp(v, "axis+ir") == 0;
+    options.ir = strcmp(v, "ir") == 0 || strcmp(v, "axis+ir") == 0;
+    if (!options.axis && !options.ir)
+      return fail("-sensors takes axis, ir or axis+ir, not ", v);
   }
   if ((v = value_of(argc, argv, "-ctrl"))) {
     if (strcmp(v, "era") == 0) options.era = true;
