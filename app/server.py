@@ -7,11 +7,14 @@ allows (at most 10 Hz) and the matrix tables at about 2 Hz, whatever the simulat
 
 from __future__ import annotations
 
+import contextlib
+import io
 import socket
 import sys
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -20,13 +23,15 @@ from viser._messages import SetCameraLookAtMessage, SetCameraPositionMessage
 from viser.infra import StateSerializer
 
 from letitroll.app import loop_safe_events
-from letitroll.app.gui import Controls, refusing
+from letitroll.app.controls_common import refusing
+from letitroll.app.gui import Controls
 from letitroll.app.input_guard import guard_gui_input
 from letitroll.app.plots import Plots
 from letitroll.app.recording import LabRecorder
 from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
-from letitroll.app.sim_thread import Frame, Layout, SimulationThread
+from letitroll.app.sim_thread import Frame, Layout, MessageKind, SimulationThread
 from letitroll.app.snapshot_panel import SnapshotPanel
+from letitroll.app.status_text import starting_text
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import DEFAULT_RULE
 from letitroll.core.loop.session import Session
@@ -52,14 +57,25 @@ class Lab:
         studio_lighting: bool = False,
         snapshots: Path = Path("snapshots"),
         max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
+        announce: Callable[[Lab], None] | None = None,
     ) -> None:
+        """Serve at once, saying what it does in the Status block while it builds the world;
+        ``announce(lab)`` is called as soon as the lab has its address."""
         loop_safe_events.install()  # before viser makes its message buffers
-        self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: serve says where
+            self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
+        world = f"scene {config.scene}, {config.robots} sphere(s), {config.sensors.kind} sensors"
+        status = self.server.gui.add_markdown(starting_text(f"building the world: {world}"))
+        if announce is not None:
+            announce(self)
         self.sim = SimulationThread(config, on_message=self._message)
+        status.content = starting_text(f"{world}: setting up the controls and plots")
         self.server.scene.set_up_direction("+z")
         self.scene = SceneView(self.server)
-        self.controls = Controls(self.server, self.sim, available_scenes(), studio_lighting)
+        self.controls = Controls(
+            self.server, self.sim, available_scenes(), studio_lighting, status=status
+        )
         guard_gui_input(self.server, self.controls.note)
         self.scene.set_lighting(studio_lighting)
         self.controls.studio_lighting.on_update(
@@ -155,8 +171,8 @@ class Lab:
         name = f"letitroll-replay-{self._replay_seconds:.0f}s.html"
         event.client.send_file_download(name, self._replay_html.encode(), save_immediately=True)
 
-    def _message(self, message: str) -> None:
-        self.controls.note(message)
+    def _message(self, message: str, kind: MessageKind) -> None:
+        self.controls.note(message, kind)
 
     def _publish_loop(self) -> None:
         period, tick = 1.0 / POSE_HZ, 0
@@ -303,18 +319,22 @@ def serve(
     if snapshot is not None:
         config = snapshot.config.model_copy(deep=True)
         config.scene = materialise_scene(snapshot.scene)
+
+    def announce(lab: Lab) -> None:  # as soon as there is an address, before the world
+        if lab.port != port:
+            print(f"letitroll serve: port {port} is in use; using port {lab.port} instead")
+        where = " (on every network interface)" if host in ("0.0.0.0", "::") else ""
+        print(f"letitroll serve: the lab is at {lab.url}{where}; Ctrl-C stops it", flush=True)
+        warning = exposure_warning(host, max_snapshot_bytes)
+        if warning:
+            print(f"letitroll serve: warning: {warning}", file=sys.stderr, flush=True)
+
     lab = Lab(
-        config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes
-    ).start()
+        config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes,
+        announce=announce,
+    ).start()  # fmt: skip
     if snapshot is not None:
         lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")
-    if lab.port != port:
-        print(f"letitroll serve: port {port} is in use; using port {lab.port} instead")
-    where = " (on every network interface)" if host in ("0.0.0.0", "::") else ""
-    print(f"letitroll serve: the lab is at {lab.url}{where}; Ctrl-C stops it", flush=True)
-    warning = exposure_warning(host, max_snapshot_bytes)
-    if warning:
-        print(f"letitroll serve: warning: {warning}", file=sys.stderr, flush=True)
     try:
         while lab.sim.is_alive():
             time.sleep(0.5)

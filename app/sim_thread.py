@@ -1,9 +1,12 @@
-"""The lab's simulation thread: it alone touches the Session; everyone else queues commands.
+"""The lab's simulation thread: once started, it alone touches the Session; everyone else
+queues commands and reads the copies it publishes.
 
 GUI callbacks call ``submit``; the thread applies queued commands between ``advance`` calls,
-paces the run to the chosen speed, and publishes an immutable ``Frame`` (poses, status) and a
-bounded ``History`` that the publisher reads at its own rate. A failing command gives one message
-and leaves the run as it was; a failing step pauses the run and keeps the message.
+paces the run to the chosen speed, and publishes an immutable ``Frame`` (poses, status, a copy
+of the session's config, the scene's sidecar) and a bounded ``History`` that the publisher reads
+at its own rate. A failing command gives one message and leaves the run as it was; a failing
+step pauses the run and keeps the message. (The first Session is built in the constructor,
+before the thread starts.)
 """
 
 from __future__ import annotations
@@ -16,12 +19,14 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from pydantic import ValidationError
 
 from letitroll.app.history import History
 from letitroll.core.config import N_MOTORS, SessionConfig, merged_settings
+from letitroll.core.controllers.registry import controller_config
 from letitroll.core.errors import first_error_line
 from letitroll.core.loop.readout import Poses, Status
 from letitroll.core.loop.session import Session
@@ -34,6 +39,7 @@ MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about thi
 RATE_WINDOW = 1.0  # s of wall time the achieved real-time factor is measured over
 
 Command = Callable[[Session], None]
+MessageKind = Literal["error", "info"]  # a refusal or failure, or news
 
 
 @dataclass(frozen=True)
@@ -56,27 +62,58 @@ class Frame:
     status: Status
     playing: bool
     speed: float  # target real-time factor (inf: as fast as it goes)
-    achieved: float  # measured real-time factor over the last second of wall time
+    achieved: float | None  # real-time factor over the last second of wall time (None: not
+    # measured yet)
     error: str | None  # why the run stopped, if it did
+    config: SessionConfig  # a copy of the session's config, for the controls to show
+    scene_info: SceneInfo  # the scene's sidecar (its experiment's settings)
 
 
-def scene_recommendation(config: SessionConfig, changes: dict[str, object]) -> SceneInfo | None:
-    """The sidecar of a newly chosen scene when it recommends settings, else None."""
-    scene = changes.get("scene")
-    if not isinstance(scene, str) or scene == config.scene:
-        return None
-    info = load_scene_info(scene)
-    return info if info.recommended else None
+def recommended_items(info: SceneInfo) -> list[tuple[tuple[str, ...], object]]:
+    """The settings a scene's experiment uses, flattened: ((key, field), value) pairs."""
+    items: list[tuple[tuple[str, ...], object]] = []
+    for key, value in info.recommended.items():
+        if isinstance(value, dict):
+            items += [((key, name), item) for name, item in value.items()]
+        else:
+            items.append(((key,), value))
+    return items
+
+
+def scene_settings(settings: dict[str, object], info: SceneInfo) -> dict[str, object]:
+    """A SessionConfig dump with a newly chosen scene's experiment settings laid over it: a
+    recommended controller starts from its rule's defaults (rates set for another scene do
+    not carry over) and replaces every sphere's own rule."""
+    recommended = info.recommended
+    if "controller" in recommended:
+        current = settings["controller"]
+        assert isinstance(current, dict)
+        rule = recommended["controller"].get("rule", current["rule"])
+        settings = settings | {
+            "controller": controller_config(rule).model_dump(),
+            "sphere_controllers": {},
+        }
+    return merged_settings(settings, recommended)
+
+
+def differences(config: SessionConfig, info: SceneInfo) -> list[str]:
+    """The scene's experiment settings the session no longer runs, as 'field = now' lines."""
+    dump = config.model_dump()
+    changed = []
+    for path, value in recommended_items(info):
+        now: object = dump
+        for key in path:
+            now = now.get(key) if isinstance(now, dict) else None
+        if now != value:
+            changed.append(f"{'.'.join(path)} = {now}")
+    return changed
 
 
 def describe_recommendation(scene: str, info: SceneInfo) -> str:
     """One line naming the settings a scene brought with it, and why."""
-    parts = []
-    for key, value in info.recommended.items():
-        items = value.items() if isinstance(value, dict) else [("", value)]
-        parts += [f"{key}{'.' + name if name else ''} = {item}" for name, item in items]
+    parts = [f"{'.'.join(path)} = {value}" for path, value in recommended_items(info)]
     why = f" ({info.recommended_why})" if info.recommended_why else ""
-    return f"scene {scene}: applied its recommended settings {', '.join(parts)}{why}"
+    return f"scene {scene}: its experiment's settings {', '.join(parts)}{why}"
 
 
 def describe(error: Exception) -> str:
@@ -89,10 +126,16 @@ def describe(error: Exception) -> str:
 class SimulationThread(threading.Thread):
     """Runs one Session at a target speed and applies queued commands between steps."""
 
-    def __init__(self, config: SessionConfig, on_message: Callable[[str], None] | None = None):
+    def __init__(
+        self,
+        config: SessionConfig,
+        on_message: Callable[[str, MessageKind], None] | None = None,
+    ) -> None:
         super().__init__(name="letitroll-sim", daemon=True)
         self.session = Session(config)
-        self.on_message = on_message or (lambda message: None)
+        self.scene_info = load_scene_info(config.scene)
+        self._config = self.session.config.model_copy(deep=True)
+        self.on_message = on_message or (lambda message, kind: None)
         self.playing = True
         self.speed = 1.0
         self.error: str | None = None
@@ -150,14 +193,17 @@ class SimulationThread(threading.Thread):
             if not pending:  # an earlier queued request built it already
                 return
             settings = session.config.model_dump() | pending
-            recommended = scene_recommendation(session.config, pending)
-            if recommended is not None:
-                settings = merged_settings(settings, recommended.recommended)
+            scene = pending.get("scene")
+            switched = isinstance(scene, str) and scene != session.config.scene
+            info = load_scene_info(str(scene)) if switched else self.scene_info
+            if switched and info.recommended:
+                settings = scene_settings(settings, info)
             new = Session(SessionConfig.model_validate(settings))
             self.session, self._world_version, self.error = new, self._world_version + 1, None
+            self.scene_info = info
             self._new_history()
-            if recommended is not None:
-                self.on_message(describe_recommendation(new.config.scene, recommended))
+            if switched and info.recommended:
+                self.on_message(describe_recommendation(new.config.scene, info), "info")
 
         self.submit(do_rebuild, "new world")
 
@@ -170,6 +216,7 @@ class SimulationThread(threading.Thread):
 
         def do_load(session: Session) -> None:
             new = Session.from_snapshot(snapshot)
+            info = load_scene_info(new.config.scene)
             rows = new.recorder.take()
             previous = self.session, self._world_version, self.history
             self.session, self._world_version, self.error = new, self._world_version + 1, None
@@ -182,10 +229,12 @@ class SimulationThread(threading.Thread):
             except ValueError:
                 self.session, self._world_version, self.history = previous
                 raise
+            self.scene_info = info
             c = new.config
             self.on_message(
                 f"loaded {source}: scene {c.scene}, {c.sensors.kind} sensors, "
-                f"{c.robots} sphere(s), t = {new.time:.1f} s"
+                f"{c.robots} sphere(s), t = {new.time:.1f} s",
+                "info",
             )
 
         self.submit(do_load, f"loading {source}")
@@ -222,11 +271,13 @@ class SimulationThread(threading.Thread):
             speed=self.speed,
             achieved=self._achieved(),
             error=self.error,
+            config=self._config,
+            scene_info=self.scene_info,
         )
 
-    def _achieved(self) -> float:
+    def _achieved(self) -> float | None:
         if len(self._rate) < 2:
-            return 0.0
+            return None
         (w0, s0), (w1, s1) = self._rate[0], self._rate[-1]
         return (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
 
@@ -247,7 +298,7 @@ class SimulationThread(threading.Thread):
             try:
                 command(self.session)
             except Exception as error:
-                self.on_message(f"{what} failed: {describe(error)}")
+                self.on_message(f"{what} failed: {describe(error)}", "error")
             if self.layout != layout and self.history is history:
                 self._new_history()  # new controller shape: plots start over
 
@@ -259,7 +310,7 @@ class SimulationThread(threading.Thread):
         except Exception as error:
             self.error = describe(error)
             self.playing = False
-            self.on_message(f"the simulation stopped: {self.error}")
+            self.on_message(f"the simulation stopped: {self.error}", "error")
             print(f"letitroll serve: the simulation stopped: {self.error}", file=sys.stderr)
             return
         now = time.perf_counter()
@@ -293,7 +344,10 @@ class SimulationThread(threading.Thread):
         anchor = (time.perf_counter(), self.session.time)
         while not self._stop_event.is_set():
             running = self.playing and self.error is None
-            if self._apply_commands(wait=0.0 if running else 0.05) or not running:
+            applied = self._apply_commands(wait=0.0 if running else 0.05)
+            if applied:  # the controls show this copy: commands are all that change it
+                self._config = self.session.config.model_copy(deep=True)
+            if applied or not running:
                 anchor = (time.perf_counter(), self.session.time)
                 self._rate.clear()
                 self._publish()

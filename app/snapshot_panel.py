@@ -12,7 +12,7 @@ from pathlib import Path
 
 import viser
 
-from letitroll.app.gui import refusing
+from letitroll.app.controls_common import refusing
 from letitroll.app.sim_thread import SimulationThread
 from letitroll.core.snapshot import (
     Snapshot,
@@ -38,7 +38,7 @@ class SnapshotPanel:
         sim: SimulationThread,
         folder: Path,
         max_bytes: int,
-        note: Callable[[str], None],
+        note: Callable[..., None],
     ) -> None:
         self.gui, self.sim, self.folder, self.max_bytes, self.note = (
             gui,
@@ -99,7 +99,7 @@ class SnapshotPanel:
         self.folder.mkdir(parents=True, exist_ok=True)
         name = snapshot_name(snapshot)
         write_snapshot(snapshot, self.folder / name)
-        self.note(f"saved {name} in {self.folder}")
+        self.note(f"saved {name} in {self.folder}", "info")
         self.refresh()
 
     def _load_from_folder(self, name: str) -> None:

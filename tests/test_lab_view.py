@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import viser
 
-from letitroll.app.gui import field_bounds
+from letitroll.app.gui_values import field_bounds
 from letitroll.app.history import History, ThinnedSeries
 from letitroll.app.meshes import static_geom_meshes
 from letitroll.app.plots import Plots

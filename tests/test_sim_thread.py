@@ -19,7 +19,7 @@ class RecordingSimulation(SimulationThread):
 
     def __init__(self, config: SessionConfig) -> None:
         self.messages: list[str] = []
-        super().__init__(config, on_message=self.messages.append)
+        super().__init__(config, on_message=lambda message, kind: self.messages.append(message))
 
 
 @pytest.fixture
@@ -120,9 +120,37 @@ def test_choosing_a_scene_applies_its_recommended_settings_and_says_so(
     wait_for(lambda: sim.session.config.scene == "corridor", what="the corridor")
     assert sim.session.config.sensors.kind == recommended["sensors"]["kind"]
     assert sim.session.config.controller.rule == recommended["controller"]["rule"]
-    wait_for(lambda: any("recommended" in m for m in sim.messages), what="the message")
-    message = next(m for m in sim.messages if "recommended" in m)
+    wait_for(lambda: any("experiment's settings" in m for m in sim.messages), what="the message")
+    message = next(m for m in sim.messages if "experiment's settings" in m)
     assert "sensors.kind = " + recommended["sensors"]["kind"] in message
     sim.rebuild(robots=2)  # the same scene again: nothing re-applied over the user's choice
     wait_for(lambda: sim.session.config.robots == 2, what="two spheres")
-    assert sum("recommended" in m for m in sim.messages) == 1
+    assert sum("experiment's settings" in m for m in sim.messages) == 1
+
+
+def test_each_scene_runs_what_its_experiment_uses_and_nothing_from_the_last_one(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    """Corridor, basin, hills, plane: the sensors, the rule and the rates of each world's own
+    experiment, none carried over from the world before (IR from the corridor, eps_A from
+    the hills); the frame's config copy and scene sidecar say the same."""
+    from letitroll.app.sim_thread import differences
+    from letitroll.core.world.scene import load_scene_info
+
+    expected = {
+        "corridor": ("ir", "invertmotornstep", 0.1, 0.1),
+        "basin": ("axis", "homeokinetic", 0.1, HomeokineticConfig().eps_a),
+        "hills": ("axis", "homeokinetic", 0.1, 0.02),
+        "plane": ("axis", "homeokinetic", HomeokineticConfig().eps_c, HomeokineticConfig().eps_a),
+    }
+    for scene, (kind, rule, eps_c, eps_a) in expected.items():
+        sim.rebuild(scene=scene)
+        wait_for(lambda: sim.frame.config.scene == scene, what=scene)  # noqa: B023
+        config = sim.frame.config
+        got = (config.sensors.kind, config.controller.rule)
+        assert got + (config.controller.eps_c, config.controller.eps_a) == (kind, rule, eps_c, eps_a)
+        assert sim.frame.scene_info == load_scene_info(scene)
+        assert differences(config, sim.frame.scene_info) == []
+    sim.submit(lambda s: s.set_controller("sox"), "rule switch")
+    wait_for(lambda: sim.frame.config.controller.rule == "sox", what="sox")
+    assert differences(sim.frame.config, sim.frame.scene_info) == ["controller.rule = sox"]

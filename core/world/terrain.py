@@ -166,7 +166,14 @@ def corridor_scene(centre_radius: float, width: float, wall_height: float) -> st
 
 
 def write_scenes(folder: Path = SCENES_DIR) -> None:
-    """(Re)write the generated scene files and their sidecars."""
+    """(Re)write the generated scene files and their sidecars (the plane's file is by hand;
+    its sidecar, the settings of its experiment, is written here with the others)."""
+    SceneInfo(
+        description="A flat floor without walls: free space.",
+        recommended={"sensors": {"kind": "axis"}, "controller": {"rule": "homeokinetic"}},
+        recommended_why="the paper's Fig. 2: free space with axis sensors and the paper's rule "
+        "at its own rates",
+    ).write(folder / "plane.json")
     basin_half, basin_radius, basin_depth = 12.0, 10.0, 2.0
     basin = bowl_heights(basin_half, 121, basin_radius, basin_depth)
     (folder / "basin.xml").write_text(
@@ -184,7 +191,10 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         layout="basin",
         starts=[(0.0, 0.0)],
         centre=(0.0, 0.0),
-        recommended={"controller": {"rule": "homeokinetic", "eps_c": 0.1}},
+        recommended={
+            "sensors": {"kind": "axis"},
+            "controller": {"rule": "homeokinetic", "eps_c": 0.1},
+        },
         recommended_why="the paper's Fig. 3: with eps_C 0.1 the sphere circles in the bowl "
         "more often than at the default 0.03",
     ).write(folder / "basin.json")
@@ -207,7 +217,10 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         starts=[(period / 2, period / 2)],
         wells=well_centres(hills_half, period),
         well_radius=period / 4,
-        recommended={"controller": {"rule": "homeokinetic", "eps_c": 0.1, "eps_a": 0.02}},
+        recommended={
+            "sensors": {"kind": "axis"},
+            "controller": {"rule": "homeokinetic", "eps_c": 0.1, "eps_a": 0.02},
+        },
         recommended_why="the abstract: with eps_C 0.1 and eps_A 0.02, 8 of 10 seeds leave "
         "their first well, 2 of 5 at the defaults",
     ).write(folder / "hills.json")

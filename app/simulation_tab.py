@@ -1,0 +1,72 @@
+"""The Simulation tab: play, pause, single step, speed, seed and reset, scene, spheres."""
+
+from __future__ import annotations
+
+import random
+
+import viser
+
+from letitroll.app.controls_common import Binding, PanelParts
+from letitroll.app.gui_values import (
+    SPEEDS,
+    describe_field,
+    field_bounds,
+    speed_of,
+    whole_number,
+)
+from letitroll.core.config import SessionConfig
+
+
+class SimulationTab:
+    """Builds the tab's controls; each queues its command on the simulation thread."""
+
+    def __init__(self, parts: PanelParts, scene_names: list[str]) -> None:
+        gui, sim, guarded, config = parts.gui, parts.sim, parts.guarded, parts.config
+        self.play = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        step = gui.add_button("Single step", icon=viser.Icon.PLAYER_TRACK_NEXT)
+        self.play.on_click(guarded("play", lambda e: sim.set_playing(not sim.frame.playing)))
+        step.on_click(guarded("single step", lambda e: sim.step_once()))
+        self.speed = gui.add_dropdown(
+            "Speed", tuple(SPEEDS), initial_value="1x", hint="Target simulated s per wall s"
+        )
+        self.speed.on_update(guarded("speed", lambda e: sim.set_speed(speed_of(e))))
+
+        low, high = field_bounds(SessionConfig, "seed")
+        seed = gui.add_number(
+            "Seed", config.seed, min=int(low), max=min(int(high - 1), 2**53), step=1,
+            hint=describe_field(SessionConfig, "seed") + " Used by Reset.",
+        )  # fmt: skip
+        parts.bindings.append(Binding(seed, lambda c: c.seed))
+
+        def check_seed(event: viser.GuiEvent) -> None:  # used by Reset; refuse a bad one now
+            value = whole_number(event.target.value)
+            if not low <= value < high:
+                raise ValueError(f"the seed must be from {int(low)} to {int(high) - 1}")
+
+        seed.on_update(guarded("seed", check_seed))
+        reset = gui.add_button("Reset (this seed)", icon=viser.Icon.REFRESH)
+        reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
+        reset.on_click(guarded("reset", lambda e: sim.reset(whole_number(seed.value))))
+        reseed.on_click(guarded("reset", lambda e: sim.reset(random.randrange(2**31))))
+
+        names = list(scene_names)
+        if config.scene not in names:
+            names.append(config.scene)
+        scene = gui.add_dropdown(
+            "Scene", tuple(names), initial_value=config.scene,
+            hint="Every scene in scenes/; switching builds a new world with the settings its "
+            "experiment uses",
+        )  # fmt: skip
+        parts.bindings.append(Binding(scene, lambda c: c.scene))
+        scene.on_update(guarded("scene", lambda e: sim.rebuild(scene=str(e.target.value))))
+        low, high = field_bounds(SessionConfig, "robots")
+        spheres = gui.add_slider(
+            "Spheres", int(low), int(high), 1, config.robots,
+            hint="Number of spheres, each with its own controller; builds a new world",
+        )  # fmt: skip
+        parts.bindings.append(Binding(spheres, lambda c: c.robots))
+        spheres.on_update(
+            guarded("spheres", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
+        )
+        parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed}
+        parts.inputs |= {"reset": reset, "reseed": reseed, "scene": scene, "robots": spheres}

@@ -1,0 +1,68 @@
+"""The Status block's text: what the lab is doing now, said from the latest Frame only."""
+
+from __future__ import annotations
+
+from letitroll.app.sim_thread import MAX_SPEED, Frame, differences
+
+
+def starting_text(what: str) -> str:
+    """The Status block before the simulation has run its first step."""
+    return f"**Starting** · {what}…"
+
+
+def world_text(frame: Frame) -> str:
+    """One line naming the world and what runs in it."""
+    c = frame.config
+    return f"scene {c.scene}, {c.robots} sphere(s), {c.sensors.kind} sensors"
+
+
+def scene_line(frame: Frame) -> str | None:
+    """Whether the session runs the settings its scene's experiment uses, as it is now."""
+    info, scene = frame.scene_info, frame.config.scene
+    if not info.recommended:
+        return None
+    changed = differences(frame.config, info)
+    if not changed:
+        why = f" ({info.recommended_why})" if info.recommended_why else ""
+        return f"scene {scene} runs its experiment's settings{why}"
+    return f"scene {scene}: changed from its experiment's settings, now {', '.join(changed)}"
+
+
+def emergence_line(emerged: float | None) -> str:
+    """When rolling emerged, or that it has not (yet)."""
+    if emerged is None:
+        return "rolling has not emerged yet"
+    return f"rolling emerged at t = {emerged:.1f} s"
+
+
+def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -> str:
+    """The Status block: time, speed, |xi|, E, emergence, the scene's settings, errors."""
+    s = frame.status
+    state = "running" if frame.playing else "paused"
+    if s.step_count == 0 and frame.playing:
+        lines = [starting_text(f"{world_text(frame)}: the first control step is on its way")]
+    else:
+        target = "max" if frame.speed == MAX_SPEED else f"{frame.speed:g}x"
+        if not frame.playing:
+            achieved = "nothing runs"
+        elif frame.achieved is None:
+            achieved = "achieved: measuring"
+        else:
+            achieved = f"achieved {frame.achieved:.2f}x real time"
+        eig = abs(s.eigenvalues[robot]).max()
+        lines = [
+            f"**t = {s.time:.1f} s** ({state}) · speed target {target}, {achieved}",
+            f"sphere {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
+            f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ| {eig:.2f}",
+            f"{emergence_line(emerged)} · re-initialisations {s.reinitialisations[robot]}",
+        ]
+    if len(s.rules) > 1:
+        lines.append("rules: " + " · ".join(f"sphere {r} {rule}" for r, rule in enumerate(s.rules)))
+    scene = scene_line(frame)
+    if scene:
+        lines.append(scene)
+    if frame.error:
+        lines.append(f"**Stopped:** {frame.error} (a Reset starts it again)")
+    if message and not (frame.error and frame.error in message):
+        lines.append(f"*{message}*")
+    return "  \n".join(lines)
