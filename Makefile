@@ -57,8 +57,16 @@ $(IMPORT_ROOT):
 	mkdir -p $(dir $@)
 	ln -sfn ../.. $@
 
+# `make serve PORT=8123 SCENE=basin ...`: each variable given on make's command line (not one
+# from the environment, where PORT or HOST may mean something else) becomes the serve option of
+# that name (MAX_SNAPSHOT_MB is --max-snapshot-mb); ARGS='...' passes anything else as it is.
+SERVE_OPTIONS := PORT HOST SCENE SENSORS CONTROLLER PRESET SEED ROBOTS SNAPSHOT SNAPSHOTS \
+	MAX_SNAPSHOT_MB
+serve_flag = --$(subst _,-,$(shell echo $(1) | tr A-Z a-z))
+SERVE_ARGS := $(foreach name,$(SERVE_OPTIONS),$(if $(filter command line,$(origin $(name))),$(call serve_flag,$(name)) '$($(name))'))
+
 serve: $(RUNTIME_STAMP) $(LOOP_STAMP)
-	$(BIN)/letitroll serve
+	$(BIN)/letitroll serve $(SERVE_ARGS) $(ARGS)
 
 test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP) | $(IMPORT_ROOT)
 	$(BIN)/ruff check .

@@ -11,8 +11,15 @@ from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, se
 
 def command_serve(args: argparse.Namespace) -> int:
     from letitroll.core.snapshot import SnapshotError, read_snapshot
+    from letitroll.core.world.scene import SceneError, load_scene_info, load_scene_spec
 
     config = session_config(args)
+    if not args.snapshot:  # a bad scene is one line, before any server starts
+        try:
+            load_scene_spec(config.scene)
+            load_scene_info(config.scene)
+        except SceneError as error:
+            raise UserError(f"--scene {config.scene}: {error}") from None
     if not 0 < args.port < 65536:
         raise UserError(f"--port {args.port}: must be between 1 and 65535")
     if not 0 < args.max_snapshot_mb <= 1024:
