@@ -50,8 +50,12 @@ def line(label: str, stroke: str, dash: tuple[float, ...] | None = None, scale: 
 
 
 def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -> str:
-    """An HTML table of ``matrix`` with each cell coloured blue (<0) to red (>0)."""
-    scale = max(float(np.abs(matrix).max()), 1e-9)
+    """An HTML table of ``matrix`` with each cell coloured blue (<0) to red (>0), full colour
+    at the largest magnitude, which the scale states; the cells carry as many decimals as
+    show two significant digits of it, so a coloured cell never reads 0.00."""
+    largest = float(np.abs(matrix).max()) if matrix.size else 0.0
+    scale = largest if largest > 0 else 1.0
+    places = int(min(max(2, 1 - np.floor(np.log10(scale))), 8))
     cells = []
     for i, row in enumerate(matrix):
         tds = []
@@ -61,14 +65,15 @@ def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -
             ink = "#fff" if level < 110 else "#000"  # white on the dark cells, black on light
             tds.append(
                 f'<td style="background:rgb{rgb};color:{ink};padding:2px 5px;text-align:right;'
-                f'font-family:monospace;font-size:11px">{value:+.2f}</td>'
+                f'font-family:monospace;font-size:11px">{value:+.{places}f}</td>'
             )
         cells.append(f"<tr><th style='font-size:11px;padding-right:4px'>{rows}{i}</th>")
         cells[-1] += "".join(tds) + "</tr>"
     header = "".join(f"<th style='font-size:11px'>{cols}{j}</th>" for j in range(matrix.shape[1]))
+    legend = f"colour scale ±{largest:.2g}" if largest > 0 else "all zero"
     return (
         f"<div style='margin:2px 0 8px 0'><b>{html.escape(name)}</b> "
-        f"<span style='font-size:11px;color:#777'>(colour scale ±{scale:.2f})</span>"
+        f"<span style='font-size:11px;color:#777'>({legend})</span>"
         f"<table style='border-collapse:collapse;margin-top:3px'><tr><th></th>{header}</tr>"
         f"{''.join(cells)}</table></div>"
     )
@@ -78,8 +83,8 @@ PATH_SIZE = (400, 300)  # pixels of the x-y path view
 
 
 def path_svg(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
-    """The x-y path of every sphere (K, R) over the plot window as an inline SVG, equal
-    scales, north up, a dot where each path ends (as the paper's Figs. 2 to 4)."""
+    """The x-y path of every sphere (K, R, in diameters) over the plot window as an inline
+    SVG, equal scales, north up, a dot where each path ends (as the paper's Figs. 2 to 4)."""
     width, height = PATH_SIZE
     margin = 14
     title = "<div style='font-size:12px;text-align:center'><b>x-y path, last 3 minutes</b>"
@@ -109,7 +114,8 @@ def path_svg(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
     scale_bar = (
         f"<line x1='{margin}' y1='{height - 6}' x2='{margin + bar * scale:.1f}' "
         f"y2='{height - 6}' stroke='#555' stroke-width='2'/><text x='{margin}' "
-        f"y='{height - 9}' font-size='10' fill='#555'>{bar:g} m</text>"
+        f"y='{height - 9}' font-size='10' fill='#555'>{bar:g} "
+        f"diameter{'' if bar == 1 else 's'}</text>"
     )
     return (
         f"{title}<br><svg width='{width}' height='{height}' "
@@ -126,15 +132,23 @@ class Plots:
         self.handles: list = []
         self.shape: tuple[int, int, int] = (0, 0, 0)
         self.rule = DEFAULT_RULE
+        self.diameter = 1.0  # positions are shown in diameters of the sphere
         self.robot = 0
 
-    def build(self, robots: int, n_sensors: int, n_motors: int, rule: str = DEFAULT_RULE) -> None:
-        """(Re)create the charts for R robots with n sensors and m motors, the shown sphere
-        running ``rule``."""
-        for handle in self.handles:
-            handle.remove()
+    def build(
+        self,
+        robots: int,
+        n_sensors: int,
+        n_motors: int,
+        rule: str = DEFAULT_RULE,
+        diameter: float = 1.0,
+    ) -> None:
+        """Show the charts for R robots with n sensors and m motors, the shown sphere running
+        ``rule``. The charts are made once and then given new titles, series and a first
+        point: a chart removed while its last data is on the way makes viser's client log
+        'Tried to update non-existent component'."""
         self.shape = (robots, n_sensors, n_motors)
-        self.rule = rule
+        self.rule, self.diameter = rule, diameter
         entry = RULES[rule]
         extra = entry.extra_matrix
         self.extra_shape = (
@@ -158,22 +172,55 @@ class Plots:
             line(f"sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45))
             for r in range(robots)
         ]
-        compact = uplot.Legend(show=False)
+        position_series = [
+            line(f"{axis} sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
+                 None if axis == "x" else (5, 4))
+            for axis in ("x", "y")
+            for r in range(robots)
+        ]  # fmt: skip
+        rows, cols = self.extra_shape
+        extra_series = [
+            line(f"{extra.name}{i}{j}", colour(MOTOR_HUES[i % 3], shade(j, cols)))
+            for i in range(rows)
+            for j in range(cols)
+        ] if extra is not None else [line("-", colour(0.0))]  # fmt: skip
         c_title = "C (controller, normalised)" if rule == "dep" else "C (controller)"
         a_title = "A (fixed model)" if rule == "dep" else "A (world model)"
+        charts = {
+            "c": (f"{c_title}; colour = motor x/y/z", c_series),
+            "a": (f"{a_title}; colour = motor x/y/z", a_series),
+            "eig": (f"Eigenvalues of {entry.loop_matrix} ({rule})", eig_series),
+            "extra": ("" if extra is None else f"{extra.name} ({extra.what})", extra_series),
+            "speed": ("Speed (diameters/s)", speed_series),
+            "position": ("x(t) solid, y(t) dashed, in diameters (as Fig. 5)", position_series),
+        }
+        if not self.handles:
+            self._make(charts)
+        else:
+            for key, (title, series) in charts.items():  # the caller makes this atomic
+                chart = self._charts[key]
+                chart.title, chart.series = title, (time_series(), *series)
+                chart.data = tuple(START for _ in range(len(series) + 1))
+            self.error_plot.data = (START, START, START)
+            self.path_view.content = path_svg(np.zeros((0, robots)), np.zeros((0, robots)))
+            self.matrices.content = ""
+        self._charts["extra"].visible = extra is not None
+
+    @property
+    def extra_plot(self) -> viser.GuiUplotHandle | None:
+        """The chart of the rule's extra matrix, or None when the shown rule keeps none."""
+        return self._charts["extra"] if self.extra_shape != (0, 0) else None
+
+    def _make(self, charts: dict[str, tuple[str, list]]) -> None:
+        """Create every chart once (in the order they are shown)."""
+        compact = uplot.Legend(show=False)
+        robots = self.shape[0]
         with self.plots_tab:
-            self.c_plot = self._plot(f"{c_title}; colour = motor x/y/z", c_series, compact)
-            self.a_plot = self._plot(f"{a_title}; colour = motor x/y/z", a_series, compact)
-            self.eig_plot = self._plot(f"Eigenvalues of {entry.loop_matrix} ({rule})", eig_series)
-            self.extra_plot = None
-            if extra is not None:
-                rows, cols = self.extra_shape
-                extra_series = [
-                    line(f"{extra.name}{i}{j}", colour(MOTOR_HUES[i % 3], shade(j, cols)))
-                    for i in range(rows)
-                    for j in range(cols)
-                ]
-                self.extra_plot = self._plot(f"{extra.name} ({extra.what})", extra_series, compact)
+            self._charts = {
+                key: self._plot(title, series, None if key in ("eig", "speed") else compact)
+                for key, (title, series) in charts.items()
+                if key not in ("speed", "position")
+            }
             self.error_plot = self.gui.add_uplot(
                 (START, START, START),
                 (time_series(), line("|ξ|", colour(0.6)), line("E", colour(0.0), scale="E")),
@@ -182,19 +229,17 @@ class Plots:
                 axes=(uplot.Axis(), uplot.Axis(scale="y"), uplot.Axis(scale="E", side=1)),
                 aspect=2.0,
             )
-            self.speed_plot = self._plot("Speed (diameters/s)", speed_series)
-            position_series = [
-                line(f"{axis} sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
-                     None if axis == "x" else (5, 4))
-                for axis in ("x", "y")
-                for r in range(robots)
-            ]  # fmt: skip
-            self.position_plot = self._plot("x(t) solid, y(t) dashed (as Fig. 5)", position_series)
+            for key in ("speed", "position"):
+                title, series = charts[key]
+                self._charts[key] = self._plot(title, series)
             self.path_view = self.gui.add_html(
                 path_svg(np.zeros((0, robots)), np.zeros((0, robots)))
             )
         with self.matrices_tab:
             self.matrices = self.gui.add_html("")
+        self.c_plot, self.a_plot = self._charts["c"], self._charts["a"]
+        self.eig_plot = self._charts["eig"]
+        self.speed_plot, self.position_plot = self._charts["speed"], self._charts["position"]
         self.handles = [
             self.c_plot,
             self.a_plot,
@@ -204,9 +249,8 @@ class Plots:
             self.position_plot,
             self.path_view,
             self.matrices,
+            self._charts["extra"],
         ]
-        if self.extra_plot is not None:
-            self.handles.append(self.extra_plot)
 
     def _plot(self, title: str, series: list, legend: uplot.Legend | None = None):
         return self.gui.add_uplot(
@@ -235,8 +279,9 @@ class Plots:
         if len(data.row_t):
             self.error_plot.data = (data.row_t, data.xi_norm[:, r], data.error[:, r])
             self.speed_plot.data = (data.row_t, *data.speed.T)
-            self.position_plot.data = (data.row_t, *data.x.T, *data.y.T)
-            self.path_view.content = path_svg(data.x, data.y)
+            x, y = data.x / self.diameter, data.y / self.diameter
+            self.position_plot.data = (data.row_t, *x.T, *y.T)
+            self.path_view.content = path_svg(x, y)
 
     def payload_bytes(self, data: PlotData) -> int:
         """About what ``show`` sends for ``data``: every charted number as float64 (viser's

@@ -204,9 +204,12 @@ class Lab:
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
         if frame.layout != self._layout or rule != self.plots.rule:
             self._layout = frame.layout
-            self.plots.build(
-                frame.layout.robot_count, frame.layout.n_sensors, frame.status.C.shape[1], rule
-            )
+            with self.server.atomic():  # new series and their first point arrive together
+                layout = frame.layout
+                self.plots.build(
+                    layout.robot_count, layout.n_sensors, frame.status.C.shape[1], rule,
+                    diameter=2.0 * frame.radius,
+                )  # fmt: skip
             self._plotted_step = -1
         self.scene.show(frame.poses)
         self._record_frame(frame, robot, camera, tick)

@@ -100,7 +100,10 @@ def differences(config: SessionConfig, info: SceneInfo) -> list[str]:
     """The scene's experiment settings the session no longer runs, as 'field = now' lines."""
     dump = config.model_dump()
     changed = []
+    rule = info.recommended.get("controller", {}).get("rule", config.controller.rule)
     for path, value in recommended_items(info):
+        if path[0] == "controller" and path[1] != "rule" and config.controller.rule != rule:
+            continue  # another rule: its rule says it, its rates are its own
         now: object = dump
         for key in path:
             now = now.get(key) if isinstance(now, dict) else None
