@@ -16,6 +16,7 @@ import viser
 from letitroll.app.controller_tab import ControllerTab
 from letitroll.app.controls_common import Handler, Kind, PanelParts, refusing
 from letitroll.app.gui_values import speed_label
+from letitroll.app.page_style import add_page_style
 from letitroll.app.sim_thread import Frame, SimulationThread
 from letitroll.app.simulation_tab import SimulationTab
 from letitroll.app.status_text import status_text
@@ -56,6 +57,7 @@ class Controls:
         self.studio_lighting, self.robot_shown = v.studio_lighting, v.robot_shown
         self.play, self.speed = self.simulation.play, self.simulation.speed
         self.rule_target = self.controller.rule_target
+        self.page_style = add_page_style(self.gui)
 
     def guarded(self, what: str, act: Any) -> Handler:
         """``refusing`` with this panel's message, after which every control snaps back to

@@ -88,7 +88,7 @@ class SnapshotPanel:
     def _uploaded(self, event: viser.GuiEvent) -> None:
         upload = event.target.value
         try:
-            snapshot = parse_snapshot(upload.content, self.max_bytes)
+            snapshot = parse_snapshot(upload.content, self.max_bytes, upload.name)
         except SnapshotError as error:
             self.note(f"{upload.name}: {error}")
             return

@@ -232,11 +232,19 @@ def check_shape(name: str, values: list, shape: tuple[int, ...]) -> None:
 
 
 # ---------------------------------------------------------------- reading and writing
-def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
-    """Bytes of a snapshot file (JSON, or gzip of JSON) to a checked Snapshot."""
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES, name: str = "") -> Snapshot:
+    """Bytes of a snapshot file (JSON, or gzip of JSON) to a checked Snapshot; ``name``, the
+    file's name, lets the message say that a ``.gz`` file is not gzip at all."""
     if len(data) > max_bytes:
         raise SnapshotError(f"snapshot is {len(data)} bytes, over the limit of {max_bytes}")
-    if data[:2] == b"\x1f\x8b":
+    if data[:2] != GZIP_MAGIC and name.lower().endswith(".gz"):
+        raise SnapshotError("named .gz but not gzip (it lacks gzip's first two bytes)")
+    if data[:2] != GZIP_MAGIC and data.lstrip()[:1] not in (b"{", b"["):
+        raise SnapshotError("not a usable snapshot: neither JSON nor gzip")
+    if data[:2] == GZIP_MAGIC:
         try:
             with gzip.GzipFile(fileobj=io.BytesIO(data)) as stream:
                 data = stream.read(max_bytes + 1)
@@ -256,7 +264,7 @@ def read_snapshot(path: Path, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
         size = path.stat().st_size
         if size > max_bytes:
             raise SnapshotError(f"{path} is {size} bytes, over the limit of {max_bytes}")
-        return parse_snapshot(path.read_bytes(), max_bytes)
+        return parse_snapshot(path.read_bytes(), max_bytes, path.name)
     except OSError as error:
         raise SnapshotError(f"cannot read snapshot {path}: {error.strerror}") from None
 

@@ -166,7 +166,7 @@ def spoil(document: dict, path: tuple, value) -> bytes:
         (lambda g: spoil(g, ("controllers", "H"), [[0.0, 0.0]]), "controllers.H has shape"),
         (lambda g: spoil(g, ("config", "controller", "eps_c"), 7), "less than or equal to 1"),
         (lambda g: json.dumps(g).encode()[:5000], "not a usable snapshot"),
-        (lambda g: b"PK\x03\x04 certainly not json", "not a usable snapshot"),
+        (lambda g: b"PK\x03\x04 certainly not json", "neither JSON nor gzip"),
         (lambda g: b"\x1f\x8b\x08\x00broken gzip", "not valid gzip"),
         (lambda g: gzip.compress(b" " * (DEFAULT_MAX_BYTES + 10)), "unpacks to over"),
         (lambda g: b" " * (DEFAULT_MAX_BYTES + 1), "over the limit"),
@@ -229,3 +229,12 @@ def test_a_snapshot_of_the_numba_loop_loads_and_continues():
     expected = json.loads((data / "numba_loop_continuation.json").read_text())
     assert np.isfinite(trajectory.position).all()
     np.testing.assert_allclose(trajectory.position[-1], expected["positions"], atol=0.05)
+
+
+def test_a_file_named_gz_that_is_not_gzip_says_so(good) -> None:
+    """A name ending in .gz over bytes that are no gzip: the message says that, not 'Invalid
+    JSON' (the same bytes under a .json name are taken as JSON)."""
+    data = json.dumps(good).encode()
+    with pytest.raises(SnapshotError, match=r"named \.gz but not gzip"):
+        parse_snapshot(b"certainly no gzip", name="session.json.gz")
+    assert parse_snapshot(data, name="session.json").step_count == good["step_count"]
