@@ -65,6 +65,21 @@ class Lab:
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: serve says where
             self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
+        try:
+            self._build(config, studio_lighting, snapshots, max_snapshot_bytes, announce)
+        except BaseException:  # Ctrl-C or a failure while building: no server left behind
+            self.server.stop()
+            raise
+
+    def _build(
+        self,
+        config: SessionConfig,
+        studio_lighting: bool,
+        snapshots: Path,
+        max_snapshot_bytes: int,
+        announce: Callable[[Lab], None] | None,
+    ) -> None:
+        """Everything but the server: the Status block first, then the world and the panels."""
         world = f"scene {config.scene}, {config.robots} sphere(s), {config.sensors.kind} sensors"
         status = self.server.gui.add_markdown(starting_text(f"building the world: {world}"))
         if announce is not None:
@@ -332,18 +347,20 @@ def serve(
         if warning:
             print(f"letitroll serve: warning: {warning}", file=sys.stderr, flush=True)
 
-    lab = Lab(
-        config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes,
-        announce=announce,
-    ).start()  # fmt: skip
-    if snapshot is not None:
-        lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")
-    try:
+    lab: Lab | None = None
+    try:  # Ctrl-C may come while the world is being built: the address is out by then
+        lab = Lab(
+            config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes,
+            announce=announce,
+        ).start()  # fmt: skip
+        if snapshot is not None:
+            lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")
         while lab.sim.is_alive():
             time.sleep(0.5)
     except KeyboardInterrupt:
         pass
     finally:
-        lab.stop()
+        if lab is not None:
+            lab.stop()
     print("letitroll serve: stopped", file=sys.stderr)
     return 0
