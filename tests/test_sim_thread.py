@@ -148,7 +148,8 @@ def test_each_scene_runs_what_its_experiment_uses_and_nothing_from_the_last_one(
         wait_for(lambda: sim.frame.config.scene == scene, what=scene)  # noqa: B023
         config = sim.frame.config
         got = (config.sensors.kind, config.controller.rule)
-        assert got + (config.controller.eps_c, config.controller.eps_a) == (kind, rule, eps_c, eps_a)
+        got += (config.controller.eps_c, config.controller.eps_a)
+        assert got == (kind, rule, eps_c, eps_a)
         assert sim.frame.scene_info == load_scene_info(scene)
         assert differences(config, sim.frame.scene_info) == []
     sim.submit(lambda s: s.set_controller("sox"), "rule switch")
