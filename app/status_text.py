@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from letitroll.app.sim_thread import MAX_SPEED, Frame, differences
+from letitroll.app.sim_thread import MAX_SPEED, Frame, differences, recommended_items
 
 
 def starting_text(what: str) -> str:
@@ -22,9 +22,9 @@ def scene_line(frame: Frame) -> str | None:
     if not info.recommended:
         return None
     changed = differences(frame.config, info)
-    if not changed:
-        why = f" ({info.recommended_why})" if info.recommended_why else ""
-        return f"scene {scene} runs its experiment's settings{why}"
+    if not changed:  # why these settings: the notice of the switch and the sidecar say it
+        settings = ", ".join(f"{path[-1]} {value}" for path, value in recommended_items(info))
+        return f"scene {scene} runs its experiment's settings ({settings})"
     return f"scene {scene}: changed from its experiment's settings, now {', '.join(changed)}"
 
 
