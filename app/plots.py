@@ -2,9 +2,10 @@
 speed, and the matrix a rule keeps beyond C and A (Sox's S, DEP's C_u); plus the current
 matrices as small colour tables, like LpzRobots' guilogger and matrixviz.
 
-Plots are rebuilt when the controller's shape changes (a sensor switch) or the shown sphere's
-rule does, and fed from the lab's bounded ``History``, so their cost does not grow with the
-length of the run.
+The charts are made once; when the controller's shape changes (a sensor switch, a new world)
+or the shown sphere's rule does, they get new titles and series and start again from one
+point. They are fed from the lab's bounded ``History``, so their cost does not grow with the
+length of the run. Positions and lengths are in diameters of the sphere.
 """
 
 from __future__ import annotations
