@@ -352,15 +352,17 @@ def serve(
         lab = Lab(
             config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes,
             announce=announce,
-        ).start()  # fmt: skip
-        if snapshot is not None:
+        )  # fmt: skip
+        if snapshot is not None:  # queued first: the thread loads it before any step
             lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")
+        lab.start()
         while lab.sim.is_alive():
             time.sleep(0.5)
     except KeyboardInterrupt:
         pass
     finally:
         if lab is not None:
-            lab.stop()
+            with contextlib.redirect_stdout(io.StringIO()):  # viser's "(viser) Server stopped"
+                lab.stop()
     print("letitroll serve: stopped", file=sys.stderr)
     return 0
