@@ -9,7 +9,7 @@ back. A control a person touched within SYNC_QUIET_S is left alone.
 from __future__ import annotations
 
 import time
-from typing import Any
+from collections.abc import Callable
 
 import viser
 
@@ -59,7 +59,7 @@ class Controls:
         self.rule_target = self.controller.rule_target
         self.page_style = add_page_style(self.gui)
 
-    def guarded(self, what: str, act: Any) -> Handler:
+    def guarded(self, what: str, act: Callable[[viser.GuiEvent], object]) -> Handler:
         """``refusing`` with this panel's message, after which every control snaps back to
         the session's value. Values that reach the session are checked there, by the
         config's own validation."""
