@@ -12,7 +12,7 @@ from pathlib import Path
 
 import viser
 
-from letitroll.app.gui import refusing
+from letitroll.app.controls_common import refusing
 from letitroll.app.sim_thread import SimulationThread
 from letitroll.core.snapshot import (
     Snapshot,
@@ -38,7 +38,7 @@ class SnapshotPanel:
         sim: SimulationThread,
         folder: Path,
         max_bytes: int,
-        note: Callable[[str], None],
+        note: Callable[..., None],
     ) -> None:
         self.gui, self.sim, self.folder, self.max_bytes, self.note = (
             gui,
@@ -88,7 +88,7 @@ class SnapshotPanel:
     def _uploaded(self, event: viser.GuiEvent) -> None:
         upload = event.target.value
         try:
-            snapshot = parse_snapshot(upload.content, self.max_bytes)
+            snapshot = parse_snapshot(upload.content, self.max_bytes, upload.name)
         except SnapshotError as error:
             self.note(f"{upload.name}: {error}")
             return
@@ -99,7 +99,7 @@ class SnapshotPanel:
         self.folder.mkdir(parents=True, exist_ok=True)
         name = snapshot_name(snapshot)
         write_snapshot(snapshot, self.folder / name)
-        self.note(f"saved {name} in {self.folder}")
+        self.note(f"saved {name} in {self.folder}", "info")
         self.refresh()
 
     def _load_from_folder(self, name: str) -> None:
