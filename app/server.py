@@ -26,6 +26,7 @@ from letitroll.app import loop_safe_events
 from letitroll.app.controls_common import refusing
 from letitroll.app.gui import Controls
 from letitroll.app.input_guard import guard_gui_input
+from letitroll.app.viser_private import shape_differs
 from letitroll.app.plots import Plots
 from letitroll.app.recording import LabRecorder
 from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
@@ -293,13 +294,18 @@ def film_camera(
 ) -> None:
     """Put a following camera into the replay: viser sends the lab's camera to each client
     alone, so the scene serializer never sees it (``_insert_message`` is viser's own door
-    for this; there is no public one in 1.1)."""
+    for this; there is no public one in 1.1). A viser without it gets one warning and a
+    replay that opens at the default camera."""
+    insert = getattr(replay, "_insert_message", None)
+    if not callable(insert):
+        shape_differs("its scene serializer", "a following camera in the replay")
+        return
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     position = target + distance * 2.0 * scene.radius * direction
     x, y, z = (float(v) for v in position)
-    replay._insert_message(SetCameraPositionMessage((x, y, z)))
+    insert(SetCameraPositionMessage((x, y, z)))
     x, y, z = (float(v) for v in target)
-    replay._insert_message(SetCameraLookAtMessage((x, y, z)))
+    insert(SetCameraLookAtMessage((x, y, z)))
 
 
 def record_label(recorder: LabRecorder) -> str:
