@@ -26,13 +26,13 @@ from letitroll.app import loop_safe_events
 from letitroll.app.controls_common import refusing
 from letitroll.app.gui import Controls
 from letitroll.app.input_guard import guard_gui_input
-from letitroll.app.viser_private import shape_differs
 from letitroll.app.plots import Plots
 from letitroll.app.recording import LabRecorder
 from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
 from letitroll.app.sim_thread import Frame, Layout, MessageKind, SimulationThread
 from letitroll.app.snapshot_panel import SnapshotPanel
 from letitroll.app.status_text import starting_text
+from letitroll.app.viser_private import shape_differs
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import DEFAULT_RULE
 from letitroll.core.loop.session import Session
