@@ -12,7 +12,7 @@ from pydantic import BaseModel
 
 from letitroll.app.controls_common import Binding, Kind, PanelParts
 from letitroll.app.gui_values import (
-    ALL_SPHERES,
+    ALL_ROBOTS,
     describe_field,
     field_bounds,
     rule_choices,
@@ -71,8 +71,8 @@ class ControllerTab:
         gui, sim, guarded, config = parts.gui, parts.sim, parts.guarded, parts.config
         self.choices = choices = rule_choices()
         self.rule_target = gui.add_dropdown(
-            "Applies to", target_labels(config.robots), initial_value=ALL_SPHERES,
-            hint="The spheres the rule and parameters below are for: each sphere may run a "
+            "Applies to", target_labels(config.robots), initial_value=ALL_ROBOTS,
+            hint="The robots the rule and parameters below are for: each robot may run a "
             "rule of its own, to watch two rules side by side",
             visible=config.robots > 1,
         )  # fmt: skip
@@ -127,12 +127,12 @@ class ControllerTab:
             guarded("know nothing", lambda e: sim.submit(Session.know_nothing, "know nothing"))
         )
         self.push = gui.add_button(
-            "Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick to every sphere"
+            "Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick to every robot"
         )
 
         def push(session: Session) -> None:
             session.push()
-            note(f"pushed at t = {session.time:.1f} s: a sideways kick to every sphere", "info")
+            note(f"pushed at t = {session.time:.1f} s: a sideways kick to every robot", "info")
 
         self.push.on_click(guarded("push", lambda e: sim.submit(push, "push")))
         parts.inputs |= {"rule": rule, "rule_target": self.rule_target}
@@ -174,9 +174,9 @@ class ControllerTab:
         """The sphere the Controller tab sets, or None for all of them (also for a value that
         names no sphere, which ``show_robots`` then puts back)."""
         value = self.rule_target.value
-        if value == ALL_SPHERES or value not in self.rule_target.options:
+        if value == ALL_ROBOTS or value not in self.rule_target.options:
             return None
-        return int(str(value).removeprefix("sphere "))
+        return int(str(value).removeprefix("robot "))
 
     def shown_controller(self, config: SessionConfig) -> RuleConfig:
         """The controller config the Controller tab shows: the shared one, or the target's."""
@@ -192,7 +192,7 @@ class ControllerTab:
         if tuple(self.rule_target.options) != labels:
             self.rule_target.options = labels
         if self.rule_target.value not in labels:
-            self.rule_target.value = ALL_SPHERES
+            self.rule_target.value = ALL_ROBOTS
 
     def _retarget(self, event: viser.GuiEvent) -> None:
         """Another sphere chosen: the next ``sync`` shows its rule and parameters."""

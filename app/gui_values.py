@@ -18,7 +18,7 @@ from letitroll.core.fields import field_bounds as core_field_bounds
 
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 SPEEDS |= {"100x": 100.0, "as fast as it goes": MAX_SPEED}
-ALL_SPHERES = "all spheres"
+ALL_ROBOTS = "all robots"
 
 
 def field_bounds(model: type[BaseModel], name: str) -> tuple[float, float]:
@@ -33,8 +33,8 @@ def describe_field(model: type[BaseModel], name: str) -> str:
 
 
 def target_labels(robots: int) -> tuple[str, ...]:
-    """The choices of the Controller tab's 'Applies to': all spheres, or one of them."""
-    return (ALL_SPHERES, *(f"sphere {r}" for r in range(robots))) if robots > 1 else (ALL_SPHERES,)
+    """The choices of the Controller tab's 'Applies to': all robots, or one of them."""
+    return (ALL_ROBOTS, *(f"robot {r}" for r in range(robots))) if robots > 1 else (ALL_ROBOTS,)
 
 
 def speed_of(event: viser.GuiEvent) -> float:

@@ -170,11 +170,10 @@ class Plots:
         eig_series = [line(f"Re λ{k}", colour(MOTOR_HUES[k])) for k in range(m)]
         eig_series += [line(f"|λ{k}|", colour(MOTOR_HUES[k], 0.6), (5, 4)) for k in range(m)]
         speed_series = [
-            line(f"sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45))
-            for r in range(robots)
+            line(f"robot {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45)) for r in range(robots)
         ]
         position_series = [
-            line(f"{axis} sphere {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
+            line(f"{axis} robot {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
                  None if axis == "x" else (5, 4))
             for axis in ("x", "y")
             for r in range(robots)
@@ -304,11 +303,11 @@ class Plots:
     ) -> None:
         """The current C (m x n), A (n x m) and the rule's extra matrix (top-left of ``extra``)
         of ``robot`` as coloured tables."""
-        tables = matrix_table(f"C of sphere {robot} ({self.rule})", C, "y", "x")
-        tables += matrix_table(f"A of sphere {robot}", A, "x", "y")
+        tables = matrix_table(f"C of robot {robot} ({self.rule})", C, "y", "x")
+        tables += matrix_table(f"A of robot {robot}", A, "x", "y")
         matrix = RULES[self.rule].extra_matrix
         if matrix is not None and extra is not None:
             rows, cols = self.extra_shape
             labels = ("x", "x") if rows == cols else ("y", "x")
-            tables += matrix_table(f"{matrix.name} of sphere {robot}", extra[:rows, :cols], *labels)
+            tables += matrix_table(f"{matrix.name} of robot {robot}", extra[:rows, :cols], *labels)
         self.matrices.content = tables

@@ -81,7 +81,7 @@ class Lab:
         announce: Callable[[Lab], None] | None,
     ) -> None:
         """Everything but the server: the Status block first, then the world and the panels."""
-        world = f"scene {config.scene}, {config.robots} sphere(s), {config.sensors.kind} sensors"
+        world = f"scene {config.scene}, {config.robots} robot(s), {config.sensors.kind} sensors"
         status = self.server.gui.add_markdown(starting_text(f"building the world: {world}"))
         if announce is not None:
             announce(self)

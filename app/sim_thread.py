@@ -91,7 +91,7 @@ def scene_settings(settings: dict[str, object], info: SceneInfo) -> dict[str, ob
         rule = recommended["controller"].get("rule", current["rule"])
         settings = settings | {
             "controller": controller_config(rule).model_dump(),
-            "sphere_controllers": {},
+            "own_controllers": {},
         }
     return merged_settings(settings, recommended)
 
@@ -236,7 +236,7 @@ class SimulationThread(threading.Thread):
             c = new.config
             self.on_message(
                 f"loaded {source}: scene {c.scene}, {c.sensors.kind} sensors, "
-                f"{c.robots} sphere(s), t = {new.time:.1f} s",
+                f"{c.robots} robot(s), t = {new.time:.1f} s",
                 "info",
             )
 

@@ -61,12 +61,12 @@ class SimulationTab:
         scene.on_update(guarded("scene", lambda e: sim.rebuild(scene=str(e.target.value))))
         low, high = field_bounds(SessionConfig, "robots")
         spheres = gui.add_slider(
-            "Spheres", int(low), int(high), 1, config.robots,
-            hint="Number of spheres, each with its own controller; builds a new world",
+            "Robots", int(low), int(high), 1, config.robots,
+            hint="Number of robots, each with its own controller; builds a new world",
         )  # fmt: skip
         parts.bindings.append(Binding(spheres, lambda c: c.robots))
         spheres.on_update(
-            guarded("spheres", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
+            guarded("robots", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
         )
         parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed}
         parts.inputs |= {"reset": reset, "reseed": reseed, "scene": scene, "robots": spheres}

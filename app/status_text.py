@@ -13,7 +13,7 @@ def starting_text(what: str) -> str:
 def world_text(frame: Frame) -> str:
     """One line naming the world and what runs in it."""
     c = frame.config
-    return f"scene {c.scene}, {c.robots} sphere(s), {c.sensors.kind} sensors"
+    return f"scene {c.scene}, {c.robots} robot(s), {c.sensors.kind} sensors"
 
 
 def scene_line(frame: Frame) -> str | None:
@@ -52,12 +52,12 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
         eig = abs(s.eigenvalues[robot]).max()
         lines = [
             f"**t = {s.time:.1f} s** ({state}) · speed target {target}, {achieved}",
-            f"sphere {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
+            f"robot {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
             f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ| {eig:.2f}",
             f"{emergence_line(emerged)} · re-initialisations {s.reinitialisations[robot]}",
         ]
     if len(s.rules) > 1:
-        lines.append("rules: " + " · ".join(f"sphere {r} {rule}" for r, rule in enumerate(s.rules)))
+        lines.append("rules: " + " · ".join(f"robot {r} {rule}" for r, rule in enumerate(s.rules)))
     scene = scene_line(frame)
     if scene:
         lines.append(scene)

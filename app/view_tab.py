@@ -22,12 +22,12 @@ class ViewTab:
         gui, guarded, robots = parts.gui, parts.guarded, parts.config.robots
         self.camera = gui.add_dropdown(
             "Camera", CAMERA_MODES, initial_value="follow",
-            hint="follow: stay with the shown sphere (orbit and zoom freely); overview: "
+            hint="follow: stay with the shown robot (orbit and zoom freely); overview: "
             "the whole world",
         )  # fmt: skip
         self.follow_distance = gui.add_slider(
             "Follow distance", *FOLLOW_RANGE, 0.5, FOLLOW_DISTANCE,
-            hint="How far the following camera stays from the sphere, in diameters",
+            hint="How far the following camera stays from the shown robot, in diameters",
         )  # fmt: skip
         self.view: dict[str, str | float] = {"camera": "follow", "follow_distance": FOLLOW_DISTANCE}
         self.camera.on_update(guarded("camera", self._take_camera))
@@ -48,8 +48,8 @@ class ViewTab:
             hint="Environment light and shadows: nice with a GPU, slow without one",
         )  # fmt: skip
         self.robot_shown = gui.add_slider(
-            "Sphere shown", 0, max(robots - 1, 1), 1, 0,
-            hint="The sphere the plots, matrices and camera follow", visible=robots > 1,
+            "Robot shown", 0, max(robots - 1, 1), 1, 0,
+            hint="The robot the plots, matrices and camera follow", visible=robots > 1,
         )  # fmt: skip
         parts.inputs |= {"camera": self.camera, "follow_distance": self.follow_distance}
 
@@ -76,7 +76,7 @@ class ViewTab:
         return min(max(int(value), 0), robots - 1)
 
     def show_robots(self, robots: int, robot: int, quiet: float) -> None:
-        """Fit 'Sphere shown' to ``robots`` spheres; put back a value that names none (unless
+        """Fit 'Robot shown' to ``robots`` robots; put back a value that names none (unless
         a person touched it after ``quiet``)."""
         self.robot_shown.visible = robots > 1
         if self.robot_shown.max != max(robots - 1, 1):

@@ -127,7 +127,7 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
     wait_for(lambda: controls.inputs["seed"].value == config.seed, what="seed back")
     wait_for(lambda: controls.inputs["scene"].value == config.scene, what="scene back")
     wait_for(lambda: controls.inputs["speed"].value == "1x", what="speed back")
-    wait_for(lambda: controls.inputs["rule_target"].value == "all spheres", what="target back")
+    wait_for(lambda: controls.inputs["rule_target"].value == "all robots", what="target back")
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 1.0, what="the session runs on")
     assert np.isfinite(lab.session.arrays.C).all()

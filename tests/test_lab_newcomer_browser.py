@@ -211,7 +211,7 @@ def test_lengths_are_in_diameters_and_a_small_matrix_states_its_scale(
     choose(page, lab, "rule", "dep")  # C_u starts near zero
     wait_for(lambda: lab.plots.rule == "dep", 30, "DEP's plots")
     show_tab(page, "C and A")
-    tables = page.get_by_text("C_u of sphere 0").first
+    tables = page.get_by_text("C_u of robot 0").first
     tables.wait_for(timeout=15_000)
     text = page.locator("table").last.locator("xpath=..").inner_text()
     assert "±0.00)" not in text

@@ -40,15 +40,15 @@ def test_one_sphere_switches_rule_while_the_other_learns_on(
 ) -> None:
     show_tab(page, "Controller")
     wait_for(lambda: lab.session.time > 2.0, what="some learning first")
-    choose(page, lab, "rule_target", "sphere 1")
+    choose(page, lab, "rule_target", "robot 1")
     choose(page, lab, "rule", "sox")
     config = lab.session.config
     wait_for(lambda: config.controller_of(1).rule == "sox", what="sphere 1 runs Sox")
     assert config.controller_of(0).rule == "homeokinetic"
     wait_for(lambda: "sense" in lab.controls.inputs, what="Sox's own parameters shown")
     status = page.get_by_text("speed target")
-    wait_for(lambda: "sphere 1 sox" in status.inner_text(), what="status names each rule")
-    assert "sphere 0 homeokinetic" in status.inner_text()
+    wait_for(lambda: "robot 1 sox" in status.inner_text(), what="status names each rule")
+    assert "robot 0 homeokinetic" in status.inner_text()
     # A rate typed for sphere 1 changes sphere 1 only.
     control(page, lab, "eps_c").fill("0.05")
     control(page, lab, "eps_c").press("Enter")
@@ -63,7 +63,7 @@ def test_one_sphere_switches_rule_while_the_other_learns_on(
 def test_plots_follow_the_shown_spheres_rule(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
-    lab.controls.robot_shown.value = 1  # as the View tab's "Sphere shown" slider sets it
+    lab.controls.robot_shown.value = 1  # as the View tab's "Robot shown" slider sets it
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
     wait_for(lambda: charts.count() == 7, what="seven charts: Sox's S beside C and A")
@@ -80,7 +80,7 @@ def test_all_spheres_rule_replaces_each_spheres_own(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
     show_tab(page, "Controller")
-    choose(page, lab, "rule_target", "all spheres")
+    choose(page, lab, "rule_target", "all robots")
     choose(page, lab, "rule", "dep")
     config = lab.session.config
     wait_for(lambda: [c.rule for c in config.robot_controllers()] == ["dep", "dep"], what="DEP")
