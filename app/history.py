@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core import metrics
 from letitroll.core.loop.readout import Status
 from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.snapshot import SeriesSnapshot, ViewerBuffers
@@ -65,27 +64,16 @@ class ThinnedSeries:
 
 
 class EmergenceWatch:
-    """When rolling emerged per robot (core.metrics' definition), from a short tail of rows."""
+    """When rolling emerged per robot, as the session's Status says (core/loop/emergence.py)."""
 
     def __init__(self, robots: int, diameter: float) -> None:
         self.diameter = diameter
         self.times: list[float | None] = [None] * robots
-        self._t = np.zeros(0)
-        self._xy = np.zeros((0, robots, 2))
 
-    def feed(self, t: Array, xy: Array) -> None:
-        """Add rows t (T,), xy (T, R, 2); check robots whose rolling has not emerged yet."""
-        if len(t) == 0 or all(time is not None for time in self.times):
-            return
-        all_t = np.concatenate([self._t, t])
-        all_xy = np.concatenate([self._xy, xy])
-        for robot, known in enumerate(self.times):
-            if known is None:
-                self.times[robot] = metrics.emergence_time(
-                    all_t, all_xy[:, robot], diameter=self.diameter
-                )
-        keep = all_t > all_t[-1] - metrics.EMERGENCE_WINDOW - 1.0
-        self._t, self._xy = all_t[keep], all_xy[keep]
+    def take(self, status: Status) -> None:
+        """Keep the Status's emergence times (a Status without them changes nothing)."""
+        if len(status.emergence_s) == len(self.times):
+            self.times = list(status.emergence_s)
 
 
 @dataclass(frozen=True)
@@ -133,7 +121,7 @@ class History:
                 columns = [rows.xi_norm, rows.error, path, xy[:, :, 0], xy[:, :, 1]]
                 self._rows.extend(rows.t, np.concatenate(columns, axis=1))
                 self._trail.extend(rows.t, rows.position.reshape(len(rows.t), -1))
-                self.emergence.feed(rows.t, xy)
+            self.emergence.take(status)
             if status.C.shape == (self.robots, self.m, self.n):
                 eig = status.eigenvalues
                 extra = np.zeros((self.robots, self.n, self.n))

@@ -265,11 +265,6 @@ class SimulationThread(threading.Thread):
         now = time.perf_counter()
         self.wall_per_step = 0.8 * self.wall_per_step + 0.2 * (now - began) / max(steps, 1)
         self.history.feed(self.session.recorder.take(), self.session.status())
-        watched = self.history.emergence.times
-        if self.session.emergence_time_s is None:  # the session keeps it (for snapshots)
-            self.session.emergence_time_s = watched[0]
-        elif watched[0] is None:  # a resumed session had rolled before
-            watched[0] = self.session.emergence_time_s
         self._rate.append((now, self.session.time))
         while len(self._rate) > 2 and now - self._rate[0][0] > RATE_WINDOW:
             self._rate.popleft()

@@ -12,8 +12,20 @@ Array = NDArray[np.float64]
 Rows = NDArray[np.int64]  # row indices
 Scalar = TypeVar("Scalar", bound=np.generic)
 
-EMERGENCE_SPEED = 0.3  # diameters per second, averaged over the window below
-EMERGENCE_WINDOW = 10.0  # seconds
+EMERGENCE_SPEED = 0.3  # diameters per second: slower than this is not rolling
+# Emergence (the paper: noise-driven fluctuations, then sustained rolling): the speed is
+# measured over consecutive EMERGENCE_BIN-second windows from the run's start; the run's
+# steady speed is their mean from STEADY_FROM on (from the second half in a shorter run);
+# rolling has emerged at the start of the first EMERGENCE_SUSTAIN windows in a row that all
+# reach EMERGENCE_FRACTION of it. The steady part starts late because the speed overshoots
+# early (LpzRobots' sphere: 5-6 d/s at 10-20 s, then ~2). Looked for in the first
+# EMERGENCE_HORIZON seconds only, so that a stream keeps a bounded list of speeds.
+EMERGENCE_BIN = 5.0  # s
+EMERGENCE_SUSTAIN = 2  # windows: 10 s
+EMERGENCE_FRACTION = 0.5
+STEADY_FROM = 60.0  # s
+EMERGENCE_HORIZON = 3600.0  # s
+EMERGENCE_MIN_WINDOWS = 2 * EMERGENCE_SUSTAIN  # fewer complete windows: no verdict yet
 
 
 def step_lengths(t: Array, xy: Array) -> Array:
@@ -31,27 +43,48 @@ def net_displacement(xy: Array, start: Array) -> float:
     return float(np.linalg.norm(xy[-1] - start)) if len(xy) else 0.0
 
 
-def emergence_time(
-    t: Array,
-    xy: Array,
-    speed: float = EMERGENCE_SPEED,
-    window: float = EMERGENCE_WINDOW,
-    diameter: float = 1.0,
+def steady_speed(speeds: Array) -> float | None:
+    """The run's steady speed from its window speeds: their mean from STEADY_FROM on, or
+    over the second half of a run shorter than twice that; None with too few windows."""
+    count = len(speeds)
+    if count < EMERGENCE_MIN_WINDOWS:
+        return None
+    first = min(round(STEADY_FROM / EMERGENCE_BIN), count // 2)
+    return float(np.mean(speeds[first:]))
+
+
+def emergence_from_speeds(
+    speeds: Array, t0: float = 0.0, steady: float | None = None
 ) -> float | None:
-    """First time after which the x-y speed, averaged over the next ``window`` s, exceeds
-    ``speed`` diameters per second; None if it never does (windows must fit in the run)."""
+    """When rolling emerged, given consecutive EMERGENCE_BIN-second window speeds from
+    ``t0`` (diameters/s): the start of the first EMERGENCE_SUSTAIN windows in a row at
+    EMERGENCE_FRACTION of the steady speed or faster; None if the run never rolls steadily
+    (steady speed below EMERGENCE_SPEED) or never sustains it within EMERGENCE_HORIZON.
+    ``steady`` given: the steady speed of a longer run whose first windows these are."""
+    steady = steady_speed(speeds) if steady is None else steady
+    if steady is None or steady < EMERGENCE_SPEED or len(speeds) < EMERGENCE_MIN_WINDOWS:
+        return None
+    fast = np.asarray(speeds) >= EMERGENCE_FRACTION * steady
+    last_start = min(len(fast) - EMERGENCE_SUSTAIN, round(EMERGENCE_HORIZON / EMERGENCE_BIN) - 1)
+    delta = (t0 + EMERGENCE_BIN) - t0  # numpy's arange step, as the window edges use
+    for k in range(last_start + 1):
+        if fast[k : k + EMERGENCE_SUSTAIN].all():
+            return float(t0 + k * delta)
+    return None
+
+
+def emergence_time(t: Array, xy: Array, diameter: float = 1.0) -> float | None:
+    """When rolling emerged in a run (see EMERGENCE_BIN above), or None."""
     if len(t) < 2:
         return None
-    travelled = np.concatenate([[0.0], np.cumsum(step_lengths(t, xy))]) / diameter
-    window_end = np.searchsorted(t, t + window - 1e-9)  # first row at or after t + window
-    valid = window_end < len(t)
-    if not valid.any():
+    return emergence_from_speeds(interval_speeds(t, xy, EMERGENCE_BIN) / diameter, float(t[0]))
+
+
+def run_steady_speed(t: Array, xy: Array, diameter: float = 1.0) -> float | None:
+    """The steady speed the emergence time is measured against (diameters/s), or None."""
+    if len(t) < 2:
         return None
-    starts = np.flatnonzero(valid)
-    ends = window_end[valid]
-    mean_speed = (travelled[ends] - travelled[starts]) / (t[ends] - t[starts])
-    above = np.flatnonzero(mean_speed > speed)
-    return float(t[starts[above[0]]]) if len(above) else None
+    return steady_speed(interval_speeds(t, xy, EMERGENCE_BIN) / diameter)
 
 
 def smoothed_speed(t: Array, xy: Array, window: float = 1.0) -> Array:

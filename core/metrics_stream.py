@@ -15,7 +15,16 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.metrics import EMERGENCE_SPEED, EMERGENCE_WINDOW, LAP_RUN_BACKTRACK
+from letitroll.core.metrics import (
+    EMERGENCE_BIN,
+    EMERGENCE_HORIZON,
+    EMERGENCE_MIN_WINDOWS,
+    EMERGENCE_SPEED,
+    EMERGENCE_SUSTAIN,
+    LAP_RUN_BACKTRACK,
+    STEADY_FROM,
+    emergence_from_speeds,
+)
 
 Array = NDArray[np.float64]
 Rows = NDArray[np.int64]
@@ -81,6 +90,55 @@ class Window:
         self.t, self.values = t[row:], values[row:]
 
 
+class EmergenceStream:
+    """``metrics.emergence_time`` over chunks: the window speeds of the first
+    EMERGENCE_HORIZON seconds (720 numbers) and a running sum of those from STEADY_FROM."""
+
+    KEPT = round(EMERGENCE_HORIZON / EMERGENCE_BIN) + EMERGENCE_SUSTAIN - 1
+    STEADY_FIRST = round(STEADY_FROM / EMERGENCE_BIN)
+
+    def __init__(self) -> None:
+        self.edges = Boundaries(EMERGENCE_BIN)
+        self.first_t = math.nan
+        self._last_edge: float | None = None  # travelled at the last window edge
+        self.speeds: list[float] = []  # the first KEPT windows
+        self.count = 0  # complete windows
+        self.late_sum = 0.0  # sum of the speeds of windows STEADY_FIRST, STEADY_FIRST + 1, ...
+
+    def add(self, t: Array, travelled: Array) -> None:
+        """Take rows: times (T,) and the distance travelled up to each (diameters)."""
+        if not len(t):
+            return
+        if math.isnan(self.first_t):
+            self.first_t = float(t[0])
+        _, rows = self.edges.crossings(self.first_t, t)
+        for value in travelled[rows].tolist():
+            if self._last_edge is not None:
+                speed = (value - self._last_edge) / EMERGENCE_BIN
+                if self.count < self.KEPT:
+                    self.speeds.append(speed)
+                if self.count >= self.STEADY_FIRST:
+                    self.late_sum += speed
+                self.count += 1
+            self._last_edge = value
+
+    def steady(self) -> float | None:
+        """``metrics.steady_speed`` of the windows so far."""
+        if self.count < EMERGENCE_MIN_WINDOWS:
+            return None
+        first = min(self.STEADY_FIRST, self.count // 2)
+        if first == self.STEADY_FIRST:
+            return self.late_sum / (self.count - first)
+        return float(np.mean(self.speeds[first : self.count]))
+
+    def time(self) -> float | None:
+        """When rolling emerged, judged on the windows so far (it may change as the steady
+        speed settles), or None."""
+        if self.count < EMERGENCE_MIN_WINDOWS:
+            return None
+        return emergence_from_speeds(np.array(self.speeds), self.first_t, self.steady())
+
+
 class MotionStream:
     """Path, emergence, moving share, straightness, fastest second and hop height of one
     sphere, as ``headless_run.summarise`` reports them (lengths in diameters)."""
@@ -88,8 +146,7 @@ class MotionStream:
     def __init__(self, diameter: float) -> None:
         self.diameter = diameter
         self.travel = Travel()
-        self.emergence: float | None = None
-        self._emergence_open = Window(1)  # rows whose 10 s window has not ended yet
+        self.emergence = EmergenceStream()
         self.seconds = Boundaries(1.0)
         self._last_second: float | None = None  # travelled at the last 1 s boundary
         self.intervals = self.moving_intervals = 0
@@ -110,7 +167,7 @@ class MotionStream:
             return
         xy = xy_metres / self.diameter
         travelled = self.travel.add(t, xy)
-        self._add_emergence(t, travelled)
+        self.emergence.add(t, travelled)
         self._add_seconds(t, travelled)
         self._count_smoothed(*self._smooth.joined(t, travelled[:, None]), final=False)
         self._add_windows(t, xy, travelled)
@@ -118,20 +175,6 @@ class MotionStream:
         bins, counts = np.unique(np.floor(z / HEIGHT_BIN).astype(np.int64), return_counts=True)
         for b, c in zip(bins.tolist(), counts.tolist(), strict=True):
             self.heights[b] = self.heights.get(b, 0) + c
-
-    def _add_emergence(self, t: Array, travelled: Array) -> None:
-        if self.emergence is not None:
-            return
-        times, path = self._emergence_open.joined(t, travelled[:, None])
-        ends = np.searchsorted(times, times + EMERGENCE_WINDOW - 1e-9)
-        decided = int(np.count_nonzero(ends < len(times)))  # a prefix: ends never fall
-        starts = np.arange(decided)
-        ends = ends[:decided]
-        speed = (path[ends, 0] - path[starts, 0]) / (times[ends] - times[starts])
-        above = np.flatnonzero(speed > EMERGENCE_SPEED)
-        if len(above):
-            self.emergence = float(times[above[0]])
-        self._emergence_open.keep_from(times, path, decided)
 
     def _add_seconds(self, t: Array, travelled: Array) -> None:
         _, rows = self.seconds.crossings(self.travel.first_t, t)
@@ -212,7 +255,8 @@ class MotionStream:
         path = self.travel.travelled
         start = start_xy / self.diameter
         return {
-            "emergence_time_s": self.emergence,
+            "emergence_time_s": self.emergence.time(),
+            "steady_speed": self.emergence.steady(),
             "mean_speed": path / seconds if seconds > 0 else 0.0,
             "path_length": path,
             "net_displacement": float(np.linalg.norm(self.travel.last_xy - start)) if rows else 0.0,

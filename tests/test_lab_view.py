@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
-import pytest
 import viser
 
 from letitroll.app.gui import field_bounds
@@ -76,10 +76,10 @@ def test_history_speed_is_distance_over_time():
     rows = Trajectory(t, position, np.zeros((len(t), 1, 3)), np.zeros((len(t), 1, 3)),
                       np.ones((len(t), 1)), np.ones((len(t), 1)),
                       np.zeros((len(t), 1, 3, 3)))  # fmt: skip
-    history.feed(rows, session.status())
+    history.feed(rows, dataclasses.replace(session.status(), emergence_s=(12.5,)))
     data = history.plot_data()
     assert np.allclose(data.speed[1:, 0], 0.7)
-    assert history.emergence.times[0] == pytest.approx(0.0)
+    assert history.emergence.times == [12.5]  # the session's, not the lab's own
     assert history.trail().shape[1:] == (1, 3)
 
 

@@ -27,10 +27,41 @@ def test_straight_line_path_speed_and_straightness():
 
 
 def test_emergence_after_a_still_phase():
+    """Still for 30 s, then 1 d/s: the first 5 s window at half the steady speed or more
+    that the next one also reaches starts at 30 s (the 25-30 s window holds no rolling)."""
     xy = np.column_stack([np.where(T < 30.0, 0.0, (T - 30.0) * 1.0), np.zeros_like(T)])
-    # The 10 s window starting at t exceeds 0.3 d/s once more than 3 of its seconds roll.
-    assert metrics.emergence_time(T, xy) == pytest.approx(23.0, abs=0.1)
+    assert metrics.run_steady_speed(T, xy) == pytest.approx(1.0)
+    assert metrics.emergence_time(T, xy) == pytest.approx(30.0)
     assert metrics.emergence_time(T, np.zeros((len(T), 2))) is None
+
+
+def test_emergence_is_measured_against_the_runs_own_steady_speed():
+    """Creeping at 0.5 d/s for 40 s, then 3 d/s: the creep is not yet rolling (under half
+    of 3), though an absolute threshold of 0.3 d/s would call it rolling from the start."""
+    speed = np.where(T < 40.0, 0.5, 3.0)
+    xy = np.column_stack([np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(T))]), 0 * T])
+    assert metrics.emergence_time(T, xy) == pytest.approx(40.0, abs=0.06)
+
+
+def test_an_early_overshoot_does_not_count_against_a_slower_steady_roll():
+    """6 d/s for 20 s, then 2 d/s: the steady speed (from 60 s) is 2, so it emerged at 0."""
+    speed = np.where(T < 20.0, 6.0, 2.0)
+    xy = np.column_stack([np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(T))]), 0 * T])
+    assert metrics.run_steady_speed(T, xy) == pytest.approx(2.0, rel=1e-3)
+    assert metrics.emergence_time(T, xy) == pytest.approx(0.0)
+
+
+def test_a_burst_shorter_than_ten_seconds_is_not_sustained_rolling():
+    """1 d/s from 10 to 15 s, still until 50 s, then 1 d/s: emergence at 50 s, not 10."""
+    moving = ((T >= 10.0) & (T < 15.0)) | (T >= 50.0)
+    speed = np.where(moving, 1.0, 0.0)
+    xy = np.column_stack([np.concatenate([[0.0], np.cumsum(speed[1:] * np.diff(T))]), 0 * T])
+    assert metrics.emergence_time(T, xy) == pytest.approx(50.0)
+
+
+def test_short_runs_have_no_emergence_yet():
+    t = np.linspace(0.0, 15.0, 301)
+    assert metrics.emergence_time(t, np.column_stack([t, 0 * t])) is None  # 3 windows
 
 
 def test_laps_on_a_circle():

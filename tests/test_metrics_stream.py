@@ -60,6 +60,7 @@ def test_motion_metrics_match_the_whole_trajectory(chunking, scene, sensors):
     speeds = metrics.interval_speeds(t, xy)
     expected = {
         "emergence_time_s": metrics.emergence_time(t, xy),
+        "steady_speed": metrics.run_steady_speed(t, xy),
         "path_length": metrics.path_length(t, xy),
         "net_displacement": metrics.net_displacement(xy, xy[0]),
         "rolling_share": metrics.rolling_share(t, xy),
@@ -88,6 +89,21 @@ def test_a_run_that_never_rolls_has_no_emergence_and_no_straightness():
     assert got["emergence_time_s"] is None and got["straightness"] is None
     assert got["moving_share"] == 0.0 and got["path_length"] == 0.0
     assert got["hop_height"] == pytest.approx(0.0, abs=2 * HEIGHT_BIN)
+
+
+@pytest.mark.parametrize("chunking", CHUNKINGS)
+def test_emergence_after_the_horizon_is_not_looked_for_but_the_steady_speed_counts(chunking):
+    """Still for the first EMERGENCE_HORIZON, then rolling: memory stays at the first hour's
+    window speeds, and stream and function agree that rolling never emerged within it."""
+    t = np.arange(1, 80_001) * 0.05  # 4000 s
+    xy = np.column_stack([10.0 * np.clip(t - metrics.EMERGENCE_HORIZON, 0.0, None), 0 * t])
+    stream = MotionStream(diameter=1.0)
+    for part in chunks(len(t), chunking):
+        stream.add(t[part], xy[part], np.full(part.stop - part.start, 0.5))
+    got = stream.result(seconds=float(t[-1]), start_xy=xy[0])
+    assert got["emergence_time_s"] is None and metrics.emergence_time(t, xy) is None
+    assert got["steady_speed"] == pytest.approx(metrics.run_steady_speed(t, xy))
+    assert len(stream.emergence.speeds) == stream.emergence.KEPT < stream.emergence.count
 
 
 @pytest.mark.parametrize("chunking", CHUNKINGS)
@@ -154,7 +170,7 @@ def test_rolling_that_starts_late_and_window_edges_at_the_very_end(chunking, row
     got = stream.result(seconds=float(t[-1]), start_xy=xy[0])
     ratios = metrics.straightness(t, xy)
     assert got["emergence_time_s"] == pytest.approx(metrics.emergence_time(t, xy))
-    assert got["emergence_time_s"] > 30.0
+    assert got["emergence_time_s"] == pytest.approx(40.0 + 0.05)  # the first window after
     assert got["rolling_share"] == pytest.approx(metrics.rolling_share(t, xy))
     assert got["moving_share"] == pytest.approx(metrics.moving_share(t, xy))
     assert got["straightness"] == pytest.approx(float(ratios.mean()))

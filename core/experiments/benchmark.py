@@ -17,6 +17,7 @@ import numpy as np
 
 from letitroll.core.config import SensorKind, SessionConfig
 from letitroll.core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
+from letitroll.core.experiments import lpz_measured
 from letitroll.core.experiments.end_to_end import measure_end_to_end, measure_start_up
 from letitroll.core.experiments.summary import summarise
 from letitroll.core.loop import closed_loop
@@ -202,16 +203,26 @@ def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dic
 
 
 def emergence_check(seeds: int) -> dict[str, Any]:
-    """Default settings on the plane with axis sensors: when does rolling emerge per seed?"""
-    times = []
+    """Default settings on the plane with axis sensors: when does rolling emerge per seed
+    (core.metrics: half the run's steady speed, sustained 10 s), beside LpzRobots' sphere
+    from the same know-nothing start (lpz_measured, measured there on its date)?"""
+    times, steady = [], []
     for seed in range(seeds):
         session = Session(SessionConfig(seed=seed))
         trajectory = session.run(EMERGENCE_SECONDS)
-        times.append(summarise(session, trajectory, EMERGENCE_SECONDS)["emergence_time_s"])
+        summary = summarise(session, trajectory, EMERGENCE_SECONDS)
+        times.append(summary["emergence_time_s"])
+        steady.append(summary["steady_speed"])
     within = sum(t is not None and t < EMERGENCE_LIMIT for t in times)
+    found = [t for t in times if t is not None]
+    theirs = [t for t in lpz_measured.emergence_times().values() if t is not None]
     return {
         "emergence_times_s": [None if t is None else round(t, 2) for t in times],
+        "emergence_median_s": round(float(np.median(found)), 2) if found else None,
+        "steady_speeds_dps": [None if v is None else round(v, 2) for v in steady],
         "emerged_within_60s": f"{within}/{seeds}",
+        "lpzrobots_emergence_median_s": round(float(np.median(theirs)), 2),
+        "lpzrobots_emergence_range_s": [min(theirs), max(theirs)],
     }
 
 

@@ -40,6 +40,10 @@ class Status:
     reinitialisations: NDArray[np.int64]  # (R,)
     rules: tuple[str, ...] = ()  # the learning rule each robot runs
     extra: Array | None = None  # (R, n, n) each rule's extra matrix, top-left (Session.status)
+    # (R,) when rolling emerged (s; None: not yet), and the steady speed (diameters/s) it is
+    # measured against; provisional in a run's first two minutes (core/loop/emergence.py)
+    emergence_s: tuple[float | None, ...] = ()
+    steady_speed: tuple[float | None, ...] = ()
 
 
 def push_velocity(rng: np.random.Generator, diameter: float) -> Array:

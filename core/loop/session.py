@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from letitroll.core import metrics
 from letitroll.core.config import (
     N_MOTORS,
     RuleConfig,
@@ -32,6 +31,7 @@ from letitroll.core.controllers.registry import (
     state_width,
 )
 from letitroll.core.loop import closed_loop, servo
+from letitroll.core.loop.emergence import EmergenceWatch
 from letitroll.core.loop.native import ffi, lib, pointer
 from letitroll.core.loop.readout import Poses, Status, push_velocity
 from letitroll.core.loop.recorder import Recorder, Trajectory
@@ -89,7 +89,6 @@ class Session:
         self._bodies = closed_loop.bodies_array(self.world)
         # The bench's log of each physics step's inputs (see ltrLoop.input_log), or None.
         self.input_log: np.ndarray | None = None
-        self.emergence_time_s: float | None = None  # set by whoever detects it (lab, run)
         self.reset()
 
     # ----------------------------------------------------------------- state
@@ -121,7 +120,7 @@ class Session:
         mujoco.mj_forward(self.model, self.data)
         self.servo_state = np.zeros((self.robot_count, N_MOTORS, servo.SERVO_STATE))
         self.step_count = 0
-        self.emergence_time_s = None
+        self.emergence = EmergenceWatch(self.robot_count, 2 * self.config.robot.radius)
         self.recorder.clear()
         self._init_controllers()
 
@@ -270,7 +269,18 @@ class Session:
 
     def finish_call(self, call: PreparedCall) -> None:
         """Hand the rows of a finished call to the recorder."""
-        self.recorder.add(call.block.select(slice(0, call.rows)))
+        rows = call.block.select(slice(0, call.rows))
+        self.recorder.add(rows)
+        self.emergence.add(rows)
+
+    @property
+    def emergence_time_s(self) -> float | None:
+        """When sphere 0's rolling emerged (core/loop/emergence.py), or None."""
+        return self.emergence.time(0)
+
+    @emergence_time_s.setter
+    def emergence_time_s(self, value: float | None) -> None:
+        self.emergence.pinned[0] = value
 
     def advance(self, steps: int) -> None:
         """Run ``steps`` control steps (each: sensors, learning, motors, physics)."""
@@ -340,8 +350,6 @@ class Session:
             else slice(0, 0)
         )
         emergence = self.emergence_time_s
-        if emergence is None and len(trajectory.t):
-            emergence = metrics.emergence_time(trajectory.t, trajectory.position[:, 0, :2])
         learning = {f.name: getattr(self.arrays, f.name).tolist() for f in fields(ControllerArrays)}
         return snapshot_format.Snapshot(
             format_version=snapshot_format.FORMAT_VERSION,
@@ -445,6 +453,8 @@ class Session:
             reinitialisations=a.reinitialisations.copy(),
             rules=tuple(c.rule for c in self.config.robot_controllers()),
             extra=self.extra_matrices(),
+            emergence_s=self.emergence.times(),
+            steady_speed=self.emergence.steady_speeds(),
         )
 
     def extra_matrices(self) -> np.ndarray:
