@@ -24,6 +24,7 @@ SESSION_OPTIONS = (
     session_option("--sensors", "sensors", "kind"),
     session_option("--seed", "seed"),
     session_option("--robots", "robots"),
+    session_option("--robot", "robot_preset"),
     session_option("--eps-c", "controller", "eps_c"),
     session_option("--eps-a", "controller", "eps_a"),
     session_option("--noise", "sensors", "noise"),

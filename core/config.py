@@ -16,6 +16,9 @@ from letitroll.core.controllers.invertmotornstep import InvertMotorNStepConfig
 from letitroll.core.controllers.sox import SoxConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
+ServoKind = Literal["pid2007", "pid2005"]
+IrOrder = Literal["ours", "lpzrobots"]
+RobotPreset = Literal["lpzrobots", "paper2006"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
 SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
 N_MOTORS = 3  # one servo per internal mass
@@ -85,7 +88,24 @@ class RobotConfig(_Model):
         default=100.0,
         gt=0.0,
         le=1000.0,
-        description="Force limit of each servo (LpzRobots: KP, 100 N).",
+        description="Force limit of each servo (LpzRobots: KP, 100 N); pid2007 only.",
+    )
+    servo_kind: ServoKind = Field(
+        default="pid2007",
+        description="pid2007: LpzRobots' servo since 2007 (D on the error, bounded I, force "
+        "limit); pid2005: the paper's era (I a low-pass of KI e, D on the velocity, no limit).",
+    )
+    servo_lowpass: float = Field(
+        default=0.05,
+        gt=0.0,
+        le=1.0,
+        description="pid2005: share of the way the I term moves to KI e per step (2005: 0.05).",
+    )
+    slider_stop: float = Field(
+        default=1.3,
+        ge=1.0,
+        le=1.9,
+        description="Slider stops in travels from the centre (LpzRobots: 1.3; 2005-06: 1.1).",
     )
     friction: float = Field(
         default=0.64,
@@ -177,6 +197,57 @@ class SensorConfig(_Model):
     ir_exponent: float = Field(
         default=1.5, gt=0.0, le=5.0, description="IR value s**exponent, s = 1 - dist/range."
     )
+    ir_order: IrOrder = Field(
+        default="ours",
+        description="Order of the six IR values: ours x+ x- y+ y- z+ z-; lpzrobots y+ y- x- "
+        "x+ z- z+ (which InvertMotorNStep's start C = I wires to the motors).",
+    )
+
+
+# The robot of each era of LpzRobots' sphere: values laid under whatever a config sets itself.
+# "lpzrobots" is the sphere since 2007-08 (the field defaults); "paper2006" the sphere the
+# paper's figures were made with: Sphererobot3Masses and SliderServo as of db9f607f
+# (2006-07-14), the servo unchanged since e1da70b9 (2005-11-14). DESIGN.md names the commit
+# and file of every value. Not modelled: ODE's contact slip 0.005 and the stops' CFM/ERP.
+ROBOT_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
+    "lpzrobots": {},
+    "paper2006": {
+        "robot": {
+            "shell_mass": 1.0,  # conf.spheremass = 1 in the 2006 simulation
+            "slider_mass": 1.0,
+            "travel": 0.25,
+            "servo_kind": "pid2005",
+            "servo_kp": 200.0,  # PID(mass * 200, 2.0, 0.3)
+            "servo_ki": 2.0,
+            "servo_kd": 0.3,
+            "servo_lowpass": 0.05,  # alpha 0.95
+            "slider_stop": 1.1,
+            "friction": 2.0,  # mu 2.0 in the robot's own contact callback
+            "contact_timeconst": 0.02,  # hard contacts (ERP 1): as hard as MuJoCo holds at 0.01 s
+            "yaw_damping": 0.0,  # came in 2007-08
+        },
+        "sensors": {"ir_inset": 0.0, "ir_order": "lpzrobots", "ir_range": 2.0, "ir_exponent": 1.5},
+    },
+}
+ROBOT_PRESET_NAMES: tuple[str, ...] = tuple(ROBOT_PRESETS)
+
+
+def _with_robot_preset(data: Any) -> Any:
+    """A config's data with its robot preset's values laid under the robot and sensor
+    values it sets itself (a config without a preset is LpzRobots' sphere of today)."""
+    if not isinstance(data, dict) or data.get("robot_preset", "lpzrobots") not in ROBOT_PRESETS:
+        return data
+    preset = ROBOT_PRESETS[data.get("robot_preset", "lpzrobots")]
+    if not preset:
+        return data
+    data = dict(data)
+    for part, values in preset.items():
+        own = data.get(part, {})
+        if isinstance(own, BaseModel):
+            own = own.model_dump(exclude_unset=True)
+        if isinstance(own, dict):
+            data[part] = values | own
+    return data
 
 
 def _rule_of(value: Any) -> str:
@@ -236,6 +307,12 @@ class SessionConfig(_Model):
     record_hz: float = Field(
         default=20.0, gt=0.0, le=1000.0, description="Trajectory rows per simulated second."
     )
+    robot_preset: RobotPreset = Field(
+        default="lpzrobots",
+        description="The sphere of an era of LpzRobots: lpzrobots (since 2007-08, the "
+        "defaults) or paper2006 (the paper's: 2005 servo, stops 1.1, friction 2, no yaw "
+        "damping, IR from the shell in LpzRobots' order); values set explicitly win.",
+    )
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
     controller: ControllerConfig = Field(default_factory=HomeokineticConfig)
@@ -244,6 +321,11 @@ class SessionConfig(_Model):
         description="Spheres that run a rule of their own, by index from 0 (indices beyond "
         "the spheres in the world are ignored); the others run `controller`.",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_robot_preset(cls, data: Any) -> Any:
+        return _with_robot_preset(data)
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:

@@ -5,7 +5,6 @@ import pytest
 
 from letitroll.core.config import SessionConfig
 from letitroll.core.loop.session import Session
-from letitroll.core.world.robot import SLIDER_STOP
 
 
 def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:
@@ -121,7 +120,7 @@ def test_the_servo_swings_a_mass_past_a_fast_target_as_lpzrobots_does():
     for row in range(len(t)):
         session.replay_targets(targets[row : row + 1])
         reached = max(reached, abs(session.data.qpos[slider]))
-    assert 1.1 * robot.travel < reached <= SLIDER_STOP * robot.travel + 0.02
+    assert 1.1 * robot.travel < reached <= robot.slider_stop * robot.travel + 0.02
 
 
 def sensor_noise(correlation: float, seconds: float = 60.0) -> np.ndarray:

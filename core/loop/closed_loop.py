@@ -31,6 +31,9 @@ SENSOR_KINDS = {
     "ir": lib.LTR_SENSORS_IR,
     "axis+ir": lib.LTR_SENSORS_AXIS_IR,
 }
+SERVO_KINDS = {"pid2007": lib.LTR_SERVO_PID_2007, "pid2005": lib.LTR_SERVO_PID_2005}
+# The IR values' order (SensorConfig.ir_order) as rays of x+, x-, y+, y-, z+, z- (robot.py).
+IR_ORDERS = {"ours": (0, 1, 2, 3, 4, 5), "lpzrobots": (2, 3, 1, 0, 5, 4)}  # y+ y- x- x+ z- z+
 
 
 def _check_same_fields(ctype: str, python_fields: Sequence[str]) -> None:
@@ -94,11 +97,14 @@ def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
         "servo_kd": r.servo_kd,
         "servo_ki": r.servo_ki,
         "servo_force_limit": r.servo_force_limit,
+        "servo_kind": SERVO_KINDS[r.servo_kind],
+        "servo_lowpass": r.servo_lowpass,
         "sensor_kind": SENSOR_KINDS[s.kind],
         "ir_range": s.ir_range * 2.0 * r.radius,  # in diameters in the config
         "ir_exponent": s.ir_exponent,
         "ir_inset": s.ir_inset,
         "ray_groups": [int(g) for g in ray_groups],
+        "ir_order": list(IR_ORDERS[s.ir_order]),
         "noise_std": s.noise,
         "noise_correlation": s.noise_correlation,
     }
@@ -113,6 +119,7 @@ def bodies_array(world: World) -> Any:
         body.qpos_adr, body.qvel_adr = int(world.qpos_adr[r]), int(world.qvel_adr[r])
         body.ctrl_adr = [int(a) for a in world.ctrl_adr[r]]
         body.slider_qpos = [int(a) for a in world.slider_qpos[r]]
+        body.slider_dof = [int(a) for a in world.slider_dof[r]]
     return bodies
 
 

@@ -34,25 +34,41 @@ mjBatch* ltr_make_batch(const mjModel* m, int nsim, int nthread, char* error, in
   return mjb_makeBatch(m, nsim, &config, error, error_size);
 }
 
-/* LpzRobots' slider PID: F = clip(KP (e + I + D), +-limit), I += dt KI e bounded,
+/* LpzRobots' slider PID since 2007: F = clip(KP (e + I + D), +-limit), I += dt KI e bounded,
  * D = KD de/dt bounded; the first step after a reset pushes nothing. */
+static double pid_2007(const ltrPhysics* p, double* servo, double error) {
+  double force = 0.0;
+  if (servo[LTR_SERVO_STARTED] != 0.0) {
+    const double per_second = 1.0 / p->physics_dt; /* as before: bit for bit */
+    double rate = (error - servo[LTR_SERVO_LAST_ERROR]) * per_second;
+    double integral = servo[LTR_SERVO_INTEGRAL] + p->physics_dt * p->servo_ki * error;
+    servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, INTEGRAL_BOUND);
+    double derivative = ltr_clip(p->servo_kd * rate, DERIVATIVE_BOUND);
+    force = p->servo_kp * (error + servo[LTR_SERVO_INTEGRAL] + derivative);
+    force = ltr_clip(force, p->servo_force_limit);
+  }
+  return force;
+}
+
+/* The slider servo of 2005-06: F = KP (e + I - KD v), unbounded, where I is no integral but
+ * a low-pass of KI e (it moves servo_lowpass of the way there each step) and v is the
+ * slider's velocity, so a target that jumps does not kick. */
+static double pid_2005(const ltrPhysics* p, double* servo, double error, double velocity) {
+  double* lowpass = &servo[LTR_SERVO_INTEGRAL];
+  *lowpass += p->servo_lowpass * (p->servo_ki * error - *lowpass);
+  return p->servo_kp * (error + *lowpass - p->servo_kd * velocity);
+}
+
 static void drive_servos(mjData* d, const ltrLoop* loop) {
   const ltrPhysics* p = &loop->physics;
-  const double dt = p->physics_dt, per_second = 1.0 / p->physics_dt;
   for (int r = 0; r < loop->robots; r++) {
     const ltrBody* body = &loop->bodies[r];
     for (int k = 0; k < SERVOS; k++) {
       double* servo = loop->servo + (r * SERVOS + k) * LTR_SERVO_STATE;
-      double force = 0.0;
       double error = servo[LTR_SERVO_TARGET] - d->qpos[body->slider_qpos[k]];
-      if (servo[LTR_SERVO_STARTED] != 0.0) {
-        double rate = (error - servo[LTR_SERVO_LAST_ERROR]) * per_second;
-        double integral = servo[LTR_SERVO_INTEGRAL] + dt * p->servo_ki * error;
-        servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, INTEGRAL_BOUND);
-        double derivative = ltr_clip(p->servo_kd * rate, DERIVATIVE_BOUND);
-        force = p->servo_kp * (error + servo[LTR_SERVO_INTEGRAL] + derivative);
-        force = ltr_clip(force, p->servo_force_limit);
-      }
+      double force = p->servo_kind == LTR_SERVO_PID_2005
+                         ? pid_2005(p, servo, error, d->qvel[body->slider_dof[k]])
+                         : pid_2007(p, servo, error);
       servo[LTR_SERVO_LAST_ERROR] = error;
       servo[LTR_SERVO_STARTED] = 1.0;
       d->ctrl[body->ctrl_adr[k]] = force;
@@ -96,13 +112,14 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
   const double start = p->radius - p->ir_inset; /* where a ray starts, from the centre */
   ltr_cast_rays(m, d, d->xpos + 3 * body, directions, RAYS, p->ray_groups, body,
                 start + p->ir_range, distances);
-  for (int ray = 0; ray < RAYS; ray++) {
+  for (int i = 0; i < RAYS; i++) {
+    const int ray = p->ir_order[i];
     double value = 0.0;
     if (distances[ray] >= 0.0) {
       double s = 1.0 - fmax(distances[ray] - start, 0.0) / p->ir_range;
       if (s > 0.0) value = pow(s, p->ir_exponent);
     }
-    out[offset + ray] = value;
+    out[offset + i] = value;
   }
 }
 

@@ -20,6 +20,10 @@ enum { LTR_STEP_OK = 0, LTR_STEP_DIVERGED = 1 };
 /* The sensor kinds (SensorConfig.kind). */
 enum { LTR_SENSORS_AXIS = 0, LTR_SENSORS_IR = 1, LTR_SENSORS_AXIS_IR = 2 };
 
+/* The servo's form (RobotConfig.servo_kind): LpzRobots' PID of 2007 on (OneAxisServo), or
+ * the 2005-06 slider servo (SliderServo with PID::stepWithD). */
+enum { LTR_SERVO_PID_2007 = 0, LTR_SERVO_PID_2005 = 1 };
+
 /* One servo's state, the last axis of the (R, 3, LTR_SERVO_STATE) servo array. */
 enum {
   LTR_SERVO_TARGET = 0,
@@ -40,12 +44,15 @@ typedef struct {           /* the physical and sensing constants of a run, from 
   double servo_kp;         /* PID gains of one slider servo (KP already times the mass) */
   double servo_kd;
   double servo_ki;
-  double servo_force_limit;
+  double servo_force_limit;  /* LTR_SERVO_PID_2007 only: the 2005 servo has none */
+  int servo_kind;           /* LTR_SERVO_PID_* */
+  double servo_lowpass;     /* LTR_SERVO_PID_2005: share per step the I term moves to KI e */
   int sensor_kind;          /* LTR_SENSORS_* */
   double ir_range;          /* reach of a ray beyond its start (length) */
   double ir_exponent;       /* value s ** exponent */
   double ir_inset;          /* rays start this far inside the shell */
   unsigned char ray_groups[6]; /* geom groups the rays see (not the masses' group) */
+  int ir_order[6];          /* IR value i is ray ir_order[i] of x+, x-, y+, y-, z+, z- */
   double noise_std;         /* stationary std of the coloured sensor noise */
   double noise_correlation; /* its lag-one correlation */
 } ltrPhysics;
@@ -56,6 +63,7 @@ typedef struct {           /* where one robot lives in the compiled model */
   int qvel_adr;            /* first qvel index of its free joint */
   int ctrl_adr[3];         /* actuator of each servo */
   int slider_qpos[3];      /* qpos index of each mass's slider */
+  int slider_dof[3];       /* qvel index of each mass's slider */
 } ltrBody;
 
 typedef struct {           /* every robot's learning state, stacked (ControllerArrays) */

@@ -29,6 +29,7 @@ class World:
     qvel_adr: NDArray[np.int64]  # (R,) first qvel index of each free joint
     ctrl_adr: NDArray[np.int64]  # (R, 3) actuator index of each servo
     slider_qpos: NDArray[np.int64]  # (R, 3) qpos index of each mass's slider joint
+    slider_dof: NDArray[np.int64]  # (R, 3) qvel index of each mass's slider joint
     start_positions: NDArray[np.float64]  # (R, 3) sphere centres at reset
     info: SceneInfo  # start poses and the geometry the scene's metrics need
 
@@ -121,6 +122,10 @@ def build_world(config: SessionConfig) -> World:
         ),
         slider_qpos=np.array(
             [[int(model.joint(r.slider_joint(axis)).qposadr[0]) for axis in AXES] for r in robots],
+            dtype=np.int64,
+        ),
+        slider_dof=np.array(
+            [[int(model.joint(r.slider_joint(axis)).dofadr[0]) for axis in AXES] for r in robots],
             dtype=np.int64,
         ),
         start_positions=starts,

@@ -19,9 +19,10 @@ AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor
 MASS_VISUAL_RADIUS = 0.06
 SHELL_PRIORITY = 2  # above any terrain geom: the shell's contact parameters decide
-# Stops beyond the servo travel, where LpzRobots puts them (1.3 travel): its PID overshoots a
-# fast-moving target, and a mass swinging past +-travel is part of how their sphere rolls.
-SLIDER_STOP = 1.3
+# Stops beyond the servo travel (RobotConfig.slider_stop), where LpzRobots puts them (1.3
+# travel): its PID overshoots a fast-moving target, and a mass swinging past +-travel is part
+# of how their sphere rolls. The 2005 servo has no force limit: its actuator gets this one.
+UNLIMITED_FORCE = 1e6
 SHELL_RGBA = (0.55, 0.75, 0.95, 0.35)
 MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0))
 
@@ -114,7 +115,7 @@ def add_robot(
             name=names.slider_joint(axis),
             type=mujoco.mjtJoint.mjJNT_SLIDE,
             axis=direction,
-            range=[-SLIDER_STOP * config.travel, SLIDER_STOP * config.travel],
+            range=[-config.slider_stop * config.travel, config.slider_stop * config.travel],
             limited=mujoco.mjtLimited.mjLIMITED_TRUE,
         )
         mass_body.add_geom(
@@ -126,7 +127,7 @@ def add_robot(
             group=MASS_GEOM_GROUP,
             rgba=list(MASS_RGBA[axis_index]),
         )
-        limit = config.servo_force_limit
+        limit = config.servo_force_limit if config.servo_kind == "pid2007" else UNLIMITED_FORCE
         spec.add_actuator(  # a plain force actuator: ctrl is the servo's force (N)
             name=names.servo(axis),
             target=names.slider_joint(axis),

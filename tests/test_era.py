@@ -1,0 +1,84 @@
+"""The paper's era of LpzRobots' sphere (robot_preset paper2006): its 2005 servo, stops,
+contacts and IR order, against today's."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from letitroll.core.config import ROBOT_PRESETS, SessionConfig
+from letitroll.core.loop.session import Session
+
+ERA = "paper2006"
+
+
+def hold_z(config: SessionConfig, seconds: float = 3.0) -> tuple[Session, float]:
+    """Ask the vertical (z) mass for +travel on an upright sphere; its place after that."""
+    session = Session(config)
+    targets = np.zeros((round(seconds / config.control_dt), 1, 3))
+    targets[:, 0, 2] = config.robot.travel
+    session.replay_targets(targets)
+    return session, float(session.data.qpos[session.world.slider_qpos[0, 2]])
+
+
+def test_the_2005_servo_sags_by_g_over_three_kp_where_todays_integral_takes_the_sag_out():
+    """The 2005 'integral' settles at KI e = 2 e, so the static stiffness is 3 KP = 600 N/m
+    and the held mass hangs g/600 below its target; today's true integral cancels the sag."""
+    era = SessionConfig(robot_preset=ERA)
+    _, place = hold_z(era)
+    expected_sag = (
+        9.81
+        * era.robot.slider_mass
+        / ((1 + era.robot.servo_ki) * era.robot.servo_kp * era.robot.slider_mass)
+    )
+    assert era.robot.travel - place == pytest.approx(expected_sag, rel=0.05)
+    today = SessionConfig()
+    _, place_today = hold_z(today, seconds=30.0)
+    assert abs(today.robot.travel - place_today) < 0.2 * expected_sag
+
+
+def test_a_jumping_target_kicks_todays_servo_but_not_the_2005_one():
+    """A horizontal mass at rest, its target jumping to +travel: the 2005 servo's first force
+    is KP (e + 0.05 KI e), its D being on the (still zero) velocity; today's D on the error's
+    rate kicks to its bound (0.9) and the force to its limit."""
+    forces = {}
+    for preset in (ERA, "lpzrobots"):
+        config = SessionConfig(robot_preset=preset)
+        session = Session(config)
+        session.replay_targets(np.zeros((50, 1, 3)))  # at rest, the servo started
+        jump = np.zeros((1, 1, 3))
+        jump[0, 0, 0] = config.robot.travel
+        session.replay_targets(jump)
+        forces[preset] = float(session.data.ctrl[session.world.ctrl_adr[0, 0]])
+    era = SessionConfig(robot_preset=ERA).robot
+    e = era.travel
+    expected = era.servo_kp * era.slider_mass * (e + era.servo_lowpass * era.servo_ki * e)
+    assert forces[ERA] == pytest.approx(expected, rel=0.02)
+    assert forces["lpzrobots"] == pytest.approx(SessionConfig().robot.servo_force_limit)
+
+
+def test_the_eras_ir_values_come_in_lpzrobots_order():
+    """The same pose gives the same six distances, ours as x+ x- y+ y- z+ z-, the era's as
+    y+ y- x- x+ z- z+: near a wall in +x only x+ sees it (our 0th, the era's 3rd)."""
+    values = {}
+    for order in ("ours", "lpzrobots"):
+        config = SessionConfig(scene="corridor", seed=0)
+        config.sensors.kind = "ir"
+        config.sensors.noise = 0.0
+        config.sensors.ir_order = order
+        session = Session(config)
+        values[order] = session.sensor_values()[0]
+    assert np.any(values["ours"] > 0)
+    np.testing.assert_array_equal(values["lpzrobots"], values["ours"][[2, 3, 1, 0, 5, 4]])
+
+
+def test_the_preset_fills_what_a_config_leaves_unset_and_old_configs_are_todays():
+    era = SessionConfig.model_validate({"robot_preset": ERA, "robot": {"friction": 1.0}})
+    assert era.robot.friction == 1.0  # set explicitly: wins
+    assert era.robot.servo_kind == "pid2005" and era.robot.slider_stop == 1.1
+    assert era.robot.yaw_damping == 0.0 and era.sensors.ir_inset == 0.0
+    assert SessionConfig.model_validate(era.model_dump()) == era  # a snapshot's round trip
+    old = SessionConfig.model_validate({"scene": "plane"})  # a config from before presets
+    assert old.robot_preset == "lpzrobots" and old.robot.servo_kind == "pid2007"
+    assert all(getattr(old.robot, k) != v for k, v in ROBOT_PRESETS[ERA]["robot"].items()
+               if k not in ("shell_mass", "slider_mass", "travel", "servo_lowpass"))  # fmt: skip
