@@ -66,6 +66,12 @@ class RobotConfig(_Model):
         lt=0.5,
         description="Slider travel from the centre at motor value +-1 (ref. 0.2 to 0.3).",
     )
+    motor_sign: Literal[1, -1] = Field(
+        default=-1,
+        description="-1: motor value +1 puts the mass at -travel on its body axis, as in "
+        "LpzRobots in every era (its slider joint measures the shell against the mass); 1: "
+        "at +travel (this project before 2026-12-16; snapshots from then resume so).",
+    )
     servo_kp: float = Field(
         default=100.0,
         gt=0.0,
@@ -243,10 +249,8 @@ def _with_robot_preset(data: Any) -> Any:
     data = dict(data)
     for part, values in preset.items():
         own = data.get(part, {})
-        if isinstance(own, BaseModel):
-            own = own.model_dump(exclude_unset=True)
-        if isinstance(own, dict):
-            data[part] = values | own
+        if isinstance(own, dict):  # a RobotConfig or SensorConfig given whole stays as it is
+            data[part] = values | own  # (so does a field assigned on a built config)
     return data
 
 

@@ -147,6 +147,18 @@ class ViewerBuffers(_Strict):
     emergence: list[Finite | None]
 
 
+def _with_old_motor_sign(data: object) -> object:
+    """A snapshot from before RobotConfig.motor_sign drove its masses the other way round
+    (motor +1 to +travel): it resumes so, exactly where it was."""
+    if not isinstance(data, dict) or not isinstance(data.get("config"), dict):
+        return data
+    config = data["config"]
+    robot = config.get("robot")
+    if isinstance(robot, dict) and "motor_sign" not in robot:
+        data = {**data, "config": {**config, "robot": {**robot, "motor_sign": 1}}}
+    return data
+
+
 class Snapshot(_Strict):
     """A whole session at one moment."""
 
@@ -175,7 +187,7 @@ class Snapshot(_Strict):
                 f"unknown format version {data.get('format_version')!r} "
                 f"(this letitroll reads version {FORMAT_VERSION})"
             )
-        return data
+        return _with_old_motor_sign(data)
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:

@@ -82,3 +82,39 @@ def test_the_preset_fills_what_a_config_leaves_unset_and_old_configs_are_todays(
     assert old.robot_preset == "lpzrobots" and old.robot.servo_kind == "pid2007"
     assert all(getattr(old.robot, k) != v for k, v in ROBOT_PRESETS[ERA]["robot"].items()
                if k not in ("shell_mass", "slider_mass", "travel", "servo_lowpass"))  # fmt: skip
+
+
+def test_assigning_a_field_of_an_era_config_keeps_its_robot():
+    config = SessionConfig(robot_preset=ERA)
+    config.controller = SessionConfig().controller.model_copy()
+    config.seed = 3
+    assert config.robot.servo_kind == "pid2005" and config.robot.friction == 2.0
+    Session(config)  # builds
+
+
+def test_motor_plus_one_puts_the_mass_at_minus_travel_as_in_lpzrobots():
+    """LpzRobots' slider joint measures the shell against the mass (ODE: body 1 relative to
+    body 2), so its motor +1 sends the mass to -travel; ours does the same (motor_sign -1)."""
+    places = {}
+    for sign in (-1, 1):
+        config = SessionConfig()
+        config.sensors.noise = 0.0
+        config.robot.motor_sign = sign
+        session = Session(config)
+        session.arrays.H[0] = [0.0, 0.0, np.arctanh(0.8)]  # y_z = 0.8 held (C = 0): no roll
+        session.arrays.C[0] = 0.0
+        config.controller.eps_c = config.controller.eps_a = 0.0
+        session.run(2.0)
+        places[sign] = session.data.qpos[session.world.slider_qpos[0, 2]] / config.robot.travel
+    assert places[-1] < -0.5 and places[1] > 0.5, places  # (z is vertical: it sags)
+    assert SessionConfig().robot.motor_sign == -1
+
+
+def test_a_snapshot_from_before_the_motor_sign_resumes_with_the_old_one():
+    from letitroll.core.snapshot import Snapshot
+
+    session = Session(SessionConfig())
+    data = session.snapshot().model_dump(mode="json")
+    del data["config"]["robot"]["motor_sign"]
+    assert Snapshot.model_validate(data).config.robot.motor_sign == 1
+    assert SessionConfig().robot.motor_sign == -1  # a new config: LpzRobots' way

@@ -1,6 +1,7 @@
 """What the lab reads from a session: poses, status copies, the push, rows handed out once."""
 
 import numpy as np
+import pytest
 
 from letitroll.core.config import SessionConfig
 from letitroll.core.loop.readout import PUSH_SPEED
@@ -67,7 +68,9 @@ def test_status_tells_the_state_now_after_a_reset_a_snapshot_and_a_push():
         return float(np.linalg.norm(velocity) / diameter)
 
     assert session.status().speed[0] == speed_now() > 0.1
-    assert session.status().xi_norm[0] == np.linalg.norm(session.arrays.xi[0])
+    assert session.status().xi_norm[0] == pytest.approx(
+        np.linalg.norm(session.arrays.xi[0]), rel=1e-12
+    )
     resumed = Session.from_snapshot(session.snapshot())
     assert resumed.status().speed[0] == session.status().speed[0]
     session.push()

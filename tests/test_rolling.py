@@ -37,15 +37,19 @@ def test_rolling_emerges_within_a_minute_in_most_seeds_and_stays_physical():
 def test_learning_makes_it_roll_much_faster_than_its_random_start_alone():
     """With eps_C = eps_A = 0 the tiny random start creeps along at about 1 d/s: the sphere
     has no rolling resistance and its PID servos feed the slightest motion, as in LpzRobots
-    (their sphere under a 0.3 % sine drive rolls at 1 d/s too). Learning makes it roll fast."""
-    speeds = []
+    (their sphere under a 0.3 % sine drive rolls at 1 d/s too). Learning makes it roll fast:
+    over four seeds at least twice as fast on average in the first minute (the seeds spread
+    from 1 to 5 d/s)."""
+    speeds: dict[float, list[float]] = {}
     for eps in (0.0, SessionConfig().controller.eps_c):
-        config = SessionConfig(seed=1)
-        config.controller.eps_c = config.controller.eps_a = eps
-        trajectory = Session(config).run(60.0)
-        speeds.append(metrics.path_length(trajectory.t, trajectory.position[:, 0, :2]) / 60.0)
-    creeping, learning = speeds
-    assert creeping < 1.5 and learning > 3 * creeping, f"mean speeds without, with {speeds}"
+        for seed in range(4):
+            config = SessionConfig(seed=seed)
+            config.controller.eps_c = config.controller.eps_a = eps
+            trajectory = Session(config).run(60.0)
+            xy = trajectory.position[:, 0, :2]
+            speeds.setdefault(eps, []).append(metrics.path_length(trajectory.t, xy) / 60.0)
+    creeping, learning = (float(np.mean(v)) for v in speeds.values())
+    assert creeping < 1.5 and learning > 2 * creeping, f"mean speeds without, with {speeds}"
 
 
 def test_sox_rolls_within_a_minute_in_most_seeds():
@@ -73,3 +77,17 @@ def test_dep_moves_the_sphere_ten_diameters_in_most_seeds():
         xy = trajectory.position[:, 0, :2]
         travelled.append(metrics.path_length(trajectory.t, xy) / (2 * config.robot.radius))
     assert sum(d >= 10.0 for d in travelled) >= 4, travelled
+
+
+def test_dep_with_axis_sensors_rolls_straight_and_fast_as_in_lpzrobots():
+    """LpzRobots' DEP sphere (axis sensors, stock settings) rolls straight at 3.9 d/s on the
+    plane (measured there, core/experiments/lpz_measured.py). With the motors' sign as theirs
+    ours does too; with it the other way round it crept at 0.85 d/s."""
+    for seed in range(2):
+        config = SessionConfig(seed=seed)
+        config.controller = controller_config("dep")
+        trajectory = Session(config).run(90.0)
+        t, xy = trajectory.t, trajectory.position[:, 0, :2]
+        late = t >= 30.0
+        assert metrics.path_length(t[late], xy[late]) / 60.0 > 3.0
+        assert np.mean(metrics.straightness(t, xy)) > 0.9

@@ -134,7 +134,7 @@ def recorded_targets(session: Session, steps: int) -> np.ndarray:
     session.recorder.clear()
     session.advance(steps)
     session.config.record_hz = record_hz
-    travel = session.config.robot.travel
+    travel = session.config.robot.travel * session.config.robot.motor_sign
     return np.ascontiguousarray(session.recorder.trajectory().motors * travel)
 
 

@@ -68,9 +68,12 @@ class Experiment(BaseModel):
     def config(self, seed: int, controller: BaseModel | None = None) -> SessionConfig:
         """The session config of this experiment for ``seed``; a ``controller`` given replaces
         the experiment's own controller settings (the whole study with another rule)."""
-        base = SessionConfig.model_validate({"scene": self.scene, "seed": seed}).model_dump()
-        base["sensors"]["kind"] = self.sensors
         settings = dict(self.settings)
+        start = {"scene": self.scene, "seed": seed}
+        if "robot_preset" in settings:  # the era's robot under the defaults, not over them
+            start["robot_preset"] = settings["robot_preset"]
+        base = SessionConfig.model_validate(start).model_dump()
+        base["sensors"]["kind"] = self.sensors
         if controller is not None:
             settings["controller"] = controller.model_dump()
             base["controller"] = controller.model_dump()

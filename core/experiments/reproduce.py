@@ -10,10 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel
 
+from letitroll.core import metrics
 from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
 from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
 from letitroll.core.experiments.family import family_experiments
@@ -44,13 +46,36 @@ def case_result(
     experiment: Experiment, seed: int, session: Session, trajectory: Trajectory, seconds: float
 ) -> CaseResult:
     """What the report keeps of one finished run: its summary and thinned figure rows."""
-    summary = summarise(session, trajectory, seconds)
+    summary = summarise(session, trajectory, seconds) | motion_details(session, trajectory)
     step = max(1, round(session.config.record_hz / FIGURE_RATE))
     rows = slice(None, None, step)
     eigen = np.abs(np.linalg.eigvals(trajectory.response[rows, 0])).max(axis=1)
     return CaseResult(
         experiment.key, seed, summary, trajectory.t[rows], trajectory.position[rows, 0], eigen
     )
+
+
+def motion_details(session: Session, trajectory: Trajectory) -> dict[str, Any]:
+    """What the report's new claims read beyond summary.json, from the whole run: rolling
+    modes and jumps everywhere, balancing at the corridor's wall, the basin's centrifugal
+    ratio (core.metrics)."""
+    t, xy, z = trajectory.t, trajectory.position[:, 0, :2], trajectory.position[:, 0, 2]
+    motors = trajectory.motors[:, 0]
+    diameter = 2 * session.config.robot.radius
+    heights = metrics.hops(z, diameter)
+    details: dict[str, Any] = metrics.mode_shares(t, xy, motors)
+    details |= {"hop_count": len(heights), "hop_heights": heights.round(3).tolist()}
+    info = session.world.info
+    if info.layout == "corridor" and info.corridor_radius and info.corridor_width:
+        durations = metrics.wall_balancing(
+            t, xy, motors, info.centre, info.corridor_radius, info.corridor_width,
+            session.config.robot.radius,
+        )  # fmt: skip
+        details["balancing_s"] = durations.tolist()
+        details["balancing_share"] = float(durations.sum() / max(t[-1] - t[0], 1e-9))
+    if info.layout == "basin":
+        details["centrifugal_ratio"] = metrics.centrifugal_ratio(t, xy, z, info.centre)
+    return details
 
 
 def run_all(

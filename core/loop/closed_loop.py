@@ -88,6 +88,7 @@ def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
     values = {
         "radius": r.radius,
         "travel": r.travel,
+        "motor_sign": float(r.motor_sign),
         "control_dt": config.control_dt,
         "physics_dt": config.physics_dt,
         "physics_per_control": config.control_every,

@@ -201,7 +201,7 @@ static int control_robot(const mjModel* m, mjData* d, ltrLoop* loop, int r, int 
   for (int i = 0; i < n; i++) l->x_prev[r * n + i] = x[i];
   for (int k = 0; k < mm; k++) {
     l->y_prev[r * mm + k] = y[k];
-    loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = p->travel * y[k];
+    loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = p->motor_sign * p->travel * y[k];
   }
   l->has_prev[r] = 1;
   return 1;

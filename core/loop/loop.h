@@ -36,6 +36,7 @@ enum {
 typedef struct {           /* the physical and sensing constants of a run, from its configs */
   double radius;           /* of the shell (length) */
   double travel;           /* mass position at motor value +-1 (length) */
+  double motor_sign;       /* +1: motor +1 puts the mass at +travel on its axis; -1: at -travel */
   double control_dt;       /* seconds per control step */
   double physics_dt;       /* seconds per physics step */
   int physics_per_control; /* physics steps per control step */

@@ -1,0 +1,207 @@
+"""Every claim of the paper under each condition that could be 'the authors' sphere': two eras
+of LpzRobots' robot (today's and the paper's, ``robot_preset``) times three controllers (the
+paper's rule, InvertMotorNStep with the 2006 simulation's set A and its noise, and its stock
+set B), 10 seeds each. The report's first table reads from here where each claim holds.
+
+Each condition runs every experiment of paper.py with the experiment's judge; an experiment's
+own controller settings (the basin's and the hills' rates for the paper's rule) apply to the
+paper's rule only, and its verdict line names them; InvertMotorNStep runs its set as it is.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import partial
+from typing import Any
+
+import numpy as np
+
+from letitroll.core.config import ROBOT_PRESET_NAMES
+from letitroll.core.controllers.registry import controller_config
+from letitroll.core.experiments.paper import EXPERIMENTS, SET_A, SET_B, Experiment
+from letitroll.core.experiments.results import Results, values
+from letitroll.core.experiments.studies import describe_p, mann_whitney_p
+
+SEEDS = 10
+MAX_SECONDS = 20 * 60.0  # the 200 and 60 min free-space runs are cut to this here
+# The 2006 simulation's noise: LpzRobots' coloured uniform noise at level 0.03, whose
+# standard deviation is 0.41 x the level (level 0.1 gives 0.041, our default 0.04).
+SET_A_NOISE = 0.012
+
+# (key, label, controller settings or None for the experiment's own, sensor noise or None)
+CONTROLLERS: tuple[tuple[str, str, dict[str, Any] | None, float | None], ...] = (
+    ("homeokinetic", "paper's rule", None, None),
+    ("set_a", "InvertMotorNStep set A", SET_A, SET_A_NOISE),
+    ("set_b", "InvertMotorNStep set B", SET_B, None),
+)
+ERA_LABELS = {"lpzrobots": "today's sphere", "paper2006": "2006 sphere"}
+# Claims that compare two experiments (their judges say which way): (metric, the other).
+COMPARED: dict[str, tuple[str, str]] = {
+    "free_ir": ("straightness", "free_axis"),  # IR straighter than axis
+    "corridor_axis": ("longest_lap_run", "corridor_ir"),  # axis fewer laps than IR
+}
+
+
+def condition_key(era: str, controller: str) -> str:
+    return f"era/{era}/{controller}"
+
+
+def case_key(era: str, controller: str, experiment: str) -> str:
+    return f"{condition_key(era, controller)}/{experiment}"
+
+
+def conditions() -> list[tuple[str, str]]:
+    """(era, controller key) of every condition, today's sphere first."""
+    return [(era, key) for era in ROBOT_PRESET_NAMES for key, *_ in CONTROLLERS]
+
+
+def _settings(experiment: Experiment, era: str, controller: str) -> dict[str, Any]:
+    """The experiment's settings under a condition: the era's robot, the condition's rule."""
+    _, _, rule, noise = next(c for c in CONTROLLERS if c[0] == controller)
+    settings: dict[str, Any] = {"robot_preset": era}
+    own = experiment.settings.get("controller")
+    if rule is not None:
+        settings["controller"] = dict(rule)
+    elif own is not None and own.get("rule", "homeokinetic") == "homeokinetic":
+        settings["controller"] = dict(own)  # the experiment's own rates for the paper's rule
+    else:
+        settings["controller"] = controller_config("homeokinetic").model_dump()
+    if noise is not None:
+        settings["sensors"] = {"noise": noise}
+    return settings
+
+
+def _rebound(experiment: Experiment, era: str, controller: str) -> Any:
+    """The experiment's judge, a judge comparing with another experiment pointed at that
+    experiment under the same condition."""
+    judge = experiment.judge
+    if isinstance(judge, partial) and "other" in judge.keywords:
+        other = case_key(era, controller, judge.keywords["other"])
+        return partial(judge.func, *judge.args, **{**judge.keywords, "other": other})
+    return judge
+
+
+def era_experiments(experiments: tuple[Experiment, ...] = EXPERIMENTS) -> list[Experiment]:
+    """Every experiment under every condition, as experiments the runner knows how to run."""
+    cases = []
+    for era, controller in conditions():
+        for experiment in experiments:
+            label = next(c[1] for c in CONTROLLERS if c[0] == controller)
+            cases.append(
+                experiment.model_copy(
+                    update={
+                        "key": case_key(era, controller, experiment.key),
+                        "title": f"{experiment.title} ({ERA_LABELS[era]}, {label})",
+                        "seconds": min(experiment.seconds, MAX_SECONDS),
+                        "settings": _settings(experiment, era, controller),
+                        "judge": _rebound(experiment, era, controller),
+                        "figures": (),
+                    }
+                )
+            )
+    return cases
+
+
+def comparison(results: Results, era: str, controller: str, experiment: str) -> str:
+    """'a against b, p x' for a claim that compares two experiments, else ''."""
+    if experiment not in COMPARED:
+        return ""
+    metric, other = COMPARED[experiment]
+    a = values(results.get(case_key(era, controller, experiment), []), metric)
+    b = values(results.get(case_key(era, controller, other), []), metric)
+    if not len(a) or not len(b):
+        return ""
+    p = mann_whitney_p(a, b)
+    return f"{np.nanmean(a):.2f} vs {np.nanmean(b):.2f}, p {describe_p(p)}"
+
+
+def verdict_cell(
+    results: Results, experiment: Experiment, era: str, controller: str
+) -> tuple[str, str]:
+    """(verdict, short cell text) of one claim under one condition."""
+    key = case_key(era, controller, experiment.key)
+    runs = results.get(key, [])
+    if not runs:
+        return "not run", "not run"
+    judge = _rebound(experiment, era, controller)
+    verdict, _ = judge(runs, results)
+    compared = comparison(results, era, controller, experiment.key)
+    # a comparison only holds when the difference is significant (p < 0.05) as well
+    if compared and verdict == "reproduced":
+        metric_name, other = COMPARED[experiment.key]
+        a = values(runs, metric_name)
+        b = values(results.get(case_key(era, controller, other), []), metric_name)
+        if not mann_whitney_p(a, b) < 0.05:
+            verdict = "partly reproduced"
+    short = {"reproduced": "holds", "partly reproduced": "partly", "not reproduced": "fails"}
+    text = short.get(verdict, verdict)
+    return verdict, text + (f" ({compared})" if compared else "")
+
+
+def matrix_section(
+    results: Results, experiments: tuple[Experiment, ...] = EXPERIMENTS
+) -> list[str]:
+    """The report's first table: each claim under each condition, then per claim the
+    conditions under which it holds and fails, and which era reproduces more."""
+    present = [c for c in conditions() if any(k.startswith(condition_key(*c)) for k in results)]
+    if not present:
+        return []
+    first = results.get(case_key(*present[0], experiments[0].key), [])
+    seeds = len(first)
+    minutes = {e.key: min(e.seconds, MAX_SECONDS) / 60 for e in experiments}
+    if first:
+        minutes[experiments[0].key] = first[0].summary["seconds"] / 60
+    header = " | ".join(
+        f"{next(c[1] for c in CONTROLLERS if c[0] == k)}, {ERA_LABELS[era]}" for era, k in present
+    )
+    lines = [
+        "## Where each claim holds",
+        "",
+        f"Each claim of the paper judged by its experiment's judge (below) under six "
+        f"conditions: today's sphere (LpzRobots since 2007) and the 2006 sphere (`--robot "
+        f"paper2006`, DESIGN.md), each with the paper's rule, InvertMotorNStep set A (the 2006 "
+        f"simulation's parameters and its noise, std {SET_A_NOISE}) and set B (stock); "
+        f"{seeds} seeds per cell, free space cut to {MAX_SECONDS / 60:g} min. A claim that "
+        "compares two groups gives their means and the two-sided Mann-Whitney p over seeds "
+        "and holds only at p < 0.05. The paper's rule runs the basin at eps_C 0.1 and the "
+        "hills at eps_C 0.1, eps_A 0.02 (the experiments' own settings); InvertMotorNStep "
+        "runs its sets unchanged.",
+        "",
+        f"| claim | {header} |",
+        "|---|" + "---|" * len(present),
+    ]
+    holds_by_era: dict[str, int] = {}
+    summary_lines = []
+    for experiment in experiments:
+        cells, holds, fails = [], [], []
+        for era, controller in present:
+            verdict, text = verdict_cell(results, experiment, era, controller)
+            cells.append(text)
+            label = f"{next(c[1] for c in CONTROLLERS if c[0] == controller)}, {ERA_LABELS[era]}"
+            if verdict == "reproduced":
+                holds.append(label)
+                holds_by_era[era] = holds_by_era.get(era, 0) + 1
+            elif verdict == "not reproduced":
+                fails.append(label)
+        title = f"{experiment.figure}: {experiment.title} ({minutes[experiment.key]:g} min)"
+        lines.append(f"| {title} | " + " | ".join(cells) + " |")
+        summary_lines.append(
+            f"- {experiment.figure}, {experiment.title}: holds under "
+            f"{'; '.join(holds) or 'none'}; fails under {'; '.join(fails) or 'none'}."
+        )
+    lines += ["", *summary_lines, ""]
+    eras = [era for era in ROBOT_PRESET_NAMES if any(c[0] == era for c in present)]
+    counts = ", ".join(f"{ERA_LABELS[e]} {holds_by_era.get(e, 0)}" for e in eras)
+    total = len(experiments) * len(CONTROLLERS)
+    lines += [f"Claims that hold, of {total} (claim, controller) cells per era: {counts}.", ""]
+    return lines
+
+
+def era_holds(results: Results, experiments: tuple[Experiment, ...] = EXPERIMENTS) -> dict:
+    """How many (claim, controller) cells hold per era: the number the default is chosen by."""
+    counts: dict[str, float] = {}
+    for era, controller in conditions():
+        for experiment in experiments:
+            verdict, _ = verdict_cell(results, experiment, era, controller)
+            counts[era] = counts.get(era, 0) + (verdict == "reproduced")
+    return {era: counts.get(era, math.nan) for era in ROBOT_PRESET_NAMES}
