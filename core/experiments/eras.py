@@ -148,9 +148,10 @@ def matrix_section(
         return []
     first = results.get(case_key(*present[0], experiments[0].key), [])
     seeds = len(first)
-    minutes = {e.key: min(e.seconds, MAX_SECONDS) / 60 for e in experiments}
-    if first:
-        minutes[experiments[0].key] = first[0].summary["seconds"] / 60
+    minutes = {}
+    for e in experiments:  # as the runs ran (a quick run is shorter)
+        runs = results.get(case_key(*present[0], e.key), [])
+        minutes[e.key] = runs[0].summary["seconds"] / 60 if runs else min(e.seconds, MAX_SECONDS)
     header = " | ".join(
         f"{next(c[1] for c in CONTROLLERS if c[0] == k)}, {ERA_LABELS[era]}" for era, k in present
     )
@@ -183,7 +184,7 @@ def matrix_section(
                 holds_by_era[era] = holds_by_era.get(era, 0) + 1
             elif verdict == "not reproduced":
                 fails.append(label)
-        title = f"{experiment.figure}: {experiment.title} ({minutes[experiment.key]:g} min)"
+        title = f"{experiment.figure}: {experiment.title} ({minutes[experiment.key]:.3g} min)"
         lines.append(f"| {title} | " + " | ".join(cells) + " |")
         summary_lines.append(
             f"- {experiment.figure}, {experiment.title}: holds under "
@@ -193,7 +194,19 @@ def matrix_section(
     eras = [era for era in ROBOT_PRESET_NAMES if any(c[0] == era for c in present)]
     counts = ", ".join(f"{ERA_LABELS[e]} {holds_by_era.get(e, 0)}" for e in eras)
     total = len(experiments) * len(CONTROLLERS)
-    lines += [f"Claims that hold, of {total} (claim, controller) cells per era: {counts}.", ""]
+    lines += [f"Claims that hold, of {total} (claim, controller) cells per era: {counts}."]
+    if len(eras) == 2:
+        today, era = (holds_by_era.get(e, 0) for e in eras)
+        lines += [
+            f"The 2006 sphere reproduces {'more' if era > today else 'no more'} of the "
+            f"paper's claims than today's; "
+            + (
+                "it would be the better default."
+                if era > today
+                else "today's sphere stays the default."
+            )
+        ]
+    lines += [""]
     return lines
 
 

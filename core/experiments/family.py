@@ -18,6 +18,7 @@ import numpy as np
 
 from letitroll.core.config import SensorKind
 from letitroll.core.controllers.registry import RULE_NAMES, controller_config
+from letitroll.core.experiments import lpz_measured
 from letitroll.core.experiments.judges import judge_none
 from letitroll.core.experiments.paper import Experiment
 from letitroll.core.experiments.results import Results, values
@@ -26,13 +27,17 @@ from letitroll.core.files import save_figure
 SEEDS = 5
 SECONDS = 10 * 60.0
 QUICK_SECONDS = 60.0
-# Each world with the sensors the paper uses there (the corridor's claim is about IR).
+# Each world with the sensors the paper uses there, and both kinds where LpzRobots' family
+# was measured (plane and corridor), with the minutes it ran there.
 WORLDS: tuple[tuple[str, SensorKind], ...] = (
     ("plane", "axis"),
+    ("plane", "ir"),
     ("basin", "axis"),
     ("corridor", "ir"),
+    ("corridor", "axis"),
     ("hills", "axis"),
 )
+WORLD_SECONDS = {"corridor": 20 * 60.0}  # as LpzRobots' corridor runs; others SECONDS
 # The table's columns: summary key, header, number format; a blank cell where a world has none.
 COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("emergence_time_s", "emergence (s)", "{:.1f}"),
@@ -46,7 +51,11 @@ COLUMNS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def case_key(scene: str, rule: str) -> str:
+def case_key(scene: str, rule: str, sensors: str = "") -> str:
+    """A world's key; the paper's sensors for the world keep the key they always had."""
+    paper_sensors = {"plane": "axis", "basin": "axis", "corridor": "ir", "hills": "axis"}
+    if sensors and sensors != paper_sensors.get(scene):
+        return f"family/{scene}-{sensors}/{rule}"
     return f"family/{scene}/{rule}"
 
 
@@ -54,12 +63,12 @@ def family_experiments() -> list[Experiment]:
     """Every (world, rule) as an experiment the runner knows how to run."""
     return [
         Experiment(
-            key=case_key(scene, rule),
+            key=case_key(scene, rule, sensors),
             figure="Rule family",
             title=f"{scene}, {sensors} sensors: {rule}",
             scene=scene,
             sensors=sensors,
-            seconds=SECONDS,
+            seconds=WORLD_SECONDS.get(scene, SECONDS),
             quick_seconds=QUICK_SECONDS,
             claim="(a comparison of rules, not a claim of the paper)",
             settings={"controller": controller_config(rule).model_dump()},
@@ -88,44 +97,65 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
     """The report's section: one table over every world and rule, one figure per world."""
     seeds = len(results.get(case_key(WORLDS[0][0], RULE_NAMES[0]), []))
     seconds = QUICK_SECONDS if quick else SECONDS
+    corridor = QUICK_SECONDS if quick else WORLD_SECONDS["corridor"]
     lines = [
         "## The family of rules",
         "",
-        f"Every rule from 'know nothing', {seeds} seeds x {seconds / 60:g} min per world, with "
+        f"Every rule from 'know nothing', {seeds} seeds x {seconds / 60:g} min per world "
+        f"({corridor / 60:g} min in the corridor), with "
         "each rule's default parameters (`homeokinetic` is the paper's rule, `invertmotornstep` "
         "the authors' LpzRobots controller at its stock set B, `sox` its successor from 'The "
         "Playful Machine', `dep` differential extrinsic plasticity). Mean ± std over seeds; "
-        "lengths in diameters; a blank cell is a metric the world does not have.",
+        "lengths in diameters; a blank cell is a metric the world does not have. Rows "
+        "marked *LpzRobots' measurement* are the authors' simulator, not ours: "
+        f"{lpz_measured.FAMILY_COMMAND}, measured {lpz_measured.LPZ_DATE} (medians over their "
+        "seeds; InvertMotorNStep set B there from the Fig. 5 study's 20 seeds).",
         "",
         "| world | rule | " + " | ".join(header for _, header, _ in COLUMNS) + " |",
         "|" + "---|" * (2 + len(COLUMNS)),
     ]
     for scene, sensors in WORLDS:
         for rule in RULE_NAMES:
-            runs = results.get(case_key(scene, rule), [])
+            runs = results.get(case_key(scene, rule, sensors), [])
             cells = " | ".join(cell(runs, key, form) for key, _, form in COLUMNS)
             lines.append(f"| {scene} ({sensors}) | {rule} | {cells} |")
-        name = f"family_{scene}.png"
-        draw_world(out / name, scene, results)
+            theirs = lpz_measured.FAMILY.get((scene, sensors, rule))
+            if theirs:
+                marks = " | ".join(
+                    form.format(theirs[key]) if key in theirs else "" for key, _, form in COLUMNS
+                )
+                lines.append(
+                    f"| {scene} ({sensors}) | *LpzRobots' measurement*, {rule} | {marks} |"
+                )
+        name = f"family_{world_name(scene, sensors)}.png"
+        draw_world(out / name, scene, sensors, results)
     lines += [""]
-    lines += [f"![{scene}: every rule](family_{scene}.png)" for scene, _ in WORLDS]
+    lines += [
+        f"![{scene}, {sensors}: every rule](family_{world_name(scene, sensors)}.png)"
+        for scene, sensors in WORLDS
+    ]
     lines += [""]
     return lines
 
 
-def draw_world(path: Path, scene: str, results: Results) -> None:
+def world_name(scene: str, sensors: str) -> str:
+    """The figure's name: the world, with the sensors where they are not the paper's."""
+    return case_key(scene, "", sensors).split("/")[1]
+
+
+def draw_world(path: Path, scene: str, sensors: str, results: Results) -> None:
     """One panel per rule: every seed's x-y path in this world, on shared axes."""
     figure, axes = plt.subplots(
         1, len(RULE_NAMES), figsize=(3.6 * len(RULE_NAMES), 3.8), sharex=True, sharey=True
     )
     for axis, rule in zip(np.atleast_1d(axes), RULE_NAMES, strict=True):
-        for run in results.get(case_key(scene, rule), []):
+        for run in results.get(case_key(scene, rule, sensors), []):
             axis.plot(run.position[:, 0], run.position[:, 1], lw=0.5, label=f"seed {run.seed}")
             axis.plot(*run.position[0, :2], "go", ms=3)
         axis.set_title(rule, fontsize=10)
         axis.set_aspect("equal", adjustable="box")
         axis.tick_params(labelsize=7)
-    figure.suptitle(f"{scene}: x-y paths of every rule (green dot: start)")
+    figure.suptitle(f"{scene}, {sensors} sensors: x-y paths of every rule (green dot: start)")
     figure.tight_layout()
     save_figure(figure, path, dpi=85)
     plt.close(figure)

@@ -290,3 +290,27 @@ def emergence_times() -> dict[int, float | None]:
 def steady_speeds() -> dict[int, float | None]:
     """LpzRobots' steady speed per seed (diameters/s) by our definition."""
     return {s: metrics.steady_speed(np.array(v)) for s, v in EMERGENCE_WINDOW_SPEEDS.items()}
+
+
+# The rule family in LpzRobots' sphere, 5 seeds each (seeds 1-5), plane 10 min, corridor
+# 20 min (wall faces at radius 9 and 11), each rule at its stock settings with LpzRobots'
+# stock noise (level 0.1): `start_opt -ctrl sox|dep -robot era -sensors axis|ir [-plane]`,
+# a copy of sphere_corridor's main.cpp whose -ctrl adds `new Sox(Sox::getDefaultConf())` and
+# `new DEP(DEP::getDefaultConf())`. Medians over the seeds; InvertMotorNStep set B from the
+# Fig. 5 study's 20 seeds (studies.py). Keys: (scene, sensors, rule) -> {summary key: value}.
+FAMILY_COMMAND = (
+    f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -ctrl RULE -robot era -sensors KIND "
+    "[-plane] -r SEED`, seeds 1-5, plane 10 min, corridor 20 min"
+)
+FAMILY: dict[tuple[str, str, str], dict[str, float]] = {
+    ("plane", "axis", "sox"): {"mean_speed": 1.22},
+    ("plane", "ir", "sox"): {"mean_speed": 1.66},
+    ("plane", "axis", "dep"): {"mean_speed": 3.91},
+    ("plane", "ir", "dep"): {"mean_speed": 1.21},
+    ("corridor", "axis", "sox"): {"longest_lap_run": 7.5, "moving_share": 0.97},
+    ("corridor", "ir", "sox"): {"longest_lap_run": 2.2, "moving_share": 0.77},
+    ("corridor", "axis", "dep"): {"longest_lap_run": 48.6, "moving_share": 1.0},
+    ("corridor", "ir", "dep"): {"longest_lap_run": 8.6, "moving_share": 0.96},
+    ("corridor", "axis", "invertmotornstep"): {"longest_lap_run": 5.8},
+    ("corridor", "ir", "invertmotornstep"): {"longest_lap_run": 10.6},
+}

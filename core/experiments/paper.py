@@ -55,6 +55,10 @@ class Experiment(BaseModel):
     tried: str = Field(
         default="", description="What else was tried for this claim, and what it gave."
     )
+    own: str = Field(
+        default="",
+        description="The settings this experiment uses on its own, in words, for its verdict.",
+    )
     judge: Judge = Field(description="Module-level (or partial of one): workers unpickle it.")
     figures: tuple[tuple[str, Draw], ...] = Field(
         default=(),
@@ -130,6 +134,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "set B 0.05). Under the older, stiffer servo eps_C 0.03 circled 0.50. Some seeds circle "
         "most of the time, others rock at the bottom: the spread is wide.",
         settings={"controller": {"eps_c": 0.1}},
+        own="the paper's rule at eps_C 0.1 (its default 0.03 circled 0.09 of the time)",
         judge=judge_basin_circling,
         figures=(("fig3_basin.png", draw_basin),),
     ),
@@ -167,6 +172,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "seeds it does not get round twice. The study below runs both rules and five "
         "InvertMotorNStep settings, as LpzRobots did.",
         settings=CORRIDOR_SETTINGS,
+        own="InvertMotorNStep set B, not the paper's rule (which flips the claim)",
         judge=partial(judge_fewer_laps_than, other="corridor_ir"),
         figures=(("fig5_corridor.png", partial(draw_corridor, other="corridor_ir")),),
     ),
@@ -184,6 +190,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "steps 2 the IR sphere goes round 10 to 11 laps in a row against 2 to 4 for axis sensors; "
         "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
         settings=CORRIDOR_SETTINGS,
+        own="InvertMotorNStep set B, not the paper's rule",
         judge=judge_laps_in_a_row,
     ),
     Experiment(
@@ -201,6 +208,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "1/5 at 0.1, 4/5 (5/10 over 10 seeds) at 0.3, and 8/10 at eps_C 0.1 with eps_A 0.02, "
         "which this experiment uses; InvertMotorNStep: set A 0/5, set B 4/5.",
         settings={"controller": {"eps_c": 0.1, "eps_a": 0.02}},
+        own="the paper's rule at eps_C 0.1 and eps_A 0.02 (defaults 0.03 and 0.1: 2/5 left), "
+        "wells 0.4 deep from the saddles (0.7 held the sphere for minutes)",
         judge=judge_wells_escaped,
         figures=(("hills.png", draw_hills),),
     ),

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
+from letitroll.core.experiments.claims import claims_section, emergence_section
+from letitroll.core.experiments.eras import matrix_section
 from letitroll.core.experiments.family import family_section
 from letitroll.core.experiments.paper import Experiment
 from letitroll.core.experiments.results import Outcome, Results, values
@@ -64,7 +66,8 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
         f"- Paper: {experiment.claim}",
         f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
         f"- Measured: {numbers}.",
-        f"- Verdict: **{verdict}**.",
+        f"- Verdict: **{verdict}**"
+        + (f" (with this experiment's own settings: {experiment.own})." if experiment.own else "."),
         *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
         "",
         *(f"![{experiment.title}]({name})" for name, _ in experiment.figures),
@@ -114,19 +117,20 @@ def write_report(
             else []
         ),
         "",
-        "## Verdicts",
-        "",
     ]
+    lines += matrix_section(results) + emergence_section(results)
+    lines += ["## Verdicts", ""]
     for experiment in experiments:
         draw_figures(out, experiment, results, quick)
         lines += verdict_section(experiment, results, quick)
+    lines += claims_section(results)
     if studies:
         lines += ["## Parameter studies", ""]
         for study in studies:
             lines += study_section(study, results)
     if family:
         lines += family_section(results, out, quick)
-    claims = {e.key: results[e.key] for e in experiments}
+    claims = {e.key: results[e.key] for e in experiments if e.key in results}
     lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"
     write_atomically(report, "\n".join(lines) + "\n")

@@ -17,6 +17,8 @@ from pydantic import BaseModel
 
 from letitroll.core import metrics
 from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
+from letitroll.core.experiments.eras import SEEDS as ERA_SEEDS
+from letitroll.core.experiments.eras import era_experiments
 from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
 from letitroll.core.experiments.family import family_experiments
 from letitroll.core.experiments.paper import EXPERIMENTS, Experiment
@@ -28,6 +30,7 @@ from letitroll.core.loop.batch import run_many
 from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.loop.session import Session
 
+ERA_EXPERIMENTS = tuple(era_experiments())  # every claim in both eras, three controllers
 QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing
 FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures
 Progress = Callable[[int, int], None]  # (runs done, runs in all)
@@ -125,6 +128,8 @@ def reproduce(
         cases = tuple(case for study in STUDIES for case in study.experiments())
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
         results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
+        era_seeds = QUICK_STUDY_SEEDS if quick else ERA_SEEDS
+        results |= run_all(era_seeds, quick, progress=progress, experiments=ERA_EXPERIMENTS)
         family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS
         family = tuple(family_experiments())
         results |= run_all(family_seeds, quick, progress=progress, experiments=family)

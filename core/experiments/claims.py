@@ -1,0 +1,278 @@
+"""The paper's claims that its figures do not carry alone, judged from the era runs (eras.py):
+emergence against LpzRobots', Fig. 6's balancing at the corridor's wall, the two rolling
+modes and the jumps of free space, the basin's explanation, and 'high velocity, large
+distances'. Each reads the details ``reproduce.motion_details`` adds to a run's summary.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from letitroll.core.experiments import lpz_measured
+from letitroll.core.experiments.eras import CONTROLLERS, ERA_LABELS, case_key, conditions
+from letitroll.core.experiments.results import CaseResult, Results, values
+from letitroll.core.experiments.studies import describe_p, mann_whitney_p
+from letitroll.core.metrics import MODE_WINDOW, ONE_AXIS_RATIO, THREE_AXIS_RATIO
+
+# LpzRobots' sphere on its plane (studies.py's Fig. 4 note: InvertMotorNStep sets A and B,
+# 10 seeds x 20 min): its mean speeds ranged over these, in diameters per second.
+LPZ_PLANE_SPEEDS = (1.7, 2.4)
+
+
+def _label(era: str, controller: str) -> str:
+    return f"{next(c[1] for c in CONTROLLERS if c[0] == controller)}, {ERA_LABELS[era]}"
+
+
+def _runs(results: Results, era: str, controller: str, experiment: str) -> list[CaseResult]:
+    return results.get(case_key(era, controller, experiment), [])
+
+
+def _present(results: Results) -> list[tuple[str, str]]:
+    return [c for c in conditions() if _runs(results, *c, "free_axis")]
+
+
+def quartiles(data: np.ndarray) -> str:
+    """'median [Q1-Q3], range a-b' of the finite values."""
+    finite = data[np.isfinite(data)]
+    if not len(finite):
+        return "never"
+    q1, median, q3 = np.percentile(finite, [25, 50, 75])
+    return f"{median:.1f} [{q1:.1f}-{q3:.1f}], {finite.min():.1f}-{finite.max():.1f}"
+
+
+def emergence_section(results: Results) -> list[str]:
+    """When rolling emerged in free space (axis sensors), per condition, beside LpzRobots'."""
+    present = _present(results)
+    if not present:
+        return []
+    theirs = np.array([np.nan if t is None else t for t in lpz_measured.emergence_times().values()])
+    steady_theirs = np.array([v or np.nan for v in lpz_measured.steady_speeds().values()])
+    lines = [
+        "## When rolling emerges",
+        "",
+        "The time of emergence is the start of the first 10 s (two 5 s windows) in which the "
+        "speed holds half of the run's steady speed (its mean from 60 s on, past the early "
+        "overshoot): noise-driven fluctuation first, then sustained rolling (core/metrics.py). "
+        "LpzRobots' times are the same definition applied to its sphere's 5 s window speeds: "
+        f"{lpz_measured.EMERGENCE_COMMAND}, measured {lpz_measured.LPZ_DATE}.",
+        "",
+        "| condition | rolled | emergence (s): median [quartiles], range | steady speed (d/s) |",
+        "|---|---|---|---|",
+    ]
+    for era, controller in present:
+        runs = _runs(results, era, controller, "free_axis")
+        times = values(runs, "emergence_time_s")
+        steady = values(runs, "steady_speed")
+        lines.append(
+            f"| {_label(era, controller)} | {int(np.isfinite(times).sum())}/{len(runs)} | "
+            f"{quartiles(times)} | {np.nanmedian(steady):.2f} |"
+        )
+    lines.append(
+        f"| *LpzRobots' measurement*, InvertMotorNStep (2006 settings, cInit 0.01) | "
+        f"{int(np.isfinite(theirs).sum())}/{len(theirs)} | {quartiles(theirs)} | "
+        f"{np.nanmedian(steady_theirs):.2f} |"
+    )
+    lines += [""]
+    return lines
+
+
+def _pooled(results: Results, conditions_: list[tuple[str, str]], experiment: str, key: str):
+    return np.concatenate(
+        [values(_runs(results, *c, experiment), key) for c in conditions_] or [np.zeros(0)]
+    )
+
+
+def balancing_section(results: Results) -> list[str]:
+    """Fig. 6: rolling along the corridor's wall about one kept axis, IR against axis."""
+    present = _present(results)
+    if not present:
+        return []
+    lines = [
+        "### Fig. 6: balancing at the curved wall, the rotation axis kept",
+        "",
+        "- Paper: the IR sphere balances carefully at the wall so that the rotation about one "
+        "axis is preserved; much better with IR than with axis sensors.",
+        f"- Measured as: consecutive {MODE_WINDOW:g} s windows touching a wall most of the "
+        f"time, rolling about one body axis (the smallest mass swing under {ONE_AXIS_RATIO} of "
+        "the largest: that mass only steers) and the same axis as the window before; share "
+        "of the run so spent, and the stretches of 10 s or more.",
+        "",
+        "| condition | IR: share | IR: stretches >= 10 s per 10 min, longest (s) | axis: "
+        "share | axis: stretches, longest | p (share) | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    holds = []
+    for era, controller in present:
+        cells, shares = [], []
+        for experiment in ("corridor_ir", "corridor_axis"):
+            runs = _runs(results, era, controller, experiment)
+            share = values(runs, "balancing_share")
+            long = [d for r in runs for d in r.summary.get("balancing_s", []) if d >= 10]
+            minutes = sum(r.summary["seconds"] for r in runs) / 60 or math.nan
+            cells += [
+                f"{np.nanmean(share):.3f}",
+                f"{10 * len(long) / minutes:.2f}, {max(long, default=0):.0f}",
+            ]
+            shares.append(share)
+        p = mann_whitney_p(*shares)
+        ok = np.nanmean(shares[0]) > np.nanmean(shares[1]) and p < 0.05
+        verdict = "holds" if ok else "fails"
+        if ok:
+            holds.append(_label(era, controller))
+        lines.append(
+            f"| {_label(era, controller)} | {' | '.join(cells)} | {describe_p(p)} | {verdict} |"
+        )
+    lines += ["", f"- Verdict: holds under {'; '.join(holds) or 'none'}.", ""]
+    return lines
+
+
+def modes_section(results: Results) -> list[str]:
+    """Free space: the two rolling modes and the jumps, per condition and sensor kind."""
+    present = _present(results)
+    if not present:
+        return []
+    lines = [
+        "### Free space: two rolling modes and the jumps",
+        "",
+        "- Paper: the sphere rolls about one body axis with that axis's mass steering, "
+        "repeatedly, and alternatively with all three masses shifting on an equal footing; "
+        "occasionally it jumps (a sudden synchronous vertical motion of the masses).",
+        f"- Measured as: in each {MODE_WINDOW:g} s window of rolling, each mass's swing (the "
+        f"standard deviation of its motor value); one axis: the smallest under "
+        f"{ONE_AXIS_RATIO} of the largest; equal footing: over {THREE_AXIS_RATIO}; mixed "
+        "between. A jump: the centre more than 0.05 diameters above its median height.",
+        "",
+        "| condition | sensors | one axis | equal footing | mixed | steering axis changes "
+        "per one-axis window | jumps per 10 min | jump height (d): median, max | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    holds = []
+    for era, controller in present:
+        for experiment, sensors in (("free_axis", "axis"), ("free_ir", "ir")):
+            runs = _runs(results, era, controller, experiment)
+            one = np.nanmean(values(runs, "one_axis_share"))
+            three = np.nanmean(values(runs, "three_axis_share"))
+            mixed = np.nanmean(values(runs, "mixed_share"))
+            switch = np.nanmean(values(runs, "axis_switch_rate"))
+            heights = np.array([h for r in runs for h in r.summary.get("hop_heights", [])])
+            minutes = sum(r.summary["seconds"] for r in runs) / 60 or math.nan
+            jumped = sum(bool(r.summary.get("hop_count")) for r in runs)
+            ok = one >= 0.05 and three >= 0.05 and jumped >= len(runs) / 2
+            if ok:
+                holds.append(f"{_label(era, controller)} ({sensors})")
+            height = f"{np.median(heights):.2f}, {heights.max():.2f}" if len(heights) else "-"
+            lines.append(
+                f"| {_label(era, controller)} | {sensors} | {one:.2f} | {three:.2f} | "
+                f"{mixed:.2f} | {switch:.2f} | {10 * len(heights) / minutes:.1f} | {height} | "
+                f"{'holds' if ok else 'fails'} |"
+            )
+    lines += [
+        "",
+        "- Verdict (both modes in at least 5 % of the rolling each, jumps in half the seeds "
+        f"or more): holds under {'; '.join(holds) or 'none'}.",
+        "",
+    ]
+    return lines
+
+
+def basin_section(results: Results) -> list[str]:
+    """The basin's explanation: not centrifugal, all three axes involved."""
+    present = _present(results)
+    if not present:
+        return []
+    lines = [
+        "### Fig. 3: why the sphere circles in the basin",
+        "",
+        "- Paper: circling at a constant height on the steep side is not an effect of "
+        "centrifugal forces (the sphere is too slow); it is a regime of shifting the masses in "
+        "which all three axes are involved, not the one-axis mode.",
+        "- Measured as: over the 10 s stretches spent circling, v^2/r over g times the "
+        "floor's slope at r (the slope from the run's own heights; about 1 would be a ball "
+        "held up by its speed alone), and the shares of the rolling modes in the basin runs.",
+        "",
+        "| condition | seeds that circled | centrifugal ratio: mean (range) | one axis | "
+        "equal footing | mixed | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    holds = []
+    for era, controller in present:
+        runs = _runs(results, era, controller, "basin_axis")
+        ratio = values(runs, "centrifugal_ratio")
+        finite = ratio[np.isfinite(ratio)]
+        one = np.nanmean(values(runs, "one_axis_share"))
+        three = np.nanmean(values(runs, "three_axis_share"))
+        mixed = np.nanmean(values(runs, "mixed_share"))
+        ok = len(finite) > 0 and np.mean(finite) < 0.5 and three + mixed > one
+        if ok:
+            holds.append(_label(era, controller))
+        spread = (
+            f"{finite.mean():.2f} ({finite.min():.2f}-{finite.max():.2f})" if len(finite) else "-"
+        )
+        lines.append(
+            f"| {_label(era, controller)} | {len(finite)}/{len(runs)} | {spread} | {one:.2f} | "
+            f"{three:.2f} | {mixed:.2f} | {'holds' if ok else 'fails' if len(finite) else '-'} |"
+        )
+    lines += [
+        "",
+        "- Verdict (circling seeds with a mean ratio under 0.5, and more rolling with several "
+        f"masses than about one axis): holds under {'; '.join(holds) or 'none'}.",
+        "",
+    ]
+    return lines
+
+
+def speed_section(results: Results) -> list[str]:
+    """'Systematic rolling movements covering large distances with high velocity'."""
+    present = _present(results)
+    if not present:
+        return []
+    low, high = LPZ_PLANE_SPEEDS
+    theirs = np.array([v or np.nan for v in lpz_measured.steady_speeds().values()])
+    lines = [
+        "### Abstract: large distances with high velocity",
+        "",
+        "- Paper: after a short time the robot rolls systematically, covering large distances "
+        "with high velocity (no numbers; Fig. 2's 200 min paths span some hundreds of "
+        "diameters).",
+        f"- LpzRobots' sphere (*their measurement*): mean speed {low}-{high} d/s with "
+        "InvertMotorNStep sets A and B (10 seeds x 20 min, studies.py); steady speed "
+        f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP 3.91, Sox "
+        "1.22 (axis sensors, family table).",
+        "",
+        "| condition | sensors | mean speed (d/s) | fastest second (d/s) | path (d) | net "
+        "displacement (d) | minutes | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    holds = []
+    for era, controller in present:
+        for experiment, sensors in (("free_axis", "axis"), ("free_ir", "ir")):
+            runs = _runs(results, era, controller, experiment)
+            speed = values(runs, "mean_speed")
+            ok = np.nanmedian(speed) >= low
+            if ok:
+                holds.append(f"{_label(era, controller)} ({sensors})")
+            lines.append(
+                f"| {_label(era, controller)} | {sensors} | {np.nanmean(speed):.2f} | "
+                f"{np.nanmean(values(runs, 'max_speed_1s')):.2f} | "
+                f"{np.nanmean(values(runs, 'path_length')):.0f} | "
+                f"{np.nanmean(values(runs, 'net_displacement')):.0f} | "
+                f"{runs[0].summary['seconds'] / 60:.3g} | {'holds' if ok else 'fails'} |"
+            )
+    lines += [
+        "",
+        f"- Verdict (median speed at least LpzRobots' lowest, {low} d/s): holds under "
+        f"{'; '.join(holds) or 'none'}.",
+        "",
+    ]
+    return lines
+
+
+def claims_section(results: Results) -> list[str]:
+    """Every section above, under one heading (empty without era runs)."""
+    parts = balancing_section(results) + modes_section(results)
+    parts += basin_section(results) + speed_section(results)
+    if not parts:
+        return []
+    return ["## Claims beyond the figures", "", *parts]

@@ -1,0 +1,93 @@
+"""The measures behind the report's new claims, on synthetic runs whose answers are known,
+and the era conditions the first table is made of."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+import pytest
+
+from letitroll.core import metrics
+from letitroll.core.experiments import eras
+from letitroll.core.experiments.paper import EXPERIMENTS
+
+T = np.arange(0, 60.0, 0.05)
+
+
+def motors(amplitudes: tuple[float, float, float], offsets=(0.0, 0.0, 0.0)) -> np.ndarray:
+    phases = (0.0, np.pi / 2, np.pi)
+    rows = zip(amplitudes, offsets, phases, strict=True)
+    return np.column_stack([o + a * np.sin(2 * np.pi * 0.7 * T + p) for a, o, p in rows])
+
+
+def rolling_line(speed: float = 2.0) -> np.ndarray:
+    return np.column_stack([speed * T, np.zeros_like(T)])
+
+
+def test_one_axis_rolling_is_told_from_all_three_masses_shifting():
+    modes, axes = metrics.rolling_modes(T, rolling_line(), motors((0.05, 0.8, 0.8), (0.3, 0, 0)))
+    assert np.all(modes == metrics.ONE_AXIS) and np.all(axes == 0)
+    modes, _ = metrics.rolling_modes(T, rolling_line(), motors((0.7, 0.8, 0.75)))
+    assert np.all(modes == metrics.THREE_AXES)
+    still, _ = metrics.rolling_modes(T, np.zeros((len(T), 2)), motors((0.7, 0.8, 0.75)))
+    assert np.all(still == metrics.STILL)
+    shares = metrics.mode_shares(T, rolling_line(), motors((0.8, 0.05, 0.8)))
+    assert shares["one_axis_share"] == 1.0 and shares["three_axis_share"] == 0.0
+
+
+def test_hops_are_excursions_above_the_resting_height():
+    z = np.full(len(T), 0.49)
+    z[100:110] = 0.49 + np.array([0.02, 0.06, 0.1, 0.12, 0.1, 0.06, 0.02, 0.0, 0.0, 0.0])
+    z[500:503] = 0.49 + 0.3
+    heights = metrics.hops(z)
+    np.testing.assert_allclose(heights, [0.12, 0.3])
+    assert len(metrics.hops(np.full(len(T), 0.49))) == 0
+
+
+def test_wall_balancing_is_rolling_along_a_wall_about_one_kept_axis():
+    angle = 2.0 * T / 10.5  # round the corridor's outer wall (radius 10.5) at 2 d/s
+    xy = 10.5 * np.column_stack([np.cos(angle), np.sin(angle)])
+    kept = metrics.wall_balancing(T, xy, motors((0.05, 0.8, 0.8)), (0.0, 0.0), 10.0, 2.0)
+    assert kept.sum() == pytest.approx(55.0)  # the whole minute but its last part window
+    middle = 10.0 * np.column_stack([np.cos(angle), np.sin(angle)])  # off the walls
+    assert not len(metrics.wall_balancing(T, middle, motors((0.05, 0.8, 0.8)), (0, 0), 10, 2))
+    equal = metrics.wall_balancing(T, xy, motors((0.8, 0.8, 0.8)), (0.0, 0.0), 10.0, 2.0)
+    assert not len(equal)
+
+
+def test_the_centrifugal_ratio_of_a_circle_on_a_bowl():
+    """Circling at r = 5 on z = 0.02 r^2 at v = 1: v^2/r over g dz/dr = 0.2 / (9.81 * 0.2)."""
+    r, v, b = 5.0, 1.0, 0.02
+    angle = v * T / r
+    xy = r * np.column_stack([np.cos(angle), np.sin(angle)])
+    wobble = r + 0.3 * np.sin(0.5 * T)  # some spread of radius, to fit the bowl's shape by
+    xy = xy * (wobble / r)[:, None]
+    z = b * wobble**2 + 0.5
+    ratio = metrics.centrifugal_ratio(T, xy, z, (0.0, 0.0))
+    assert ratio == pytest.approx((v**2 / r) / (9.81 * 2 * b * r), rel=0.1)
+    assert metrics.centrifugal_ratio(T, rolling_line(), 0.5 + 0 * T, (0.0, 0.0)) is None
+
+
+def test_every_claim_runs_under_six_conditions_with_its_judge_pointed_within_it():
+    cases = eras.era_experiments()
+    assert len(cases) == 6 * len(EXPERIMENTS)
+    keys = {c.key for c in cases}
+    assert len(keys) == len(cases)
+    for case in cases:
+        judge = case.judge
+        if isinstance(judge, partial) and "other" in judge.keywords:
+            assert judge.keywords["other"] in keys
+            assert judge.keywords["other"].rsplit("/", 1)[0] == case.key.rsplit("/", 1)[0]
+        config = case.config(seed=1)
+        era, controller = case.key.split("/")[1:3]
+        assert config.robot_preset == era
+        assert config.robot.servo_kind == ("pid2005" if era == "paper2006" else "pid2007")
+        assert config.controller.rule == (
+            "homeokinetic" if controller == "homeokinetic" else "invertmotornstep"
+        )
+        assert (config.sensors.noise == eras.SET_A_NOISE) == (controller == "set_a")
+    basin = next(c for c in cases if c.key == "era/paper2006/homeokinetic/basin_axis")
+    assert basin.config(0).controller.eps_c == 0.1  # the experiment's own rate stays
+    corridor = next(c for c in cases if c.key == "era/lpzrobots/homeokinetic/corridor_ir")
+    assert corridor.config(0).controller.rule == "homeokinetic"  # not the experiment's set B
