@@ -59,7 +59,8 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
     """One experiment's claim, settings, our numbers, verdict, and its figures (drawn already)."""
     verdict, numbers = experiment.judge(results[experiment.key], results)
     settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
-    minutes = experiment.duration(quick) / 60
+    runs = results[experiment.key]
+    minutes = runs[0].summary["seconds"] / 60 if runs else experiment.duration(quick) / 60
     return [
         f"### {experiment.figure}: {experiment.title} ({minutes:g} min per seed)",
         "",
@@ -96,10 +97,12 @@ def write_report(
     controller: BaseModel | None = None,
     studies: Sequence[Study] = (),
     family: bool = False,
+    note: str = "",
 ) -> Path:
     """Draw every figure into ``out`` and write ``out/report.md``; returns its path. With
-    ``family`` the results hold the rule-family cases too, and their section is written."""
-    seeds = len(next(iter(results.values())))
+    ``family`` the results hold the rule-family cases too, and their section is written;
+    ``note`` says how this report's runs differ from ``reproduce``'s (a cut-down run)."""
+    seeds = len(results[experiments[0].key]) if experiments else 0
     made = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Reproducing 'Let it roll'",
@@ -107,6 +110,7 @@ def write_report(
         f"{seeds} seeds per experiment{QUICK_NOTE if quick else ''}; made {made} by "
         "`letitroll reproduce`. Default settings except where an experiment says otherwise "
         "(its `settings`, shown below); sphere diameter 1, lengths in diameters.",
+        *(["", note] if note else []),
         *(
             [
                 "",
