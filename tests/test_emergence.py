@@ -31,9 +31,14 @@ def test_a_fresh_session_has_not_emerged_and_a_reset_forgets():
     assert session.emergence_time_s is None and session.status().emergence_s == (None,)
 
 
-def test_a_resumed_session_keeps_its_snapshots_emergence():
+def test_a_resumed_session_keeps_its_snapshots_emergence_once_settled():
+    """After two minutes the steady speed is known and the time final: a snapshot keeps it.
+    Before, the time is provisional, so a snapshot leaves it out and the resumed session
+    measures afresh."""
     session = Session(SessionConfig(seed=2))
     session.run(60.0)
+    assert session.emergence_time_s is not None and session.snapshot().emergence_time_s is None
+    session.run(70.0)
     before = session.emergence_time_s
     resumed = Session.from_snapshot(session.snapshot())
     assert before is not None and resumed.emergence_time_s == pytest.approx(before)

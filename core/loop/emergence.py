@@ -5,6 +5,7 @@ memory that does not grow with the run. The Status carries it to viewers."""
 from __future__ import annotations
 
 from letitroll.core.loop.recorder import Trajectory
+from letitroll.core.metrics import EMERGENCE_BIN, STEADY_FROM
 from letitroll.core.metrics_stream import EmergenceStream, Travel
 
 
@@ -31,6 +32,14 @@ class EmergenceWatch:
         """Sphere ``robot``'s emergence time (s), or None: not (yet) rolling steadily."""
         pinned = self.pinned[robot]
         return pinned if pinned is not None else self.streams[robot].time()
+
+    def settled(self, robot: int) -> float | None:
+        """The time once the run has its steady speed (2 x STEADY_FROM of windows), so that
+        a snapshot keeps only a value that will not change; before that None."""
+        stream = self.streams[robot]
+        if self.pinned[robot] is not None:
+            return self.pinned[robot]
+        return stream.time() if stream.count * EMERGENCE_BIN >= 2 * STEADY_FROM else None
 
     def times(self) -> tuple[float | None, ...]:
         return tuple(self.time(r) for r in range(len(self.streams)))

@@ -349,7 +349,7 @@ class Session:
             if len(trajectory.t)
             else slice(0, 0)
         )
-        emergence = self.emergence_time_s
+        emergence = self.emergence.settled(0)  # a provisional time would be pinned on resume
         learning = {f.name: getattr(self.arrays, f.name).tolist() for f in fields(ControllerArrays)}
         return snapshot_format.Snapshot(
             format_version=snapshot_format.FORMAT_VERSION,
