@@ -118,3 +118,18 @@ def test_a_snapshot_from_before_the_motor_sign_resumes_with_the_old_one():
     del data["config"]["robot"]["motor_sign"]
     assert Snapshot.model_validate(data).config.robot.motor_sign == 1
     assert SessionConfig().robot.motor_sign == -1  # a new config: LpzRobots' way
+
+
+def test_the_papers_rule_learns_alike_under_either_motor_sign():
+    """Mirrored start (C, H, A negated) under the other sign: the very same run, so the
+    motors' sign cannot change the paper's rule's statistics (DESIGN.md), unlike the rules
+    that start from C = I or A = I."""
+    paths = []
+    for sign in (1, -1):
+        session = Session(SessionConfig.model_validate({"seed": 3, "robot": {"motor_sign": sign}}))
+        if sign == -1:
+            for name in ("C", "A", "H"):
+                getattr(session.arrays, name)[...] *= -1
+        paths.append(session.run(20.0).position[:, 0, :2])
+    assert np.abs(paths[0][-1] - paths[0][0]).max() > 5.0  # it rolled
+    np.testing.assert_array_equal(paths[0], paths[1])

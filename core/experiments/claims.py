@@ -189,8 +189,11 @@ def basin_section(results: Results) -> list[str]:
         "centrifugal forces (the sphere is too slow); it is a regime of shifting the masses in "
         "which all three axes are involved, not the one-axis mode.",
         "- Measured as: over the 10 s stretches spent circling, v^2/r over g times the "
-        "floor's slope at r (the slope from the run's own heights; about 1 would be a ball "
-        "held up by its speed alone), and the shares of the rolling modes in the basin runs.",
+        "floor's slope at r (the slope from the run's own heights), and the shares of the "
+        "rolling modes in the basin runs. A ball rolling round passively, held up by its "
+        "speed alone, has m / (m + I/r^2): about 0.83 for this sphere (mass 4, the shell's "
+        "I = 0.1 and the masses' about 0.1); the claim holds where the ratio is well below "
+        "that (under 0.5).",
         "",
         "| condition | seeds that circled | centrifugal ratio: mean (range) | one axis | "
         "equal footing | mixed | verdict |",
@@ -234,8 +237,7 @@ def speed_section(results: Results) -> list[str]:
         "### Abstract: large distances with high velocity",
         "",
         "- Paper: after a short time the robot rolls systematically, covering large distances "
-        "with high velocity (no numbers; Fig. 2's 200 min paths span some hundreds of "
-        "diameters).",
+        "with high velocity (it gives no numbers).",
         f"- LpzRobots' sphere (*their measurement*): mean speed {low}-{high} d/s with "
         "InvertMotorNStep sets A and B (10 seeds x 20 min, studies.py); steady speed "
         f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP 3.91, Sox "
