@@ -10,7 +10,6 @@ paper's rule only, and its verdict line names them; InvertMotorNStep runs its se
 
 from __future__ import annotations
 
-import math
 from functools import partial
 from typing import Any
 
@@ -208,13 +207,3 @@ def matrix_section(
         ]
     lines += [""]
     return lines
-
-
-def era_holds(results: Results, experiments: tuple[Experiment, ...] = EXPERIMENTS) -> dict:
-    """How many (claim, controller) cells hold per era: the number the default is chosen by."""
-    counts: dict[str, float] = {}
-    for era, controller in conditions():
-        for experiment in experiments:
-            verdict, _ = verdict_cell(results, experiment, era, controller)
-            counts[era] = counts.get(era, 0) + (verdict == "reproduced")
-    return {era: counts.get(era, math.nan) for era in ROBOT_PRESET_NAMES}
