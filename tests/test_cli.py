@@ -128,6 +128,9 @@ def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     assert report["end_to_end_plane_axis_4_runs_1min_x4_sim_seconds_per_wall_second"] > 0
     assert report["batched_over_bare_batch_ratio"] > 0
     assert not any("lpzrobots" in key for key in report)  # no --peer given
+    # emergence by the report's definition, beside LpzRobots' measured constants
+    assert len(report["emergence_times_s"]) == 1 and len(report["steady_speeds_dps"]) == 1
+    assert report["emergence_lpz_measured_median_s"] == 5.0
 
 
 def test_bench_refuses_a_peer_folder_that_is_no_lpzrobots_build(letitroll: Cli, tmp_path) -> None:

@@ -221,8 +221,9 @@ def emergence_check(seeds: int) -> dict[str, Any]:
         "emergence_median_s": round(float(np.median(found)), 2) if found else None,
         "steady_speeds_dps": [None if v is None else round(v, 2) for v in steady],
         "emerged_within_60s": f"{within}/{seeds}",
-        "lpzrobots_emergence_median_s": round(float(np.median(theirs)), 2),
-        "lpzrobots_emergence_range_s": [min(theirs), max(theirs)],
+        # LpzRobots' constants as measured there (not timed now: those keys need --peer)
+        "emergence_lpz_measured_median_s": round(float(np.median(theirs)), 2),
+        "emergence_lpz_measured_range_s": [min(theirs), max(theirs)],
     }
 
 
