@@ -24,6 +24,7 @@ SESSION_OPTIONS = (
     session_option("--sensors", "sensors", "kind"),
     session_option("--seed", "seed"),
     session_option("--robots", "robots"),
+    session_option("--robot", "robot_preset"),
     session_option("--eps-c", "controller", "eps_c"),
     session_option("--eps-a", "controller", "eps_a"),
     session_option("--noise", "sensors", "noise"),
@@ -34,7 +35,7 @@ SESSION_OPTIONS = (
 
 
 def add_session_options(parser: argparse.ArgumentParser, options: tuple[Option, ...]) -> None:
-    """The session's flags (``options``), then --controller and --preset."""
+    """The session's flags (``options``), then --rule and --preset."""
     add_options(parser, options, DEFAULT_RULE)
     add_rule_arguments(parser)
 

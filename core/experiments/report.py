@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
+from letitroll.core.experiments.claims import claims_section, emergence_section
+from letitroll.core.experiments.eras import matrix_section
 from letitroll.core.experiments.family import family_section
 from letitroll.core.experiments.paper import Experiment
 from letitroll.core.experiments.results import Outcome, Results, values
@@ -57,14 +59,16 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
     """One experiment's claim, settings, our numbers, verdict, and its figures (drawn already)."""
     verdict, numbers = experiment.judge(results[experiment.key], results)
     settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
-    minutes = experiment.duration(quick) / 60
+    runs = results[experiment.key]
+    minutes = runs[0].summary["seconds"] / 60 if runs else experiment.duration(quick) / 60
     return [
         f"### {experiment.figure}: {experiment.title} ({minutes:g} min per seed)",
         "",
         f"- Paper: {experiment.claim}",
         f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
         f"- Measured: {numbers}.",
-        f"- Verdict: **{verdict}**.",
+        f"- Verdict: **{verdict}**"
+        + (f" (with this experiment's own settings: {experiment.own})." if experiment.own else "."),
         *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
         "",
         *(f"![{experiment.title}]({name})" for name, _ in experiment.figures),
@@ -93,10 +97,12 @@ def write_report(
     controller: BaseModel | None = None,
     studies: Sequence[Study] = (),
     family: bool = False,
+    note: str = "",
 ) -> Path:
     """Draw every figure into ``out`` and write ``out/report.md``; returns its path. With
-    ``family`` the results hold the rule-family cases too, and their section is written."""
-    seeds = len(next(iter(results.values())))
+    ``family`` the results hold the rule-family cases too, and their section is written;
+    ``note`` says how this report's runs differ from ``reproduce``'s (a cut-down run)."""
+    seeds = len(results[experiments[0].key]) if experiments else 0
     made = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Reproducing 'Let it roll'",
@@ -104,6 +110,7 @@ def write_report(
         f"{seeds} seeds per experiment{QUICK_NOTE if quick else ''}; made {made} by "
         "`letitroll reproduce`. Default settings except where an experiment says otherwise "
         "(its `settings`, shown below); sphere diameter 1, lengths in diameters.",
+        *(["", note] if note else []),
         *(
             [
                 "",
@@ -114,19 +121,20 @@ def write_report(
             else []
         ),
         "",
-        "## Verdicts",
-        "",
     ]
+    lines += matrix_section(results) + emergence_section(results)
+    lines += ["## Verdicts", ""]
     for experiment in experiments:
         draw_figures(out, experiment, results, quick)
         lines += verdict_section(experiment, results, quick)
+    lines += claims_section(results)
     if studies:
         lines += ["## Parameter studies", ""]
         for study in studies:
             lines += study_section(study, results)
     if family:
         lines += family_section(results, out, quick)
-    claims = {e.key: results[e.key] for e in experiments}
+    claims = {e.key: results[e.key] for e in experiments if e.key in results}
     lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"
     write_atomically(report, "\n".join(lines) + "\n")

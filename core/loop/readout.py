@@ -51,6 +51,10 @@ class Status:
     reinitialisations: NDArray[np.int64]  # (R,)
     rules: tuple[str, ...] = ()  # the learning rule each robot runs
     extra: Array | None = None  # (R, n, n) each rule's extra matrix, top-left (Session.status)
+    # (R,) when rolling emerged (s; None: not yet), and the steady speed (diameters/s) it is
+    # measured against; provisional in a run's first two minutes (core/loop/emergence.py)
+    emergence_s: tuple[float | None, ...] = ()
+    steady_speed: tuple[float | None, ...] = ()
 
 
 def push_velocity(rng: np.random.Generator, diameter: float) -> Array:
@@ -97,6 +101,8 @@ def status_of(session: Session) -> Status:
         reinitialisations=a.reinitialisations.copy(),
         rules=tuple(c.rule for c in session.config.robot_controllers()),
         extra=extra_matrices(session),
+        emergence_s=session.emergence.times(),
+        steady_speed=session.emergence.steady_speeds(),
     )
 
 

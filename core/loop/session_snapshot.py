@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from letitroll.core import metrics
 from letitroll.core import snapshot as snapshot_format
 from letitroll.core.controllers.arrays import ControllerArrays
 from letitroll.core.loop.recorder import Trajectory
@@ -34,9 +33,7 @@ def snapshot_of(session: Session, viewer: snapshot_format.ViewerBuffers | None =
         if len(trajectory.t)
         else slice(0, 0)
     )
-    emergence = session.emergence_time_s
-    if emergence is None and len(trajectory.t):
-        emergence = metrics.emergence_time(trajectory.t, trajectory.position[:, 0, :2])
+    emergence = session.emergence.settled(0)  # a provisional time would be pinned on resume
     learning = {f.name: getattr(session.arrays, f.name).tolist() for f in fields(ControllerArrays)}
     return snapshot_format.Snapshot(
         format_version=snapshot_format.FORMAT_VERSION,
