@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from letitroll.core.experiments.results import Outcome
 from letitroll.core.files import save_figure
@@ -40,6 +41,11 @@ def draw_trajectories(path: Path, outcome: Outcome) -> None:
         axis.set_aspect("equal", adjustable="datalim")
         axis.set_title(f"seed {run.seed}", fontsize=9)
         axis.tick_params(labelsize=7)
+        for coordinate in (axis.xaxis, axis.yaxis):  # 12k, not 12500 run into its neighbour
+            coordinate.set_major_locator(MaxNLocator(4))
+            coordinate.set_major_formatter(EngFormatter(sep=""))
+        axis.set_xlabel("x (diameters)", fontsize=8)
+        axis.set_ylabel("y (diameters)", fontsize=8)
     figure.suptitle(outcome.title)
     figure.tight_layout()
     save_figure(figure, path, dpi=90)
