@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from letitroll.app.history import History
-from letitroll.core.config import N_MOTORS, SessionConfig, merged_settings
+from letitroll.core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig, merged_settings
 from letitroll.core.controllers.registry import controller_config
 from letitroll.core.errors import first_error_line
 from letitroll.core.loop.readout import Poses, Status
@@ -78,6 +78,17 @@ def recommended_items(info: SceneInfo) -> list[tuple[tuple[str, ...], object]]:
         else:
             items.append(((key,), value))
     return items
+
+
+def robot_preset_settings(settings: dict[str, object], preset: str) -> dict[str, object]:
+    """A SessionConfig dump with another robot preset: the robot built anew from it, and the
+    sensor values any preset sets (the IR rays' inset, order, range, shape) left to it, so
+    that no value of the old era's robot carries over as if the user had set it."""
+    preset_sensor_keys = {key for p in ROBOT_PRESETS.values() for key in p.get("sensors", {})}
+    sensors = settings.get("sensors", {})
+    assert isinstance(sensors, dict)
+    kept = {key: value for key, value in sensors.items() if key not in preset_sensor_keys}
+    return settings | {"robot_preset": preset, "robot": {}, "sensors": kept}
 
 
 def scene_settings(settings: dict[str, object], info: SceneInfo) -> dict[str, object]:
@@ -196,6 +207,9 @@ class SimulationThread(threading.Thread):
             if not pending:  # an earlier queued request built it already
                 return
             settings = session.config.model_dump() | pending
+            preset = pending.get("robot_preset")
+            if isinstance(preset, str) and preset != session.config.robot_preset:
+                settings = robot_preset_settings(settings, preset)
             scene = pending.get("scene")
             switched = isinstance(scene, str) and scene != session.config.scene
             info = load_scene_info(str(scene)) if switched else self.scene_info

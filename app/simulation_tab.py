@@ -14,7 +14,7 @@ from letitroll.app.gui_values import (
     speed_of,
     whole_number,
 )
-from letitroll.core.config import SessionConfig
+from letitroll.core.config import ROBOT_PRESET_NAMES, SessionConfig
 
 
 class SimulationTab:
@@ -59,6 +59,13 @@ class SimulationTab:
         )  # fmt: skip
         parts.bindings.append(Binding(scene, lambda c: c.scene))
         scene.on_update(guarded("scene", lambda e: sim.rebuild(scene=str(e.target.value))))
+        robot = gui.add_dropdown(
+            "Robot", ROBOT_PRESET_NAMES, initial_value=config.robot_preset,
+            hint="The sphere of an era of LpzRobots: lpzrobots (since 2007, the default) or "
+            "paper2006 (the one the paper was made with); builds a new world",
+        )  # fmt: skip
+        parts.bindings.append(Binding(robot, lambda c: c.robot_preset))
+        robot.on_update(guarded("robot", lambda e: sim.rebuild(robot_preset=str(e.target.value))))
         low, high = field_bounds(SessionConfig, "robots")
         spheres = gui.add_slider(
             "Robots", int(low), int(high), 1, config.robots,
@@ -70,3 +77,4 @@ class SimulationTab:
         )
         parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed}
         parts.inputs |= {"reset": reset, "reseed": reseed, "scene": scene, "robots": spheres}
+        parts.inputs |= {"robot": robot}

@@ -223,3 +223,18 @@ def page(open_lab: Callable[[Lab], Page], lab: Lab) -> Iterator[Page]:
     page = open_lab(lab)
     yield page
     page.close()
+
+
+def test_the_robot_of_the_paper_s_era_is_one_choice_away(
+    page: Page, lab: Lab, console: list[str], show_tab: ShowTab, wait_for: Wait
+) -> None:
+    """The Simulation tab's Robot picks the 2006 sphere (its servo runs the new world) and
+    today's again, with no console error."""
+    show_tab(page, "Simulation")
+    choose(page, lab, "robot", "paper2006")
+    wait_for(lambda: lab.sim.frame.config.robot_preset == "paper2006", 30, "the 2006 sphere")
+    assert lab.session.config.robot.servo_kind == "pid2005"
+    choose(page, lab, "robot", "lpzrobots")
+    wait_for(lambda: lab.sim.frame.config.robot_preset == "lpzrobots", 30, "today's sphere")
+    assert lab.session.config.robot == SessionConfig().robot
+    assert not console, console

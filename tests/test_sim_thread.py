@@ -155,3 +155,22 @@ def test_each_scene_runs_what_its_experiment_uses_and_nothing_from_the_last_one(
     sim.submit(lambda s: s.set_controller("sox"), "rule switch")
     wait_for(lambda: sim.frame.config.controller.rule == "sox", what="sox")
     assert differences(sim.frame.config, sim.frame.scene_info) == ["controller.rule = sox"]
+
+
+def test_a_robot_preset_builds_that_era_s_robot_and_back(
+    sim: RecordingSimulation, wait_for: Callable[..., None]
+) -> None:
+    """paper2006 builds the 2006 sphere (its servo, stops, friction, IR from the shell), the
+    sensors' kind and noise kept; lpzrobots again gives today's sphere, nothing of 2006 left."""
+    today = SessionConfig()
+    kind, noise = sim.session.config.sensors.kind, sim.session.config.sensors.noise
+    sim.rebuild(robot_preset="paper2006")
+    wait_for(lambda: sim.session.config.robot_preset == "paper2006", what="the 2006 sphere")
+    robot, sensors = sim.session.config.robot, sim.session.config.sensors
+    assert (robot.servo_kind, robot.slider_stop, robot.friction) == ("pid2005", 1.1, 2.0)
+    assert (sensors.ir_inset, sensors.ir_order) == (0.0, "lpzrobots")
+    assert (sensors.kind, sensors.noise) == (kind, noise)
+    sim.rebuild(robot_preset="lpzrobots")
+    wait_for(lambda: sim.session.config.robot_preset == "lpzrobots", what="today's sphere")
+    assert sim.session.config.robot == today.robot
+    assert sim.session.config.sensors.ir_inset == today.sensors.ir_inset
