@@ -17,6 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from letitroll.app.sim_thread import MessageKind
 from letitroll.core.experiments.video import VideoError, VideoSettings, filming
 from letitroll.core.world.build import World
 
@@ -44,7 +45,7 @@ class RenderClock:
 class LabRecorder:
     """Keeps poses while recording; ``stop`` renders them into an MP4 in the background."""
 
-    def __init__(self, note: Callable[[str], None], radius: float = 0.5) -> None:
+    def __init__(self, note: Callable[[str, MessageKind], None], radius: float = 0.5) -> None:
         self.note = note
         self.radius = radius
         self.world: World | None = None
@@ -61,12 +62,14 @@ class LabRecorder:
             return
         if world is not self.world:
             self.recording = False
-            self.note("recording stopped: the world was rebuilt (press the button for the MP4)")
+            self.note(
+                "recording stopped: the world was rebuilt (press the button for the MP4)", "info"
+            )
             return
         self.frames.append(qpos.copy())
         if len(self.frames) >= MAX_FRAMES:
             self.recording = False
-            self.note(f"recording stopped after {MAX_FRAMES / FPS / 60:g} minutes")
+            self.note(f"recording stopped after {MAX_FRAMES / FPS / 60:g} minutes", "info")
 
     @property
     def seconds(self) -> float:
@@ -78,7 +81,7 @@ class LabRecorder:
         frames, world = self.frames, self.world
         self.frames = []
         if not frames or world is None:
-            self.note("nothing recorded yet")
+            self.note("nothing recorded yet", "error")
             return
         self.rendering = True
         thread = threading.Thread(
@@ -101,7 +104,7 @@ class LabRecorder:
                     writer,
                 ):
                     clock = RenderClock(len(frames))
-                    self.note(f"rendering the video of {len(frames) / FPS:.1f} s")
+                    self.note(f"rendering the video of {len(frames) / FPS:.1f} s", "info")
                     for index, qpos in enumerate(frames):
                         data.qpos[:] = qpos
                         mujoco.mj_kinematics(world.model, data)
@@ -109,12 +112,12 @@ class LabRecorder:
                         writer.add(camera.frame(data))
                         line = clock.tick(index + 1)
                         if line is not None:
-                            self.note(line)
+                            self.note(line, "info")
                 deliver(f"letitroll-{len(frames) / FPS:.0f}s.mp4", path.read_bytes())
-            self.note(f"the video of {len(frames) / FPS:.1f} s is ready (downloaded)")
+            self.note(f"the video of {len(frames) / FPS:.1f} s is ready (downloaded)", "info")
         except VideoError as error:
-            self.note(str(error))
+            self.note(str(error), "error")
         except Exception as error:  # a failed render must not take the lab down
-            self.note(f"the video failed: {type(error).__name__}: {error}")
+            self.note(f"the video failed: {type(error).__name__}: {error}", "error")
         finally:
             self.rendering = False

@@ -155,3 +155,18 @@ def test_an_infinite_floor_follows_the_sphere_in_whole_steps(start_lab) -> None:
     expected = np.round(np.array([123.0, -47.0]) / GROUND_STEP) * GROUND_STEP
     for (x0, y0, z0), (x1, y1, z1) in zip(before, after, strict=True):
         assert (x1 - x0, y1 - y0, z1) == (expected[0], expected[1], z0)
+
+
+def test_record_news_is_news_and_its_failures_are_failures() -> None:
+    """A recording stopped by a new world is news (blue); stopping with nothing recorded is
+    a refusal (red)."""
+    from letitroll.app.recording import LabRecorder
+
+    notes: list[tuple[str, str]] = []
+    recorder = LabRecorder(lambda message, kind: notes.append((kind, message)))
+    first, second = Session(SessionConfig()).world, Session(SessionConfig()).world
+    recorder.start(first, 0.5)
+    recorder.add(second, np.zeros(first.model.nq))  # the world was rebuilt meanwhile
+    recorder.stop(lambda name, data: None)
+    assert [kind for kind, _ in notes] == ["info", "error"], notes
+    assert "world was rebuilt" in notes[0][1] and notes[1][1] == "nothing recorded yet"
