@@ -14,9 +14,10 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from letitroll.core.world.appearance import plain_colour
+
 INFINITE_PLANE_HALF_SIZE = 50.0  # a plane of size 0 is infinite in MuJoCo; draw this much
 VISIBLE_GROUPS = (0, 1, 2)  # MuJoCo's viewer shows these geom groups by default
-RGB_ROLE = int(mujoco.mjtTextureRole.mjTEXROLE_RGB)
 
 
 @dataclass(frozen=True)
@@ -94,18 +95,7 @@ def geom_local_mesh(model: mujoco.MjModel, geom: int) -> trimesh.Trimesh | None:
 
 def geom_rgba(model: mujoco.MjModel, geom: int) -> tuple[float, float, float, float]:
     """The colour MuJoCo would show: the material's (times its texture's mean) or the geom's."""
-    material = int(model.geom_matid[geom])
-    if material < 0:
-        return tuple(float(v) for v in model.geom_rgba[geom])  # type: ignore[return-value]
-    rgba = model.mat_rgba[material].astype(float).copy()
-    texture = int(model.mat_texid[material, RGB_ROLE])
-    if texture >= 0:
-        channels = int(model.tex_nchannel[texture])
-        count = int(model.tex_width[texture] * model.tex_height[texture] * channels)
-        adr = int(model.tex_adr[texture])
-        pixels = model.tex_data[adr : adr + count].reshape(-1, channels)
-        rgba[:3] *= pixels[:, :3].mean(axis=0) / 255.0
-    return tuple(float(v) for v in rgba)  # type: ignore[return-value]
+    return tuple(float(v) for v in plain_colour(model, geom))  # type: ignore[return-value]
 
 
 def static_geom_meshes(model: mujoco.MjModel) -> list[GeomMesh]:

@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from letitroll.core.files import PART_SUFFIX, part_path
+from letitroll.core.world.appearance import plain_colour
 from letitroll.core.world.terrain import HeightMap, relief_colour
 
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, as the lab's camera
@@ -108,22 +109,6 @@ def gl_context(width: int, height: int) -> Any:
         except Exception as error:  # a missing library shows up as any of several errors
             problems.append(f"{backend}: {type(error).__name__}")
     raise VideoError(f"{MISSING_RENDERER} ({', '.join(problems)})")
-
-
-def plain_colour(model: mujoco.MjModel, geom: int) -> np.ndarray:
-    """The RGBA a geom shows, its material's texture averaged into one colour."""
-    material = int(model.geom_matid[geom])
-    if material < 0:
-        return model.geom_rgba[geom].copy()
-    rgba = model.mat_rgba[material].copy()
-    texture = int(model.mat_texid[material, int(mujoco.mjtTextureRole.mjTEXROLE_RGB)])
-    if texture >= 0:
-        channels = int(model.tex_nchannel[texture])
-        count = int(model.tex_width[texture] * model.tex_height[texture] * channels)
-        adr = int(model.tex_adr[texture])
-        pixels = model.tex_data[adr : adr + count].reshape(-1, channels)
-        rgba[:3] *= pixels[:, :3].mean(axis=0) / 255.0
-    return rgba
 
 
 def film_model(model: mujoco.MjModel, relief: HeightMap | None) -> mujoco.MjModel:
