@@ -29,12 +29,22 @@ def greens(pixels: np.ndarray) -> np.ndarray:
     return pixels[terrain].sum(axis=1)
 
 
-def assert_relief_shows(pixels: np.ndarray, where: str) -> None:
+def relief_problem(pixels: np.ndarray, where: str) -> str | None:
+    """What keeps ``pixels`` from showing the relief, or None when it shows."""
     shades = greens(pixels.astype(int))
-    assert len(shades) > 0.3 * pixels.shape[0] * pixels.shape[1], f"{where}: the terrain fills it"
+    if len(shades) <= 0.3 * pixels.shape[0] * pixels.shape[1]:
+        return f"{where}: the terrain fills it"
     low, middle, high = np.percentile(shades, [5, 50, 95])
-    assert high - low > 60, f"{where}: one flat green ({low:.0f} to {high:.0f})"
-    assert middle > 200, f"{where}: lit, not dusk ({middle:.0f})"
+    if high - low <= 60:
+        return f"{where}: one flat green ({low:.0f} to {high:.0f})"
+    if middle <= 200:
+        return f"{where}: lit, not dusk ({middle:.0f})"
+    return None
+
+
+def assert_relief_shows(pixels: np.ndarray, where: str) -> None:
+    problem = relief_problem(pixels, where)
+    assert problem is None, problem
 
 
 def screenshot(page: Page) -> np.ndarray:
@@ -76,7 +86,8 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     player.goto(replay_path.as_uri())
     player.locator("canvas").first.wait_for(timeout=30_000)
     player.locator(".mantine-Slider-root").first.wait_for(timeout=30_000)
-    player.wait_for_timeout(3000)  # the software renderer draws the first frames
+    # The software renderer draws the first frames a while after the canvas is there.
+    wait_for(lambda: relief_problem(screenshot(player), "the replay") is None, 120, "the replay")
     pixels = screenshot(player)
     Image.fromarray(pixels).save(tmp_path / "replay.png")
     assert_relief_shows(pixels, "the replay")
