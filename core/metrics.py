@@ -189,6 +189,20 @@ def circling_share(
     return circling / len(starts)
 
 
+def touching_a_wall(
+    xy: Array,
+    centre: tuple[float, float],
+    corridor_radius: float,
+    corridor_width: float,
+    sphere_radius: float = 0.5,
+    tolerance: float = 0.05,
+) -> NDArray[np.bool_]:
+    """Per row, whether the sphere touches a corridor wall (within ``tolerance``)."""
+    radius, _ = polar(xy, centre)
+    clearance = corridor_width / 2 - sphere_radius - tolerance
+    return np.abs(radius - corridor_radius) >= clearance
+
+
 def wall_contacts_per_minute(
     t: Array,
     xy: Array,
@@ -201,9 +215,9 @@ def wall_contacts_per_minute(
     """How often per minute the sphere comes to touch a corridor wall (entries into contact)."""
     if len(t) < 2 or t[-1] <= t[0]:
         return 0.0
-    radius, _ = polar(xy, centre)
-    clearance = corridor_width / 2 - sphere_radius - tolerance
-    touching = np.abs(radius - corridor_radius) >= clearance
+    touching = touching_a_wall(
+        xy, centre, corridor_radius, corridor_width, sphere_radius, tolerance
+    )
     entries = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + touching[0])
     return entries / ((t[-1] - t[0]) / 60.0)
 
@@ -334,9 +348,9 @@ def wall_balancing(
     if len(t) < 2:
         return np.zeros(0)
     modes, axes = rolling_modes(t, xy, motors)
-    radius, _ = polar(xy, centre)
-    clearance = corridor_width / 2 - sphere_radius - tolerance
-    touching = np.abs(radius - corridor_radius) >= clearance
+    touching = touching_a_wall(
+        xy, centre, corridor_radius, corridor_width, sphere_radius, tolerance
+    )
     edges = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, MODE_WINDOW))
     at_wall = np.array([touching[a : b + 1].mean() > 0.5 for a, b in itertools.pairwise(edges)])
     durations, run, axis = [], 0, -2

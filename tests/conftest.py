@@ -133,12 +133,6 @@ def wait_for_server() -> Callable[..., bytes]:
 # The command line.
 
 
-def cli_environment() -> dict[str, str]:
-    """This process's environment: the checkout under test is the installed letitroll
-    (``make test`` installs it editable), so a child process imports the same files."""
-    return dict(os.environ)
-
-
 @pytest.fixture
 def letitroll(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
     """A function running ``python -m letitroll.cli ARGS`` in ``tmp_path`` (or ``cwd``) to
@@ -152,7 +146,6 @@ def letitroll(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]
             capture_output=True,
             text=True,
             cwd=cwd or tmp_path,
-            env=cli_environment(),
             timeout=timeout,
         )
 
@@ -171,7 +164,6 @@ def serve(tmp_path: Path) -> Iterator[Callable[..., subprocess.Popen[str]]]:
             stderr=subprocess.PIPE,
             text=True,
             cwd=tmp_path,
-            env=cli_environment(),
         )
         processes.append(process)
         return process

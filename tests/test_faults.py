@@ -24,7 +24,6 @@ from letitroll.core.config import SessionConfig
 from letitroll.core.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
 from letitroll.core.files import PART_SUFFIX, append_line, cut_torn_line
 from letitroll.core.snapshot import read_snapshot
-from tests.conftest import cli_environment
 
 Wait = Callable[..., None]
 RUN_SECONDS = 3000  # a second or two of wall time here: long enough to be killed in every phase
@@ -35,7 +34,6 @@ def spawn(*args: str, cwd: Path) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "letitroll.cli", *args],
         cwd=cwd,
-        env=cli_environment(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -129,7 +127,7 @@ def test_sweep_rows_are_whole_and_a_killed_sweep_finishes_each_run_once(tmp_path
         if (out / "runs.csv").exists():
             assert (out / "runs.csv").read_bytes().endswith(b"\n")
     finished = subprocess.run(
-        [sys.executable, "-m", "letitroll.cli", *args], cwd=tmp_path, env=cli_environment(),
+        [sys.executable, "-m", "letitroll.cli", *args], cwd=tmp_path,
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert finished.returncode == 0, finished.stderr
@@ -176,7 +174,7 @@ def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> 
     resumed = subprocess.run(
         [sys.executable, "-m", "letitroll.cli", "run", "--from", "long/interrupted.json.gz",
          "--seconds", "5", "--out", "more"],
-        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=120,
+        cwd=tmp_path, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert resumed.returncode == 0, resumed.stderr
     first = next(csv.reader((tmp_path / "more" / "trajectory.csv").open().readlines()[1:]))
@@ -237,7 +235,7 @@ def peak_rss_mb(tmp_path: Path, seconds: int) -> float:
     )
     result = subprocess.run(
         [sys.executable, "-c", script, "run", "--seconds", str(seconds), "--out", f"r{seconds}"],
-        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=300,
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     rows = list(csv.reader((tmp_path / f"r{seconds}" / "trajectory.csv").open()))

@@ -103,3 +103,12 @@ def test_no_module_imports_itself_through_others() -> None:
 
     for module in sorted(graph):
         visit(module, [])
+
+
+def test_the_public_names_are_the_ones_letitroll_says_it_has() -> None:
+    """``from letitroll import X`` works for every X in ``__all__``, and for nothing else."""
+    import letitroll
+
+    assert sorted(letitroll.__all__) == sorted(letitroll._HOMES)
+    for name in letitroll.__all__:
+        assert getattr(letitroll, name) is not None, name

@@ -9,14 +9,12 @@ import sys
 
 import pytest
 
-from tests.conftest import cli_environment
-
 
 @pytest.mark.slow
 def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "letitroll.cli", "bench", "--soak", "0.25", "--clients", "3"],
-        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=240,
+        cwd=tmp_path, capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout.strip().splitlines()[-1])
@@ -29,7 +27,7 @@ def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
 def test_soak_refuses_a_bad_duration(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "letitroll.cli", "bench", "--soak", "-1"],
-        cwd=tmp_path, env=cli_environment(), capture_output=True, text=True, timeout=60,
+        cwd=tmp_path, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
