@@ -25,11 +25,15 @@ import numpy as np
 from pydantic import ValidationError
 
 from letitroll.app.history import History
-from letitroll.core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig, merged_settings
-from letitroll.core.controllers.registry import controller_config
+from letitroll.core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig
 from letitroll.core.errors import first_error_line
 from letitroll.core.loop.readout import Poses, Status
 from letitroll.core.loop.session import Session
+from letitroll.core.scene_settings import (
+    describe_scene_settings,
+    recommended_items,
+    with_scene_settings,
+)
 from letitroll.core.snapshot import Snapshot
 from letitroll.core.world.build import World
 from letitroll.core.world.scene import SceneInfo, load_scene_info
@@ -69,17 +73,6 @@ class Frame:
     scene_info: SceneInfo  # the scene's sidecar (its experiment's settings)
 
 
-def recommended_items(info: SceneInfo) -> list[tuple[tuple[str, ...], object]]:
-    """The settings a scene's experiment uses, flattened: ((key, field), value) pairs."""
-    items: list[tuple[tuple[str, ...], object]] = []
-    for key, value in info.recommended.items():
-        if isinstance(value, dict):
-            items += [((key, name), item) for name, item in value.items()]
-        else:
-            items.append(((key,), value))
-    return items
-
-
 def robot_preset_settings(settings: dict[str, object], preset: str) -> dict[str, object]:
     """A SessionConfig dump with another robot preset: the robot built anew from it, and the
     sensor values any preset sets (the IR rays' inset, order, range, shape) left to it, so
@@ -89,22 +82,6 @@ def robot_preset_settings(settings: dict[str, object], preset: str) -> dict[str,
     assert isinstance(sensors, dict)
     kept = {key: value for key, value in sensors.items() if key not in preset_sensor_keys}
     return settings | {"robot_preset": preset, "robot": {}, "sensors": kept}
-
-
-def scene_settings(settings: dict[str, object], info: SceneInfo) -> dict[str, object]:
-    """A SessionConfig dump with a newly chosen scene's experiment settings laid over it: a
-    recommended controller starts from its rule's defaults (rates set for another scene do
-    not carry over) and replaces every sphere's own rule."""
-    recommended = info.recommended
-    if "controller" in recommended:
-        current = settings["controller"]
-        assert isinstance(current, dict)
-        rule = recommended["controller"].get("rule", current["rule"])
-        settings = settings | {
-            "controller": controller_config(rule).model_dump(),
-            "own_controllers": {},
-        }
-    return merged_settings(settings, recommended)
 
 
 def differences(config: SessionConfig, info: SceneInfo) -> list[str]:
@@ -121,13 +98,6 @@ def differences(config: SessionConfig, info: SceneInfo) -> list[str]:
         if now != value:
             changed.append(f"{'.'.join(path)} = {now}")
     return changed
-
-
-def describe_recommendation(scene: str, info: SceneInfo) -> str:
-    """One line naming the settings a scene brought with it, and why."""
-    parts = [f"{'.'.join(path)} = {value}" for path, value in recommended_items(info)]
-    why = f" ({info.recommended_why})" if info.recommended_why else ""
-    return f"scene {scene}: its experiment's settings {', '.join(parts)}{why}"
 
 
 def describe(error: Exception) -> str:
@@ -214,13 +184,13 @@ class SimulationThread(threading.Thread):
             switched = isinstance(scene, str) and scene != session.config.scene
             info = load_scene_info(str(scene)) if switched else self.scene_info
             if switched and info.recommended:
-                settings = scene_settings(settings, info)
+                settings = with_scene_settings(settings, info)  # as the command line does
             new = Session(SessionConfig.model_validate(settings))
             self.session, self._world_version, self.error = new, self._world_version + 1, None
             self.scene_info = info
             self._new_history()
             if switched and info.recommended:
-                self.on_message(describe_recommendation(new.config.scene, info), "info")
+                self.on_message(describe_scene_settings(new.config.scene, info), "info")
 
         self.submit(do_rebuild, "new world")
 

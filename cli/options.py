@@ -42,6 +42,31 @@ class Option:
         return fields_at(self.model, self.path)[0][1]
 
 
+GIVEN = "given_flags"  # the Namespace attribute: {dest: the flag as the user typed it}
+
+
+class Given(argparse.Action):
+    """Stores a flag's value as argparse does and notes that the user gave it: a value given
+    explicitly wins over a scene's own settings, a default does not."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        setattr(namespace, self.dest, values)
+        given = dict(getattr(namespace, GIVEN, None) or {})
+        given[self.dest] = option_string or self.dest
+        setattr(namespace, GIVEN, given)
+
+
+def given_flags(args: argparse.Namespace) -> dict[str, str]:
+    """The flags the user gave explicitly, by their argparse destination."""
+    return dict(getattr(args, GIVEN, None) or {})
+
+
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Descriptions as written; every option's help ends with its default, when it has one."""
 
@@ -135,13 +160,17 @@ def add_options(
         if option.each:  # a comma list, its items checked by the field they feed
             assert option.each_model is not None
             text = f"{field.description} Comma-separated. {allowed(option.each_model, option.each)}"
-            parser.add_argument(option.flag, default=",".join(map(str, default)), help=escape(text))
+            parser.add_argument(
+                option.flag, default=",".join(map(str, default)), help=escape(text), action=Given
+            )
             continue
         text = f"{field.description} {allowed(option.model, option.path)}"
         if option.path[0] == "controller":  # each rule has its own defaults: set only if given
             text += f" Default: the rule's ({default} for {default_rule})."
             default = None
-        parser.add_argument(option.flag, type=field_type(field), default=default, help=escape(text))
+        parser.add_argument(
+            option.flag, type=field_type(field), default=default, help=escape(text), action=Given
+        )
 
 
 def flag_names(options: Sequence[Option]) -> dict[tuple[str, ...], str]:

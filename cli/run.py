@@ -11,8 +11,9 @@ from typing import Any
 from pydantic import BaseModel, Field, ValidationError
 
 from letitroll.cli.options import Option, UserError, validated
-from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, session_config
+from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, scene_session
 from letitroll.core.errors import first_error_line
+from letitroll.core.files import check_writable
 
 # 25 frames a second land on whole control steps (one every 4 at 10 ms; 30 gave 33.3) and
 # cost a quarter less to render than 33.3: see core.experiments.video.
@@ -97,14 +98,23 @@ def video_request(args: argparse.Namespace, plan: RunPlan) -> tuple[Path, Any] |
     path = Path(args.video)
     if path.suffix.lower() != ".mp4":
         raise UserError(f"--video {path}: the file must end in .mp4")
-    if not path.parent.is_dir():
-        raise UserError(f"--video {path}: folder {path.parent} does not exist")
+    writable_place("--video", path)
     width, height = (int(part) for part in plan.video_size.split("x"))
     try:
         settings = VideoSettings(fps=plan.video_fps, width=width, height=height)
     except ValidationError as error:
         raise UserError(f"--video-size {plan.video_size}: {first_error_line(error)}") from None
     return path, settings
+
+
+def writable_place(flag: str, path: Path) -> None:
+    """Make ``path``'s folder (as --out makes its own) and check a file can be written there,
+    before the run rather than after it; a UserError naming the flag and the file if not."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        check_writable(path)
+    except OSError as error:
+        raise UserError(f"{flag} {path}: cannot write there ({error.strerror or error})") from None
 
 
 def command_run(args: argparse.Namespace) -> int:
@@ -118,16 +128,19 @@ def command_run(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
     save = Path(args.save_snapshot) if args.save_snapshot else None
-    if save is not None and not save.parent.is_dir():
-        raise UserError(f"--save-snapshot {save}: folder {save.parent} does not exist")
+    if save is not None:
+        writable_place("--save-snapshot", save)
     try:
         if args.from_snapshot:
             session = Session.from_snapshot(read_snapshot(Path(args.from_snapshot)))
+            said = f"continuing {args.from_snapshot}: the settings it was saved with"
         else:
-            session = Session(session_config(args))
+            chosen = scene_session(args)
+            session, said = Session(chosen.config), chosen.scene_line
     except SnapshotError as error:
         raise UserError(f"--from {args.from_snapshot}: {error}") from None
     video = video_request(args, plan)
+    print(f"letitroll run: {said}", flush=True)
     try:
         summary = run_experiment(session, plan.seconds, out, Progress(), video)
     except VideoError as error:

@@ -6,20 +6,22 @@ import argparse
 from pathlib import Path
 
 from letitroll.cli.options import UserError
-from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, session_config
+from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, scene_session
 
 
 def command_serve(args: argparse.Namespace) -> int:
     from letitroll.core.snapshot import SnapshotError, read_snapshot
     from letitroll.core.world.scene import SceneError, load_scene_info, load_scene_spec
 
-    config = session_config(args)
+    chosen = scene_session(args)
+    config = chosen.config
     if not args.snapshot:  # a bad scene is one line, before any server starts
         try:
             load_scene_spec(config.scene)
             load_scene_info(config.scene)
         except SceneError as error:
             raise UserError(f"--scene {config.scene}: {error}") from None
+        print(f"letitroll serve: {chosen.scene_line}", flush=True)
     if not 0 < args.port < 65536:
         raise UserError(f"--port {args.port}: must be between 1 and 65535")
     if not 0 < args.max_snapshot_mb <= 1024:

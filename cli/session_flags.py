@@ -3,14 +3,25 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
 
-from letitroll.cli.options import Option, UserError, add_options, flag_names, validated
+from letitroll.cli.options import (
+    Given,
+    Option,
+    UserError,
+    add_options,
+    flag_names,
+    given_flags,
+    validated,
+)
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
 from letitroll.core.errors import first_error_line
+from letitroll.core.scene_settings import describe_scene_settings, scene_rule, with_scene_settings
+from letitroll.core.world.scene import SceneError, load_scene_info
 
 
 def session_option(flag: str, *path: str) -> Option:
@@ -40,11 +51,14 @@ def add_session_options(parser: argparse.ArgumentParser, options: tuple[Option, 
     add_rule_arguments(parser)
 
 
-def controller_settings(args: argparse.Namespace, options: tuple[Option, ...]) -> dict[str, Any]:
-    """The chosen rule's parameters: its preset, then the controller flags that were given
-    (a flag the rule does not have is a UserError)."""
+def controller_settings(
+    args: argparse.Namespace, options: tuple[Option, ...], rule: str | None = None
+) -> dict[str, Any]:
+    """The parameters of ``rule`` (the --rule flag's by default): its preset, then the
+    controller flags that were given (a flag the rule does not have is a UserError)."""
+    rule = rule or args.controller
     try:
-        base = controller_config(args.controller, args.preset)
+        base = controller_config(rule, args.preset)
     except ValueError as error:
         raise UserError(f"--preset {args.preset}: {error}") from None
     settings = base.model_dump()
@@ -53,20 +67,74 @@ def controller_settings(args: argparse.Namespace, options: tuple[Option, ...]) -
         if option.path[0] != "controller" or value is None:
             continue
         if option.path[1] not in settings:
-            raise UserError(f"{option.flag}: the {args.controller} rule has no such parameter")
+            raise UserError(f"{option.flag}: the {rule} rule has no such parameter")
         settings[option.path[1]] = value
     return settings
 
 
-def session_config(args: argparse.Namespace) -> SessionConfig:
-    """Build and validate the session config from the parsed flags."""
+@dataclass(frozen=True)
+class SceneSession:
+    """A session's config as the command line ran it, and the line saying which of the
+    scene's own settings it applied."""
+
+    config: SessionConfig
+    scene_line: str
+
+
+def given_settings(
+    args: argparse.Namespace, rule: str, controller: dict[str, Any]
+) -> tuple[dict[str, Any], dict[tuple[str, ...], str]]:
+    """What the user set explicitly, nested as in a SessionConfig, and how (the flag and its
+    value, by field path): these win over the scene's own settings."""
+    given = given_flags(args)
+    settings: dict[str, Any] = {}
+    names: dict[tuple[str, ...], str] = {}
+    for option in SESSION_OPTIONS:
+        if option.dest not in given:
+            continue
+        *parents, leaf = option.path
+        node = settings
+        for name in parents:
+            node = node.setdefault(name, {})
+        node[leaf] = getattr(args, option.dest)
+        names[option.path] = f"{given[option.dest]} {getattr(args, option.dest)}"
+    own: dict[str, Any] = {}
+    if "preset" in given:  # a named set: all its values, as the user asked for them
+        own = dict(controller)
+        for key in controller:
+            names[("controller", key)] = f"--preset {args.preset}"
+    if "controller" in given:
+        own["rule"] = rule
+        names[("controller", "rule")] = f"{given['controller']} {rule}"
+    if own:
+        settings["controller"] = own | settings.get("controller", {})
+    return settings, names
+
+
+def scene_session(args: argparse.Namespace) -> SceneSession:
+    """The session config from the parsed flags: the defaults, the scene's own settings over
+    them (core.scene_settings, as the lab applies them), and the flags given over those."""
     general = [option for option in SESSION_OPTIONS if option.path[0] != "controller"]
     config = validated(SessionConfig, general, args)
-    data = config.model_dump() | {"controller": controller_settings(args, SESSION_OPTIONS)}
     try:
-        return SessionConfig.model_validate(data)
+        info = load_scene_info(config.scene)
+    except SceneError as error:
+        raise UserError(f"--scene {config.scene}: {error}") from None
+    given = given_flags(args)
+    rule = args.controller if "controller" in given else scene_rule(info) or args.controller
+    controller = controller_settings(args, SESSION_OPTIONS, rule)
+    explicit, names = given_settings(args, rule, controller)
+    data = with_scene_settings(config.model_dump() | {"controller": controller}, info, explicit)
+    try:
+        session = SessionConfig.model_validate(data)
     except ValidationError as error:
         raise UserError(first_error_line(error, flag_names(SESSION_OPTIONS))) from None
+    return SceneSession(session, describe_scene_settings(config.scene, info, explicit, names))
+
+
+def session_config(args: argparse.Namespace) -> SessionConfig:
+    """Build and validate the session config from the parsed flags (``scene_session``)."""
+    return scene_session(args).config
 
 
 def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> None:
@@ -80,11 +148,15 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
         metavar="RULE" + ("S" if many else ""),
         default=DEFAULT_RULE,
         choices=None if many else RULE_NAMES,
+        action=Given,
         help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "
         f"paper's, invertmotornstep the authors' LpzRobots controller, sox its successor "
         f"(The Playful Machine), dep differential extrinsic plasticity. Choices: {rules}.",
     )
     named = "; ".join(f"{rule}: {', '.join(presets(rule))}" for rule in RULE_NAMES)
     parser.add_argument(
-        "--preset", default="default", help=f"A named parameter set of the rule ({named})."
+        "--preset",
+        default="default",
+        action=Given,
+        help=f"A named parameter set of the rule ({named}).",
     )

@@ -9,21 +9,25 @@ the table is read or appended to again.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Protocol
 
+# Every function here takes a path as a str or an os.PathLike (a pathlib.Path) alike.
+PathLike = str | os.PathLike[str]
 PART_SUFFIX = ".part"  # temporary files end in this; nothing reads them as results
 
 
-def part_path(path: Path) -> Path:
+def part_path(path: PathLike) -> Path:
     """The temporary name ``path`` is written under (unique per process)."""
+    path = Path(path)
     return path.with_name(f"{path.name}.{os.getpid()}{PART_SUFFIX}")
 
 
 @contextlib.contextmanager
-def atomic_writer(path: Path, mode: str = "w", newline: str | None = None) -> Iterator[IO]:
+def atomic_writer(path: PathLike, mode: str = "w", newline: str | None = None) -> Iterator[IO]:
     """A file handle whose contents appear at ``path`` only when the block ends without an
     exception; otherwise the temporary file is removed and ``path`` is left as it was."""
     temporary = part_path(path)
@@ -33,13 +37,33 @@ def atomic_writer(path: Path, mode: str = "w", newline: str | None = None) -> It
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as error:
         with contextlib.suppress(OSError):
             temporary.unlink()
+        if isinstance(error, OSError) and error.filename == str(temporary):
+            # the user named ``path``, not the temporary file: say which file failed
+            raise OSError(error.errno, error.strerror, os.fspath(path)) from None
         raise
 
 
-def write_atomically(path: Path, data: str | bytes) -> None:
+def check_writable(path: PathLike) -> None:
+    """Raise OSError (naming ``path``) unless a file can be written at ``path``: its folder
+    exists and takes a new file. Checked before a long run, not found out after it."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), os.fspath(path))
+    temporary = part_path(path)  # tried the way the file will be written, then removed
+    try:
+        with open(temporary, "xb"):
+            pass
+    except FileExistsError:  # another writer's part file of this process: the place takes files
+        return
+    except OSError as error:
+        raise OSError(error.errno, error.strerror, os.fspath(path)) from None
+    temporary.unlink()
+
+
+def write_atomically(path: PathLike, data: str | bytes) -> None:
     """Write ``data`` to ``path`` whole or not at all."""
     with atomic_writer(path, "wb" if isinstance(data, bytes) else "w") as handle:
         handle.write(data)
@@ -51,13 +75,13 @@ class Figure(Protocol):
     def savefig(self, fname: IO[bytes], *, dpi: int, format: str) -> None: ...
 
 
-def save_figure(figure: Figure, path: Path, dpi: int) -> None:
+def save_figure(figure: Figure, path: PathLike, dpi: int) -> None:
     """Save a matplotlib figure as a PNG at ``path`` whole or not at all."""
     with atomic_writer(path, "wb") as handle:
         figure.savefig(handle, dpi=dpi, format="png")
 
 
-def append_line(path: Path, line: str) -> None:
+def append_line(path: PathLike, line: str) -> None:
     """Append one line (it must end in a newline) with a single write to an O_APPEND file."""
     if not line.endswith("\n"):
         raise ValueError("a line must end in a newline")
@@ -72,8 +96,9 @@ def append_line(path: Path, line: str) -> None:
         os.close(descriptor)
 
 
-def cut_torn_line(path: Path) -> bool:
+def cut_torn_line(path: PathLike) -> bool:
     """Remove a last line without its newline from ``path``; True if there was one."""
+    path = Path(path)
     if not path.is_file():
         return False
     with open(path, "rb+") as handle:

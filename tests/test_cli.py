@@ -81,6 +81,8 @@ def test_run_writes_trajectory_and_summary(letitroll: Cli, tmp_path: Path) -> No
         ("run", "--controller", "sox", "--eps-c", "nan"),
         ("run", "--controller", "dep", "--eps-c", "0.1"),
         ("run", "--controller", "dep", "--preset", "sphere"),
+        ("run", "--scene", "/etc/passwd"),  # MuJoCo warned on stdout before the line
+        ("run", "--scene", "corridor", "--regularization", "0.01"),  # not the corridor's rule
     ],
 )
 def test_bad_arguments_give_one_line_and_a_non_zero_exit(
@@ -90,6 +92,7 @@ def test_bad_arguments_give_one_line_and_a_non_zero_exit(
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert result.stdout == "", "nothing but the one line"
     assert not (tmp_path / "unused").exists(), "a rejected run writes nothing"
 
 
@@ -218,3 +221,101 @@ def test_rule_is_the_flag_and_controller_its_older_name():
     assert by_rule == by_old_name
     swept = parser.parse_args(["sweep", "--rule", "sox,dep"])
     assert swept.controller == "sox,dep"
+
+
+def run_config(*argv: str):
+    """The config and the scene line ``letitroll run ARGV`` would run with."""
+    from letitroll.cli.main import build_parser
+    from letitroll.cli.session_flags import scene_session
+
+    return scene_session(build_parser().parse_args(["run", *argv]))
+
+
+def test_a_scene_runs_its_own_settings_and_flags_given_win_over_them() -> None:
+    """`run --scene corridor` ran axis sensors with the paper's rule and `--scene basin` eps_C
+    0.03 while the lab ran the scenes' own IR with InvertMotorNStep and 0.1."""
+    corridor = run_config("--scene", "corridor")
+    assert (corridor.config.sensors.kind, corridor.config.controller.rule) == (
+        "ir", "invertmotornstep"
+    )  # fmt: skip
+    assert "sensors.kind = ir, controller.rule = invertmotornstep" in corridor.scene_line
+    basin = run_config("--scene", "basin")
+    assert basin.config.controller.eps_c == 0.1 and "controller.eps_c = 0.1" in basin.scene_line
+    flagged = run_config("--scene", "basin", "--eps-c", "0.05", "--sensors", "ir")
+    assert (flagged.config.controller.eps_c, flagged.config.sensors.kind) == (0.05, "ir")
+    assert flagged.config.controller.rule == "homeokinetic"  # the scene's, not overridden
+    assert flagged.scene_line.endswith("given instead: --sensors ir, --eps-c 0.05")
+    assert "controller.eps_c = 0.1" not in flagged.scene_line
+    other_rule = run_config("--scene", "basin", "--rule", "sox")  # the scene's rates are not sox's
+    assert other_rule.config.controller == run_config("--rule", "sox").config.controller
+    assert other_rule.config.sensors.kind == "axis" and "--rule sox" in other_rule.scene_line
+    same_rule = run_config("--scene", "basin", "--rule", "homeokinetic")
+    assert same_rule.config.controller.eps_c == 0.1  # the scene's rate for its own rule
+    preset = run_config("--scene", "corridor", "--preset", "set_a")  # the corridor's rule's set
+    assert preset.config.controller.rule == "invertmotornstep"
+    assert preset.config.controller.steps == 2
+    hills = run_config("--scene", "hills", "--eps-a", "0.05").config.controller
+    assert (hills.eps_c, hills.eps_a) == (0.1, 0.05)
+
+
+@pytest.mark.parametrize("scene", ["plane", "basin", "corridor", "hills"])
+def test_the_lab_runs_a_scene_as_the_command_line_does(
+    scene: str, wait_for: Callable[..., None]
+) -> None:
+    """The lab switched to a scene and `letitroll run --scene` run one config."""
+    from letitroll.app.sim_thread import SimulationThread
+    from letitroll.core.config import SessionConfig
+
+    messages: list[str] = []
+    start = "hills" if scene == "plane" else "plane"
+    sim = SimulationThread(SessionConfig(scene=start), lambda text, kind: messages.append(text))
+    sim.start()
+    try:
+        sim.rebuild(scene=scene)
+        wait_for(lambda: sim.frame.config.scene == scene, timeout=60, what=scene)
+        cli = run_config("--scene", scene)
+        assert sim.frame.config == cli.config
+        wait_for(lambda: messages, what="the lab's message")
+        assert messages[-1] == cli.scene_line  # and each says the same of what it ran
+    finally:
+        sim.stop()
+        sim.join(timeout=10)
+
+
+def test_run_says_which_scene_settings_it_ran(letitroll: Cli, tmp_path: Path) -> None:
+    result = letitroll("run", "--scene", "basin", "--seconds", "1", "--out", str(tmp_path / "b"))
+    assert result.returncode == 0, result.stderr
+    first, last = result.stdout.strip().splitlines()
+    assert first.startswith("letitroll run: scene basin: its experiment's settings ")
+    assert "controller.eps_c = 0.1" in first and last.startswith("1 s simulated")
+    config = json.loads((tmp_path / "b" / "summary.json").read_text())["config"]
+    assert config["controller"]["eps_c"] == 0.1
+
+
+def test_a_snapshot_place_that_cannot_be_written_is_refused_before_the_run(
+    letitroll: Cli, tmp_path: Path
+) -> None:
+    """It failed only after the whole run, naming its temporary file."""
+    out = tmp_path / "o"
+    result = letitroll("run", "--seconds", "600", "--out", str(out), "--save-snapshot",
+                       "/proc/x.json", timeout=60)  # fmt: skip
+    assert result.returncode == 2 and not out.exists(), "refused before it ran"
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("letitroll run: --save-snapshot /proc/x.json: cannot write there (")
+    assert ".part" not in line, "the user's file is named, not the temporary one"
+
+
+def test_a_film_s_folder_is_made_as_the_output_folder_is(tmp_path: Path) -> None:
+    """`--video runs/corr.mp4` was refused when runs/ did not exist; --out makes its own."""
+    from letitroll.cli.main import build_parser
+    from letitroll.cli.options import UserError, validated
+    from letitroll.cli.run import RUN_OPTIONS, RunPlan, video_request
+
+    film = tmp_path / "runs" / "deeper" / "corr.mp4"
+    args = build_parser().parse_args(["run", "--video", str(film)])
+    request = video_request(args, validated(RunPlan, RUN_OPTIONS, args))
+    assert request is not None and request[0] == film and film.parent.is_dir()
+    assert not list(film.parent.iterdir()), "the trial write leaves nothing behind"
+    refused = build_parser().parse_args(["run", "--video", "/proc/none/corr.mp4"])
+    with pytest.raises(UserError, match=r"^--video /proc/none/corr.mp4: cannot write there"):
+        video_request(refused, validated(RunPlan, RUN_OPTIONS, refused))

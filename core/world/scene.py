@@ -68,6 +68,8 @@ def resolve_scene(scene: str) -> Path:
     if candidate.suffix.lower() == ".xml" or candidate.parent != Path("."):
         if not candidate.is_file():
             raise SceneError(f"scene file not found: {candidate}")
+        if candidate.suffix.lower() != ".xml":  # MuJoCo would warn on stdout, then refuse it
+            raise SceneError(f"scene file {candidate} is not an MJCF file (.xml)")
         return candidate.resolve()
     named = SCENES_DIR / f"{scene}.xml"
     if not named.is_file():
