@@ -6,7 +6,7 @@ stays cheap::
     from letitroll import Session, SessionConfig
 
     session = Session(SessionConfig(scene="corridor"))
-    session.advance(1000)  # control steps
+    rows = session.run(10.0)  # simulated seconds; the rows of these 10 s
 
 The packages: ``letitroll.core`` (robot, worlds, rules, the compiled loop, experiments; no
 viser), ``letitroll.app`` (the lab in the browser), ``letitroll.scenes`` (the worlds as MJCF)
@@ -41,3 +41,8 @@ def __getattr__(name: str) -> Any:
     value = getattr(importlib.import_module(_HOMES[name]), name)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    """The public names (what tab completion offers), loaded or not, and the module's own."""
+    return sorted({*__all__, "__doc__", "__file__", "__name__", "__path__"})

@@ -270,8 +270,9 @@ def parse_snapshot(data: bytes, max_bytes: int = DEFAULT_MAX_BYTES, name: str = 
         raise SnapshotError(f"not a usable snapshot: {first_error_line(error)}") from None
 
 
-def read_snapshot(path: Path, max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
-    """Read and check a snapshot file."""
+def read_snapshot(path: str | os.PathLike[str], max_bytes: int = DEFAULT_MAX_BYTES) -> Snapshot:
+    """Read and check a snapshot file (a str or a path; ``.gz`` or not, as its bytes say)."""
+    path = Path(path)
     try:
         size = path.stat().st_size
         if size > max_bytes:
@@ -287,8 +288,10 @@ def snapshot_bytes(snapshot: Snapshot, gzipped: bool = False) -> bytes:
     return gzip.compress(text, mtime=0) if gzipped else text
 
 
-def write_snapshot(snapshot: Snapshot, path: Path) -> None:
-    """Write a snapshot; gzip when the name ends in .gz. Written whole or not at all."""
+def write_snapshot(snapshot: Snapshot, path: str | os.PathLike[str]) -> None:
+    """Write a snapshot to ``path`` (a str or a path); gzip when the name ends in .gz.
+    Written whole or not at all."""
+    path = Path(path)
     write_atomically(path, snapshot_bytes(snapshot, gzipped=path.suffix == ".gz"))
 
 

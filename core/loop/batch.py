@@ -195,17 +195,22 @@ class SessionBatch:
 
     def run(self, seconds: float | Sequence[float]) -> list[Trajectory]:
         """Advance every run by ``seconds`` (or run k by ``seconds[k]``), in chunks like
-        ``Session.run``; a run that has done its part waits for the others."""
+        ``Session.run``; a run that has done its part waits for the others. Returns each
+        run's rows of this call (as ``Session.run`` does)."""
         durations = [seconds] * len(self) if isinstance(seconds, int | float) else seconds
         totals = [
             round(t / s.config.control_dt) for t, s in zip(durations, self.sessions, strict=True)
         ]
+        first = [session.recorder.row_count() for session in self.sessions]
         done = [0] * len(self)
         while any(d < t for d, t in zip(done, totals, strict=True)):
             chunk = [min(BATCH_CHUNK_STEPS, t - d) for d, t in zip(done, totals, strict=True)]
             self.advance(chunk)
             done = [d + c for d, c in zip(done, chunk, strict=True)]
-        return [session.recorder.trajectory() for session in self.sessions]
+        return [
+            session.recorder.rows_since(count)
+            for session, count in zip(self.sessions, first, strict=True)
+        ]
 
     def close(self) -> None:
         """Free the batches (also done when the object goes)."""

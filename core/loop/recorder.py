@@ -73,6 +73,15 @@ class Recorder:
             ]
         return self.blocks[0]
 
+    def row_count(self) -> int:
+        """How many rows are kept now (without joining the blocks)."""
+        return sum(len(block.t) for block in self.blocks)
+
+    def rows_since(self, count: int) -> Trajectory:
+        """The rows recorded after the first ``count`` kept ones (``row_count()`` taken
+        earlier): what one call of a run recorded. Views, not copies, as ``trajectory()``."""
+        return self.trajectory().rows_from(count)
+
     def forget_before(self, t: float) -> None:
         """Drop rows older than ``t`` (a long run keeps only what a snapshot needs)."""
         rows = self.trajectory()

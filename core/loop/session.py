@@ -305,8 +305,11 @@ class Session:
     def run(
         self, seconds: float, progress: Callable[[float, float], None] | None = None
     ) -> Trajectory:
-        """Advance by ``seconds`` of simulated time in chunks; ``progress(done, total)``."""
+        """Advance by ``seconds`` of simulated time in chunks (``progress(done, total)``
+        after each) and return the rows this call recorded: a second ``run(30)`` returns
+        its own 30 s, not the session's whole history (``recorder.trajectory()`` has that)."""
         total = round(seconds / self.config.control_dt)
+        first = self.recorder.row_count()
         done = 0
         while done < total:
             chunk = min(CHUNK_STEPS, total - done)
@@ -314,7 +317,7 @@ class Session:
             done += chunk
             if progress is not None:
                 progress(done * self.config.control_dt, total * self.config.control_dt)
-        return self.recorder.trajectory()
+        return self.recorder.rows_since(first)
 
     # ---------------------------------------------------------------- reading
     def sensor_values(self) -> np.ndarray:

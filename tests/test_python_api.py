@@ -1,0 +1,76 @@
+"""The Python API as a program or a notebook uses it: ``from letitroll import ...``."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from letitroll.core.config import SessionConfig
+from letitroll.core.loop.session import Session
+
+
+class OwnPath(os.PathLike):
+    """A path type of a user's own, known only by ``__fspath__``."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __fspath__(self) -> str:
+        return self.text
+
+
+def test_snapshots_take_a_str_or_any_path_like(tmp_path: Path) -> None:
+    """`write_snapshot(snapshot, "snap.json.gz")` raised AttributeError: 'str' object has no
+    attribute 'suffix'."""
+    from letitroll import read_snapshot, write_snapshot
+
+    session = Session(SessionConfig(seed=1))
+    session.run(0.5)
+    snapshot = session.snapshot()
+    as_text, own = str(tmp_path / "snap.json.gz"), OwnPath(str(tmp_path / "own.json"))
+    write_snapshot(snapshot, as_text)
+    write_snapshot(snapshot, own)
+    assert Path(as_text).read_bytes()[:2] == b"\x1f\x8b", "gzipped, as the name says"
+    assert json.loads(Path(own.text).read_text())["format_version"] >= 1
+    for path in (as_text, own, Path(as_text)):
+        assert read_snapshot(path).step_count == snapshot.step_count
+
+
+def test_dir_lists_the_public_names_and_not_the_module_s_imports() -> None:
+    """`dir(letitroll)` listed Any, TYPE_CHECKING, annotations, importlib and no Session."""
+    code = "import letitroll; print(' '.join(dir(letitroll)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    names = set(done.stdout.split())
+    import letitroll
+
+    assert set(letitroll.__all__) <= names and "Session" in names
+    assert not names & {"Any", "TYPE_CHECKING", "annotations", "importlib"}
+
+
+def test_a_second_run_returns_the_rows_it_ran() -> None:
+    """A second `session.run(30)` returned every row from t = 0.05, not the 30 s it ran."""
+    session = Session(SessionConfig(seed=3))
+    first = session.run(2.0)
+    second = session.run(3.0)
+    step = 1 / session.config.record_hz
+    assert np.isclose(first.t[0], step) and np.isclose(first.t[-1], 2.0)
+    assert np.isclose(second.t[0], 2.0 + step) and np.isclose(second.t[-1], 5.0)
+    assert len(second.t) == round(3.0 * session.config.record_hz)
+    whole = session.recorder.trajectory()  # the session's whole history is still kept
+    np.testing.assert_array_equal(np.concatenate([first.position, second.position]), whole.position)
+
+
+def test_a_batch_s_second_run_returns_the_rows_it_ran() -> None:
+    from letitroll.core.loop.batch import SessionBatch
+
+    configs = [SessionConfig(seed=seed) for seed in (1, 2)]
+    with SessionBatch(configs) as batch:
+        batch.run(1.0)
+        again = batch.run(1.0)
+    for rows in again:
+        assert np.isclose(rows.t[0], 1.05) and np.isclose(rows.t[-1], 2.0)
