@@ -29,9 +29,47 @@ def test_know_nothing_start_is_small_and_random():
     assert np.abs(controller.response_eigenvalues()).max() < 0.01
 
 
+EPS = np.finfo(np.float64).eps
+# How far the C step and the numpy reference may part, in units of eps x cond(Q). Both solve
+# Q eta = xi (Cholesky in C, LU in numpy's LAPACK, whose kernels its BLAS picks per CPU), so
+# each step's results differ by about eps x cond(Q), Q = L L^T + lambda I; with n > m sensors
+# Q has n - m eigenvalues lambda = 1e-3 and cond(Q) reaches 2e4 here (n = 9). E = xi^T Q^-1 xi
+# and the C, H updates carry that difference, and 500 steps do not amplify it: measured, E
+# within 0.4 and C, H, A, B within 0.5 eps x the worst cond(Q) met so far (relative to their
+# largest element or 1, the scale of x and y), whichever way the reference solves. A fixed
+# 1e-12 held on one CPU and failed on another (E 19.138464838761806 against ...788394).
+ROUNDING = 64.0
+
+
+def permuted_solve(Q: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve of the same system in reversed order: the same maths, rounded another
+    way, as another CPU's LAPACK kernels would."""
+    order = np.arange(len(b))[::-1]
+    return SOLVE(Q[np.ix_(order, order)], b[order])[np.argsort(order)]
+
+
+SOLVE = np.linalg.solve
+
+
+def sensitivity_condition(controller: HomeokineticController) -> float:
+    """cond(Q) of the step the controller takes next (1 before its first learning step)."""
+    from letitroll.core.controllers.homeokinetic import _loop_jacobian, _sensitivity
+
+    arrays = controller.arrays
+    if not arrays.has_prev[0]:
+        return 1.0
+    L, _, _ = _loop_jacobian(controller.C, controller.H, controller.A, arrays.x_prev[0])
+    return float(np.linalg.cond(_sensitivity(L, controller.config.regularization)))
+
+
+@pytest.mark.parametrize("solve", ["lapack", "permuted"])
 @pytest.mark.parametrize("n", [3, 6, 9])
-def test_c_step_matches_reference_step(n):
-    """The same arithmetic in C as in the numpy class, over 500 steps of a noisy signal."""
+def test_c_step_matches_reference_step(n: int, solve: str, monkeypatch) -> None:
+    """The same arithmetic in C as in the numpy class over 500 steps of a noisy signal, to the
+    rounding the conditioning of Q allows (ROUNDING above), also when the reference rounds
+    another way (``permuted``)."""
+    if solve == "permuted":
+        monkeypatch.setattr(np.linalg, "solve", permuted_solve)
     config = ControllerConfig(eps_c=0.1, eps_a=0.1, regularization=1e-3, update_clip=0.001)
     reference = make_controller(n, config)
     twin = ControllerArrays.zeros(1, n, 3)
@@ -39,19 +77,24 @@ def test_c_step_matches_reference_step(n):
         getattr(twin, name)[...] = getattr(reference.arrays, name)
     stepper = RuleStepper(config, twin)
     rng = np.random.default_rng(1)
+    worst_condition = 1.0
     for step in range(500):
         x = np.sin(0.05 * step + np.arange(n)) + 0.05 * rng.standard_normal(n)
+        worst_condition = max(worst_condition, sensitivity_condition(reference))
+        tolerance = ROUNDING * EPS * worst_condition
         expected = reference.step(x)
         assert stepper.step(x) == lib.LTR_STEP_OK
-        np.testing.assert_allclose(stepper.y, expected, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(stepper.y, expected, rtol=0, atol=tolerance)
         if step > 0:
-            assert twin.error[0] == pytest.approx(reference.error, rel=1e-12)
-    for name in ("C", "H", "A", "B", "xi"):
-        np.testing.assert_allclose(
-            getattr(twin, name), getattr(reference.arrays, name), rtol=1e-12, atol=1e-12
-        )
+            assert abs(twin.error[0] - reference.error) <= tolerance * abs(reference.error)
+        for name in ("C", "H", "A", "B"):
+            theirs = getattr(reference.arrays, name)
+            atol = tolerance * max(1.0, np.abs(theirs).max())  # x and y are of order 1
+            np.testing.assert_allclose(getattr(twin, name), theirs, rtol=0, atol=atol)
+    np.testing.assert_allclose(twin.xi, reference.arrays.xi, rtol=0, atol=tolerance)
     assert reference.reinitialisations == 0
     assert np.abs(reference.C).max() > 0.05, "the driving term should have grown C"
+    assert (worst_condition > 1e4) == (n == 9), "Q is as ill-conditioned as the comment says"
 
 
 def test_c_step_reports_a_loop_it_cannot_invert():
