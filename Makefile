@@ -15,7 +15,7 @@ LOOP_STAMP := $(VENV)/.loop-built
 # editable install maps the name with an import hook that static tools cannot follow).
 IMPORT_ROOT := build/import-root/letitroll
 
-.PHONY: serve test test-fast lint typecheck format bench screenshot clean
+.PHONY: serve run test test-fast lint typecheck format bench screenshot clean
 
 # A C compiler for the closed loop: installed from Debian when missing and we may (root).
 COMPILER := $(VENV)/.compiler
@@ -67,6 +67,11 @@ SERVE_ARGS := $(foreach name,$(SERVE_OPTIONS),$(if $(filter command line,$(origi
 
 serve: $(RUNTIME_STAMP) $(LOOP_STAMP)
 	$(BIN)/letitroll serve $(SERVE_ARGS) $(ARGS)
+
+# `make run ARGS='--scene basin --seconds 60'`: `letitroll run` from the venv with ARGS (the
+# command itself is $(BIN)/letitroll, on PATH after `. .venv/bin/activate`).
+run: $(RUNTIME_STAMP) $(LOOP_STAMP)
+	$(BIN)/letitroll run $(ARGS)
 
 test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP) | $(IMPORT_ROOT)
 	$(BIN)/ruff check .

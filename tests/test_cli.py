@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
@@ -319,3 +320,30 @@ def test_a_film_s_folder_is_made_as_the_output_folder_is(tmp_path: Path) -> None
     refused = build_parser().parse_args(["run", "--video", "/proc/none/corr.mp4"])
     with pytest.raises(UserError, match=r"^--video /proc/none/corr.mp4: cannot write there"):
         video_request(refused, validated(RunPlan, RUN_OPTIONS, refused))
+
+
+def test_the_command_is_where_the_readme_says(tmp_path: Path) -> None:
+    """After `make serve`, `letitroll --help` was `command not found`: the README names the
+    venv's bin, which is where the install put it."""
+    import sys
+
+    from tests.conftest import ROOT
+
+    readme = (ROOT / "README.md").read_text()
+    assert "`.venv/bin/letitroll --help`" in readme
+    command = Path(sys.executable).with_name("letitroll")  # the venv the tests run in
+    done = subprocess.run([str(command), "--help"], capture_output=True, text=True, cwd=tmp_path)
+    assert done.returncode == 0 and "run headless" in done.stdout, done.stderr
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
+def test_make_run_passes_its_arguments_to_letitroll_run() -> None:
+    from tests.conftest import ROOT
+
+    done = subprocess.run(
+        ["make", "-n", "run", "ARGS=--scene basin --seconds 5"], cwd=ROOT, capture_output=True,
+        text=True, check=True,
+    )  # fmt: skip
+    line = next(line for line in done.stdout.splitlines() if "letitroll run" in line)
+    assert line.split() == [".venv/bin/letitroll", "run", "--scene", "basin", "--seconds", "5"]
+    assert "`make run ARGS=" in (ROOT / "README.md").read_text()
