@@ -146,7 +146,7 @@ def world_name(scene: str, sensors: str) -> str:
 def draw_world(path: Path, scene: str, sensors: str, results: Results) -> None:
     """One panel per rule: every seed's x-y path in this world, on shared axes."""
     figure, axes = plt.subplots(
-        1, len(RULE_NAMES), figsize=(3.6 * len(RULE_NAMES), 3.8), sharex=True, sharey=True
+        1, len(RULE_NAMES), figsize=(3.6 * len(RULE_NAMES), 4.3), sharex=True, sharey=True
     )
     for axis, rule in zip(np.atleast_1d(axes), RULE_NAMES, strict=True):
         for run in results.get(case_key(scene, rule, sensors), []):
@@ -155,6 +155,10 @@ def draw_world(path: Path, scene: str, sensors: str, results: Results) -> None:
         axis.set_title(rule, fontsize=10)
         axis.set_aspect("equal", adjustable="box")
         axis.tick_params(labelsize=7)
+        axis.set_xlabel("x (diameters)", fontsize=8)
+        if axis.lines:
+            axis.legend(fontsize=6, loc="upper right")
+    np.atleast_1d(axes)[0].set_ylabel("y (diameters)", fontsize=8)
     figure.suptitle(f"{scene}, {sensors} sensors: x-y paths of every rule (green dot: start)")
     figure.tight_layout()
     save_figure(figure, path, dpi=85)

@@ -110,6 +110,8 @@ def draw_corridor(path: Path, outcome: Outcome, *, other: str) -> None:
         axis.plot(run.t, run.position[:, 0], lw=0.6, label="x")
         axis.plot(run.t, run.position[:, 1], lw=0.6, label="y")
         axis.set_title(f"{label} sensors, seed {run.seed}", fontsize=10)
+        axis.set_xlabel("t (s)")
+        axis.set_ylabel("position (diameters)")
         axis.legend(fontsize=8, loc="upper right")
     for runs, style in ((axis_runs, "--"), (ir_runs, "-")):
         for run in runs:
@@ -130,15 +132,23 @@ def draw_hills(path: Path, outcome: Outcome) -> None:
     figure, (left, right) = plt.subplots(1, 2, figsize=(11, 5))
     for run in outcome.runs:
         times = run.summary.get("well_escape_times_s", [])
-        left.step([0, *times, run.t[-1]], [0, *range(1, len(times) + 1), len(times)], where="post")
+        left.step(
+            [0, *times, run.t[-1]], [0, *range(1, len(times) + 1), len(times)], where="post",
+            label=f"seed {run.seed}",
+        )  # fmt: skip
     left.set_xlabel("t (s)")
     left.set_ylabel("wells escaped")
+    left.legend(fontsize=7, ncol=2)
     run = outcome.runs[0]
     wells = np.array(info.wells)
-    right.plot(wells[:, 0], wells[:, 1], "kx", ms=5)
-    right.plot(run.position[:, 0], run.position[:, 1], lw=0.5)
+    right.plot(wells[:, 0], wells[:, 1], "kx", ms=5, label="well")
+    right.plot(run.position[:, 0], run.position[:, 1], lw=0.5, label=f"path, seed {run.seed}")
+    right.plot(*run.position[0, :2], "go", ms=4, label="start")
     right.set_aspect("equal")
-    right.set_title(f"seed {run.seed}; x marks the wells", fontsize=10)
+    right.set_xlabel("x (diameters)")
+    right.set_ylabel("y (diameters)")
+    right.set_title(f"seed {run.seed}: its path over the wells", fontsize=10)
+    right.legend(fontsize=7, loc="upper right")
     figure.tight_layout()
     save_figure(figure, path, dpi=80)
     plt.close(figure)

@@ -13,6 +13,7 @@ import csv
 import io
 import itertools
 import math
+import statistics
 import threading
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -278,16 +279,26 @@ def cell_statistics(rows: Sequence[dict[str, str]]) -> dict[tuple[str, str, floa
         key = (kind, f"{float(row['eps_c']):g}" if row["eps_c"] else "-", float(row["noise"]))
         emergence = row["emergence_time_s"]
         cells.setdefault(key, []).append(float(emergence) if emergence else math.nan)
-    statistics = {}
+    per_cell = {}
     for key, times in cells.items():
         rolled = [t for t in times if not math.isnan(t)]
-        median = sorted(rolled)[len(rolled) // 2] if rolled else math.nan
-        statistics[key] = {"share_rolled": len(rolled) / len(times), "median_emergence": median}
-    return statistics
+        median = statistics.median(rolled) if rolled else math.nan  # of two: their mean
+        per_cell[key] = {"share_rolled": len(rolled) / len(times), "median_emergence": median}
+    return per_cell
 
 
-def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
-    """For each sensor kind: share of seeds that rolled, and median emergence time, per cell.
+def label_colour(rgba: Sequence[float]) -> str:
+    """Black on a pale cell, white on a dark one: by the cell colour's relative luminance."""
+    red, green, blue = (
+        c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgba[:3]
+    )
+    return "k" if 0.2126 * red + 0.7152 * green + 0.0722 * blue > 0.18 else "w"
+
+
+def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> Any:
+    """For each sensor kind: share of seeds that rolled, and median emergence time, per cell;
+    returns the figure (None without rows). Each colour bar spans its measure's own range
+    (a share 0 to 1; a time 0 to the longest run), whatever the cells hold.
 
     Drawn on a bare ``Figure``: pyplot's import alone costs a sweep about 0.4 s."""
     import numpy as np
@@ -296,7 +307,8 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
     statistics = cell_statistics(rows)
     kinds = sorted({key[0] for key in statistics})
     if not kinds:
-        return
+        return None
+    longest = max((float(row["seconds"]) for row in rows if row.get("seconds")), default=1.0)
     # Fixed margins: the constrained layout engine alone took a sweep about 0.14 s.
     height = 3.8 * len(kinds)
     figure = Figure(figsize=(10, height))
@@ -311,18 +323,19 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
             key=lambda e: -math.inf if e == "-" else float(e),
         )
         noise = sorted({key[2] for key in statistics if key[0] == kind})
-        for axis, name, label, cmap in (
-            (row_axes[0], "share_rolled", "share of seeds that rolled", "viridis"),
-            (row_axes[1], "median_emergence", "median emergence time (s)", "magma_r"),
+        for axis, name, label, cmap, top in (
+            (row_axes[0], "share_rolled", "share of seeds that rolled", "viridis", 1.0),
+            (row_axes[1], "median_emergence", "median emergence time (s)", "magma_r", longest),
         ):
             grid = np.full((len(noise), len(eps)), np.nan)
             for (k, e, n), cell in statistics.items():
                 if k == kind:
                     grid[noise.index(n), eps.index(e)] = cell[name]
-            image = axis.imshow(grid, origin="lower", cmap=cmap, aspect="auto")
+            image = axis.imshow(grid, origin="lower", cmap=cmap, aspect="auto", vmin=0.0, vmax=top)
             for (i, j), value in np.ndenumerate(grid):
-                text = "-" if np.isnan(value) else f"{value:.2g}"
-                axis.text(j, i, text, ha="center", va="center", color="w", fontsize=8)
+                text = "-" if np.isnan(value) else f"{value:.3g}"
+                colour = "k" if np.isnan(value) else label_colour(image.to_rgba(value))
+                axis.text(j, i, text, ha="center", va="center", color=colour, fontsize=8)
             axis.set_xticks(range(len(eps)), eps)
             axis.set_yticks(range(len(noise)), [f"{n:g}" for n in noise])
             axis.set_xlabel("eps_C")
@@ -330,6 +343,7 @@ def draw_phase_diagram(rows: Sequence[dict[str, str]], path: Path) -> None:
             axis.set_title(f"{kind}: {label}", fontsize=10)
             figure.colorbar(image, ax=axis)
     save_figure(figure, path, dpi=90)
+    return figure
 
 
 def connect_cluster(address: str):
