@@ -118,12 +118,21 @@ def verdict_cell(
     results: Results, experiment: Experiment, era: str, controller: str
 ) -> tuple[str, str]:
     """(verdict, short cell text) of one claim under one condition."""
+    verdict, text, _ = judgement(results, experiment, era, controller)
+    return verdict, text
+
+
+def judgement(
+    results: Results, experiment: Experiment, era: str, controller: str
+) -> tuple[str, str, str]:
+    """(verdict, short cell text, the judge's numbers) of one claim under one condition: the
+    one call behind both the first table's cell and the claim's verdict in the report."""
     key = case_key(era, controller, experiment.key)
     runs = results.get(key, [])
     if not runs:
-        return "not run", "not run"
+        return "not run", "not run", ""
     judge = _rebound(experiment, era, controller)
-    verdict, _ = judge(runs, results)
+    verdict, numbers = judge(runs, results)
     compared = comparison(results, era, controller, experiment.key)
     # a comparison only holds when the difference is significant (p < 0.05) as well
     if compared and verdict == "reproduced":
@@ -134,7 +143,7 @@ def verdict_cell(
             verdict = "partly reproduced"
     short = {"reproduced": "holds", "partly reproduced": "partly", "not reproduced": "fails"}
     text = short.get(verdict, verdict)
-    return verdict, text + (f" ({compared})" if compared else "")
+    return verdict, text + (f" ({compared})" if compared else ""), numbers
 
 
 def matrix_section(

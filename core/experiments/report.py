@@ -14,7 +14,8 @@ import numpy as np
 from pydantic import BaseModel
 
 from letitroll.core.experiments.claims import claims_section, emergence_section
-from letitroll.core.experiments.eras import matrix_section
+from letitroll.core.experiments.eras import ERA_LABELS, conditions, judgement, matrix_section
+from letitroll.core.experiments.eras import case_key as era_case_key
 from letitroll.core.experiments.family import family_section
 from letitroll.core.experiments.paper import Experiment
 from letitroll.core.experiments.results import Outcome, Results, values
@@ -56,17 +57,32 @@ def metrics_table(results: Results, experiments: Sequence[Experiment]) -> list[s
 
 
 def verdict_section(experiment: Experiment, results: Results, quick: bool) -> list[str]:
-    """One experiment's claim, settings, our numbers, verdict, and its figures (drawn already)."""
+    """One experiment's claim, settings, our numbers, verdict, and its figures (drawn already).
+
+    Where the first table judged the claim under this experiment's own condition (today's
+    sphere, the paper's rule), the verdict is that judgement (the same call), not a second
+    one of other runs that could read otherwise; these runs then give the figures."""
     verdict, numbers = experiment.judge(results[experiment.key], results)
     settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
     runs = results[experiment.key]
     minutes = runs[0].summary["seconds"] / 60 if runs else experiment.duration(quick) / 60
+    measured = [f"- Measured: {numbers}."]
+    own_condition = conditions()[0]  # today's sphere with the paper's rule
+    judged = results.get(era_case_key(*own_condition, experiment.key), [])
+    if judged:
+        verdict, _, table_numbers = judgement(results, experiment, *own_condition)
+        table_minutes = judged[0].summary["seconds"] / 60
+        measured = [
+            f"- Measured in these {len(runs)} seeds (the figures' runs): {numbers}.",
+            f"- Judged, as in the first table's {ERA_LABELS[own_condition[0]]} with the "
+            f"paper's rule ({len(judged)} seeds x {table_minutes:.3g} min): {table_numbers}.",
+        ]
     return [
         f"### {experiment.figure}: {experiment.title} ({minutes:g} min per seed)",
         "",
         f"- Paper: {experiment.claim}",
         f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
-        f"- Measured: {numbers}.",
+        *measured,
         f"- Verdict: **{verdict}**"
         + (f" (with this experiment's own settings: {experiment.own})." if experiment.own else "."),
         *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
