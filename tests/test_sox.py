@@ -95,12 +95,15 @@ COMPARED = {
 
 
 C_SENSOR_COUNTS = [3, 6, 9]  # axis, ir and axis+ir sensors
-TOLERANCE = 1e-12  # C against numpy, absolute and relative
-# The C step solves with L's LU factors, the reference with np.linalg.pinv (an SVD): their
-# rounding differs by about cond(L) * 1e-16. The logarithmic, damped, sense-2 rule drives L
-# towards singular (cond(L) ~ 1e5 at n = 6, ~ 1e8 at n = 9; under 30 in the other cases),
-# so there E differs by up to 7e-12 (n = 6) and 4e-9 (n = 9) relative, and C by 1e-10.
-ILL_CONDITIONED_TOLERANCE = {("log_damped", 6): 1e-10, ("log_damped", 9): 1e-8}
+TOLERANCE = 1e-12  # C against numpy, absolute and relative, where L is well conditioned
+# The C step solves with L's LU factors, the reference with np.linalg.pinv (an SVD, whose
+# kernels numpy's BLAS picks per CPU): their rounding differs by about eps x cond(L). The
+# logarithmic, damped, sense-2 rule drives L towards singular (cond(L) ~ 1e5 at n = 6, ~ 1e8
+# at n = 9; under 30 in the other cases), where E differed by up to 7e-12 (n = 6) and 4e-9
+# (n = 9) relative: 0.3 eps x cond(L). So the tolerance is ROUNDING eps x the worst cond(L)
+# met so far, and 1e-12 where that is smaller; a fixed one holds on one CPU only.
+ROUNDING = 64.0
+EPS = np.finfo(np.float64).eps
 
 
 def started_arrays(n: int, config: sox.SoxConfig) -> ControllerArrays:
@@ -117,7 +120,7 @@ def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
     """500 steps: outputs, model errors, E and the whole state agree to 1e-12 (looser only
     where L is ill-conditioned, which the test checks)."""
     config = COMPARED[preset]()
-    tolerance = ILL_CONDITIONED_TOLERANCE.get((preset, n), TOLERANCE)
+    tolerance = TOLERANCE
 
     def assert_close(mine: np.ndarray | float, theirs: np.ndarray | float) -> None:
         np.testing.assert_allclose(mine, theirs, rtol=tolerance, atol=tolerance)
@@ -136,6 +139,7 @@ def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
         if x_prev is not None:
             L = sox.loop_jacobian(ref[0], ref[1], ref[2], ref_S, x_prev)[0]
             worst_condition = max(worst_condition, float(np.linalg.cond(L)))
+            tolerance = max(TOLERANCE, ROUNDING * EPS * worst_condition)
         y_ref, xi_ref, e_ref = sox.step(*ref, ref_S, start_C, x_prev, y_prev, x, config)
         assert stepper.step(x) == lib.LTR_STEP_OK
         assert_close(stepper.y, y_ref)
@@ -148,7 +152,8 @@ def test_c_step_matches_numpy_reference(n: int, preset: str) -> None:
     assert not np.allclose(a.C[0], start_C)  # it learnt
     if config.extended_model:
         assert not np.allclose(ref_S, config.s_init * np.eye(n))
-    assert (worst_condition > 1e4) == (tolerance > TOLERANCE)  # looser only when it must be
+    ill_conditioned = preset == "log_damped" and n > 3
+    assert (worst_condition > 1e4) == ill_conditioned  # where the comment above says
 
 
 def test_c_step_reports_a_non_finite_loop() -> None:
