@@ -56,7 +56,7 @@ def controller_settings(
 ) -> dict[str, Any]:
     """The parameters of ``rule`` (the --rule flag's by default): its preset, then the
     controller flags that were given (a flag the rule does not have is a UserError)."""
-    rule = rule or args.controller
+    rule = rule or str(args.controller)
     try:
         base = controller_config(rule, args.preset)
     except ValueError as error:

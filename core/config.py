@@ -13,6 +13,7 @@ core/experiments/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
 
 from __future__ import annotations
 
+import os
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -22,6 +23,7 @@ from pydantic import (
     Discriminator,
     Field,
     Tag,
+    field_validator,
     model_validator,
 )
 
@@ -347,6 +349,12 @@ class SessionConfig(_Model):
     @classmethod
     def _apply_robot_preset(cls, data: Any) -> Any:
         return _with_robot_preset(data)
+
+    @field_validator("scene", mode="before")
+    @classmethod
+    def _scene_path_as_text(cls, scene: Any) -> Any:
+        """A scene file given as any os.PathLike (a pathlib.Path) is its path as text."""
+        return os.fspath(scene) if isinstance(scene, os.PathLike) else scene
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:

@@ -74,3 +74,13 @@ def test_a_batch_s_second_run_returns_the_rows_it_ran() -> None:
         again = batch.run(1.0)
     for rows in again:
         assert np.isclose(rows.t[0], 1.05) and np.isclose(rows.t[-1], 2.0)
+
+
+def test_a_scene_file_may_be_given_as_a_path(tmp_path: Path) -> None:
+    from letitroll.core.world.scene import SCENES_DIR
+
+    scene = tmp_path / "flat.xml"
+    scene.write_text((SCENES_DIR / "plane.xml").read_text())
+    config = SessionConfig(scene=scene)  # type: ignore[arg-type]  # a Path, as users pass it
+    assert config.scene == str(scene)
+    assert Session(config).run(0.1).t[-1] > 0
