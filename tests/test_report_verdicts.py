@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from letitroll.core.experiments.eras import case_key, conditions, matrix_section
+from letitroll.core.experiments.eras import case_key, conditions, matrix_section, own_condition
 from letitroll.core.experiments.paper import EXPERIMENTS
 from letitroll.core.experiments.report import verdict_section
 from letitroll.core.experiments.results import CaseResult, Results
@@ -43,3 +43,11 @@ def test_without_the_first_table_the_verdict_judges_the_experiment_s_runs() -> N
     results: Results = {hills.key: hills_runs(hills.key, [0, 0, 1, 0, 0])}
     section = "\n".join(verdict_section(hills, results, quick=True))
     assert "- Verdict: **not reproduced**" in section
+
+
+def test_a_claim_s_own_condition_is_the_column_that_runs_its_settings() -> None:
+    """The corridor's claims run InvertMotorNStep set B, not the paper's rule: their verdict
+    is the set B column's, the hills' (the paper's rule at its own rates) the first one's."""
+    by_key = {e.key: own_condition(e) for e in EXPERIMENTS}
+    assert by_key["hills_axis"] == conditions()[0] == ("lpzrobots", "homeokinetic")
+    assert by_key["corridor_ir"] == by_key["corridor_axis"] == ("lpzrobots", "set_b")

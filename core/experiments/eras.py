@@ -80,6 +80,17 @@ def _rebound(experiment: Experiment, era: str, controller: str) -> Any:
     return judge
 
 
+def own_condition(experiment: Experiment) -> tuple[str, str] | None:
+    """The first table's condition that runs exactly what the experiment itself runs (its
+    robot, rule, rates and noise), if one does: there the claim has one judgement."""
+    own = experiment.config(0)
+    for era, controller in conditions():
+        settings = _settings(experiment, era, controller)
+        if experiment.model_copy(update={"settings": settings}).config(0) == own:
+            return era, controller
+    return None
+
+
 def era_experiments(experiments: tuple[Experiment, ...] = EXPERIMENTS) -> list[Experiment]:
     """Every experiment under every condition, as experiments the runner knows how to run."""
     cases = []

@@ -14,7 +14,13 @@ import numpy as np
 from pydantic import BaseModel
 
 from letitroll.core.experiments.claims import claims_section, emergence_section
-from letitroll.core.experiments.eras import ERA_LABELS, conditions, judgement, matrix_section
+from letitroll.core.experiments.eras import (
+    CONTROLLERS,
+    ERA_LABELS,
+    judgement,
+    matrix_section,
+    own_condition,
+)
 from letitroll.core.experiments.eras import case_key as era_case_key
 from letitroll.core.experiments.family import family_section
 from letitroll.core.experiments.paper import Experiment
@@ -59,23 +65,24 @@ def metrics_table(results: Results, experiments: Sequence[Experiment]) -> list[s
 def verdict_section(experiment: Experiment, results: Results, quick: bool) -> list[str]:
     """One experiment's claim, settings, our numbers, verdict, and its figures (drawn already).
 
-    Where the first table judged the claim under this experiment's own condition (today's
-    sphere, the paper's rule), the verdict is that judgement (the same call), not a second
-    one of other runs that could read otherwise; these runs then give the figures."""
+    Where the first table judged the claim under exactly this experiment's settings (its
+    robot, rule, rates and noise), the verdict is that judgement (the same call), not a
+    second one of other runs that could read otherwise; these runs then give the figures."""
     verdict, numbers = experiment.judge(results[experiment.key], results)
     settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
     runs = results[experiment.key]
     minutes = runs[0].summary["seconds"] / 60 if runs else experiment.duration(quick) / 60
     measured = [f"- Measured: {numbers}."]
-    own_condition = conditions()[0]  # today's sphere with the paper's rule
-    judged = results.get(era_case_key(*own_condition, experiment.key), [])
-    if judged:
-        verdict, _, table_numbers = judgement(results, experiment, *own_condition)
+    condition = own_condition(experiment)  # the table's column running what this runs
+    judged = results.get(era_case_key(*condition, experiment.key), []) if condition else []
+    if condition and judged:
+        verdict, _, table_numbers = judgement(results, experiment, *condition)
         table_minutes = judged[0].summary["seconds"] / 60
+        label = next(c[1] for c in CONTROLLERS if c[0] == condition[1])
         measured = [
             f"- Measured in these {len(runs)} seeds (the figures' runs): {numbers}.",
-            f"- Judged, as in the first table's {ERA_LABELS[own_condition[0]]} with the "
-            f"paper's rule ({len(judged)} seeds x {table_minutes:.3g} min): {table_numbers}.",
+            f"- Judged as in the first table ({label}, {ERA_LABELS[condition[0]]}; "
+            f"{len(judged)} seeds x {table_minutes:.3g} min): {table_numbers}.",
         ]
     return [
         f"### {experiment.figure}: {experiment.title} ({minutes:g} min per seed)",
