@@ -82,7 +82,8 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
         choices=None if many else RULE_NAMES,
         help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "
         f"paper's, invertmotornstep the authors' LpzRobots controller, sox its successor "
-        f"(The Playful Machine), dep differential extrinsic plasticity. Choices: {rules}.",
+        f"(The Playful Machine), dep differential extrinsic plasticity, sine a scripted "
+        f"open-loop drive (no learning). Choices: {rules}.",
     )
     named = "; ".join(f"{rule}: {', '.join(presets(rule))}" for rule in RULE_NAMES)
     parser.add_argument(

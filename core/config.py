@@ -28,6 +28,7 @@ from pydantic import (
 from letitroll.core.controllers.dep import DepConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 from letitroll.core.controllers.invertmotornstep import InvertMotorNStepConfig
+from letitroll.core.controllers.sine import SineConfig
 from letitroll.core.controllers.sox import SoxConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
@@ -278,7 +279,7 @@ def _rule_of(value: Any) -> str:
 
 
 # Any rule's config, for type hints.
-RuleConfig = HomeokineticConfig | InvertMotorNStepConfig | SoxConfig | DepConfig
+RuleConfig = HomeokineticConfig | InvertMotorNStepConfig | SoxConfig | DepConfig | SineConfig
 
 # The learning rule and its parameters: the paper's rule by default; each rule's config lives
 # in its module under core/controllers and names itself in its ``rule`` field.
@@ -286,7 +287,8 @@ ControllerConfig = Annotated[
     Annotated[HomeokineticConfig, Tag("homeokinetic")]
     | Annotated[InvertMotorNStepConfig, Tag("invertmotornstep")]
     | Annotated[SoxConfig, Tag("sox")]
-    | Annotated[DepConfig, Tag("dep")],
+    | Annotated[DepConfig, Tag("dep")]
+    | Annotated[SineConfig, Tag("sine")],
     Discriminator(_rule_of),
 ]
 

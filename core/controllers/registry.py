@@ -20,6 +20,7 @@ from letitroll.core.controllers import (
     homeokinetic,
     invertmotornstep,
     invertmotornstep_state,
+    sine,
     sox,
 )
 from letitroll.core.controllers.arrays import ControllerArrays
@@ -72,6 +73,7 @@ class Rule:
     loop_eigenvalues: Callable[[Array, Array, Array], NDArray[np.complex128]] = response_eigenvalues
     loop_matrix: str = "R = C A"  # what ``loop_eigenvalues`` decomposes, for plot titles
     extra_matrix: RuleMatrix | None = None  # one more matrix the lab shows, if any
+    learns: bool = True  # False: a scripted drive (sine), left out of the rule family's runs
 
 
 RULES: dict[str, Rule] = {
@@ -121,8 +123,19 @@ RULES: dict[str, Rule] = {
             lambda row, n, m: dep.unpack(row, n, m)[0],
         ),
     ),
+    "sine": Rule(
+        config=sine.SineConfig,
+        c_step="ltr_sine_step",
+        c_params="ltrSineParams",
+        state_size=sine.state_size,
+        draws=lambda n, m: 0,
+        controller=sine.SineController,
+        presets=sine.PRESETS,
+        learns=False,
+    ),
 }
 RULE_NAMES: tuple[str, ...] = tuple(RULES)
+LEARNING_RULE_NAMES: tuple[str, ...] = tuple(name for name, rule in RULES.items() if rule.learns)
 DEFAULT_RULE = "homeokinetic"
 
 

@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from letitroll.core.config import SensorKind
-from letitroll.core.controllers.registry import RULE_NAMES, controller_config
+from letitroll.core.controllers.registry import LEARNING_RULE_NAMES as RULE_NAMES
+from letitroll.core.controllers.registry import controller_config
 from letitroll.core.experiments import lpz_measured
 from letitroll.core.experiments.judges import judge_none
 from letitroll.core.experiments.paper import Experiment
