@@ -128,6 +128,10 @@ class RecordingSnapshot(_Strict):
     xi_norm: Matrix
     error: Matrix
     response: Stack4
+    # rows saved before these were recorded lack them: empty, then NaN when restored
+    body_rate: Stack = Field(default_factory=list)
+    mass_height: Stack = Field(default_factory=list)
+    shell_contacts: Matrix = Field(default_factory=list)
 
 
 class SeriesSnapshot(_Strict):
@@ -229,6 +233,13 @@ class Snapshot(_Strict):
             "response": (rows, R, m, m),
         }.items():
             check_shape(f"recording.{name}", getattr(rec, name), shape)
+        for name, shape in {
+            "body_rate": (rows, R, 3),
+            "mass_height": (rows, R, 3),
+            "shell_contacts": (rows, R),
+        }.items():
+            if getattr(rec, name):  # absent from older snapshots
+                check_shape(f"recording.{name}", getattr(rec, name), shape)
         return self
 
 

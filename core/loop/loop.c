@@ -123,8 +123,10 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
   }
 }
 
-/* Row `row`: time, centres, sensors, motors, |xi|, E and R = C A of every robot. */
-static void record_row(const mjData* d, const ltrLoop* loop, int row, long long global_step) {
+/* Row `row`: time, centres, sensors, motors, |xi|, E, R = C A, the shell's body-frame
+ * angular velocity, the masses' heights above the centre and the shell's contacts. */
+static void record_row(const mjModel* model, const mjData* d, const ltrLoop* loop, int row,
+                       long long global_step) {
   const int R = loop->robots, n = loop->n, m = loop->m;
   const ltrLearning* l = &loop->learning;
   const ltrRows* rows = &loop->rows;
@@ -147,6 +149,24 @@ static void record_row(const mjData* d, const ltrLoop* loop, int row, long long 
         rows->response[(at * m + a) * m + b] = total;
       }
     }
+    const ltrBody* body = &loop->bodies[r];
+    /* a free joint's angular velocity is in the body's own frame */
+    for (int c = 0; c < 3; c++) rows->body_rate[3 * at + c] = d->qvel[body->qvel_adr + 3 + c];
+    /* mass k slides along body axis k through the centre: its world height above the
+     * centre is the world z component of that axis (xmat's row 2) times its travel */
+    const double* xmat = d->xmat + 9 * body->body;
+    for (int k = 0; k < 3; k++) {
+      rows->mass_height[3 * at + k] = xmat[6 + k] * d->qpos[body->slider_qpos[k]];
+    }
+    int touching = 0;
+    for (int c = 0; c < d->ncon; c++) {
+      const mjContact* contact = d->contact + c;
+      if (model->geom_bodyid[contact->geom[0]] == body->body ||
+          model->geom_bodyid[contact->geom[1]] == body->body) {
+        touching++;
+      }
+    }
+    rows->shell_contacts[at] = touching;
   }
 }
 
@@ -244,7 +264,7 @@ int ltr_run(const mjModel* m, mjData* d, ltrLoop* loop, int n_steps) {
     loop->steps_done++;
     if (loop->step_count % loop->rows.record_every == 0 &&
         loop->rows_recorded < loop->rows.capacity) {
-      record_row(d, loop, loop->rows_recorded, loop->step_count);
+      record_row(m, d, loop, loop->rows_recorded, loop->step_count);
       loop->rows_recorded++;
     }
   }

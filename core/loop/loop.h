@@ -124,6 +124,9 @@ typedef struct {           /* room for recorded rows (Trajectory), and how often
   double* xi_norm;         /* (rows, R) */
   double* error;           /* (rows, R) */
   double* response;        /* (rows, R, m, m) the response matrix C A */
+  double* body_rate;       /* (rows, R, 3) the shell's angular velocity in its own frame */
+  double* mass_height;     /* (rows, R, 3) each mass's height above the centre */
+  double* shell_contacts;  /* (rows, R) contacts the shell has (0: off the floor) */
 } ltrRows;
 
 typedef struct {           /* what the lab reads of each robot, per robot */

@@ -13,7 +13,10 @@ Array = NDArray[np.float64]
 @dataclass
 class Trajectory:
     """Recorded rows, R the number of robots: time (T,), centre (T, R, 3), sensors (T, R, n),
-    motors (T, R, m), |xi|, E (T, R) and the response matrix C A (T, R, m, m)."""
+    motors (T, R, m), |xi|, E (T, R), the response matrix C A (T, R, m, m), the shell's
+    angular velocity in its own frame (T, R, 3, rad/s), each mass's height above the centre
+    (T, R, 3) and the shell's contacts (T, R). The last three may be empty (shape (0,)) in
+    rows made elsewhere (older snapshots, viewers' test rows)."""
 
     t: Array
     position: Array
@@ -22,6 +25,9 @@ class Trajectory:
     xi_norm: Array
     error: Array
     response: Array
+    body_rate: Array = field(default_factory=lambda: np.empty(0))
+    mass_height: Array = field(default_factory=lambda: np.empty(0))
+    shell_contacts: Array = field(default_factory=lambda: np.empty(0))
 
     @classmethod
     def empty(cls, rows: int, robots: int, n_sensors: int, n_motors: int) -> Trajectory:
@@ -34,6 +40,9 @@ class Trajectory:
             xi_norm=np.empty((rows, robots)),
             error=np.empty((rows, robots)),
             response=np.empty((rows, robots, n_motors, n_motors)),
+            body_rate=np.empty((rows, robots, 3)),
+            mass_height=np.empty((rows, robots, 3)),
+            shell_contacts=np.empty((rows, robots)),
         )
 
     def rows_from(self, first: int) -> Trajectory:

@@ -87,7 +87,13 @@ def session_from(snapshot: Snapshot, make: Callable[[SessionConfig], Session]) -
     session.emergence_time_s = snapshot.emergence_time_s
     rows = snapshot.recording
     if rows.t:
-        session.recorder.add(
-            Trajectory(*(np.asarray(getattr(rows, f.name)) for f in fields(Trajectory)))
-        )
+        saved = {
+            f.name: np.asarray(getattr(rows, f.name), dtype=np.float64) for f in fields(Trajectory)
+        }
+        count, R = len(rows.t), session.config.robots
+        for name, shape in (("body_rate", (count, R, 3)), ("mass_height", (count, R, 3)),
+                            ("shell_contacts", (count, R))):  # fmt: skip
+            if saved[name].size == 0:  # an older snapshot: not recorded then
+                saved[name] = np.full(shape, np.nan)
+        session.recorder.add(Trajectory(**saved))
     return session
