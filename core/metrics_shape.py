@@ -223,6 +223,20 @@ def heading_statistics(xy: Array, step: float = HEADING_STEP) -> dict[str, float
     }
 
 
+def path_shape(t: Array, xy: Array) -> dict[str, object]:
+    """A run's path at every scale, for the report (``xy`` in diameters): each SCALES
+    window's net/path ratios (rounded, keyed by the scale as text), the heading statistics
+    and the speed variation."""
+    return {
+        "tortuosity": {
+            f"{scale:g}": ratios.round(3).tolist()
+            for scale, ratios in tortuosity_by_scale(xy).items()
+        },
+        "heading": heading_statistics(xy),
+        "speed_variation": speed_variation(t, xy),
+    }
+
+
 # --------------------------------------------------------------------------------------------
 # Smoothness in the corridor (Fig. 5)
 # --------------------------------------------------------------------------------------------

@@ -130,3 +130,19 @@ def test_jumps_need_the_masses_together_and_the_shell_off_the_floor() -> None:
     assert found["jump_heights"] == [pytest.approx(0.12)]
     still = shape.jumps(t, np.full(200, 0.5), heights, np.ones(200), travel=0.3)
     assert still["jump_count"] == 0 and still["airborne_count"] == 0
+
+
+def test_wall_balancing_is_rolling_along_a_wall_about_one_kept_axis() -> None:
+    t = np.arange(0, 60.0, 0.05)
+    angle = 2.0 * t / 10.5  # round a corridor's wall at 2 d/s
+    xy = 10.5 * np.column_stack([np.cos(angle), np.sin(angle)])
+    about_y = np.column_stack([0.1 * np.sin(t), 4.0 + 0.2 * np.sin(3 * t), 0.1 * np.cos(t)])
+    wall = np.ones(len(t), dtype=bool)
+    kept = shape.wall_balancing(t, xy, about_y, wall)
+    assert kept.sum() == pytest.approx(55.0)  # the whole minute but its last part window
+    assert not len(shape.wall_balancing(t, xy, about_y, ~wall))
+    switching = about_y.copy()
+    switching[t >= 30.0] = about_y[t >= 30.0][:, [1, 0, 2]]  # about x from 30 s on
+    assert sorted(shape.wall_balancing(t, xy, switching, wall)) == [25.0, 30.0]
+    tumbling = np.random.default_rng(0).standard_normal((len(t), 3))
+    assert not len(shape.wall_balancing(t, xy, tumbling, wall))

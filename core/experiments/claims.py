@@ -14,7 +14,15 @@ from letitroll.core.experiments import lpz_measured
 from letitroll.core.experiments.eras import CONTROLLERS, ERA_LABELS, case_key, conditions
 from letitroll.core.experiments.results import CaseResult, Results, values
 from letitroll.core.experiments.studies import describe_p, mann_whitney_p
-from letitroll.core.metrics import MODE_WINDOW, ONE_AXIS_RATIO, THREE_AXIS_RATIO
+from letitroll.core.metrics import MODE_WINDOW
+from letitroll.core.metrics_shape import (
+    INVOLVED_COMPONENT,
+    JUMP_LEAD,
+    JUMP_SHIFT,
+    KEPT_AXIS_SHARE,
+    ONE_AXIS_DEGREES,
+    SYNCHRONY,
+)
 
 # LpzRobots' sphere on its plane (studies.py's Fig. 4 note: InvertMotorNStep sets A and B,
 # 10 seeds x 20 min): its mean speeds ranged over these, in diameters per second.
@@ -95,9 +103,10 @@ def balancing_section(results: Results) -> list[str]:
         "- Paper: the IR sphere balances carefully at the wall so that the rotation about one "
         "axis is preserved; much better with IR than with axis sensors.",
         f"- Measured as: consecutive {MODE_WINDOW:g} s windows touching a wall most of the "
-        f"time, rolling about one body axis (the smallest mass swing under {ONE_AXIS_RATIO} of "
-        "the largest: that mass only steers) and the same axis as the window before; share "
-        "of the run so spent, and the stretches of 10 s or more.",
+        "time, rolling about one body axis (the axis the shell turns about, read from its "
+        f"angular velocity in its own frame, kept and within {ONE_AXIS_DEGREES:g} degrees of a "
+        "body axis) and the same axis as the window before; share of the run so spent, and "
+        "the stretches of 10 s or more.",
         "",
         "| condition | IR: share | IR: stretches >= 10 s per 10 min, longest (s) | axis: "
         "share | axis: stretches, longest | p (share) | verdict |",
@@ -129,7 +138,8 @@ def balancing_section(results: Results) -> list[str]:
 
 
 def modes_section(results: Results) -> list[str]:
-    """Free space: the two rolling modes and the jumps, per condition and sensor kind."""
+    """Free space: the rolling modes (from the body's rotation) and the jumps, per condition
+    and sensor kind."""
     present = _present(results)
     if not present:
         return []
@@ -139,39 +149,51 @@ def modes_section(results: Results) -> list[str]:
         "- Paper: the sphere rolls about one body axis with that axis's mass steering, "
         "repeatedly, and alternatively with all three masses shifting on an equal footing; "
         "occasionally it jumps (a sudden synchronous vertical motion of the masses).",
-        f"- Measured as: in each {MODE_WINDOW:g} s window of rolling, each mass's swing (the "
-        f"standard deviation of its motor value); one axis: the smallest under "
-        f"{ONE_AXIS_RATIO} of the largest; equal footing: over {THREE_AXIS_RATIO}; mixed "
-        "between. A jump: the centre more than 0.05 diameters above its median height.",
+        f"- Measured as: in each {MODE_WINDOW:g} s window of rolling, the axis the shell turns "
+        "about in its own frame (the leading eigenvector of the mean of w w^T, w its "
+        "body-frame angular velocity), kept when it carries "
+        f"{KEPT_AXIS_SHARE:g} of the rotation; one axis: within {ONE_AXIS_DEGREES:g} degrees "
+        f"of a body axis; two or three axes (equal footing): body axes with a component over "
+        f"{INVOLVED_COMPONENT:.2f}. The detector names the modes of open-loop sine drives "
+        "(tests/test_metrics_shape.py). A jump: the shell off the floor (no contact) within "
+        f"{JUMP_LEAD:g} s after the masses moved vertically together (changes of one sign, "
+        f"synchrony {SYNCHRONY:g}, by {JUMP_SHIFT:g} travels on average); airborne: any "
+        "stretch off the floor.",
         "",
-        "| condition | sensors | one axis | equal footing | mixed | steering axis changes "
-        "per one-axis window | jumps per 10 min | jump height (d): median, max | verdict |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| condition | sensors | one axis | two axes | equal footing | axis not kept | "
+        "one-axis axis changes per window | airborne per 10 min | jumps per 10 min | jump "
+        "height (d): median, max | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
         for experiment, sensors in (("free_axis", "axis"), ("free_ir", "ir")):
             runs = _runs(results, era, controller, experiment)
-            one = np.nanmean(values(runs, "one_axis_share"))
-            three = np.nanmean(values(runs, "three_axis_share"))
-            mixed = np.nanmean(values(runs, "mixed_share"))
+            shares = {
+                key: np.nanmean(values(runs, key))
+                for key in ("one_axis_share", "two_axis_share", "three_axis_share")
+            }
+            wandering = np.nanmean(values(runs, "wandering_share"))
             switch = np.nanmean(values(runs, "axis_switch_rate"))
-            heights = np.array([h for r in runs for h in r.summary.get("hop_heights", [])])
+            heights = np.array([h for r in runs for h in r.summary.get("jump_heights", [])])
+            airborne = sum(r.summary.get("airborne_count", 0) for r in runs)
             minutes = sum(r.summary["seconds"] for r in runs) / 60 or math.nan
-            jumped = sum(bool(r.summary.get("hop_count")) for r in runs)
+            jumped = sum(bool(r.summary.get("jump_count")) for r in runs)
+            one, three = shares["one_axis_share"], shares["three_axis_share"]
             ok = one >= 0.05 and three >= 0.05 and jumped >= len(runs) / 2
             if ok:
                 holds.append(f"{_label(era, controller)} ({sensors})")
             height = f"{np.median(heights):.2f}, {heights.max():.2f}" if len(heights) else "-"
             lines.append(
-                f"| {_label(era, controller)} | {sensors} | {one:.2f} | {three:.2f} | "
-                f"{mixed:.2f} | {switch:.2f} | {10 * len(heights) / minutes:.1f} | {height} | "
-                f"{'holds' if ok else 'fails'} |"
+                f"| {_label(era, controller)} | {sensors} | {one:.2f} | "
+                f"{shares['two_axis_share']:.2f} | {three:.2f} | {wandering:.2f} | "
+                f"{switch:.2f} | {10 * airborne / minutes:.1f} | "
+                f"{10 * len(heights) / minutes:.1f} | {height} | {'holds' if ok else 'fails'} |"
             )
     lines += [
         "",
-        "- Verdict (both modes in at least 5 % of the rolling each, jumps in half the seeds "
-        f"or more): holds under {'; '.join(holds) or 'none'}.",
+        "- Verdict (one-axis rolling and equal footing in at least 5 % of the rolling each, "
+        f"jumps in half the seeds or more): holds under {'; '.join(holds) or 'none'}.",
         "",
     ]
     return lines
@@ -190,13 +212,14 @@ def basin_section(results: Results) -> list[str]:
         "which all three axes are involved, not the one-axis mode.",
         "- Measured as: over the 10 s stretches spent circling, v^2/r over g times the "
         "floor's slope at r (the slope from the run's own heights), and the shares of the "
-        "rolling modes in the basin runs. A ball rolling round passively, held up by its "
-        "speed alone, has m / (m + I/r^2): about 0.83 for this sphere (mass 4, the shell's "
+        "rolling modes (from the body's rotation, as above) in the basin runs. A ball "
+        "rolling round passively, held up by its speed alone, has m / (m + I/r^2): about "
+        "0.83 for this sphere (mass 4, the shell's "
         "I = 0.1 and the masses' about 0.1); the claim holds where the ratio is well below "
         "that (under 0.5).",
         "",
         "| condition | seeds that circled | centrifugal ratio: mean (range) | one axis | "
-        "equal footing | mixed | verdict |",
+        "equal footing | two axes | verdict |",
         "|---|---|---|---|---|---|---|",
     ]
     holds = []
@@ -206,7 +229,7 @@ def basin_section(results: Results) -> list[str]:
         finite = ratio[np.isfinite(ratio)]
         one = np.nanmean(values(runs, "one_axis_share"))
         three = np.nanmean(values(runs, "three_axis_share"))
-        mixed = np.nanmean(values(runs, "mixed_share"))
+        mixed = np.nanmean(values(runs, "two_axis_share"))
         ok = len(finite) > 0 and np.mean(finite) < 0.5 and three + mixed > one
         if ok:
             holds.append(_label(era, controller))

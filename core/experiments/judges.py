@@ -6,24 +6,92 @@ experiments get the other one's key as ``other``, bound where the experiment is 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from letitroll.core.experiments.results import CaseResult, Results, Verdict, spread, values
+from letitroll.core.experiments.statistics import describe_p, mann_whitney_p
+from letitroll.core.metrics_shape import CURVY, HEADING_STEP, SCALES, STRAIGHT
+
+# Fig. 2 draws whole paths of 1,000 to 10,000 diameters: its straight passages and curves are
+# features of that scale, so the judge reads net/path over windows of that much path.
+FIGURE_SCALES = tuple(s for s in SCALES if 1000.0 <= s <= 10000.0)
+MIN_SHARE = 0.05  # straight and curvy each in at least this share of the figure-scale windows
+
+
+def window_ratios(runs: list[CaseResult], scale: float) -> np.ndarray:
+    """Every run's net/path ratios over windows of ``scale`` diameters of path, pooled."""
+    key = f"{scale:g}"
+    pooled = [r.summary.get("tortuosity", {}).get(key, []) for r in runs]
+    return np.concatenate([np.asarray(p, dtype=float) for p in pooled] or [np.zeros(0)])
+
+
+def scale_profile(runs: list[CaseResult]) -> str:
+    """'20 d 0.99, 100 d 0.95, ...': the median net/path at each scale some run reached."""
+    parts = []
+    for scale in SCALES:
+        ratios = window_ratios(runs, scale)
+        if len(ratios):
+            parts.append(f"{scale:g} d {np.median(ratios):.2f} (n {len(ratios)})")
+    return ", ".join(parts) or "no window"
+
+
+def figure_scale_shares(runs: list[CaseResult]) -> tuple[int, float, float, float]:
+    """(windows, straight share, curvy share, median net/path) at Fig. 2's scale."""
+    ratios = np.concatenate([window_ratios(runs, s) for s in FIGURE_SCALES])
+    if not len(ratios):
+        return 0, math.nan, math.nan, math.nan
+    straight = float(np.mean(ratios > STRAIGHT))
+    return len(ratios), straight, float(np.mean(ratios < CURVY)), float(np.median(ratios))
+
+
+def heading_words(runs: list[CaseResult]) -> str:
+    """The heading statistics' medians over the seeds, in words."""
+    stats = [r.summary.get("heading") or {} for r in runs]
+    stats = [s for s in stats if s]
+    if not stats:
+        return "heading changes: no path"
+
+    def median(key: str) -> float:
+        return float(np.median([s[key] for s in stats]))
+
+    return (
+        f"heading change per {HEADING_STEP:g} d: median {median('median_deg'):.1f} deg, 90th "
+        f"percentile {median('p90_deg'):.1f} deg; turning {median('deg_per_1000'):.0f} deg per "
+        f"1,000 d, of it one way {median('one_way_share'):.2f}"
+    )
 
 
 def judge_straight_and_curvy(runs: list[CaseResult], results: Results) -> Verdict:
-    """Rolling emerges in every seed, with both straight and curvy stretches (Fig. 2)."""
+    """Rolling emerges in every seed, and the path has both straight passages and curves at
+    the figure's scale (Fig. 2): net/path over 1,000-10,000 diameters of path."""
     emerged = int(np.sum(~np.isnan(values(runs, "emergence_time_s"))))
+    windows, straight, curvy, median = figure_scale_shares(runs)
+    path = values(runs, "path_length")
     numbers = (
         f"rolling emerged in {emerged}/{len(runs)} seeds at "
-        f"{spread(runs, 'emergence_time_s', 1)} s; rolling share {spread(runs, 'rolling_share')}; "
-        f"of the 30 s stretches, straight (net/path > 0.9) {spread(runs, 'straight_share')}, "
-        f"curvy (< 0.5) {spread(runs, 'curvy_share')}"
+        f"{spread(runs, 'emergence_time_s', 1)} s; path {spread(runs, 'path_length', 0)} d; "
+        f"net/path by windows of path length (median): {scale_profile(runs)}; "
+        f"{heading_words(runs)}"
     )
-    straight = np.nanmean(values(runs, "straight_share"))
-    curvy = np.nanmean(values(runs, "curvy_share"))
-    ok = emerged == len(runs) and straight >= 0.05 and curvy >= 0.05
-    return ("reproduced" if ok else "not reproduced"), numbers
+    if not windows:
+        longest = np.nanmax(path) if len(path) and np.isfinite(path).any() else 0.0
+        return (
+            "not testable at the figure's scale",
+            numbers + f"; the longest path ({longest:.0f} d) is shorter than the figure's "
+            f"{FIGURE_SCALES[0]:,.0f} d",
+        )
+    numbers += (
+        f"; at the figure's scale ({', '.join(f'{s:,.0f}' for s in FIGURE_SCALES)} d, "
+        f"{windows} windows): straight (net/path > {STRAIGHT}) {straight:.2f}, curvy "
+        f"(< {CURVY}) {curvy:.2f}, median {median:.2f}"
+    )
+    ok = emerged == len(runs) and straight >= MIN_SHARE and curvy >= MIN_SHARE
+    if ok:
+        return "reproduced", numbers
+    partly = emerged == len(runs) and max(straight, curvy) >= MIN_SHARE and median < STRAIGHT
+    return ("partly reproduced" if partly else "not reproduced"), numbers
 
 
 def judge_basin_circling(runs: list[CaseResult], results: Results) -> Verdict:
@@ -46,17 +114,39 @@ def judge_basin_circling(runs: list[CaseResult], results: Results) -> Verdict:
 
 
 def judge_straighter_than(runs: list[CaseResult], results: Results, *, other: str) -> Verdict:
-    """Rolling emerges (all seeds but one) and is straighter than in ``other`` (Fig. 4)."""
+    """Rolling emerges (all seeds but one) and is straighter than in ``other`` (Fig. 4), at
+    Fig. 2's scale, and only where ``other`` curves at all there (a baseline at its ceiling
+    cannot be beaten)."""
     axis = results.get(other, [])
-    ir_straight = np.mean(values(runs, "straightness"))
-    axis_straight = np.mean(values(axis, "straightness")) if axis else np.nan
     emerged = int(np.sum(~np.isnan(values(runs, "emergence_time_s"))))
+    ir_windows, ir_straight, ir_curvy, ir_median = figure_scale_shares(runs)
+    axis_windows, axis_straight, axis_curvy, axis_median = figure_scale_shares(axis)
     numbers = (
-        f"rolling emerged in {emerged}/{len(runs)} seeds; straightness IR "
-        f"{spread(runs, 'straightness')} against axis {spread(axis, 'straightness')}"
+        f"rolling emerged in {emerged}/{len(runs)} seeds; net/path by path length, IR: "
+        f"{scale_profile(runs)}; axis: {scale_profile(axis)}"
     )
-    ok = emerged >= len(runs) - 1 and ir_straight > axis_straight
-    return ("reproduced" if ok else "not reproduced"), numbers
+    if not ir_windows or not axis_windows:
+        return "not testable at the figure's scale", numbers + (
+            f"; paths shorter than {FIGURE_SCALES[0]:,.0f} d"
+        )
+    numbers += (
+        f"; at the figure's scale: IR median {ir_median:.2f}, straight {ir_straight:.2f}, "
+        f"curvy {ir_curvy:.2f} ({ir_windows} windows); axis median {axis_median:.2f}, "
+        f"straight {axis_straight:.2f}, curvy {axis_curvy:.2f} ({axis_windows} windows)"
+    )
+    if axis_median >= STRAIGHT and axis_curvy < MIN_SHARE:
+        return "not testable: the axis baseline does not curve", numbers
+    per_run = [
+        [np.median(window_ratios([r], s)) for s in FIGURE_SCALES if len(window_ratios([r], s))]
+        for r in (*runs, *axis)
+    ]
+    medians = np.array([np.mean(m) if m else np.nan for m in per_run])
+    p = mann_whitney_p(medians[: len(runs)], medians[len(runs) :])
+    numbers += f"; per seed, IR straighter than axis: {describe_p(p)}"
+    ok = emerged >= len(runs) - 1 and ir_median > axis_median
+    return ("reproduced" if ok and p < 0.05 else "partly reproduced" if ok else "not reproduced"), (
+        numbers
+    )
 
 
 def judge_fewer_laps_than(runs: list[CaseResult], results: Results, *, other: str) -> Verdict:
@@ -74,17 +164,32 @@ def judge_fewer_laps_than(runs: list[CaseResult], results: Results, *, other: st
     return ("partly reproduced" if axis_laps < ir_laps else "not reproduced"), numbers
 
 
-def judge_laps_in_a_row(runs: list[CaseResult], results: Results) -> Verdict:
-    """Most seeds go round the corridor twice or more in a row (Fig. 5, bottom)."""
+def smoothness(runs: list[CaseResult]) -> tuple[float, float]:
+    """(median wall contacts per lap, median speed variation) over the seeds."""
+    per_lap = values(runs, "contacts_per_lap")
+    variation = values(runs, "speed_variation")
+    median = lambda v: float(np.nanmedian(v)) if np.isfinite(v).any() else math.nan  # noqa: E731
+    return median(per_lap), median(variation)
+
+
+def judge_laps_in_a_row(runs: list[CaseResult], results: Results, *, other: str) -> Verdict:
+    """Most seeds go round the corridor twice or more in a row, and smoothly: fewer wall
+    contacts per lap and a steadier speed than ``other`` (Fig. 5, bottom beside top)."""
     runs_of_laps = values(runs, "longest_lap_run")
+    axis = results.get(other, [])
+    ir_contacts, ir_variation = smoothness(runs)
+    axis_contacts, axis_variation = smoothness(axis)
     numbers = (
         f"longest run of laps in one direction {spread(runs, 'longest_lap_run')}; net laps "
-        f"{spread(runs, 'laps')}; wall contacts per minute "
-        f"{spread(runs, 'wall_contacts_per_minute', 1)}; "
-        f"{int(np.sum(runs_of_laps >= 2))}/{len(runs)} seeds went round twice or more in a row"
+        f"{spread(runs, 'laps')}; "
+        f"{int(np.sum(runs_of_laps >= 2))}/{len(runs)} seeds went round twice or more in a row; "
+        f"smoothness (median over seeds), IR against axis: wall contacts per lap "
+        f"{ir_contacts:.2f} against {axis_contacts:.2f}, speed variation (std/mean of the "
+        f"1 s speeds) {ir_variation:.2f} against {axis_variation:.2f}"
     )
     several = np.sum(runs_of_laps >= 2)
-    if several > len(runs) / 2:
+    smoother = ir_contacts <= axis_contacts and ir_variation <= axis_variation
+    if several > len(runs) / 2 and smoother:
         return "reproduced", numbers
     return ("partly reproduced" if several else "not reproduced"), numbers
 

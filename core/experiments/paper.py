@@ -191,7 +191,7 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
         settings=CORRIDOR_SETTINGS,
         own="InvertMotorNStep set B, not the paper's rule",
-        judge=judge_laps_in_a_row,
+        judge=partial(judge_laps_in_a_row, other="corridor_axis"),
     ),
     Experiment(
         key="hills_axis",

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
-from letitroll.core import metrics
+from letitroll.core import metrics, metrics_shape
 from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
 from letitroll.core.experiments.eras import SEEDS as ERA_SEEDS
 from letitroll.core.experiments.eras import era_experiments
@@ -60,22 +60,28 @@ def case_result(
 
 def motion_details(session: Session, trajectory: Trajectory) -> dict[str, Any]:
     """What the report's new claims read beyond summary.json, from the whole run: rolling
-    modes and jumps everywhere, balancing at the corridor's wall, the basin's centrifugal
-    ratio (core.metrics)."""
+    modes (from the body's rotation), jumps, straightness against scale and turning
+    everywhere, balancing and smoothness at the corridor's wall, the basin's centrifugal
+    ratio (core.metrics, core.metrics_shape)."""
     t, xy, z = trajectory.t, trajectory.position[:, 0, :2], trajectory.position[:, 0, 2]
-    motors = trajectory.motors[:, 0]
-    diameter = 2 * session.config.robot.radius
-    heights = metrics.hops(z, diameter)
-    details: dict[str, Any] = metrics.mode_shares(t, xy, motors)
-    details |= {"hop_count": len(heights), "hop_heights": heights.round(3).tolist()}
+    rates = trajectory.body_rate[:, 0]
+    robot = session.config.robot
+    diameter = 2 * robot.radius
+    details: dict[str, Any] = metrics_shape.mode_shares(t, xy, rates)
+    details |= metrics_shape.jumps(
+        t, z, trajectory.mass_height[:, 0], trajectory.shell_contacts[:, 0], robot.travel, diameter
+    )
+    details |= metrics_shape.path_shape(t, xy / diameter)
     info = session.world.info
     if info.layout == "corridor" and info.corridor_radius and info.corridor_width:
-        durations = metrics.wall_balancing(
-            t, xy, motors, info.centre, info.corridor_radius, info.corridor_width,
-            session.config.robot.radius,
-        )  # fmt: skip
+        touching = metrics.touching_a_wall(
+            xy, info.centre, info.corridor_radius, info.corridor_width, robot.radius
+        )
+        durations = metrics_shape.wall_balancing(t, xy, rates, touching)
         details["balancing_s"] = durations.tolist()
         details["balancing_share"] = float(durations.sum() / max(t[-1] - t[0], 1e-9))
+        turns = metrics_shape.turns_travelled(xy, info.centre)
+        details["contacts_per_lap"] = metrics_shape.contacts_per_lap(touching, turns)
     if info.layout == "basin":
         details["centrifugal_ratio"] = metrics.centrifugal_ratio(t, xy, z, info.centre)
     return details

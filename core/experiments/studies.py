@@ -18,6 +18,7 @@ from letitroll.core.config import SensorKind
 from letitroll.core.experiments.judges import judge_none
 from letitroll.core.experiments.paper import SET_A, SET_B, Experiment
 from letitroll.core.experiments.results import Results, values
+from letitroll.core.experiments.statistics import describe_p, mann_whitney_p
 
 
 class Variant(BaseModel):
@@ -74,38 +75,6 @@ class Study(BaseModel):
                     )
                 )
         return cases
-
-
-def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> float:
-    """Two-sided p of the Mann-Whitney U test (normal approximation with tie correction and
-    continuity correction; fine from about 8 values per side)."""
-    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
-    n1, n2 = len(a), len(b)
-    if n1 == 0 or n2 == 0:
-        return math.nan
-    pooled = np.concatenate([a, b])
-    order = pooled.argsort(kind="stable")
-    ranks = np.empty(len(pooled))
-    sorted_values = pooled[order]
-    i = 0
-    while i < len(pooled):  # average ranks over ties
-        j = i
-        while j + 1 < len(pooled) and sorted_values[j + 1] == sorted_values[i]:
-            j += 1
-        ranks[order[i : j + 1]] = (i + j) / 2 + 1
-        i = j + 1
-    u = ranks[:n1].sum() - n1 * (n1 + 1) / 2
-    _, counts = np.unique(pooled, return_counts=True)
-    n = n1 + n2
-    variance = n1 * n2 / 12 * ((n + 1) - (counts**3 - counts).sum() / (n * (n - 1)))
-    if variance <= 0:
-        return 1.0
-    z = (abs(u - n1 * n2 / 2) - 0.5) / math.sqrt(variance)
-    return float(min(1.0, math.erfc(max(z, 0.0) / math.sqrt(2))))
-
-
-def describe_p(p: float) -> str:
-    return "n/a" if math.isnan(p) else ("< 0.001" if p < 0.001 else f"{p:.3f}")
 
 
 def study_section(study: Study, results: Results) -> list[str]:
