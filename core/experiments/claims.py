@@ -13,7 +13,7 @@ import numpy as np
 from letitroll.core.experiments import lpz_measured
 from letitroll.core.experiments.eras import CONTROLLERS, ERA_LABELS, case_key, conditions
 from letitroll.core.experiments.results import CaseResult, Results, values
-from letitroll.core.experiments.studies import describe_p, mann_whitney_p
+from letitroll.core.experiments.statistics import compare, describe_p, effect_cell
 from letitroll.core.metrics import MODE_WINDOW
 from letitroll.core.metrics_shape import (
     INVOLVED_COMPONENT,
@@ -109,8 +109,8 @@ def balancing_section(results: Results) -> list[str]:
         "the stretches of 10 s or more.",
         "",
         "| condition | IR: share | IR: stretches >= 10 s per 10 min, longest (s) | axis: "
-        "share | axis: stretches, longest | p (share) | verdict |",
-        "|---|---|---|---|---|---|---|",
+        "share | axis: stretches, longest | p (share) | Cliff's delta [95 %] | verdict |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
@@ -125,13 +125,15 @@ def balancing_section(results: Results) -> list[str]:
                 f"{10 * len(long) / minutes:.2f}, {max(long, default=0):.0f}",
             ]
             shares.append(share)
-        p = mann_whitney_p(*shares)
+        compared = compare(*shares)
+        p = compared.p
         ok = np.nanmean(shares[0]) > np.nanmean(shares[1]) and p < 0.05
         verdict = "holds" if ok else "fails"
         if ok:
             holds.append(_label(era, controller))
         lines.append(
-            f"| {_label(era, controller)} | {' | '.join(cells)} | {describe_p(p)} | {verdict} |"
+            f"| {_label(era, controller)} | {' | '.join(cells)} | {describe_p(p)} | "
+            f"{effect_cell(compared.delta, compared.delta_ci)} | {verdict} |"
         )
     lines += ["", f"- Verdict: holds under {'; '.join(holds) or 'none'}.", ""]
     return lines

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from letitroll.core.experiments.results import CaseResult, Results, Verdict, spread, values
-from letitroll.core.experiments.statistics import describe_p, mann_whitney_p
+from letitroll.core.experiments.statistics import compare
 from letitroll.core.metrics_shape import CURVY, HEADING_STEP, SCALES, STRAIGHT
 
 # Fig. 2 draws whole paths of 1,000 to 10,000 diameters: its straight passages and curves are
@@ -38,12 +38,12 @@ def scale_profile(runs: list[CaseResult]) -> str:
 
 
 def figure_scale_shares(runs: list[CaseResult]) -> tuple[int, float, float, float]:
-    """(windows, straight share, curvy share, median net/path) at Fig. 2's scale."""
+    """(windows, straight share, curvy share, mean net/path) at Fig. 2's scale."""
     ratios = np.concatenate([window_ratios(runs, s) for s in FIGURE_SCALES])
     if not len(ratios):
         return 0, math.nan, math.nan, math.nan
     straight = float(np.mean(ratios > STRAIGHT))
-    return len(ratios), straight, float(np.mean(ratios < CURVY)), float(np.median(ratios))
+    return len(ratios), straight, float(np.mean(ratios < CURVY)), float(np.mean(ratios))
 
 
 def heading_words(runs: list[CaseResult]) -> str:
@@ -67,7 +67,7 @@ def judge_straight_and_curvy(runs: list[CaseResult], results: Results) -> Verdic
     """Rolling emerges in every seed, and the path has both straight passages and curves at
     the figure's scale (Fig. 2): net/path over 1,000-10,000 diameters of path."""
     emerged = int(np.sum(~np.isnan(values(runs, "emergence_time_s"))))
-    windows, straight, curvy, median = figure_scale_shares(runs)
+    windows, straight, curvy, mean = figure_scale_shares(runs)
     path = values(runs, "path_length")
     numbers = (
         f"rolling emerged in {emerged}/{len(runs)} seeds at "
@@ -85,12 +85,12 @@ def judge_straight_and_curvy(runs: list[CaseResult], results: Results) -> Verdic
     numbers += (
         f"; at the figure's scale ({', '.join(f'{s:,.0f}' for s in FIGURE_SCALES)} d, "
         f"{windows} windows): straight (net/path > {STRAIGHT}) {straight:.2f}, curvy "
-        f"(< {CURVY}) {curvy:.2f}, median {median:.2f}"
+        f"(< {CURVY}) {curvy:.2f}, mean {mean:.2f}"
     )
     ok = emerged == len(runs) and straight >= MIN_SHARE and curvy >= MIN_SHARE
     if ok:
         return "reproduced", numbers
-    partly = emerged == len(runs) and max(straight, curvy) >= MIN_SHARE and median < STRAIGHT
+    partly = emerged == len(runs) and max(straight, curvy) >= MIN_SHARE and mean < STRAIGHT
     return ("partly reproduced" if partly else "not reproduced"), numbers
 
 
@@ -119,8 +119,8 @@ def judge_straighter_than(runs: list[CaseResult], results: Results, *, other: st
     cannot be beaten)."""
     axis = results.get(other, [])
     emerged = int(np.sum(~np.isnan(values(runs, "emergence_time_s"))))
-    ir_windows, ir_straight, ir_curvy, ir_median = figure_scale_shares(runs)
-    axis_windows, axis_straight, axis_curvy, axis_median = figure_scale_shares(axis)
+    ir_windows, ir_straight, ir_curvy, ir_mean = figure_scale_shares(runs)
+    axis_windows, axis_straight, axis_curvy, axis_mean = figure_scale_shares(axis)
     numbers = (
         f"rolling emerged in {emerged}/{len(runs)} seeds; net/path by path length, IR: "
         f"{scale_profile(runs)}; axis: {scale_profile(axis)}"
@@ -130,20 +130,17 @@ def judge_straighter_than(runs: list[CaseResult], results: Results, *, other: st
             f"; paths shorter than {FIGURE_SCALES[0]:,.0f} d"
         )
     numbers += (
-        f"; at the figure's scale: IR median {ir_median:.2f}, straight {ir_straight:.2f}, "
-        f"curvy {ir_curvy:.2f} ({ir_windows} windows); axis median {axis_median:.2f}, "
+        f"; at the figure's scale: IR mean net/path {ir_mean:.2f}, straight {ir_straight:.2f}, "
+        f"curvy {ir_curvy:.2f} ({ir_windows} windows); axis mean {axis_mean:.2f}, "
         f"straight {axis_straight:.2f}, curvy {axis_curvy:.2f} ({axis_windows} windows)"
     )
-    if axis_median >= STRAIGHT and axis_curvy < MIN_SHARE:
+    if axis_mean >= STRAIGHT and axis_curvy < MIN_SHARE:
         return "not testable: the axis baseline does not curve", numbers
-    per_run = [
-        [np.median(window_ratios([r], s)) for s in FIGURE_SCALES if len(window_ratios([r], s))]
-        for r in (*runs, *axis)
-    ]
-    medians = np.array([np.mean(m) if m else np.nan for m in per_run])
-    p = mann_whitney_p(medians[: len(runs)], medians[len(runs) :])
-    numbers += f"; per seed, IR straighter than axis: {describe_p(p)}"
-    ok = emerged >= len(runs) - 1 and ir_median > axis_median
+    per_run = [figure_scale_shares([r])[3] for r in (*runs, *axis)]
+    compared = compare(per_run[: len(runs)], per_run[len(runs) :])
+    p = compared.p
+    numbers += f"; per seed's mean net/path, IR against axis: {compared.words()}"
+    ok = emerged >= len(runs) - 1 and ir_mean > axis_mean
     return ("reproduced" if ok and p < 0.05 else "partly reproduced" if ok else "not reproduced"), (
         numbers
     )

@@ -93,6 +93,15 @@ class Comparison:
         )
 
 
+def effect_cell(value: float, ci: tuple[float, float], digits: int = 2) -> str:
+    """'0.64 [0.30, 0.90]' for a table cell; '-' for no value."""
+    if math.isnan(value):
+        return "-"
+    if any(math.isnan(v) for v in ci):
+        return f"{value:.{digits}f}"
+    return f"{value:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
 def bootstrap_interval(
     a: Array, b: Array, statistic, seed: int = BOOTSTRAP_SEED
 ) -> tuple[float, float]:

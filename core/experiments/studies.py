@@ -18,7 +18,12 @@ from letitroll.core.config import SensorKind
 from letitroll.core.experiments.judges import judge_none
 from letitroll.core.experiments.paper import SET_A, SET_B, Experiment
 from letitroll.core.experiments.results import Results, values
-from letitroll.core.experiments.statistics import describe_p, mann_whitney_p
+from letitroll.core.experiments.statistics import (  # noqa: F401 (callers import them here)
+    compare,
+    describe_p,
+    effect_cell,
+    mann_whitney_p,
+)
 
 
 class Variant(BaseModel):
@@ -86,26 +91,35 @@ def study_section(study: Study, results: Results) -> list[str]:
         f"### {study.figure}: {study.title} ({minutes:g} min, {seeds} seeds)",
         "",
         f"- Paper: {study.claim}",
-        f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney over seeds.",
+        f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney U over seeds (exact for "
+        "small samples, scipy.stats); effect: Cliff's delta of the first sensors over the "
+        "second (1: every seed ahead) and the difference of medians, each with a 95 % "
+        "bootstrap interval (seeded).",
         "- Settings: the defaults, with each row's controller.",
         "",
-        f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | "
-        f"LpzRobots, {first} | LpzRobots, {second} |",
-        "|---|---|---|---|---|---|---|",
+        f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | Cliff's delta "
+        f"[95 %] | median difference [95 %] | LpzRobots, {first} | LpzRobots, {second} |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     holds, flips, neither = [], [], []
     agree, disagree = [], []  # does IR lead or trail here as it does in LpzRobots?
     for variant in study.variants:
         a = values(results[study.case_key(variant, first)], study.metric)
         b = values(results[study.case_key(variant, second)], study.metric)
-        p = mann_whitney_p(a, b)
+        compared = compare(a, b)
+        p = compared.p
         ratio = np.nanmean(a) / np.nanmean(b) if np.nanmean(b) > 0 else math.inf
         ref = variant.reference
         ours = (
             f"{np.nanmean(a):.2f} ± {np.nanstd(a):.2f} | {np.nanmean(b):.2f} ± {np.nanstd(b):.2f}"
         )
         theirs = " | ".join(f"{ref[s]:.2f}" if s in ref else "" for s in (first, second))
-        lines.append(f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {theirs} |")
+        effects = f"{effect_cell(compared.delta, compared.delta_ci)} | " + effect_cell(
+            compared.median_difference, compared.median_difference_ci
+        )
+        lines.append(
+            f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {effects} | {theirs} |"
+        )
         if first in ref and second in ref and ref[second] > 0:
             same_side = (ratio > 1) == (ref[first] / ref[second] > 1)
             (agree if same_side else disagree).append(variant.label)
