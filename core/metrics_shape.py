@@ -273,6 +273,9 @@ def speed_variation(t: Array, xy: Array, interval: float = 1.0) -> float:
 JUMP_LEAD = 0.5  # s before take-off in which the masses' vertical motion is read
 SYNCHRONY = 0.8  # |sum of the masses' height changes| over the sum of |changes|: together
 JUMP_SHIFT = 0.25  # the masses' mean height change, in travels, that counts as a shift
+# the centre's rise above its resting height while off the floor (diameters): at 5 d/s the
+# shell skims off the floor for a few rows 40 times a minute, about 0.03 d high
+JUMP_LIFT = 0.05
 
 
 def airborne_stretches(contacts: Array) -> list[tuple[int, int]]:
@@ -288,9 +291,9 @@ def jumps(
 ) -> dict[str, object]:
     """The jumps of a run: stretches with the shell off the floor (``contacts`` 0) that follow,
     within JUMP_LEAD, a synchronous vertical shift of the masses (all moving the same way,
-    SYNCHRONY, by at least JUMP_SHIFT travels on average). Returns the count of airborne
-    stretches, the count of jumps, and each jump's peak height of the centre above its
-    median height while touching (diameters)."""
+    SYNCHRONY, by at least JUMP_SHIFT travels on average) and lift the centre JUMP_LIFT or
+    more above its median height while touching. Returns the count of airborne stretches,
+    the count of jumps, and each jump's peak height above that median (diameters)."""
     finite = np.isfinite(contacts)
     if len(t) < 2 or not finite.all():
         return {"airborne_count": 0, "jump_count": 0, "jump_heights": []}
@@ -304,8 +307,10 @@ def jumps(
         change = mass_height[first] - mass_height[lead]
         total = float(np.abs(change).sum())
         together = abs(float(change.sum())) / total if total > 0 else 0.0
-        if together >= SYNCHRONY and abs(float(change.mean())) >= JUMP_SHIFT * travel:
-            heights.append(float(z[first : last + 1].max() - resting) / diameter)
+        lift = float(z[first : last + 1].max() - resting) / diameter
+        shifted = abs(float(change.mean())) >= JUMP_SHIFT * travel
+        if together >= SYNCHRONY and shifted and lift >= JUMP_LIFT:
+            heights.append(lift)
     return {
         "airborne_count": len(stretches),
         "jump_count": len(heights),

@@ -128,6 +128,8 @@ def test_jumps_need_the_masses_together_and_the_shell_off_the_floor() -> None:
     found = shape.jumps(t, z, heights, contacts, travel=0.3)
     assert found["airborne_count"] == 2 and found["jump_count"] == 1
     assert found["jump_heights"] == [pytest.approx(0.12)]
+    skim = shape.jumps(t, np.minimum(z, 0.52), heights, contacts, travel=0.3)
+    assert skim["airborne_count"] == 2 and skim["jump_count"] == 0  # off the floor, not up
     still = shape.jumps(t, np.full(200, 0.5), heights, np.ones(200), travel=0.3)
     assert still["jump_count"] == 0 and still["airborne_count"] == 0
 

@@ -18,6 +18,7 @@ from letitroll.core.metrics import MODE_WINDOW
 from letitroll.core.metrics_shape import (
     INVOLVED_COMPONENT,
     JUMP_LEAD,
+    JUMP_LIFT,
     JUMP_SHIFT,
     KEPT_AXIS_SHARE,
     ONE_AXIS_DEGREES,
@@ -159,8 +160,9 @@ def modes_section(results: Results) -> list[str]:
         f"{INVOLVED_COMPONENT:.2f}. The detector names the modes of open-loop sine drives "
         "(tests/test_metrics_shape.py). A jump: the shell off the floor (no contact) within "
         f"{JUMP_LEAD:g} s after the masses moved vertically together (changes of one sign, "
-        f"synchrony {SYNCHRONY:g}, by {JUMP_SHIFT:g} travels on average); airborne: any "
-        "stretch off the floor.",
+        f"synchrony {SYNCHRONY:g}, by {JUMP_SHIFT:g} travels on average), the centre "
+        f"{JUMP_LIFT:g} d or more above its resting height; airborne: any stretch off the "
+        "floor, in the rows recorded (20 a second).",
         "",
         "| condition | sensors | one axis | two axes | equal footing | axis not kept | "
         "one-axis axis changes per window | airborne per 10 min | jumps per 10 min | jump "
