@@ -84,3 +84,21 @@ def test_is_a_rule_that_does_not_learn() -> None:
 def test_out_of_range_rejected(bad: dict) -> None:
     with pytest.raises(ValidationError):
         sine.SineConfig(**bad)
+
+
+def test_a_session_drives_a_switched_sphere_with_the_sine() -> None:
+    """The lab's and the CLI's way in: a sphere switched to the rule follows its waveform
+    (recorded motor values are this step's y) while the other keeps learning."""
+    from letitroll.app.gui_values import rule_choices
+    from letitroll.core.loop.session import Session
+
+    assert rule_choices()["sine (quadrature xy)"] == ("sine", "quadrature_xy")
+    session = Session(SessionConfig(robots=2, record_hz=100.0))
+    session.run(1.0)
+    session.set_controller("sine", "quadrature_xy", 1)
+    motors = session.run(2.0).motors[100:, 1]  # the run's rows from the switch on
+    k = np.arange(len(motors))[:, None]
+    expected = np.sin(2 * math.pi * k / 50.0 + np.arange(M) * math.pi / 2)
+    expected[:, 2] = 0.0
+    np.testing.assert_allclose(motors, expected, atol=1e-9)
+    assert session.config.controller_of(0).rule == "homeokinetic"
