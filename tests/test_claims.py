@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from letitroll.core import metrics
+from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 from letitroll.core.experiments import eras
 from letitroll.core.experiments.paper import EXPERIMENTS
 
@@ -88,6 +89,25 @@ def test_every_claim_runs_under_six_conditions_with_its_judge_pointed_within_it(
         )
         assert (config.sensors.noise == eras.SET_A_NOISE) == (controller == "set_a")
     basin = next(c for c in cases if c.key == "era/paper2006/homeokinetic/basin_axis")
-    assert basin.config(0).controller.eps_c == 0.1  # the experiment's own rate stays
+    # one parameter set: the basin's own eps_C 0.1 is an extra row, not the headline
+    assert basin.config(0).controller.eps_c == HomeokineticConfig().eps_c
     corridor = next(c for c in cases if c.key == "era/lpzrobots/homeokinetic/corridor_ir")
     assert corridor.config(0).controller.rule == "homeokinetic"  # not the experiment's set B
+
+
+def test_every_headline_uses_one_parameter_set_and_own_settings_are_named_rows():
+    from letitroll.core.experiments.paper import (
+        EXTRA_EXPERIMENTS,
+        HEADLINE_SETTINGS,
+        extra_key,
+    )
+
+    assert all(e.settings == HEADLINE_SETTINGS for e in EXPERIMENTS)
+    assert all(e.config(0).controller == HomeokineticConfig() for e in EXPERIMENTS)
+    keys = {e.key for e in EXTRA_EXPERIMENTS}
+    assert extra_key("basin_axis", "the paper's rule at eps_C 0.1") in keys
+    for row in EXTRA_EXPERIMENTS:
+        judge = row.judge
+        if isinstance(judge, partial) and "other" in judge.keywords:
+            assert judge.keywords["other"] in keys  # set B compared with set B
+        assert not row.figures and row.config(0).controller != HomeokineticConfig()

@@ -163,9 +163,8 @@ def matrix_section(
         f"simulation's parameters and its noise, std {SET_A_NOISE}) and set B (stock); "
         f"{seeds} seeds per cell, free space cut to {MAX_SECONDS / 60:g} min. A claim that "
         "compares two groups gives their means and the two-sided Mann-Whitney p over seeds "
-        "and holds only at p < 0.05. The paper's rule runs the basin at eps_C 0.1 and the "
-        "hills at eps_C 0.1, eps_A 0.02 (the experiments' own settings); InvertMotorNStep "
-        "runs its sets unchanged.",
+        "and holds only at p < 0.05. The paper's rule runs every claim at the same rates "
+        "(paper.py's HEADLINE_SETTINGS); InvertMotorNStep runs its sets unchanged.",
         "",
         f"| claim | {header} |",
         "|---|" + "---|" * len(present),

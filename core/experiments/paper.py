@@ -59,6 +59,11 @@ class Experiment(BaseModel):
         default="",
         description="The settings this experiment uses on its own, in words, for its verdict.",
     )
+    extra: tuple[tuple[str, dict[str, Any]], ...] = Field(
+        default=(),
+        description="Named settings of this experiment's own, each run and judged beside the "
+        "headline (HEADLINE_SETTINGS) as an extra row: (name, SessionConfig values).",
+    )
     judge: Judge = Field(description="Module-level (or partial of one): workers unpickle it.")
     figures: tuple[tuple[str, Draw], ...] = Field(
         default=(),
@@ -91,7 +96,15 @@ SET_B: dict[str, Any] = controller_config("invertmotornstep", "set_b").model_dum
 # Fig. 5 as it stands is a claim about the authors' sphere, which ran InvertMotorNStep: the
 # corridor runs it with set B (the parameter study in the report shows the other settings).
 CORRIDOR_SETTINGS: dict[str, Any] = {"controller": SET_B}
-FREE_SPACE_SETTINGS: dict[str, Any] = {}  # the defaults
+# The one parameter set of every claim's headline verdict, stated once: the defaults, i.e. the
+# paper's rule at HomeokineticConfig's rates (eps_C 0.03, eps_A 0.1, lambda 0.001, updates of
+# C and H clipped to 0.01) with SensorConfig's noise. What an experiment was tuned to on its
+# own runs beside it as a named extra row (``Experiment.extra``), never in its place.
+HEADLINE_SETTINGS: dict[str, Any] = {}
+HEADLINE_WORDS = (
+    "the paper's rule at its defaults (eps_C 0.03, eps_A 0.1, lambda 0.001, update clip 0.01)"
+)
+FREE_SPACE_SETTINGS: dict[str, Any] = HEADLINE_SETTINGS
 
 EXPERIMENTS: tuple[Experiment, ...] = (
     Experiment(
@@ -133,8 +146,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "0.45 but crossed in 2/5. InvertMotorNStep stays near the bottom (set A circled 0.01, "
         "set B 0.05). Under the older, stiffer servo eps_C 0.03 circled 0.50. Some seeds circle "
         "most of the time, others rock at the bottom: the spread is wide.",
-        settings={"controller": {"eps_c": 0.1}},
-        own="the paper's rule at eps_C 0.1 (its default 0.03 circled 0.09 of the time)",
+        settings=HEADLINE_SETTINGS,
+        extra=(("the paper's rule at eps_C 0.1", {"controller": {"eps_c": 0.1}}),),
         judge=judge_basin_circling,
         figures=(("fig3_basin.png", draw_basin),),
     ),
@@ -171,8 +184,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "longest, 21 laps in a row on average against 6 with IR (10 seeds), though in 3 of the 10 "
         "seeds it does not get round twice. The study below runs both rules and five "
         "InvertMotorNStep settings, as LpzRobots did.",
-        settings=CORRIDOR_SETTINGS,
-        own="InvertMotorNStep set B, not the paper's rule (which flips the claim)",
+        settings=HEADLINE_SETTINGS,
+        extra=(("InvertMotorNStep set B", CORRIDOR_SETTINGS),),
         judge=partial(judge_fewer_laps_than, other="corridor_ir"),
         figures=(("fig5_corridor.png", partial(draw_corridor, other="corridor_ir")),),
     ),
@@ -189,8 +202,8 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         tried="See the Fig. 5 parameter study below: with InvertMotorNStep set B, epsA 0.005 or "
         "steps 2 the IR sphere goes round 10 to 11 laps in a row against 2 to 4 for axis sensors; "
         "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
-        settings=CORRIDOR_SETTINGS,
-        own="InvertMotorNStep set B, not the paper's rule",
+        settings=HEADLINE_SETTINGS,
+        extra=(("InvertMotorNStep set B", CORRIDOR_SETTINGS),),
         judge=partial(judge_laps_in_a_row, other="corridor_axis"),
     ),
     Experiment(
@@ -207,10 +220,52 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "With the authors' servo, seeds left their first well in 2/5 at the default eps_C 0.03, "
         "1/5 at 0.1, 4/5 (5/10 over 10 seeds) at 0.3, and 8/10 at eps_C 0.1 with eps_A 0.02, "
         "which this experiment uses; InvertMotorNStep: set A 0/5, set B 4/5.",
-        settings={"controller": {"eps_c": 0.1, "eps_a": 0.02}},
-        own="the paper's rule at eps_C 0.1 and eps_A 0.02 (defaults 0.03 and 0.1: 2/5 left), "
-        "wells 0.4 deep from the saddles (0.7 held the sphere for minutes)",
+        settings=HEADLINE_SETTINGS,
+        extra=(
+            (
+                "the paper's rule at eps_C 0.1, eps_A 0.02",
+                {"controller": {"eps_c": 0.1, "eps_a": 0.02}},
+            ),
+        ),
         judge=judge_wells_escaped,
         figures=(("hills.png", draw_hills),),
     ),
+)
+
+
+def extra_key(key: str, name: str) -> str:
+    """The results key of an experiment's extra row ``name``."""
+    return f"{key}+{''.join(c if c.isalnum() else '_' for c in name.lower()).strip('_')}"
+
+
+def extra_experiments(experiment: Experiment) -> list[Experiment]:
+    """Each named extra row of ``experiment`` as an experiment of its own (no figures); a
+    judge comparing with another experiment compares with that one's row of the same name,
+    when it has one."""
+    rows = []
+    others = {e.key: e for e in EXPERIMENTS}
+    for name, settings in experiment.extra:
+        judge = experiment.judge
+        if isinstance(judge, partial) and "other" in judge.keywords:
+            other = others.get(judge.keywords["other"])
+            if other is not None and name in dict(other.extra):
+                other_key = extra_key(other.key, name)
+                judge = partial(judge.func, *judge.args, **{**judge.keywords, "other": other_key})
+        rows.append(
+            experiment.model_copy(
+                update={
+                    "key": extra_key(experiment.key, name),
+                    "title": f"{experiment.title}, {name}",
+                    "settings": settings,
+                    "extra": (),
+                    "figures": (),
+                    "judge": judge,
+                }
+            )
+        )
+    return rows
+
+
+EXTRA_EXPERIMENTS: tuple[Experiment, ...] = tuple(
+    row for experiment in EXPERIMENTS for row in extra_experiments(experiment)
 )

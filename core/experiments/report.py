@@ -16,7 +16,7 @@ from pydantic import BaseModel
 from letitroll.core.experiments.claims import claims_section, emergence_section
 from letitroll.core.experiments.eras import matrix_section
 from letitroll.core.experiments.family import family_section
-from letitroll.core.experiments.paper import Experiment
+from letitroll.core.experiments.paper import HEADLINE_WORDS, Experiment, extra_experiments
 from letitroll.core.experiments.results import Outcome, Results, values
 from letitroll.core.experiments.studies import Study, study_section
 from letitroll.core.files import write_atomically
@@ -69,11 +69,25 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
         f"- Measured: {numbers}.",
         f"- Verdict: **{verdict}**"
         + (f" (with this experiment's own settings: {experiment.own})." if experiment.own else "."),
+        *extra_rows(experiment, results),
         *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
         "",
         *(f"![{experiment.title}]({name})" for name, _ in experiment.figures),
         "",
     ]
+
+
+def extra_rows(experiment: Experiment, results: Results) -> list[str]:
+    """The verdict of each of the experiment's own settings that ran, beside the headline's."""
+    lines = []
+    for (name, settings), row in zip(experiment.extra, extra_experiments(experiment), strict=True):
+        if results.get(row.key):
+            verdict, numbers = row.judge(results[row.key], results)
+            lines.append(
+                f"- Extra row, {name} (this experiment's own setting, not the headline's: "
+                f"{json.dumps(settings)}): **{verdict}**; {numbers}."
+            )
+    return lines
 
 
 def draw_figures(out: Path, experiment: Experiment, results: Results, quick: bool) -> None:
@@ -108,8 +122,9 @@ def write_report(
         "# Reproducing 'Let it roll'",
         "",
         f"{seeds} seeds per experiment{QUICK_NOTE if quick else ''}; made {made} by "
-        "`letitroll reproduce`. Default settings except where an experiment says otherwise "
-        "(its `settings`, shown below); sphere diameter 1, lengths in diameters.",
+        f"`letitroll reproduce`. Every headline verdict uses one parameter set, {HEADLINE_WORDS}"
+        "; an experiment's own settings appear only as extra rows, named; sphere diameter 1, "
+        "lengths in diameters.",
         *(["", note] if note else []),
         *(
             [

@@ -21,7 +21,7 @@ from letitroll.core.experiments.eras import SEEDS as ERA_SEEDS
 from letitroll.core.experiments.eras import era_experiments
 from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
 from letitroll.core.experiments.family import family_experiments
-from letitroll.core.experiments.paper import EXPERIMENTS, Experiment
+from letitroll.core.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS, Experiment
 from letitroll.core.experiments.report import write_report
 from letitroll.core.experiments.results import CaseResult, Results
 from letitroll.core.experiments.studies import STUDIES
@@ -134,6 +134,7 @@ def reproduce(
         cases = tuple(case for study in STUDIES for case in study.experiments())
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
         results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
+        results |= run_all(seeds, quick, progress=progress, experiments=EXTRA_EXPERIMENTS)
         era_seeds = QUICK_STUDY_SEEDS if quick else ERA_SEEDS
         results |= run_all(era_seeds, quick, progress=progress, experiments=ERA_EXPERIMENTS)
         family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS
