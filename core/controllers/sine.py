@@ -75,7 +75,7 @@ def state_size(n: int, m: int, config: SineConfig) -> int:
 
 def phases(config: SineConfig, m: int) -> Array:
     """Each motor's phase offset phi_i = i * phase_shift * pi / 2."""
-    return np.arange(m) * config.phase_shift * (math.pi / 2.0)
+    return np.arange(m, dtype=np.float64) * config.phase_shift * (math.pi / 2.0)
 
 
 def driven(config: SineConfig, m: int) -> Array:

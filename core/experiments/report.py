@@ -83,9 +83,11 @@ def extra_rows(experiment: Experiment, results: Results) -> list[str]:
     for (name, settings), row in zip(experiment.extra, extra_experiments(experiment), strict=True):
         if results.get(row.key):
             verdict, numbers = row.judge(results[row.key], results)
+            shown = json.dumps(settings)
+            shown = f": {shown}" if len(shown) <= 100 else ""  # a whole rule's set: its name
             lines.append(
-                f"- Extra row, {name} (this experiment's own setting, not the headline's: "
-                f"{json.dumps(settings)}): **{verdict}**; {numbers}."
+                f"- Extra row, {name} (this experiment's own setting, not the headline's"
+                f"{shown}): **{verdict}**; {numbers}."
             )
     return lines
 
