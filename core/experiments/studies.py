@@ -18,6 +18,12 @@ from letitroll.core.config import SensorKind
 from letitroll.core.experiments.judges import judge_none
 from letitroll.core.experiments.paper import SET_A, SET_B, Experiment
 from letitroll.core.experiments.results import Results, values
+from letitroll.core.experiments.statistics import (  # noqa: F401 (callers import them here)
+    compare,
+    describe_p,
+    effect_cell,
+    mann_whitney_p,
+)
 
 
 class Variant(BaseModel):
@@ -76,38 +82,6 @@ class Study(BaseModel):
         return cases
 
 
-def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> float:
-    """Two-sided p of the Mann-Whitney U test (normal approximation with tie correction and
-    continuity correction; fine from about 8 values per side)."""
-    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
-    n1, n2 = len(a), len(b)
-    if n1 == 0 or n2 == 0:
-        return math.nan
-    pooled = np.concatenate([a, b])
-    order = pooled.argsort(kind="stable")
-    ranks = np.empty(len(pooled))
-    sorted_values = pooled[order]
-    i = 0
-    while i < len(pooled):  # average ranks over ties
-        j = i
-        while j + 1 < len(pooled) and sorted_values[j + 1] == sorted_values[i]:
-            j += 1
-        ranks[order[i : j + 1]] = (i + j) / 2 + 1
-        i = j + 1
-    u = ranks[:n1].sum() - n1 * (n1 + 1) / 2
-    _, counts = np.unique(pooled, return_counts=True)
-    n = n1 + n2
-    variance = n1 * n2 / 12 * ((n + 1) - (counts**3 - counts).sum() / (n * (n - 1)))
-    if variance <= 0:
-        return 1.0
-    z = (abs(u - n1 * n2 / 2) - 0.5) / math.sqrt(variance)
-    return float(min(1.0, math.erfc(max(z, 0.0) / math.sqrt(2))))
-
-
-def describe_p(p: float) -> str:
-    return "n/a" if math.isnan(p) else ("< 0.001" if p < 0.001 else f"{p:.3f}")
-
-
 def study_section(study: Study, results: Results) -> list[str]:
     """The study's table (ours beside LpzRobots'), per-seed values and the verdict."""
     first, second = study.sensors
@@ -117,26 +91,35 @@ def study_section(study: Study, results: Results) -> list[str]:
         f"### {study.figure}: {study.title} ({minutes:g} min, {seeds} seeds)",
         "",
         f"- Paper: {study.claim}",
-        f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney over seeds.",
+        f"- Metric: {study.metric_label}; p: two-sided Mann-Whitney U over seeds (exact for "
+        "small samples, scipy.stats); effect: Cliff's delta of the first sensors over the "
+        "second (1: every seed ahead) and the difference of medians, each with a 95 % "
+        "bootstrap interval (seeded).",
         "- Settings: the defaults, with each row's controller.",
         "",
-        f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | "
-        f"LpzRobots, {first} | LpzRobots, {second} |",
-        "|---|---|---|---|---|---|---|",
+        f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | Cliff's delta "
+        f"[95 %] | median difference [95 %] | LpzRobots, {first} | LpzRobots, {second} |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     holds, flips, neither = [], [], []
     agree, disagree = [], []  # does IR lead or trail here as it does in LpzRobots?
     for variant in study.variants:
         a = values(results[study.case_key(variant, first)], study.metric)
         b = values(results[study.case_key(variant, second)], study.metric)
-        p = mann_whitney_p(a, b)
+        compared = compare(a, b)
+        p = compared.p
         ratio = np.nanmean(a) / np.nanmean(b) if np.nanmean(b) > 0 else math.inf
         ref = variant.reference
         ours = (
             f"{np.nanmean(a):.2f} ± {np.nanstd(a):.2f} | {np.nanmean(b):.2f} ± {np.nanstd(b):.2f}"
         )
         theirs = " | ".join(f"{ref[s]:.2f}" if s in ref else "" for s in (first, second))
-        lines.append(f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {theirs} |")
+        effects = f"{effect_cell(compared.delta, compared.delta_ci)} | " + effect_cell(
+            compared.median_difference, compared.median_difference_ci
+        )
+        lines.append(
+            f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {effects} | {theirs} |"
+        )
         if first in ref and second in ref and ref[second] > 0:
             same_side = (ratio > 1) == (ref[first] / ref[second] > 1)
             (agree if same_side else disagree).append(variant.label)
