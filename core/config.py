@@ -138,7 +138,7 @@ class RobotConfig(_Model):
         default=0.0,
         ge=0.0,
         le=0.5,
-        description="Rolling resistance (length; needs condim 6); LpzRobots has none.",
+        description="Rolling resistance (length); only with contact_condim 6. LpzRobots: none.",
     )
     air_drag: float = Field(
         default=0.0,
@@ -150,7 +150,7 @@ class RobotConfig(_Model):
         default=0.0,
         ge=0.0,
         le=0.5,
-        description="Spinning resistance about the contact normal (needs condim 6).",
+        description="Spinning resistance about the contact normal; only with contact_condim 6.",
     )
     contact_condim: Literal[3, 6] = Field(
         default=3, description="3: sliding friction only (as ODE in LpzRobots); 6: also rolling."
@@ -185,6 +185,18 @@ class RobotConfig(_Model):
         le=100.0,
         description="Yaw damping acts only while |w_z| exceeds this (rad/s; LpzRobots: 0.2).",
     )
+
+    @model_validator(mode="after")
+    def _frictions_that_act(self) -> RobotConfig:
+        """MuJoCo applies torsional and rolling friction only on condim 6 contacts: a value
+        that could not act is refused rather than kept as a field without effect."""
+        for name in ("rolling_friction", "torsional_friction"):
+            if getattr(self, name) > 0 and self.contact_condim != 6:
+                raise ValueError(
+                    f"{name} {getattr(self, name):g} acts only with contact_condim 6 "
+                    f"(MuJoCo ignores it on condim {self.contact_condim} contacts); set both"
+                )
+        return self
 
 
 class SensorConfig(_Model):
