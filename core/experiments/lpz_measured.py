@@ -5,7 +5,14 @@ they would be measured anew.
 
 Measured on 2026-12-16 with LpzRobots HEAD 7e1ef15e (github.com/georgmartius/lpzrobots),
 built headless; the sphere of ``ode_robots/simulations/sphere_corridor`` with its ``-robot
-era`` settings (shell 1.0, travel 0.25, IR range 2, exponent 1.5), 0.01 s steps.
+era`` settings (shell 1.0, travel 0.25, IR range 2, exponent 1.5), 0.01 s steps. Each number
+states its command: ``start_opt`` is the driver tools/lpzrobots/sphere_corridor/main.cpp,
+built by ``tools/lpzrobots/build CLONE`` (which prints BUILD), run as
+``cd BUILD/src/ode_robots/simulations/sphere_corridor && LD_LIBRARY_PATH=BUILD/install/lib
+./start_opt -nographics -threads 1 -set "{realtimefactor=0}" -simtime MIN ...`` with the
+options given, the pose log (``-poslog FILE``, every 0.1 s) as the data. They were measured
+with this driver's predecessor, whose options these are; its coloured sensor noise is
+``-noisekind colour`` here.
 """
 
 from __future__ import annotations
@@ -19,12 +26,13 @@ LPZ_DATE = "2026-12-16"
 
 # Emergence from the know-nothing start, plane, axis sensors, InvertMotorNStep at the 2006
 # simulation's settings (steps 2, epsC 0.01, epsA 0.005, rootE 3, noise 0.03) with
-# C = cInit I: `start_opt -plane -ctrl era -robot era -sensors axis -cinit 0.01`, seeds 1-10,
-# 2 min each. Their speed in 5 s windows (horizontal path per window / 5 s, centres sampled
+# C = cInit I: `start_opt -simtime 2 -plane -ctrl era -robot era -sensors axis -cinit 0.01
+# -noise 0.03 -noisekind colour -poslog FILE -r SEED`, seeds 1-10, 2 min each. Their speed
+# in 5 s windows (horizontal path per window / 5 s, centres sampled
 # every 0.1 s), per seed, in diameters per second: the first 24 windows (0-120 s).
 EMERGENCE_COMMAND = (
-    f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -plane -ctrl era -robot era "
-    "-sensors axis -cinit 0.01 -r SEED`, seeds 1-10, 120 s"
+    f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -simtime 2 -plane -ctrl era -robot era "
+    "-sensors axis -cinit 0.01 -noise 0.03 -noisekind colour -poslog FILE -r SEED`, seeds 1-10"
 )
 EMERGENCE_WINDOW_SPEEDS: dict[int, tuple[float, ...]] = {
     1: (
@@ -294,13 +302,15 @@ def steady_speeds() -> dict[int, float | None]:
 
 # The rule family in LpzRobots' sphere, 5 seeds each (seeds 1-5), plane 10 min, corridor
 # 20 min (wall faces at radius 9 and 11), each rule at its stock settings with LpzRobots'
-# stock noise (level 0.1): `start_opt -ctrl sox|dep -robot era -sensors axis|ir [-plane]`,
-# a copy of sphere_corridor's main.cpp whose -ctrl adds `new Sox(Sox::getDefaultConf())` and
-# `new DEP(DEP::getDefaultConf())`. Medians over the seeds; InvertMotorNStep set B from the
-# Fig. 5 study's 20 seeds (studies.py). Keys: (scene, sensors, rule) -> {summary key: value}.
+# stock noise (level 0.1): `start_opt -simtime 10|20 -ctrl sox|dep -robot era -sensors axis|ir
+# -noise 0.1 -noisekind colour [-plane] -poslog FILE -r SEED` (-ctrl sox and dep make Sox and
+# DEP with their getDefaultConf()). Medians over the seeds; InvertMotorNStep set B (`-ctrl
+# default`, same options, 20 min) from the Fig. 5 study's 20 seeds (studies.py).
+# Keys: (scene, sensors, rule) -> {summary key: value}.
 FAMILY_COMMAND = (
     f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -ctrl RULE -robot era -sensors KIND "
-    "[-plane] -r SEED`, seeds 1-5, plane 10 min, corridor 20 min"
+    "-noise 0.1 -noisekind colour [-plane] -simtime MIN -poslog FILE -r SEED`, seeds 1-5, "
+    "plane 10 min, corridor 20 min (RULE sox, dep; default for InvertMotorNStep)"
 )
 FAMILY: dict[tuple[str, str, str], dict[str, float]] = {
     ("plane", "axis", "sox"): {"mean_speed": 1.22},

@@ -1,7 +1,9 @@
 /* sphere_corridor: the LpzRobots sphere (Sphererobot3Masses, three masses on sliders) driven by
- * InvertMotorNStep, in letitroll's circular corridor or on the bare plane. Part of letitroll
- * (tools/lpzrobots), built by tools/lpzrobots/build against an LpzRobots tree; written against
- * LpzRobots' public classes. `letitroll bench --peer` times it against `letitroll run`.
+ * InvertMotorNStep (or Sox, DEP, or an open-loop sine), in letitroll's circular corridor or on
+ * the bare plane. Part of letitroll (tools/lpzrobots), built by tools/lpzrobots/build against an
+ * LpzRobots tree; written against LpzRobots' public classes. `letitroll bench --peer` times it
+ * against `letitroll run`; core/experiments/lpz_measured.py names the command of every stored
+ * number it made.
  *
  * Options (besides LpzRobots' own: -nographics -simtime MIN -r SEED -threads N -set {k=v,...}):
  *   -sensors axis|ir|axis+ir  as letitroll's --sensors:
@@ -13,20 +15,30 @@
  *                     axis+ir: the 3 axis values, then the 6 IR values.
  *                     The motor values are not fed back as sensors (motorsensor off).
  *   -irexp E          IR value ((range - distance) / range)^E, 0 beyond range (default 1,
- *                     the robot's irCharacter; letitroll's own IR sensor uses 1.5)
- *   -ctrl default|era InvertMotorNStep with its stock parameters (default), or the set of the
- *                     2006 sphere experiments: steps 2, epsC 0.01, epsA 0.005, adaptrate 0.001,
- *                     rootE 3, logaE 2
- *   -noise X          strength of the white uniform noise One2OneWiring adds to each sensor
+ *                     the robot's irCharacter; 1.5 with -robot era; letitroll's IR uses 1.5)
+ *   -robot default|era  the robot: Sphererobot3Masses' stock configuration (default: shell
+ *                     mass 0.3, masses 1.0 moving +-0.20 diameters), or the one letitroll
+ *                     models (era: shell mass 1.0, masses 1.0 moving +-0.25, IR exponent 1.5)
+ *   -ctrl default|era|sox|dep|sine  the rule: InvertMotorNStep with its stock parameters
+ *                     (default), or with the set of the 2006 sphere experiments (era: steps 2,
+ *                     epsC 0.01, epsA 0.005, adaptrate 0.001, rootE 3, logaE 2); Sox or DEP
+ *                     with their stock configurations; sine: LpzRobots' SineController, open
+ *                     loop, y_i = A sin(2 pi k / N + i pi / 2) at control step k
+ *   -cinit X          InvertMotorNStep's start C = X I (its conf.cInit; default 1)
+ *   -period N         sine: steps per period (default 50)
+ *   -amplitude A      sine: amplitude A of the motor values (default 1)
+ *   -noise X          strength of the uniform noise One2OneWiring adds to each sensor
  *                     (the global "noise" parameter; default 0.03)
+ *   -noisekind white|colour  white uniform noise (default), or LpzRobots' coloured uniform
+ *                     noise (ColorUniformNoise, time constant 0.05), as its sphericalrobot uses
  *   -corners N        straight wall segments per wall (default 60)
  *   -plane            no walls: the sphere on the ground plane alone
  *   -poslog FILE      write the sphere's centre every -logdt simulated seconds
- *   -logdt S          interval of the pose log (default 0.1)
+ *   -statelog FILE    write its full state every -logdt simulated seconds (below)
+ *   -logdt S          interval of the logs (default 0.1)
  *
  * Everything else is LpzRobots' default: sphere diameter 1 (the length unit; so letitroll's
- * diameters), sphere mass 0.3, three masses of 1 moving +-0.2 diameters, physics step 0.01 s,
- * the controller stepped every physics step, gravity -9.81.
+ * diameters), physics step 0.01 s, the controller stepped every physics step, gravity -9.81.
  *
  * World: LpzRobots' ground plane (z = 0). Unless -plane, two walls of N boxes each (0.4 thick,
  * 1.5 high, fixed): a regular N-gon whose faces look outwards at distance 9 from the origin and
@@ -39,6 +51,12 @@
  *   t x y z
  * t the simulated time in seconds, x y z the sphere centre in world coordinates in sphere
  * diameters (z = 0.5 when it rests on the ground), separated by single spaces.
+ *
+ * State log (-statelog): the same header line and times, then per line
+ *   t x y z vx vy vz wx wy wz p1 p2 p3
+ * v the centre's velocity, w the shell's angular velocity (world frame, rad/s) and p1..p3 the
+ * three masses' places along their sliders (the joints' positions, sphere diameters), so slip
+ * (v against w x r) and the masses' travel can be read against letitroll's.
  */
 #include <cmath>
 #include <cstdio>
@@ -51,9 +69,12 @@
 #include <ode_robots/passivebox.h>
 #include <ode_robots/simulation.h>
 #include <ode_robots/sphererobot3masses.h>
+#include <selforg/dep.h>
 #include <selforg/invertmotornstep.h>
 #include <selforg/noisegenerator.h>
 #include <selforg/one2onewiring.h>
+#include <selforg/sinecontroller.h>
+#include <selforg/sox.h>
 
 using namespace lpzrobots;
 
@@ -80,16 +101,25 @@ bool has_flag(int argc, char** argv, const char* name) {
   return false;
 }
 
+enum class Rule { invertmotornstep, sox, dep, sine };
+
 struct Options {
   bool axis = true;
   bool ir = false;
-  bool era = false;
+  Rule rule = Rule::invertmotornstep;
+  bool era = false;        // -ctrl era: InvertMotorNStep at the 2006 experiments' parameters
+  bool robot_era = false;  // -robot era: the sphere letitroll models
+  bool colour_noise = false;
   bool walls = true;
   int corners = 60;
   double noise = 0.03;
-  double ir_exponent = 1.0;
+  double ir_exponent = -1;  // unset: the robot's choice
+  double c_init = 1.0;
+  double period = 50;
+  double amplitude = 1.0;
   double log_dt = 0.1;
   const char* pose_log = 0;
+  const char* state_log = 0;
 };
 
 const double inner_face = 9.0, outer_face = 11.0;  // sphere diameters
@@ -107,20 +137,85 @@ class CorridorSim : public Simulation {
     }
 
     Sphererobot3MassesConf conf = Sphererobot3Masses::getDefaultConf();
+    if (options.robot_era) {
+      conf.spheremass = 1.0;
+      conf.pendularmass = 1.0;
+      conf.pendularrange = 0.25;
+    }
+    const double ir_exponent =
+        options.ir_exponent >= 0 ? options.ir_exponent : options.robot_era ? 1.5 : 1.0;
     conf.motorsensor = false;
     if (options.axis)
       conf.addSensor(new AxisOrientationSensor(AxisOrientationSensor::ZProjection));
     if (options.ir) {
       conf.irAxis1 = conf.irAxis2 = conf.irAxis3 = true;
       conf.irsensorscale = 2;  // range, in diameters
-      conf.irCharacter = options.ir_exponent;
-      conf.irSensorTempl = new ClonedIRSensor(options.ir_exponent);
+      conf.irCharacter = ir_exponent;
+      conf.irSensorTempl = new ClonedIRSensor(ir_exponent);
     }
     sphere = new Sphererobot3Masses(odeHandle, osgHandle.changeColor(Color(0, 0, 0.45)), conf,
                                     "Sphere", 0.3);
     sphere->place(Pos(options.walls ? (inner_face + outer_face) / 2 : 0, 0, 0));
 
-    InvertMotorNStep* controller = new InvertMotorNStep(InvertMotorNStep::getDefaultConf());
+    AbstractController* controller = make_controller();
+    NoiseGenerator* noise = options.colour_noise
+                                ? static_cast<NoiseGenerator*>(new ColorUniformNoise())
+                                : static_cast<NoiseGenerator*>(new WhiteUniformNoise());
+    OdeAgent* agent = new OdeAgent(global);
+    agent->init(controller, sphere, new One2OneWiring(noise));
+    global.agents.push_back(agent);
+    global.configs.push_back(controller);
+    global.configs.push_back(sphere);
+
+    log = open_log(options.pose_log, "t x y z (s, sphere diameters)");
+    state = open_log(options.state_log,
+                     "t x y z vx vy vz wx wy wz p1 p2 p3 (s, diameters, rad/s; world frame)");
+    write_logs(0.0);
+    next_log = options.log_dt;
+  }
+
+  void addCallback(GlobalData& global, bool draw, bool pause, bool control) override {
+    // t accumulates 0.01 steps: allow for the rounding when comparing with the next log time
+    if ((log || state) && global.time >= next_log - 1e-9) {
+      write_logs(global.time);
+      next_log += options.log_dt;
+    }
+  }
+
+  void end(GlobalData& global) override {
+    if (log) fclose(log);
+    if (state) fclose(state);
+    log = state = 0;
+  }
+
+  void usage() const override {
+    printf("  sphere_corridor: -sensors axis|ir|axis+ir  -irexp E  -robot default|era\n"
+           "                   -ctrl default|era|sox|dep|sine  -cinit X  -period N  -amplitude A\n"
+           "                   -noise X  -noisekind white|colour  -corners N  -plane\n"
+           "                   -poslog FILE  -statelog FILE  -logdt S"
+           "  (see the header of main.cpp)\n");
+  }
+
+ private:
+  AbstractController* make_controller() const {
+    switch (options.rule) {
+      case Rule::sox:
+        return new Sox(Sox::getDefaultConf());
+      case Rule::dep:
+        return new DEP(DEP::getDefaultConf());
+      case Rule::sine: {
+        SineController* sine = new SineController(~0ul, SineController::Sine);
+        sine->setParam("period", options.period);
+        sine->setParam("amplitude", options.amplitude);
+        sine->setParam("phaseshift", 1);  // i pi / 2 between neighbouring motors
+        return sine;
+      }
+      case Rule::invertmotornstep:
+        break;
+    }
+    InvertMotorNStepConf conf = InvertMotorNStep::getDefaultConf();
+    conf.cInit = options.c_init;
+    InvertMotorNStep* controller = new InvertMotorNStep(conf);
     if (options.era) {
       const struct { const char* key; double value; } era[] = {
           {"steps", 2}, {"epsC", 0.01}, {"epsA", 0.005},
@@ -129,45 +224,35 @@ class CorridorSim : public Simulation {
         if (!controller->setParam(p.key, p.value))
           fprintf(stderr, "sphere_corridor: InvertMotorNStep has no parameter %s\n", p.key);
     }
+    return controller;
+  }
 
-    OdeAgent* agent = new OdeAgent(global);
-    agent->init(controller, sphere, new One2OneWiring(new WhiteUniformNoise()));
-    global.agents.push_back(agent);
-    global.configs.push_back(controller);
-    global.configs.push_back(sphere);
-
-    if (options.pose_log) {
-      log = fopen(options.pose_log, "w");
-      if (!log) {
-        perror(options.pose_log);
-        exit(1);
-      }
-      fprintf(log, "# sphere_corridor pose log: t x y z (s, sphere diameters)\n");
-      write_pose(0.0);
-      next_log = options.log_dt;
+  static FILE* open_log(const char* path, const char* columns) {
+    if (!path) return 0;
+    FILE* file = fopen(path, "w");
+    if (!file) {
+      perror(path);
+      exit(1);
     }
+    fprintf(file, "# sphere_corridor log: %s\n", columns);
+    return file;
   }
 
-  void addCallback(GlobalData& global, bool draw, bool pause, bool control) override {
-    // t accumulates 0.01 steps: allow for the rounding when comparing with the next log time
-    if (log && global.time >= next_log - 1e-9) {
-      write_pose(global.time);
-      next_log += options.log_dt;
+  void write_logs(double t) {
+    const Position p = sphere->getPosition();
+    if (log) fprintf(log, "%.2f %.6f %.6f %.6f\n", t, p.x, p.y, p.z);
+    if (!state) return;
+    const Position v = sphere->getSpeed();
+    const Position w = sphere->getAngularSpeed();
+    fprintf(state, "%.2f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f", t, p.x, p.y, p.z, v.x, v.y,
+            v.z, w.x, w.y, w.z);
+    for (Joint* joint : sphere->getAllJoints()) {
+      OneAxisJoint* slider = dynamic_cast<OneAxisJoint*>(joint);
+      if (slider) fprintf(state, " %.6f", slider->getPosition1());
     }
+    fprintf(state, "\n");
   }
 
-  void end(GlobalData& global) override {
-    if (log) fclose(log);
-    log = 0;
-  }
-
-  void usage() const override {
-    printf("  sphere_corridor: -sensors axis|ir|axis+ir  -irexp E  -ctrl default|era  -noise X\n"
-           "                   -corners N  -plane  -poslog FILE  -logdt S"
-           "  (see the header of main.cpp)\n");
-  }
-
- private:
   // A regular N-gon of fixed boxes whose faces towards the corridor lie at distance `face`.
   void add_wall(const OdeHandle& odeHandle, const OsgHandle& osgHandle, GlobalData& global,
                 double face, bool outer) {
@@ -187,14 +272,10 @@ class CorridorSim : public Simulation {
     }
   }
 
-  void write_pose(double t) {
-    const Position p = sphere->getPosition();
-    fprintf(log, "%.2f %.6f %.6f %.6f\n", t, p.x, p.y, p.z);
-  }
-
   Options options;
   Sphererobot3Masses* sphere = 0;
   FILE* log = 0;
+  FILE* state = 0;
   double next_log = 0;
 };
 
@@ -216,8 +297,26 @@ int main(int argc, char** argv) {
   }
   if ((v = value_of(argc, argv, "-ctrl"))) {
     if (strcmp(v, "era") == 0) options.era = true;
-    else if (strcmp(v, "default") != 0) return fail("-ctrl takes default or era, not ", v);
+    else if (strcmp(v, "sox") == 0) options.rule = Rule::sox;
+    else if (strcmp(v, "dep") == 0) options.rule = Rule::dep;
+    else if (strcmp(v, "sine") == 0) options.rule = Rule::sine;
+    else if (strcmp(v, "default") != 0)
+      return fail("-ctrl takes default, era, sox, dep or sine, not ", v);
   }
+  if ((v = value_of(argc, argv, "-robot"))) {
+    if (strcmp(v, "era") == 0) options.robot_era = true;
+    else if (strcmp(v, "default") != 0) return fail("-robot takes default or era, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-noisekind"))) {
+    if (strcmp(v, "colour") == 0) options.colour_noise = true;
+    else if (strcmp(v, "white") != 0) return fail("-noisekind takes white or colour, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-cinit"))) options.c_init = atof(v);
+  if ((v = value_of(argc, argv, "-period"))) {
+    options.period = atof(v);
+    if (!(options.period > 0)) return fail("-period must be > 0, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-amplitude"))) options.amplitude = atof(v);
   if ((v = value_of(argc, argv, "-corners"))) {
     options.corners = atoi(v);
     if (options.corners < 3) return fail("-corners must be 3 or more, not ", v);
@@ -229,6 +328,7 @@ int main(int argc, char** argv) {
     if (!(options.log_dt > 0)) return fail("-logdt must be > 0, not ", v);
   }
   options.pose_log = value_of(argc, argv, "-poslog");
+  options.state_log = value_of(argc, argv, "-statelog");
   options.walls = !has_flag(argc, argv, "-plane");
 
   CorridorSim sim(options);
