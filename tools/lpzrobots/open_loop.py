@@ -16,6 +16,7 @@ BUILD is the folder tools/lpzrobots/build printed; ``--set`` changes a robot fie
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -95,13 +96,14 @@ def theirs(build: Path, amplitude: float, period: float, seconds: float) -> np.n
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "state.log"
         command = [
-            "./start_opt", "-nographics", "-simtime", str(seconds / 60), "-r", "1",
+            "./start_opt", "-nographics", "-simtime", str(math.ceil(seconds / 60)), "-r", "1",
             "-threads", "1", "-set", "{realtimefactor=0}", "-plane", "-robot", "era",
             "-ctrl", "sine", "-period", str(period), "-amplitude", str(amplitude),
             "-statelog", str(log), "-logdt", str(LOG_DT),
         ]  # fmt: skip
         subprocess.run(command, cwd=folder, env=env, check=True, capture_output=True)
-        return np.loadtxt(log, comments="#")
+        rows = np.loadtxt(log, comments="#")
+        return rows[rows[:, 0] <= seconds + 1e-9]  # -simtime counts whole minutes
 
 
 def main() -> None:
