@@ -12,7 +12,8 @@ built by ``tools/lpzrobots/build CLONE`` (which prints BUILD), run as
 ./start_opt -nographics -threads 1 -set "{realtimefactor=0}" -simtime MIN ...`` with the
 options given, the pose log (``-poslog FILE``, every 0.1 s) as the data. They were measured
 with this driver's predecessor, whose options these are; its coloured sensor noise is
-``-noisekind colour`` here.
+``-noisekind colour`` here. Checked 2026-12-17: the committed driver gives seed 1's emergence
+window speeds below to the fourth decimal, and DEP on the plane 3.90 to 3.92 d/s per seed.
 """
 
 from __future__ import annotations
