@@ -141,6 +141,9 @@ def add_options(
         if option.path[0] == "controller":  # each rule has its own defaults: set only if given
             text += f" Default: the rule's ({default} for {default_rule})."
             default = None
+        if field.annotation is bool:  # a switch: given is True, not given leaves the field
+            parser.add_argument(option.flag, action="store_true", default=None, help=escape(text))
+            continue
         parser.add_argument(option.flag, type=field_type(field), default=default, help=escape(text))
 
 

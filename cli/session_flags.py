@@ -29,6 +29,7 @@ SESSION_OPTIONS = (
     session_option("--eps-a", "controller", "eps_a"),
     session_option("--noise", "sensors", "noise"),
     session_option("--regularization", "controller", "regularization"),
+    session_option("--frozen", "controller", "frozen"),
     session_option("--physics-dt", "physics_dt"),
     session_option("--control-every", "control_every"),
 )

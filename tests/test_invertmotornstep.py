@@ -342,7 +342,8 @@ def test_pack_unpack_round_trip() -> None:
 
 def test_c_params_carry_every_field() -> None:
     """Each field of the C struct holds its config field's value; the config fields it leaves
-    out are the ones the step does not read (the running rates live in the row)."""
+    out are the ones the step does not read (the running rates live in the row; frozen acts
+    through the values, tests/test_frozen.py)."""
     config = imn.InvertMotorNStepConfig(
         steps=3, eps_c=0.2, eps_a=0.3, factor_b=0.4, adapt_rate=0.002, nom_update=0.006,
         root_e=1, loga_e=2, relative_e=True, noise_b=0.01, buffersize=20, c_init=0.5,
@@ -352,7 +353,7 @@ def test_c_params_carry_every_field() -> None:
     fields = struct_fields("ltrInvertMotorNStepParams")
     config_fields = set(type(config).model_fields) - {"rule"}
     assert set(fields) <= config_fields and len(set(fields)) == len(fields)
-    assert config_fields - set(fields) == {"eps_c", "eps_a", "c_init"}
+    assert config_fields - set(fields) == {"eps_c", "eps_a", "c_init", "frozen"}
     for name in fields:
         assert getattr(params, name) == float(getattr(config, name)), name
 

@@ -60,6 +60,10 @@ class DepConfig(BaseModel):
     rule: Literal["dep"] = Field(
         default="dep", description="DEP: differential extrinsic plasticity (PNAS 2015)."
     )
+    frozen: bool = Field(
+        default=False,
+        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
+    )
     kappa: float = Field(
         default=5.0,
         ge=0.0,

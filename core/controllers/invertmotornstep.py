@@ -101,6 +101,10 @@ class InvertMotorNStepConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
     rule: Literal["invertmotornstep"] = "invertmotornstep"
+    frozen: bool = Field(
+        default=False,
+        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
+    )
     steps: int = Field(
         default=1, ge=1, le=10, description="Past steps whose controller updates are summed."
     )

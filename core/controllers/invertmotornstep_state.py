@@ -87,8 +87,8 @@ def init_state(config: InvertMotorNStepConfig, n: int, m: int) -> InvertMotorNSt
         eta_buf=np.zeros((bs, m)),
         t=0,
         xi_norm_avg=XI_AVG_INIT,
-        eps_c=config.eps_c,
-        eps_a=config.eps_a,
+        eps_c=0.0 if config.frozen else config.eps_c,  # frozen: no rate to adapt from
+        eps_a=0.0 if config.frozen else config.eps_a,
         reinforce_factor=INITIAL_REINFORCE_FACTOR,
         xi=np.zeros(n),
         v=np.zeros(m),
@@ -243,8 +243,8 @@ def know_nothing(
 def write_rates(row: Array, n: int, m: int, config: InvertMotorNStepConfig) -> None:
     """Put the config's eps_c, eps_a into the row: a live change, overriding any adaptation."""
     layout = row_layout(n, m, config.buffersize)
-    row[layout["eps_c"][0]] = config.eps_c
-    row[layout["eps_a"][0]] = config.eps_a
+    row[layout["eps_c"][0]] = 0.0 if config.frozen else config.eps_c
+    row[layout["eps_a"][0]] = 0.0 if config.frozen else config.eps_a
 
 
 class InvertMotorNStepController(CompiledRuleController):

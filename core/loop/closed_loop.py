@@ -74,11 +74,26 @@ def native_values(config: Any) -> dict[str, float]:
     return values
 
 
+# What a frozen rule (``frozen`` in its config) runs with: every rate that moves C, H, A, B
+# (or, for InvertMotorNStep, S of Sox and DEP's C_u, what they are made from) at 0, and what
+# moves them without a rate (Sox's damping, InvertMotorNStep's bias noise and rate adaptation)
+# off. InvertMotorNStep keeps its rates in the state row: ``write_rates`` puts 0 there.
+FROZEN_PARAMETERS: dict[str, dict[str, float]] = {
+    "homeokinetic": {"eps_c": 0.0, "eps_a": 0.0},
+    "invertmotornstep": {"adapt_rate": 0.0, "noise_b": 0.0},
+    "sox": {"eps_c": 0.0, "eps_a": 0.0, "damping": 0.0},
+    "dep": {"urate": 0.0, "eps_h": 0.0},
+}
+
+
 def rule_parameters(config: Any) -> Any:
     """The C parameter struct of ``config``'s rule, filled by field name; a field the config
-    (or the rule's ``native_params``) does not give is an error, not a silent zero."""
+    (or the rule's ``native_params``) does not give is an error, not a silent zero. A frozen
+    config learns nothing (``FROZEN_PARAMETERS``)."""
     rule = RULES[config.rule]
-    values = rule.native_params(config) if rule.native_params else native_values(config)
+    values = dict(rule.native_params(config) if rule.native_params else native_values(config))
+    if getattr(config, "frozen", False):
+        values |= FROZEN_PARAMETERS.get(config.rule, {})
     return fill(ffi.new(f"{rule.c_params} *"), rule.c_params, values, f"the {config.rule} config")
 
 
