@@ -28,8 +28,11 @@ def scene_line(frame: Frame) -> str | None:
     return f"scene {scene}: changed from its experiment's settings, now {', '.join(changed)}"
 
 
-def emergence_line(emerged: float | None) -> str:
-    """When rolling emerged, or that it has not (yet)."""
+def emergence_line(emerged: float | None, said: tuple[str, ...] = (), robot: int = 0) -> str:
+    """What the session says of emergence (``Status.emergence_messages``: emerged, not yet,
+    too short to tell, the frozen twin rolls too); a time alone if it says nothing."""
+    if robot < len(said):
+        return said[robot]
     if emerged is None:
         return "rolling has not emerged yet"
     return f"rolling emerged at t = {emerged:.1f} s"
@@ -54,7 +57,8 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
             f"**t = {s.time:.1f} s** ({state}) · speed target {target}, {achieved}",
             f"robot {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
             f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ| {eig:.2f}",
-            f"{emergence_line(emerged)} · re-initialisations {s.reinitialisations[robot]}",
+            f"{emergence_line(emerged, s.emergence_messages, robot)}"
+            f" · re-initialisations {s.reinitialisations[robot]}",
         ]
     if len(s.rules) > 1:
         lines.append("rules: " + " · ".join(f"robot {r} {rule}" for r, rule in enumerate(s.rules)))

@@ -143,11 +143,9 @@ def command_run(args: argparse.Namespace) -> int:
         return 130
     if save is not None:
         write_snapshot(session.snapshot(), save)
-    emergence = summary["emergence_time_s"]
-    emerged = "never" if emergence is None else f"at {emergence:.1f} s"
     saved = f" and {save}" if save is not None else ""
     print(
-        f"{plan.seconds:g} s simulated (to t = {session.time:g} s); rolling emerged {emerged}; "
+        f"{plan.seconds:g} s simulated (to t = {session.time:g} s); {summary['emergence']}; "
         f"mean speed {summary['mean_speed']:.2f} diameters/s; wrote {out}/{saved}"
     )
     return 0

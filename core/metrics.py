@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import itertools
-from typing import TypeVar
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +27,214 @@ EMERGENCE_FRACTION = 0.5
 STEADY_FROM = 60.0  # s
 EMERGENCE_HORIZON = 3600.0  # s
 EMERGENCE_MIN_WINDOWS = 2 * EMERGENCE_SUSTAIN  # fewer complete windows: no verdict yet
+
+
+# Emergence against the frozen twin (the same run with learning frozen, ``frozen`` on the
+# rule): rolling has emerged at the first time the sphere's speed over the last ROLL_WINDOW
+# seconds, read every EMERGENCE_STEP seconds, rises above the rolling threshold and stays
+# above it for EMERGENCE_SUSTAIN_S, after at least one reading at or below it (a subcritical
+# phase first). The threshold is the TWIN_PERCENTILE-th percentile of the frozen twins' own
+# readings, and never below EMERGENCE_SPEED; with no twin it is EMERGENCE_SPEED and the
+# verdict says so. The feedback has emerged at the first time the spectral radius of
+# R = C A rises above FEEDBACK_CRITICAL and stays above it for EMERGENCE_SUSTAIN_S (every
+# recorded row). The lag is rolling minus feedback. Nothing depends on the run's length.
+EMERGENCE_STEP = 0.5  # s: the rolling time's resolution
+ROLL_WINDOW = 2.0  # s: the moving window of the speed
+EMERGENCE_SUSTAIN_S = 10.0  # s above the threshold, without a break
+TWIN_PERCENTILE = 99.0
+FEEDBACK_CRITICAL = 1.0  # spectral radius of C A: above 1 the loop amplifies
+# the shortest run that can show emergence: one window, one reading below, then the sustain
+EMERGENCE_MIN_RUN = ROLL_WINDOW + EMERGENCE_STEP + EMERGENCE_SUSTAIN_S
+WINDOW_STEPS = round(ROLL_WINDOW / EMERGENCE_STEP)
+
+
+def grid_rows(t: Array, step: float = EMERGENCE_STEP) -> Rows:
+    """The rows where time first reaches t0, t0 + step, ... (up to the last row), as
+    ``metrics_stream.Boundaries`` finds them chunk by chunk."""
+    if not len(t):
+        return np.zeros(0, dtype=np.int64)
+    delta = (t[0] + step) - t[0]
+    index = np.arange(int((t[-1] - t[0]) // delta) + 2)
+    index = index[t[0] + index * delta <= t[-1]]
+    return np.searchsorted(t, t[0] + index * delta)
+
+
+def window_times(first_t: float, count: int) -> Array:
+    """The times of ``count`` window speeds of a run whose first row is at ``first_t``."""
+    delta = (first_t + EMERGENCE_STEP) - first_t
+    return first_t + np.arange(WINDOW_STEPS, WINDOW_STEPS + count) * delta - ROLL_WINDOW / 2
+
+
+def window_speeds(t: Array, xy: Array, diameter: float = 1.0) -> tuple[Array, Array]:
+    """(times, speeds): the speed over ROLL_WINDOW seconds (diameters/s), read every
+    EMERGENCE_STEP seconds from t0 + ROLL_WINDOW on; each time is its window's middle."""
+    if len(t) < 2:
+        return np.zeros(0), np.zeros(0)
+    travelled = np.concatenate([[0.0], np.cumsum(step_lengths(t, xy))]) / diameter
+    rows = grid_rows(t)
+    at = travelled[rows]
+    speeds = (at[WINDOW_STEPS:] - at[:-WINDOW_STEPS]) / ROLL_WINDOW
+    return window_times(float(t[0]), len(speeds)), speeds
+
+
+def sustained_rise(
+    times: Array, values: Array, threshold: float, sustain: float = EMERGENCE_SUSTAIN_S
+) -> tuple[float | None, float]:
+    """(start, open): the first time ``values`` rise above ``threshold`` from at or below it
+    and stay above for ``sustain`` seconds, or None; and how long the last stretch above,
+    still running at the end without reaching ``sustain``, has lasted (0 if none)."""
+    above = np.asarray(values) > threshold
+    if not len(above):
+        return None, 0.0
+    rises = np.flatnonzero(above[1:] & ~above[:-1]) + 1  # a reading at or below comes first
+    falls = np.flatnonzero(~above[1:] & above[:-1]) + 1
+    for start in rises.tolist():
+        later = falls[falls > start]
+        last = int(later[0]) - 1 if len(later) else len(above) - 1  # its last reading above
+        if times[last] - times[start] >= sustain - 1e-9:
+            return float(times[start]), 0.0
+        if not len(later):  # still above at the end, not for long enough yet
+            return None, float(times[last] - times[start])
+    return None, 0.0
+
+
+def spectral_radius(response: Array) -> Array:
+    """Largest eigenvalue modulus of each R = C A (T, m, m) -> (T,)."""
+    if not len(response):
+        return np.zeros(0)
+    return np.abs(np.linalg.eigvals(response)).max(axis=-1)
+
+
+def twin_threshold(twin_speeds: list[Array]) -> float:
+    """The rolling threshold the frozen twins set: the TWIN_PERCENTILE-th percentile of their
+    window speeds pooled (all seeds), never below EMERGENCE_SPEED."""
+    pooled = np.concatenate([np.asarray(s, dtype=float) for s in twin_speeds] or [np.zeros(0)])
+    if not len(pooled):
+        return EMERGENCE_SPEED
+    return max(EMERGENCE_SPEED, float(np.percentile(pooled, TWIN_PERCENTILE)))
+
+
+@dataclass(frozen=True)
+class Emergence:
+    """What is known of emergence in one run (times in s from the run's start)."""
+
+    rolling_s: float | None  # sustained rolling above the threshold began
+    feedback_s: float | None  # the spectral radius of C A rose above 1 to stay
+    threshold: float  # diameters/s the rolling is measured against
+    twin: bool  # the threshold comes from frozen twins (else it is EMERGENCE_SPEED)
+    twin_rolls: bool  # the frozen twins reach EMERGENCE_SPEED themselves
+    duration_s: float  # the time the run covers
+    rolling_for_s: float = 0.0  # the stretch above the threshold still running at the end
+    started_rolling: bool = False  # above the threshold from the first reading on
+
+    @property
+    def lag_s(self) -> float | None:
+        """Rolling minus feedback, when both emerged."""
+        if self.rolling_s is None or self.feedback_s is None:
+            return None
+        return self.rolling_s - self.feedback_s
+
+    @property
+    def state(self) -> str:
+        """emerged, twin rolls, rolling from the start, too short, or not yet."""
+        if self.rolling_s is not None:
+            return "emerged"
+        if self.twin and self.twin_rolls:
+            return "twin rolls"
+        if self.started_rolling and self.duration_s >= EMERGENCE_MIN_RUN:
+            return "rolling from the start"
+        if self.duration_s < EMERGENCE_MIN_RUN:
+            return "too short"
+        return "not yet"
+
+    def message(self) -> str:
+        """One line a user reads: what is known, and what it is measured against."""
+        against = (
+            f"the frozen twin's {self.threshold:.2f} d/s"
+            if self.twin
+            else f"{self.threshold:.2f} d/s (no frozen twin ran)"
+        )
+        feedback = (
+            f"feedback C A > 1 from t = {self.feedback_s:.1f} s"
+            if self.feedback_s is not None
+            else "feedback C A not above 1 to stay"
+        )
+        state = self.state
+        if state == "emerged":
+            assert self.rolling_s is not None
+            lag = f", lag {self.lag_s:.1f} s" if self.lag_s is not None else ""
+            return f"rolling emerged at t = {self.rolling_s:.1f} s above {against}; {feedback}{lag}"
+        if state == "twin rolls":
+            return (
+                f"the frozen twin rolls too ({self.threshold:.2f} d/s): not emergence from "
+                f"learning; {feedback}"
+            )
+        if state == "rolling from the start":
+            return f"rolling from the start above {against}: no emergence to time; {feedback}"
+        if state == "too short":
+            return (
+                f"too short to tell (needs at least {EMERGENCE_MIN_RUN:g} s, has "
+                f"{self.duration_s:.1f} s)"
+            )
+        running = (
+            f" (above it for {self.rolling_for_s:.1f} s of the {EMERGENCE_SUSTAIN_S:g} s needed)"
+            if self.rolling_for_s > 0
+            else ""
+        )
+        return f"rolling not emerged yet above {against}{running}; {feedback}"
+
+    def fields(self) -> dict[str, Any]:
+        """The summary's keys."""
+        return {
+            "emergence_time_s": self.rolling_s,
+            "feedback_time_s": self.feedback_s,
+            "emergence_lag_s": self.lag_s,
+            "emergence_threshold_dps": self.threshold,
+            "emergence_against": "frozen twin" if self.twin else "fixed",
+            "emergence": self.message(),
+        }
+
+
+def judge_emergence(
+    times: Array,
+    speeds: Array,
+    feedback_s: float | None,
+    duration_s: float,
+    twin_speeds: list[Array] | None = None,
+) -> Emergence:
+    """Emergence from a run's window speeds (``window_speeds``), its feedback time and the
+    frozen twins' window speeds (None: no twin ran)."""
+    threshold = twin_threshold(twin_speeds) if twin_speeds else EMERGENCE_SPEED
+    twin_rolls = bool(twin_speeds) and threshold > EMERGENCE_SPEED
+    rolling, running = sustained_rise(times, speeds, threshold)
+    started = bool(len(speeds)) and bool(speeds[0] > threshold)
+    return Emergence(
+        rolling_s=rolling,
+        feedback_s=feedback_s,
+        threshold=threshold,
+        twin=bool(twin_speeds),
+        twin_rolls=twin_rolls,
+        duration_s=duration_s,
+        rolling_for_s=running,
+        started_rolling=started,
+    )
+
+
+def emergence(
+    t: Array,
+    xy: Array,
+    response: Array,
+    diameter: float = 1.0,
+    twin_speeds: list[Array] | None = None,
+) -> Emergence:
+    """Emergence in one run (rows t (T,), centres (T, 2), R = C A (T, m, m)) against the
+    frozen twins' window speeds (``window_speeds`` of each twin; None: no twin ran)."""
+    times, speeds = window_speeds(t, xy, diameter)
+    kept = round(EMERGENCE_HORIZON / EMERGENCE_STEP)  # looked for in the first hour, as streams
+    times, speeds = times[:kept], speeds[:kept]
+    feedback, _ = sustained_rise(t, spectral_radius(response), FEEDBACK_CRITICAL)
+    duration = float(t[-1] - t[0]) if len(t) else 0.0
+    return judge_emergence(times, speeds, feedback, duration, twin_speeds)
 
 
 def step_lengths(t: Array, xy: Array) -> Array:

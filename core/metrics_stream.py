@@ -11,6 +11,7 @@ percentile is read off a histogram of HEIGHT_BIN bins (within two bins of numpy'
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,10 +21,18 @@ from letitroll.core.metrics import (
     EMERGENCE_HORIZON,
     EMERGENCE_MIN_WINDOWS,
     EMERGENCE_SPEED,
+    EMERGENCE_STEP,
     EMERGENCE_SUSTAIN,
+    EMERGENCE_SUSTAIN_S,
+    FEEDBACK_CRITICAL,
     LAP_RUN_BACKTRACK,
+    ROLL_WINDOW,
     STEADY_FROM,
+    WINDOW_STEPS,
+    Emergence,
     emergence_from_speeds,
+    judge_emergence,
+    window_times,
 )
 
 Array = NDArray[np.float64]
@@ -139,6 +148,85 @@ class EmergenceStream:
         return emergence_from_speeds(np.array(self.speeds), self.first_t, self.steady())
 
 
+class RiseStream:
+    """``metrics.sustained_rise`` over chunks, in constant memory: the first time a series
+    rises above ``threshold`` (from at or below) and stays above for EMERGENCE_SUSTAIN_S."""
+
+    def __init__(self, threshold: float) -> None:
+        self.threshold = threshold
+        self.found: float | None = None
+        self.start: float | None = None  # a stretch above that began after a reading below
+        self.was_above: bool | None = None
+        self.last_t = math.nan
+
+    def add(self, t: Array, values: Array) -> None:
+        if self.found is not None or not len(t):
+            return
+        above = np.asarray(values) > self.threshold
+        before = np.concatenate([[above[0] if self.was_above is None else self.was_above],
+                                 above[:-1]])  # fmt: skip
+        for i in np.flatnonzero(above != before).tolist():
+            if above[i]:
+                self.start = float(t[i])
+                continue
+            last = float(t[i - 1]) if i else self.last_t  # the stretch's last reading above
+            if self.start is not None and last - self.start >= EMERGENCE_SUSTAIN_S - 1e-9:
+                self.found = self.start
+                return
+            self.start = None
+        long_enough = self.start is not None and t[-1] - self.start >= EMERGENCE_SUSTAIN_S - 1e-9
+        if above[-1] and long_enough:
+            self.found = self.start
+        self.was_above, self.last_t = bool(above[-1]), float(t[-1])
+
+    def running(self) -> float:
+        """How long the open stretch above has lasted (0 if none or found)."""
+        if self.found is not None or self.start is None or not self.was_above:
+            return 0.0
+        return self.last_t - self.start
+
+
+class RollingStream:
+    """``metrics.emergence`` over chunks: the window speeds of the first EMERGENCE_HORIZON
+    seconds (7,200 numbers) and the feedback's rise, to judge against any frozen twin."""
+
+    KEPT = round(EMERGENCE_HORIZON / EMERGENCE_STEP)
+
+    def __init__(self) -> None:
+        self.edges = Boundaries(EMERGENCE_STEP)
+        self.first_t = self.last_t = math.nan
+        self.at_edges: list[float] = []  # travelled at the last WINDOW_STEPS + 1 edges
+        self.edge_count = 0
+        self.speeds: list[float] = []
+        self.feedback = RiseStream(FEEDBACK_CRITICAL)
+
+    def add(self, t: Array, travelled: Array, radius: Array) -> None:
+        """Take rows: times (T,), the distance travelled up to each (diameters) and the
+        spectral radius of C A at each."""
+        if not len(t):
+            return
+        if math.isnan(self.first_t):
+            self.first_t = float(t[0])
+        self.last_t = float(t[-1])
+        _, rows = self.edges.crossings(self.first_t, t)
+        for value in travelled[rows].tolist():
+            self.at_edges = [*self.at_edges[-WINDOW_STEPS:], value]
+            self.edge_count += 1
+            if len(self.at_edges) > WINDOW_STEPS and len(self.speeds) < self.KEPT:
+                self.speeds.append((value - self.at_edges[0]) / ROLL_WINDOW)
+        self.feedback.add(t, radius)
+
+    def times(self) -> Array:
+        return window_times(self.first_t, len(self.speeds))
+
+    def result(self, twin_speeds: list[Array] | None = None) -> Emergence:
+        """What is known of emergence so far, against the frozen twins' window speeds."""
+        duration = 0.0 if math.isnan(self.first_t) else self.last_t - self.first_t
+        return judge_emergence(
+            self.times(), np.array(self.speeds), self.feedback.found, duration, twin_speeds
+        )
+
+
 class MotionStream:
     """Path, emergence, moving share, straightness, fastest second and hop height of one
     sphere, as ``headless_run.summarise`` reports them (lengths in diameters)."""
@@ -146,7 +234,8 @@ class MotionStream:
     def __init__(self, diameter: float) -> None:
         self.diameter = diameter
         self.travel = Travel()
-        self.emergence = EmergenceStream()
+        self.emergence = EmergenceStream()  # the steady speed
+        self.rolling = RollingStream()  # emergence against the frozen twin
         self.seconds = Boundaries(1.0)
         self._last_second: float | None = None  # travelled at the last 1 s boundary
         self.intervals = self.moving_intervals = 0
@@ -161,13 +250,15 @@ class MotionStream:
         self.z_max = -math.inf
         self.heights: dict[int, int] = {}
 
-    def add(self, t: Array, xy_metres: Array, z: Array) -> None:
-        """Take the next rows: times (T,), centres (T, 2) in metres, heights (T,)."""
+    def add(self, t: Array, xy_metres: Array, z: Array, radius: Array | None = None) -> None:
+        """Take the next rows: times (T,), centres (T, 2) in metres, heights (T,) and the
+        spectral radius of C A (T,; None: not known, no feedback time)."""
         if not len(t):
             return
         xy = xy_metres / self.diameter
         travelled = self.travel.add(t, xy)
         self.emergence.add(t, travelled)
+        self.rolling.add(t, travelled, np.zeros(len(t)) if radius is None else radius)
         self._add_seconds(t, travelled)
         self._count_smoothed(*self._smooth.joined(t, travelled[:, None]), final=False)
         self._add_windows(t, xy, travelled)
@@ -244,8 +335,11 @@ class MotionStream:
                 return self.z_max - (b + 0.5) * HEIGHT_BIN
         return 0.0
 
-    def result(self, seconds: float, start_xy: Array) -> dict[str, float | None]:
-        """The metrics of every row so far; more rows may follow."""
+    def result(
+        self, seconds: float, start_xy: Array, twin_speeds: list[Array] | None = None
+    ) -> dict[str, Any]:
+        """The metrics of every row so far (more rows may follow); emergence against the
+        frozen twins' window speeds (None: no twin ran)."""
         rows = self.travel.rows
         rolling = self.rolling_rows
         if rows > 1:
@@ -255,7 +349,10 @@ class MotionStream:
         path = self.travel.travelled
         start = start_xy / self.diameter
         return {
-            "emergence_time_s": self.emergence.time(),
+            **self.rolling.result(twin_speeds).fields(),
+            # the 2 s window speeds every 0.5 s, for judging against a frozen twin later
+            "window_speeds_dps": np.round(self.rolling.speeds, 4).tolist(),
+            "window_first_row_s": None if rows == 0 else self.rolling.first_t,
             "steady_speed": self.emergence.steady(),
             "mean_speed": path / seconds if seconds > 0 else 0.0,
             "path_length": path,

@@ -16,7 +16,7 @@ import zlib
 from datetime import UTC, datetime
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -172,7 +172,10 @@ class Snapshot(_Strict):
     controllers: ControllerSnapshot
     noise_generator: GeneratorState
     controller_generators: list[GeneratorState]
-    emergence_time_s: Finite | None = None
+    emergence_time_s: Finite | None = None  # snapshots before 2026-12-17: sphere 0's time
+    emergence_state: list[dict[str, Any]] | None = Field(
+        default=None, description="Each sphere's emergence streams (core/loop/emergence.py)."
+    )
     servo_state: list[list[list[Finite]]] | None = Field(
         default=None, description="Each servo's target, integral, last error, started (R, 3, 4)."
     )

@@ -3,6 +3,7 @@ and the era conditions the first table is made of."""
 
 from __future__ import annotations
 
+import pickle
 from functools import partial
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from letitroll.core import metrics
 from letitroll.core.experiments import eras
 from letitroll.core.experiments.paper import EXPERIMENTS
+from letitroll.core.experiments.results import CaseResult
 
 T = np.arange(0, 60.0, 0.05)
 
@@ -91,3 +93,51 @@ def test_every_claim_runs_under_six_conditions_with_its_judge_pointed_within_it(
     assert basin.config(0).controller.eps_c == 0.1  # the experiment's own rate stays
     corridor = next(c for c in cases if c.key == "era/lpzrobots/homeokinetic/corridor_ir")
     assert corridor.config(0).controller.rule == "homeokinetic"  # not the experiment's set B
+
+
+def test_every_case_has_a_frozen_twin_with_the_same_settings_but_learning() -> None:
+    cases = eras.with_twins(eras.era_experiments())
+    by_key = {c.key: c for c in cases}
+    learners = [c for c in cases if not eras.is_twin(c)]
+    assert len(cases) == 2 * len(learners)
+    for case in learners:
+        twin = by_key[eras.twin_key(case.key)]
+        assert twin.seconds == case.seconds and twin.scene == case.scene
+        mine, theirs = case.config(seed=4), twin.config(seed=4)
+        assert theirs.controller.frozen and not mine.controller.frozen
+        assert theirs.controller.model_copy(update={"frozen": False}) == mine.controller
+        assert theirs.model_copy(update={"controller": mine.controller}) == mine
+        assert pickle.loads(pickle.dumps(twin)).key == twin.key
+
+
+def _case(key: str, seed: int, speeds: list[float], mean: float) -> CaseResult:
+    summary = {"mean_speed": mean, "window_speeds_dps": speeds, "window_first_row_s": 0.05,
+               "seconds": 0.5 * len(speeds) + 2.0, "feedback_time_s": 3.0}  # fmt: skip
+    return CaseResult(key, seed, summary, np.zeros(1), np.zeros((1, 3)), np.zeros(1))
+
+
+def test_rolling_comes_from_learning_and_emergence_against_the_twin() -> None:
+    """Learners that start still and roll at 2 d/s from 20 s beside twins at 1.1 d/s from
+    5 s: the row holds, says the twin rolls too, and emergence is measured above 1.1 d/s."""
+    key = eras.case_key("lpzrobots", "homeokinetic", "free_axis")
+    learner = [0.0] * 40 + [2.0] * 80
+    twin = [0.0] * 10 + [1.1] * 110
+    results = {
+        key: [_case(key, s, learner, 1.5 + 0.01 * s) for s in range(5)],
+        eras.twin_key(key): [_case(eras.twin_key(key), s, twin, 1.0 + 0.01 * s) for s in range(5)],
+    }
+    eras.judge_against_twins(results)
+    summary = results[key][0].summary
+    assert summary["emergence_threshold_dps"] == pytest.approx(1.1)
+    assert summary["emergence_time_s"] == pytest.approx(0.05 + 40 * 0.5 + 1.0)
+    assert summary["emergence_lag_s"] == pytest.approx(summary["emergence_time_s"] - 3.0)
+    verdict, cell = eras.learning_cell(results, "lpzrobots", "homeokinetic")
+    assert verdict == "reproduced" and "the frozen twin rolls too" in cell
+    table = eras.matrix_section(results)
+    assert any(line.startswith("| rolling comes from learning | holds") for line in table)
+    # the twins as fast as the learners: it fails, and emergence says the twin rolls too
+    results[eras.twin_key(key)] = [_case(eras.twin_key(key), s, learner, 1.5 + 0.01 * s)
+                                   for s in range(5)]  # fmt: skip
+    eras.judge_against_twins(results)
+    assert eras.learning_cell(results, "lpzrobots", "homeokinetic")[0] == "not reproduced"
+    assert results[key][0].summary["emergence"].startswith("the frozen twin rolls too")

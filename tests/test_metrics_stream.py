@@ -59,7 +59,7 @@ def test_motion_metrics_match_the_whole_trajectory(chunking, scene, sensors):
     ratios = metrics.straightness(t, xy)
     speeds = metrics.interval_speeds(t, xy)
     expected = {
-        "emergence_time_s": metrics.emergence_time(t, xy),
+        "emergence_time_s": metrics.emergence(t, xy, np.zeros((len(t), 3, 3))).rolling_s,
         "steady_speed": metrics.run_steady_speed(t, xy),
         "path_length": metrics.path_length(t, xy),
         "net_displacement": metrics.net_displacement(xy, xy[0]),
@@ -101,9 +101,11 @@ def test_emergence_after_the_horizon_is_not_looked_for_but_the_steady_speed_coun
     for part in chunks(len(t), chunking):
         stream.add(t[part], xy[part], np.full(part.stop - part.start, 0.5))
     got = stream.result(seconds=float(t[-1]), start_xy=xy[0])
-    assert got["emergence_time_s"] is None and metrics.emergence_time(t, xy) is None
+    whole = metrics.emergence(t, xy, np.zeros((len(t), 3, 3)))
+    assert got["emergence_time_s"] is None and whole.rolling_s is None
     assert got["steady_speed"] == pytest.approx(metrics.run_steady_speed(t, xy))
     assert len(stream.emergence.speeds) == stream.emergence.KEPT < stream.emergence.count
+    assert len(stream.rolling.speeds) == stream.rolling.KEPT < stream.rolling.edge_count
 
 
 @pytest.mark.parametrize("chunking", CHUNKINGS)
@@ -169,8 +171,11 @@ def test_rolling_that_starts_late_and_window_edges_at_the_very_end(chunking, row
         stream.add(t[part], xy[part], z[part])
     got = stream.result(seconds=float(t[-1]), start_xy=xy[0])
     ratios = metrics.straightness(t, xy)
-    assert got["emergence_time_s"] == pytest.approx(metrics.emergence_time(t, xy))
-    assert got["emergence_time_s"] == pytest.approx(40.0 + 0.05)  # the first window after
+    whole = metrics.emergence(t, xy, np.zeros((len(t), 3, 3)))
+    if rows >= 1800:  # 50 s minus 40 s still: a rise 10 s long needs the last row
+        assert got["emergence_time_s"] == pytest.approx(whole.rolling_s)
+    # the 2 s window's middle: 1 d/s from 40 s is 0.3 d/s in the window [39.x, 41.x]
+    assert whole.rolling_s is None or whole.rolling_s == pytest.approx(40.0, abs=0.5)
     assert got["rolling_share"] == pytest.approx(metrics.rolling_share(t, xy))
     assert got["moving_share"] == pytest.approx(metrics.moving_share(t, xy))
     assert got["straightness"] == pytest.approx(float(ratios.mean()))

@@ -11,10 +11,27 @@ import math
 import numpy as np
 
 from letitroll.core.experiments import lpz_measured
-from letitroll.core.experiments.eras import CONTROLLERS, ERA_LABELS, case_key, conditions
+from letitroll.core.experiments.eras import (
+    CONTROLLERS,
+    ERA_LABELS,
+    case_key,
+    conditions,
+    twin_emergence,
+    twin_key,
+)
 from letitroll.core.experiments.results import CaseResult, Results, values
 from letitroll.core.experiments.studies import describe_p, mann_whitney_p
-from letitroll.core.metrics import MODE_WINDOW, ONE_AXIS_RATIO, THREE_AXIS_RATIO
+from letitroll.core.metrics import (
+    EMERGENCE_SPEED,
+    EMERGENCE_STEP,
+    EMERGENCE_SUSTAIN_S,
+    MODE_WINDOW,
+    ONE_AXIS_RATIO,
+    ROLL_WINDOW,
+    THREE_AXIS_RATIO,
+    TWIN_PERCENTILE,
+    Emergence,
+)
 
 # LpzRobots' sphere on its plane (studies.py's Fig. 4 note: InvertMotorNStep sets A and B,
 # 10 seeds x 20 min): its mean speeds ranged over these, in diameters per second.
@@ -42,8 +59,13 @@ def quartiles(data: np.ndarray) -> str:
     return f"{median:.1f} [{q1:.1f}-{q3:.1f}], {finite.min():.1f}-{finite.max():.1f}"
 
 
+def _times(judged: list[Emergence], which: str) -> np.ndarray:
+    return np.array([np.nan if getattr(e, which) is None else getattr(e, which) for e in judged])
+
+
 def emergence_section(results: Results) -> list[str]:
-    """When rolling emerged in free space (axis sensors), per condition, beside LpzRobots'."""
+    """When rolling and the feedback emerged in free space (axis sensors), per condition, for
+    the learner (against its frozen twin) and for the twin itself, beside LpzRobots'."""
     present = _present(results)
     if not present:
         return []
@@ -52,30 +74,55 @@ def emergence_section(results: Results) -> list[str]:
     lines = [
         "## When rolling emerges",
         "",
-        "The time of emergence is the start of the first 10 s (two 5 s windows) in which the "
-        "speed holds half of the run's steady speed (its mean from 60 s on, past the early "
-        "overshoot): noise-driven fluctuation first, then sustained rolling (core/metrics.py). "
-        "LpzRobots' times are the same definition applied to its sphere's 5 s window speeds: "
-        f"{lpz_measured.EMERGENCE_COMMAND}, measured {lpz_measured.LPZ_DATE}.",
+        f"Emergence is measured against the frozen twin (core/metrics.py): rolling emerged "
+        f"at the first time the speed over a {ROLL_WINDOW:g} s window (read every "
+        f"{EMERGENCE_STEP:g} s) rose above the frozen twins' {TWIN_PERCENTILE:g}th percentile "
+        f"(all seeds pooled, at least {EMERGENCE_SPEED:g} d/s) and stayed above it for "
+        f"{EMERGENCE_SUSTAIN_S:g} s, after a reading below it; the feedback emerged when the "
+        f"spectral radius of R = C A rose above 1 and stayed above it for "
+        f"{EMERGENCE_SUSTAIN_S:g} s; the lag is rolling minus feedback. The twin's own times "
+        f"are against {EMERGENCE_SPEED:g} d/s. 'twin rolls' counts the learners that did "
+        "not emerge while their frozen twin rolls too. LpzRobots' times are the earlier "
+        "definition (the first two 5 s windows at half the run's steady speed) on its "
+        f"sphere's stored 5 s window speeds: {lpz_measured.EMERGENCE_COMMAND}, measured "
+        f"{lpz_measured.LPZ_DATE}; they cannot be re-judged at this resolution.",
         "",
-        "| condition | rolled | emergence (s): median [quartiles], range | steady speed (d/s) |",
-        "|---|---|---|---|",
+        "| condition | threshold (d/s) | learner: rolled | rolling (s) | feedback (s) | "
+        "lag (s) | twin rolls | twin: rolled | twin rolling (s) | twin feedback (s) | "
+        "steady speed (d/s), learner / twin |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for era, controller in present:
         runs = _runs(results, era, controller, "free_axis")
-        times = values(runs, "emergence_time_s")
-        steady = values(runs, "steady_speed")
+        twins = results.get(twin_key(case_key(era, controller, "free_axis")), [])
+        times, feedback = values(runs, "emergence_time_s"), values(runs, "feedback_time_s")
+        lag = values(runs, "emergence_lag_s")
+        threshold = values(runs, "emergence_threshold_dps")
+        rolls_too = sum(
+            r.summary.get("emergence", "").startswith("the frozen twin rolls too") for r in runs
+        )
+        judged = twin_emergence(twins)
+        twin_times, twin_feedback = _times(judged, "rolling_s"), _times(judged, "feedback_s")
+        steady, twin_steady = values(runs, "steady_speed"), values(twins, "steady_speed")
         lines.append(
-            f"| {_label(era, controller)} | {int(np.isfinite(times).sum())}/{len(runs)} | "
-            f"{quartiles(times)} | {np.nanmedian(steady):.2f} |"
+            f"| {_label(era, controller)} | {np.nanmedian(threshold):.2f} | "
+            f"{int(np.isfinite(times).sum())}/{len(runs)} | {quartiles(times)} | "
+            f"{quartiles(feedback)} | {quartiles(lag)} | {rolls_too}/{len(runs)} | "
+            f"{int(np.isfinite(twin_times).sum())}/{len(judged)} | {quartiles(twin_times)} | "
+            f"{quartiles(twin_feedback)} | {_median(steady)} / {_median(twin_steady)} |"
         )
     lines.append(
-        f"| *LpzRobots' measurement*, InvertMotorNStep (2006 settings, cInit 0.01) | "
-        f"{int(np.isfinite(theirs).sum())}/{len(theirs)} | {quartiles(theirs)} | "
-        f"{np.nanmedian(steady_theirs):.2f} |"
+        f"| *LpzRobots' measurement*, InvertMotorNStep (2006 settings, cInit 0.01), earlier "
+        f"definition | | {int(np.isfinite(theirs).sum())}/{len(theirs)} | {quartiles(theirs)} "
+        f"| | | | | | | {np.nanmedian(steady_theirs):.2f} |"
     )
     lines += [""]
     return lines
+
+
+def _median(data: np.ndarray) -> str:
+    finite = data[np.isfinite(data)]
+    return f"{np.median(finite):.2f}" if len(finite) else "-"
 
 
 def _pooled(results: Results, conditions_: list[tuple[str, str]], experiment: str, key: str):

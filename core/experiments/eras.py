@@ -20,6 +20,7 @@ from letitroll.core.controllers.registry import controller_config
 from letitroll.core.experiments.paper import EXPERIMENTS, SET_A, SET_B, Experiment
 from letitroll.core.experiments.results import Results, values
 from letitroll.core.experiments.studies import describe_p, mann_whitney_p
+from letitroll.core.metrics import EMERGENCE_SPEED, Emergence, judge_emergence, window_times
 
 SEEDS = 10
 MAX_SECONDS = 20 * 60.0  # the 200 and 60 min free-space runs are cut to this here
@@ -39,6 +40,116 @@ COMPARED: dict[str, tuple[str, str]] = {
     "free_ir": ("straightness", "free_axis"),  # IR straighter than axis
     "corridor_axis": ("longest_lap_run", "corridor_ir"),  # axis fewer laps than IR
 }
+
+
+# The frozen twin of an experiment: the same seeds, starts and settings with learning frozen
+# (``frozen`` on the rule), under the experiment's key with this suffix. It is not judged; the
+# learner's emergence is measured against it, and the first table's first row compares them.
+TWIN = "/frozen"
+LEARNING_EXPERIMENT = "free_axis"  # where "rolling comes from learning" is judged
+LEARNING_METRIC = ("mean_speed", "mean speed", "d/s")
+
+
+def twin_key(key: str) -> str:
+    return key + TWIN
+
+
+def is_twin(experiment: Experiment) -> bool:
+    return experiment.key.endswith(TWIN)
+
+
+def not_judged(runs: Any, results: Any) -> tuple[str, str]:
+    """A frozen twin's judge: the twin is a measure for its learner, not a claim."""
+    return "not judged", "a frozen twin"
+
+
+def twin_of(experiment: Experiment) -> Experiment:
+    """The experiment with learning frozen: same scene, seeds, seconds and settings."""
+    settings = dict(experiment.settings)
+    settings["controller"] = {**settings.get("controller", {}), "frozen": True}
+
+    return experiment.model_copy(
+        update={
+            "key": twin_key(experiment.key),
+            "title": f"{experiment.title} (frozen twin)",
+            "settings": settings,
+            "judge": not_judged,
+            "figures": (),
+        }
+    )
+
+
+def with_twins(experiments: list[Experiment] | tuple[Experiment, ...]) -> tuple[Experiment, ...]:
+    """The experiments, then each one's frozen twin."""
+    return (*experiments, *(twin_of(e) for e in experiments if not is_twin(e)))
+
+
+def judge_against_twins(results: Results) -> None:
+    """Every learner's emergence measured against its frozen twins (all seeds of the twin
+    experiment, pooled), in place of the fixed threshold its summary was made with."""
+    for key, runs in results.items():
+        twins = results.get(twin_key(key))
+        if key.endswith(TWIN) or not twins:
+            continue
+        speeds = [np.array(r.summary.get("window_speeds_dps", [])) for r in twins]
+        for run in runs:
+            summary = run.summary
+            if "window_speeds_dps" not in summary:
+                continue
+            speeds_here = np.array(summary["window_speeds_dps"])
+            judged = judge_emergence(
+                window_times(summary["window_first_row_s"] or 0.0, len(speeds_here)),
+                speeds_here,
+                summary.get("feedback_time_s"),
+                float(summary["seconds"]),
+                speeds,
+            )
+            summary.update(judged.fields())
+
+
+def twin_emergence(runs: list[Any]) -> list[Emergence]:
+    """The frozen twins' own emergence (against the fixed threshold), per seed."""
+    judged = []
+    for run in runs:
+        speeds = np.array(run.summary.get("window_speeds_dps", []))
+        first = run.summary.get("window_first_row_s") or 0.0
+        judged.append(
+            judge_emergence(
+                window_times(first, len(speeds)),
+                speeds,
+                run.summary.get("feedback_time_s"),
+                float(run.summary["seconds"]),
+            )
+        )
+    return judged
+
+
+def learning_cell(results: Results, era: str, controller: str) -> tuple[str, str]:
+    """(verdict, cell) of "rolling comes from learning": the learner's mean speed in free
+    space (axis sensors) against its frozen twin's, Mann-Whitney over seeds."""
+    key = case_key(era, controller, LEARNING_EXPERIMENT)
+    metric, name, unit = LEARNING_METRIC
+    learner = values(results.get(key, []), metric)
+    twin = values(results.get(twin_key(key), []), metric)
+    if not len(learner) or not len(twin):
+        return "not run", "not run"
+    p = mann_whitney_p(learner, twin)
+    means = f"{np.nanmean(learner):.2f} vs frozen twin {np.nanmean(twin):.2f} {unit}"
+    numbers = f"{name} {means}, p {describe_p(p)}"
+    if np.nanmean(learner) > np.nanmean(twin) and p < 0.05:
+        verdict = "reproduced"
+        text = "holds"
+    else:
+        verdict = "not reproduced"
+        text = "fails"
+    if np.nanmean(twin) >= EMERGENCE_SPEED:
+        text += ", the frozen twin rolls too"
+    return verdict, f"{text} ({numbers})"
+
+
+def label_of(condition: tuple[str, str]) -> str:
+    era, controller = condition
+    return f"{next(c[1] for c in CONTROLLERS if c[0] == controller)}, {ERA_LABELS[era]}"
 
 
 def condition_key(era: str, controller: str) -> str:
@@ -81,7 +192,8 @@ def _rebound(experiment: Experiment, era: str, controller: str) -> Any:
 
 
 def era_experiments(experiments: tuple[Experiment, ...] = EXPERIMENTS) -> list[Experiment]:
-    """Every experiment under every condition, as experiments the runner knows how to run."""
+    """Every experiment under every condition, as experiments the runner knows how to run
+    (``with_twins`` adds their frozen twins)."""
     cases = []
     for era, controller in conditions():
         for experiment in experiments:
@@ -165,13 +277,28 @@ def matrix_section(
         "compares two groups gives their means and the two-sided Mann-Whitney p over seeds "
         "and holds only at p < 0.05. The paper's rule runs the basin at eps_C 0.1 and the "
         "hills at eps_C 0.1, eps_A 0.02 (the experiments' own settings); InvertMotorNStep "
-        "runs its sets unchanged.",
+        "runs its sets unchanged. Every cell also ran its frozen twin: the same seeds, "
+        "starts and settings with learning frozen (eps 0 for C, H, A, B; `--frozen`). The "
+        f"first row, rolling comes from learning, compares the {LEARNING_METRIC[1]} of "
+        f"learner and twin in free space with axis sensors ({LEARNING_EXPERIMENT}): it holds "
+        "when the learner is faster at p < 0.05, and says so when the twin rolls too (at "
+        f"{EMERGENCE_SPEED:g} d/s or faster).",
         "",
         f"| claim | {header} |",
         "|---|" + "---|" * len(present),
     ]
+    learning = [learning_cell(results, era, controller) for era, controller in present]
+    lines.append("| rolling comes from learning | " + " | ".join(c for _, c in learning) + " |")
     holds_by_era: dict[str, int] = {}
-    summary_lines = []
+    summary_lines = [
+        "- Rolling comes from learning: holds under "
+        + ("; ".join(label_of(c) for c, (v, _) in zip(present, learning, strict=True)
+                     if v == "reproduced") or "none")
+        + "; fails under "
+        + ("; ".join(label_of(c) for c, (v, _) in zip(present, learning, strict=True)
+                     if v == "not reproduced") or "none")
+        + "."
+    ]  # fmt: skip
     for experiment in experiments:
         cells, holds, fails = [], [], []
         for era, controller in present:

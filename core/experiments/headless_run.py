@@ -130,10 +130,11 @@ def run_experiment(
     interrupted = interrupt.requested
     ran = done * dt
     result = summary.result(ran)
-    if session.emergence_time_s is not None:  # a resumed session had rolled already
+    # emergence as the session's own watch has it: the whole run, a resumed one's from its start
+    result |= session.emergence.result(0).fields()
+    result["emergence"] = session.emergence.messages()[0]
+    if session.emergence_time_s is not None:  # an older snapshot's time, kept
         result["emergence_time_s"] = session.emergence_time_s
-    elif result["emergence_time_s"] is not None:
-        session.emergence_time_s = result["emergence_time_s"]
     result["start_time_s"] = started
     result["interrupted"] = interrupted
     write_atomically(out / "summary.json", json.dumps(result, indent=2) + "\n")

@@ -18,7 +18,12 @@ from pydantic import BaseModel
 from letitroll.core import metrics
 from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
 from letitroll.core.experiments.eras import SEEDS as ERA_SEEDS
-from letitroll.core.experiments.eras import era_experiments
+from letitroll.core.experiments.eras import (
+    era_experiments,
+    is_twin,
+    judge_against_twins,
+    with_twins,
+)
 from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
 from letitroll.core.experiments.family import family_experiments
 from letitroll.core.experiments.paper import EXPERIMENTS, Experiment
@@ -30,7 +35,8 @@ from letitroll.core.loop.batch import run_many
 from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.loop.session import Session
 
-ERA_EXPERIMENTS = tuple(era_experiments())  # every claim in both eras, three controllers
+# every claim in both eras, three controllers, each beside its frozen twin
+ERA_EXPERIMENTS = with_twins(era_experiments())
 QUICK_STUDY_SEEDS = 2  # a quick smoke run: the studies' statistics then mean nothing
 FIGURE_RATE = 5.0  # trajectory rows per simulated second kept for the figures
 Progress = Callable[[int, int], None]  # (runs done, runs in all)
@@ -94,14 +100,16 @@ def run_all(
     cases.sort(key=lambda case: -case[0].duration(quick))
     results: Results = {e.key: [] for e in experiments}
     if executor is None:
-        configs = [e.config(s, controller) for e, s in cases]
+        configs = [e.config(s, twin_controller(e, controller)) for e, s in cases]
         durations = [e.duration(quick) for e, _ in cases]
         finished: Iterable[CaseResult] = (
             case_result(*cases[k], session, trajectory, durations[k])
             for k, session, trajectory in run_many(configs, durations)
         )
     else:
-        futures = [executor.submit(run_case, e, s, quick, controller) for e, s in cases]
+        futures = [
+            executor.submit(run_case, e, s, quick, twin_controller(e, controller)) for e, s in cases
+        ]
         finished = (future.result() for future in as_completed(futures))
     for done, result in enumerate(finished, start=1):
         results[result.experiment].append(result)
@@ -109,7 +117,15 @@ def run_all(
             progress(done, len(cases))
     for runs in results.values():
         runs.sort(key=lambda r: r.seed)
+    judge_against_twins(results)
     return results
+
+
+def twin_controller(experiment: Experiment, controller: BaseModel | None) -> BaseModel | None:
+    """The controller that replaces an experiment's own: frozen for a frozen twin."""
+    if controller is None or not is_twin(experiment):
+        return controller
+    return controller.model_copy(update={"frozen": True})
 
 
 def reproduce(
@@ -123,7 +139,9 @@ def reproduce(
     A ``controller`` other than the default rule's defaults runs every experiment with it."""
     if controller is not None and controller == controller_config(DEFAULT_RULE):
         controller = None  # the defaults: each experiment keeps its own settings
-    results = run_all(seeds, quick, progress=progress, controller=controller)
+    results = run_all(
+        seeds, quick, progress=progress, controller=controller, experiments=with_twins(EXPERIMENTS)
+    )
     if controller is None:  # the studies compare controllers, so they run with their own
         cases = tuple(case for study in STUDIES for case in study.experiments())
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)

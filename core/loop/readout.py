@@ -51,10 +51,11 @@ class Status:
     reinitialisations: NDArray[np.int64]  # (R,)
     rules: tuple[str, ...] = ()  # the learning rule each robot runs
     extra: Array | None = None  # (R, n, n) each rule's extra matrix, top-left (Session.status)
-    # (R,) when rolling emerged (s; None: not yet), and the steady speed (diameters/s) it is
-    # measured against; provisional in a run's first two minutes (core/loop/emergence.py)
+    # (R,) when rolling emerged (s; None: not yet, core/loop/emergence.py), the mean speed
+    # of the last minute (diameters/s) and the line saying what is known of emergence
     emergence_s: tuple[float | None, ...] = ()
     steady_speed: tuple[float | None, ...] = ()
+    emergence_messages: tuple[str, ...] = ()
 
 
 def push_velocity(rng: np.random.Generator, diameter: float) -> Array:
@@ -103,6 +104,7 @@ def status_of(session: Session) -> Status:
         extra=extra_matrices(session),
         emergence_s=session.emergence.times(),
         steady_speed=session.emergence.steady_speeds(),
+        emergence_messages=session.emergence.messages(),
     )
 
 

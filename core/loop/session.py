@@ -270,6 +270,8 @@ class Session:
         """Hand the rows of a finished call to the recorder."""
         rows = call.block.select(slice(0, call.rows))
         self.recorder.add(rows)
+        configs = self.config.robot_controllers()
+        self.emergence.frozen = tuple(bool(getattr(c, "frozen", False)) for c in configs)
         self.emergence.add(rows)
 
     @property

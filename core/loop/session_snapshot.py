@@ -33,7 +33,6 @@ def snapshot_of(session: Session, viewer: snapshot_format.ViewerBuffers | None =
         if len(trajectory.t)
         else slice(0, 0)
     )
-    emergence = session.emergence.settled(0)  # a provisional time would be pinned on resume
     learning = {f.name: getattr(session.arrays, f.name).tolist() for f in fields(ControllerArrays)}
     return snapshot_format.Snapshot(
         format_version=snapshot_format.FORMAT_VERSION,
@@ -50,7 +49,8 @@ def snapshot_of(session: Session, viewer: snapshot_format.ViewerBuffers | None =
         controller_generators=[
             snapshot_format.GeneratorState.of(g) for g in session.controller_rngs
         ],
-        emergence_time_s=emergence,
+        emergence_time_s=session.emergence.pinned[0],  # an older snapshot's time, kept
+        emergence_state=session.emergence.state(),
         servo_state=session.servo_state.tolist(),
         recording=snapshot_format.RecordingSnapshot(
             **{f.name: getattr(trajectory, f.name)[recent].tolist() for f in fields(Trajectory)}
@@ -84,7 +84,12 @@ def session_from(snapshot: Snapshot, make: Callable[[SessionConfig], Session]) -
     session.step_count = snapshot.step_count
     if snapshot.servo_state is not None:  # older snapshots: the servos start afresh
         session.servo_state[...] = snapshot.servo_state
-    session.emergence_time_s = snapshot.emergence_time_s
+    if snapshot.emergence_state is not None:
+        try:
+            session.emergence.restore(snapshot.emergence_state)
+        except ValueError as error:
+            raise snapshot_format.SnapshotError(str(error)) from None
+    session.emergence.pinned[0] = snapshot.emergence_time_s
     rows = snapshot.recording
     if rows.t:
         session.recorder.add(
