@@ -30,8 +30,10 @@ EMERGENCE_MIN_WINDOWS = 2 * EMERGENCE_SUSTAIN  # fewer complete windows: no verd
 
 
 # Emergence against the frozen twin (the same run with learning frozen, ``frozen`` on the
-# rule): rolling has emerged at the first time the sphere's speed over the last ROLL_WINDOW
-# seconds, read every EMERGENCE_STEP seconds, rises above the rolling threshold and stays
+# rule): rolling has emerged at the first time the sphere's speed over ROLL_WINDOW seconds
+# (over the time since the start in the first ROLL_WINDOW: today's sphere leaves rest within
+# half a second), read every EMERGENCE_STEP seconds and stamped at the window's middle,
+# rises above the rolling threshold and stays
 # above it for EMERGENCE_SUSTAIN_S, after at least one reading at or below it (a subcritical
 # phase first). The threshold is the TWIN_PERCENTILE-th percentile of the frozen twins' own
 # readings, and never below EMERGENCE_SPEED; with no twin it is EMERGENCE_SPEED and the
@@ -43,8 +45,8 @@ ROLL_WINDOW = 2.0  # s: the moving window of the speed
 EMERGENCE_SUSTAIN_S = 10.0  # s above the threshold, without a break
 TWIN_PERCENTILE = 99.0
 FEEDBACK_CRITICAL = 1.0  # spectral radius of C A: above 1 the loop amplifies
-# the shortest run that can show emergence: one window, one reading below, then the sustain
-EMERGENCE_MIN_RUN = ROLL_WINDOW + EMERGENCE_STEP + EMERGENCE_SUSTAIN_S
+# the shortest run that can show emergence: a reading below, one above, then the sustain
+EMERGENCE_MIN_RUN = 2 * EMERGENCE_STEP + EMERGENCE_SUSTAIN_S
 WINDOW_STEPS = round(ROLL_WINDOW / EMERGENCE_STEP)
 
 
@@ -60,20 +62,25 @@ def grid_rows(t: Array, step: float = EMERGENCE_STEP) -> Rows:
 
 
 def window_times(first_t: float, count: int) -> Array:
-    """The times of ``count`` window speeds of a run whose first row is at ``first_t``."""
+    """The times of ``count`` window speeds of a run whose first row is at ``first_t``: the
+    middles of the windows ending at each EMERGENCE_STEP after it."""
     delta = (first_t + EMERGENCE_STEP) - first_t
-    return first_t + np.arange(WINDOW_STEPS, WINDOW_STEPS + count) * delta - ROLL_WINDOW / 2
+    ends = np.arange(1, count + 1)
+    return first_t + (ends - np.minimum(ends, WINDOW_STEPS) / 2) * delta
 
 
 def window_speeds(t: Array, xy: Array, diameter: float = 1.0) -> tuple[Array, Array]:
-    """(times, speeds): the speed over ROLL_WINDOW seconds (diameters/s), read every
-    EMERGENCE_STEP seconds from t0 + ROLL_WINDOW on; each time is its window's middle."""
+    """(times, speeds): the speed over ROLL_WINDOW seconds (diameters/s; over the time since
+    t0 before that), read every EMERGENCE_STEP seconds from t0 + EMERGENCE_STEP on; each time
+    is its window's middle."""
     if len(t) < 2:
         return np.zeros(0), np.zeros(0)
     travelled = np.concatenate([[0.0], np.cumsum(step_lengths(t, xy))]) / diameter
     rows = grid_rows(t)
     at = travelled[rows]
-    speeds = (at[WINDOW_STEPS:] - at[:-WINDOW_STEPS]) / ROLL_WINDOW
+    ends = np.arange(1, len(rows))
+    starts = np.maximum(ends - WINDOW_STEPS, 0)
+    speeds = (at[ends] - at[starts]) / ((ends - starts) * EMERGENCE_STEP)
     return window_times(float(t[0]), len(speeds)), speeds
 
 

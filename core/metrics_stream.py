@@ -26,7 +26,6 @@ from letitroll.core.metrics import (
     EMERGENCE_SUSTAIN_S,
     FEEDBACK_CRITICAL,
     LAP_RUN_BACKTRACK,
-    ROLL_WINDOW,
     STEADY_FROM,
     WINDOW_STEPS,
     Emergence,
@@ -212,8 +211,9 @@ class RollingStream:
         for value in travelled[rows].tolist():
             self.at_edges = [*self.at_edges[-WINDOW_STEPS:], value]
             self.edge_count += 1
-            if len(self.at_edges) > WINDOW_STEPS and len(self.speeds) < self.KEPT:
-                self.speeds.append((value - self.at_edges[0]) / ROLL_WINDOW)
+            width = len(self.at_edges) - 1  # steps in the window (fewer in the first 2 s)
+            if width and len(self.speeds) < self.KEPT:
+                self.speeds.append((value - self.at_edges[0]) / (width * EMERGENCE_STEP))
         self.feedback.add(t, radius)
 
     def times(self) -> Array:

@@ -129,7 +129,9 @@ def test_rolling_comes_from_learning_and_emergence_against_the_twin() -> None:
     eras.judge_against_twins(results)
     summary = results[key][0].summary
     assert summary["emergence_threshold_dps"] == pytest.approx(1.1)
-    assert summary["emergence_time_s"] == pytest.approx(0.05 + 40 * 0.5 + 1.0)
+    # the 41st reading, the window (19.05, 20.05] ending 20.5 s after the first row
+    assert summary["emergence_time_s"] == pytest.approx(metrics.window_times(0.05, 41)[40])
+    assert summary["emergence_time_s"] == pytest.approx(0.05 + 41 * 0.5 - 1.0)
     assert summary["emergence_lag_s"] == pytest.approx(summary["emergence_time_s"] - 3.0)
     verdict, cell = eras.learning_cell(results, "lpzrobots", "homeokinetic")
     assert verdict == "reproduced" and "the frozen twin rolls too" in cell

@@ -218,3 +218,28 @@ def test_rule_is_the_flag_and_controller_its_older_name():
     assert by_rule == by_old_name
     swept = parser.parse_args(["sweep", "--rule", "sox,dep"])
     assert swept.controller == "sox,dep"
+
+
+def test_emergence_messages_of_a_short_fast_run_and_a_resumed_one(
+    letitroll: Cli, tmp_path: Path
+) -> None:
+    """Issue 29: a 20 s run rolling fast said 'rolling emerged never'. It says what is known,
+    and what it measured against; `run --from` says the same emergence as the saved run."""
+    snapshot = tmp_path / "s.json.gz"
+    out = tmp_path / "fast"
+    result = letitroll(
+        "run", "--seconds", "20", "--seed", "2", "--out", str(out), "--save-snapshot",
+        str(snapshot),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["mean_speed"] > 1.0 and "never" not in result.stdout
+    assert summary["emergence"] in result.stdout
+    assert summary["emergence"].startswith("rolling emerged at t = ")
+    assert "no frozen twin ran" in summary["emergence"]
+    again = tmp_path / "again"
+    result = letitroll("run", "--from", str(snapshot), "--seconds", "0.5", "--out", str(again))
+    assert result.returncode == 0, result.stderr
+    resumed = json.loads((again / "summary.json").read_text())
+    for key in ("emergence_time_s", "feedback_time_s", "emergence_threshold_dps"):
+        assert resumed[key] == summary[key], key

@@ -144,7 +144,7 @@ def test_a_real_run_status_summary_and_function_agree() -> None:
     assert learner.twin and not twins.emergence.result(1).twin
     twin = metrics.window_speeds(rows.t, rows.position[:, 1, :2])[1]
     assert learner.threshold == pytest.approx(metrics.twin_threshold([twin]), rel=1e-9)  # sums
-    assert twins.emergence.messages()[1].startswith("frozen twin: ")
+    assert twins.emergence.messages()[1].startswith("learning frozen: ")
 
 
 def test_a_fresh_session_has_not_emerged_and_a_reset_forgets() -> None:
@@ -170,3 +170,29 @@ def test_a_snapshot_keeps_all_of_emergence() -> None:
     resumed.run(20.0)
     assert resumed.emergence.result(0) == session.emergence.result(0)
     assert resumed.status().emergence_messages == session.status().emergence_messages
+
+
+def test_messages_for_a_start_at_rest() -> None:
+    """Issue 29: the lab said 'emerged at t = 0.1 s' for a sphere that started at rest. With
+    learning frozen the 2006 sphere hardly moves: too short to tell, then not yet. (Today's
+    sphere frozen rolls at 1.1 d/s, with noise 0 as well: that is what the twin is for.)"""
+    config = SessionConfig(seed=1, robot_preset="paper2006")
+    config.controller.frozen = True
+    session = Session(config)
+    session.run(5.0)
+    said = session.status().emergence_messages[0]
+    assert said.startswith("learning frozen: too short to tell (needs at least 11 s, has 5.0 s)")
+    assert session.emergence_time_s is None
+    session.run(15.0)
+    said = session.status().emergence_messages[0]
+    assert said.startswith("learning frozen: rolling not emerged yet above 0.30 d/s (no frozen")
+    assert session.emergence_time_s is None
+
+
+def test_a_fast_20_s_run_says_when_it_emerged_and_against_what() -> None:
+    session = Session(SessionConfig(seed=2))
+    session.run(20.0)
+    result = session.emergence.result(0)
+    assert result.state == "emerged" and result.rolling_s is not None
+    assert result.rolling_s > 0.5  # a reading below came first: it left rest
+    assert session.status().emergence_messages[0] == result.message()

@@ -62,14 +62,14 @@ class EmergenceWatch:
         return tuple(self.time(r) for r in range(len(self.streams)))
 
     def messages(self) -> tuple[str, ...]:
-        """Each sphere's emergence line (a frozen sphere's says it is the twin)."""
+        """Each sphere's emergence line (a frozen sphere's says its learning is frozen)."""
         lines = []
         for robot in range(len(self.streams)):
             if self.pinned[robot] is not None:
                 lines.append(f"rolling emerged at t = {self.pinned[robot]:.1f} s (as saved)")
                 continue
             line = self.result(robot).message()
-            lines.append(f"frozen twin: {line}" if self.frozen[robot] else line)
+            lines.append(f"learning frozen: {line}" if self.frozen[robot] else line)
         return tuple(lines)
 
     def steady_speeds(self) -> tuple[float | None, ...]:
