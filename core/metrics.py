@@ -14,7 +14,8 @@ Rows = NDArray[np.int64]  # row indices
 Scalar = TypeVar("Scalar", bound=np.generic)
 
 EMERGENCE_SPEED = 0.3  # diameters per second: slower than this is not rolling
-# Emergence (the paper: noise-driven fluctuations, then sustained rolling): the speed is
+# The earlier emergence time, kept for LpzRobots' stored 5 s window speeds (lpz_measured.py,
+# which cannot be re-judged at 0.5 s) and the steady speed: the speed is
 # measured over consecutive EMERGENCE_BIN-second windows from the run's start; the run's
 # steady speed is their mean from STEADY_FROM on (from the second half in a shorter run);
 # rolling has emerged at the start of the first EMERGENCE_SUSTAIN windows in a row that all
