@@ -36,3 +36,12 @@ def test_the_x_y_path_measures_in_diameters() -> None:
 def test_emergence_reads_not_yet_until_there_is_a_time() -> None:
     assert emergence_line(None) == "rolling has not emerged yet"
     assert emergence_line(12.34) == "rolling emerged at t = 12.3 s"
+
+
+def test_the_status_says_what_the_session_knows_of_emergence() -> None:
+    """The lab's line is the session's own message (too short to tell, not yet, emerged,
+    the frozen twin rolls too), the same as `run` prints; a time alone only without one."""
+    said = ("too short to tell (needs at least 11 s, has 3.0 s)", "learning frozen: not yet")
+    assert emergence_line(None, said, 0) == said[0]
+    assert emergence_line(5.0, said, 1) == said[1]
+    assert emergence_line(5.0, said, 2) == "rolling emerged at t = 5.0 s"

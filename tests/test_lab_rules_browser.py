@@ -86,3 +86,26 @@ def test_all_spheres_rule_replaces_each_spheres_own(
     wait_for(lambda: [c.rule for c in config.robot_controllers()] == ["dep", "dep"], what="DEP")
     assert config.own_controllers == {}
     wait_for(lambda: "kappa" in lab.controls.inputs, what="DEP's parameters")
+
+
+def test_a_frozen_twin_beside_the_learner_sets_its_emergence_threshold(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
+    """Tick `frozen` for sphere 1: its C, H, A, B stop changing, sphere 0 learns on, and the
+    Status measures sphere 0's emergence against the frozen twin's speed."""
+    show_tab(page, "Controller")
+    choose(page, lab, "rule_target", "robot 1")
+    wait_for(lambda: "frozen" in lab.controls.inputs, what="the frozen checkbox")
+    control(page, lab, "frozen").click()
+    config = lab.session.config
+    wait_for(lambda: config.controller_of(1).frozen, what="sphere 1 frozen")
+    assert not config.controller_of(0).frozen
+    started = lab.session.time
+    wait_for(lambda: lab.session.time > started + 1.0, what="a step with sphere 1 frozen")
+    kept = lab.session.arrays.C[1].copy(), lab.session.arrays.C[0].copy()
+    wait_for(lambda: lab.session.time > started + 3.0, what="more steps")
+    assert np.array_equal(lab.session.arrays.C[1], kept[0])
+    assert not np.array_equal(lab.session.arrays.C[0], kept[1])
+    wait_for(lambda: lab.session.emergence.result(0).twin, what="sphere 0 judged by its twin")
+    status = page.get_by_text("speed target")
+    wait_for(lambda: "no frozen twin ran" not in status.inner_text(), what="the Status line")
