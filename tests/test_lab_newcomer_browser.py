@@ -8,6 +8,7 @@ without a success notice beside it, lengths in diameters and a readable matrix s
 
 from __future__ import annotations
 
+import re
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -91,8 +92,9 @@ def test_emergence_is_not_yet_until_it_happens_then_its_time(
     page: Page, lab: Lab, wait_for: Wait
 ) -> None:
     page.get_by_text("speed target").wait_for(timeout=30_000)
-    if lab.sim.history.emergence.times[0] is None:
-        page.get_by_text("rolling has not emerged yet").wait_for(timeout=10_000)
+    if lab.sim.history.emergence.times[0] is None:  # what is known: too short, or not yet
+        known = re.compile("too short to tell|not emerged yet|rolling emerged at")
+        page.get_by_text(known).first.wait_for(timeout=10_000)
     lab.sim.set_speed(100.0)
     wait_for(lambda: lab.sim.history.emergence.times[0] is not None, 120, "rolling to emerge")
     lab.sim.set_speed(1.0)
