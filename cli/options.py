@@ -62,6 +62,19 @@ class Given(argparse.Action):
         setattr(namespace, GIVEN, given)
 
 
+class GivenSwitch(Given):
+    """A switch (a flag without a value) that turns its field on and notes that it was given."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        super().__call__(parser, namespace, True, option_string)
+
+
 def given_flags(args: argparse.Namespace) -> dict[str, str]:
     """The flags the user gave explicitly, by their argparse destination."""
     return dict(getattr(args, GIVEN, None) or {})
@@ -168,6 +181,11 @@ def add_options(
         if option.path[0] == "controller":  # each rule has its own defaults: set only if given
             text += f" Default: the rule's ({default} for {default_rule})."
             default = None
+        if field.annotation is bool:  # a switch: given is True, not given leaves the field
+            parser.add_argument(
+                option.flag, action=GivenSwitch, nargs=0, default=None, help=escape(text)
+            )
+            continue
         parser.add_argument(
             option.flag, type=field_type(field), default=default, help=escape(text), action=Given
         )

@@ -43,6 +43,10 @@ class SineConfig(BaseModel):
         default="sine",
         description="Sine: a scripted open-loop drive, y_i = a sin(2 pi f t + phi_i).",
     )
+    frozen: bool = Field(
+        default=False,
+        description="Learning off: sine learns nothing, so it drives the same either way.",
+    )
     amplitude: float = Field(
         default=1.0, ge=0.0, le=1.0, description="Amplitude a of every driven motor's sine."
     )
