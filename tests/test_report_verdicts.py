@@ -46,8 +46,8 @@ def test_without_the_first_table_the_verdict_judges_the_experiment_s_runs() -> N
 
 
 def test_a_claim_s_own_condition_is_the_column_that_runs_its_settings() -> None:
-    """The corridor's claims run InvertMotorNStep set B, not the paper's rule: their verdict
-    is the set B column's, the hills' (the paper's rule at its own rates) the first one's."""
+    """Every claim's headline runs the one parameter set (the paper's rule at its defaults,
+    paper.HEADLINE_SETTINGS): its verdict is the first column's, today's sphere with the
+    paper's rule; the experiments' own rates are extra rows, not another column."""
     by_key = {e.key: own_condition(e) for e in EXPERIMENTS}
-    assert by_key["hills_axis"] == conditions()[0] == ("lpzrobots", "homeokinetic")
-    assert by_key["corridor_ir"] == by_key["corridor_axis"] == ("lpzrobots", "set_b")
+    assert set(by_key.values()) == {conditions()[0]} == {("lpzrobots", "homeokinetic")}

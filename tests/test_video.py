@@ -46,7 +46,7 @@ def test_run_films_the_rolling_sphere_as_h264(letitroll: Cli, tmp_path: Path) ->
 
 @pytest.mark.parametrize(
     "args",
-    [("--video", "film.avi"), ("--video", "no/such/folder/film.mp4"),
+    [("--video", "film.avi"), ("--video", "/proc/no/such/folder/film.mp4"),
      ("--video", "film.mp4", "--video-size", "321x240"),
      ("--video", "film.mp4", "--video-fps", "0")],
 )  # fmt: skip
