@@ -13,7 +13,7 @@ import importlib.util
 from pathlib import Path
 
 import mujoco
-from setuptools import Extension, setup
+from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
 from setuptools.command.build_py import build_py
 
@@ -22,6 +22,17 @@ MUJOCO_DIR = Path(mujoco.__file__).resolve().parent
 LIBMUJOCO = next(MUJOCO_DIR.glob("libmujoco.so*"), None) or next(
     MUJOCO_DIR.glob("libmujoco*.dylib")
 )
+# Not packages of letitroll: the tests, the LpzRobots tools and build output.
+NOT_PACKAGES = ["tests", "tests.*", "tools", "tools.*", "build", "build.*"]
+
+
+def packages() -> list[str]:
+    """Every folder under the root with an __init__.py, as letitroll.<folder>: found, not
+    listed, so a new subpackage cannot be left out of the wheel."""
+    found = find_packages(where=str(HERE), exclude=NOT_PACKAGES)
+    return ["letitroll", *(f"letitroll.{name}" for name in sorted(found))]
+
+
 SOURCES = sorted(
     str(path.relative_to(HERE))
     for folder in ("core/loop", "core/controllers")
@@ -86,5 +97,7 @@ closed_loop = Extension(
 )
 
 setup(
-    ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary, "build_py": BuildPackage}
+    packages=packages(),
+    ext_modules=[closed_loop],
+    cmdclass={"build_ext": BuildSharedLibrary, "build_py": BuildPackage},
 )

@@ -61,6 +61,19 @@ print(core.WHO, app.WHO, letitroll.core.__file__)
 """
 
 
+def package_inits() -> list[str]:
+    """Every folder of the checkout with an __init__.py (tests and tools are not packages)."""
+    inits = []
+    for path in sorted(ROOT.rglob("__init__.py")):
+        relative = path.relative_to(ROOT)
+        if relative.parts[0] not in ("tests", "tools", "build", ".venv") and all(
+            (ROOT.joinpath(*relative.parts[:i]) / "__init__.py").exists()
+            for i in range(1, len(relative.parts) - 1)
+        ):
+            inits.append(relative.as_posix())
+    return inits
+
+
 def clean_environment(tmp_path: Path) -> dict[str, str]:
     """This environment without our import path or venv, pip writing no cache."""
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
@@ -99,6 +112,8 @@ def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) 
     assert any(n.startswith(f"{loop}_closed_loop") and n.endswith(".so") for n in names)
     assert f"{loop}_loop_ffi.py" in names, "the wheel carries the loop's cffi module"
     assert "letitroll/scenes/corridor.xml" in names and "letitroll/cli/main.py" in names
+    for init in package_inits():
+        assert f"letitroll/{init}" in names, f"the wheel leaves out the package {init}"
     for stray in ("setup.py", "README.md", "Makefile", "tests/conftest.py"):
         assert f"letitroll/{stray}" not in names, f"the repository's {stray} is not a module"
     # setuptools warns about deprecated metadata (a license table, say) while building.
