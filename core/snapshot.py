@@ -24,10 +24,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from letitroll.core.config import N_MOTORS, SessionConfig
 from letitroll.core.errors import first_error_line
 from letitroll.core.files import write_atomically
-from letitroll.core.loop.servo import SERVO_STATE
 from letitroll.core.world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
+# Each servo's saved state: target, integral, last error, started. A fact of this document;
+# core/loop/servo.py checks at import that the compiled loop (loop.h's LTR_SERVO_STATE) agrees,
+# so the format itself never loads the library.
+SERVO_STATE = 4
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024  # on disk or uploaded, and again after gunzip
 RECENT_SECONDS = 120.0  # trajectory kept in a snapshot so plots resume where they were
 

@@ -16,6 +16,7 @@ loop.h's.
 
 from __future__ import annotations
 
+from letitroll.core import snapshot
 from letitroll.core.loop.native import lib
 
 # One servo's state, the last axis of the (R, 3, SERVO_STATE) array a Session keeps.
@@ -24,3 +25,8 @@ INTEGRAL = int(lib.LTR_SERVO_INTEGRAL)
 LAST_ERROR = int(lib.LTR_SERVO_LAST_ERROR)
 STARTED = int(lib.LTR_SERVO_STARTED)
 SERVO_STATE = int(lib.LTR_SERVO_STATE)
+if SERVO_STATE != snapshot.SERVO_STATE:
+    raise ImportError(
+        f"loop.h keeps {SERVO_STATE} values per servo, the snapshot format "
+        f"{snapshot.SERVO_STATE}: change both together (and FORMAT_VERSION)"
+    )
