@@ -19,7 +19,7 @@ from letitroll.core.loop.native import ffi, lib, pointer
 from letitroll.core.world.robot import AXES
 
 if TYPE_CHECKING:
-    from letitroll.core.loop.session import Session
+    from letitroll.core.loop.session_parts import SessionParts as Session
 
 Array = NDArray[np.float64]
 

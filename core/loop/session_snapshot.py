@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import fields
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import mujoco
 import numpy as np
@@ -18,7 +18,9 @@ from letitroll.core.world.scene import SceneError
 
 if TYPE_CHECKING:  # a session module imports this one when it saves or loads
     from letitroll.core.config import SessionConfig
-    from letitroll.core.loop.session import Session
+    from letitroll.core.loop.session_parts import SessionParts as Session
+
+S = TypeVar("S", bound="Session")  # the class a snapshot is made again as
 
 
 def snapshot_of(session: Session, viewer: snapshot_format.ViewerBuffers | None = None) -> Snapshot:
@@ -59,7 +61,7 @@ def snapshot_of(session: Session, viewer: snapshot_format.ViewerBuffers | None =
     )
 
 
-def session_from(snapshot: Snapshot, make: Callable[[SessionConfig], Session]) -> Session:
+def session_from(snapshot: Snapshot, make: Callable[[SessionConfig], S]) -> S:
     """A new session in exactly the state ``snapshot`` holds (its scene comes along)."""
     config = snapshot.config.model_copy(deep=True)
     try:

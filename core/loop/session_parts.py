@@ -1,0 +1,52 @@
+"""What the readout and a session's snapshot read and write of a Session, as a Protocol.
+
+``readout.py`` and ``session_snapshot.py`` are used by ``session.py``; typing their argument
+with this Protocol (Session has all of it) rather than with Session keeps the imports one way,
+for the type checker too: session -> readout, session_snapshot -> session_parts, never back.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+
+from letitroll.core.config import SessionConfig
+from letitroll.core.controllers.arrays import ControllerArrays
+from letitroll.core.controllers.registry import Controller
+from letitroll.core.loop.emergence import EmergenceWatch
+from letitroll.core.loop.recorder import Recorder
+from letitroll.core.world.build import World
+
+
+class SessionParts(Protocol):
+    config: SessionConfig
+    world: World
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    recorder: Recorder
+    arrays: ControllerArrays
+    controllers: list[Controller]
+    emergence: EmergenceWatch
+    noise_rng: np.random.Generator
+    controller_rngs: list[np.random.Generator]
+    noise_state: np.ndarray
+    servo_state: np.ndarray
+    step_count: int
+    _bodies: Any  # the cffi ltrBody array
+
+    @property
+    def n_sensors(self) -> int: ...
+
+    @property
+    def robot_count(self) -> int: ...
+
+    @property
+    def time(self) -> float: ...
+
+    @property
+    def emergence_time_s(self) -> float | None: ...
+
+    @emergence_time_s.setter
+    def emergence_time_s(self, value: float | None) -> None: ...
