@@ -112,12 +112,14 @@ def user_environment() -> dict[str, str]:
 def fresh_copy(folder: Path) -> Path:
     """The package as a fresh install has it, in ``folder``: its files and its compiled
     loop, none of its bytecode yet (its dependencies keep theirs, as pip compiled them)."""
-    project = Path(__file__).resolve().parents[2]
+    project = Path(sys.modules[__name__.partition(".")[0]].__file__ or "").resolve().parent
     copy = folder / "fresh"
     package = copy / "letitroll"
-    for name in ("cli", "core", "scenes"):
-        shutil.copytree(project / name, package / name, ignore=shutil.ignore_patterns(
-            "__pycache__"))  # fmt: skip
+    for init in sorted(project.glob("*/__init__.py")):  # every package folder, found
+        name = init.parent.name
+        if name not in ("tests", "tools"):
+            shutil.copytree(project / name, package / name, ignore=shutil.ignore_patterns(
+                "__pycache__"))  # fmt: skip
     for name in ("__init__.py", "__main__.py"):
         shutil.copy2(project / name, package / name)
     return copy
