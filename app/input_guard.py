@@ -20,9 +20,10 @@ from collections.abc import Callable
 from typing import Any
 
 import viser
-from viser import _messages
 
-from letitroll.app.viser_private import shape_differs
+from letitroll.app.viser_private import private_module, shape_differs
+
+_messages = private_module("viser._messages")  # None: warned, and the guard is left out
 
 JS_SAFE_INTEGER = 2**53  # beyond this a browser cannot hold an integer (msgpack: 2**64)
 
@@ -56,6 +57,8 @@ def is_a_choice(state: Any, value: Any) -> bool:
 
 def guard_gui_input(server: viser.ViserServer, note: Callable[[str], None]) -> None:
     """Check every GUI update before viser handles it (see the module docstring)."""
+    if _messages is None:  # said once, at import
+        return
     uuids = getattr(server.gui, "_gui_input_handle_from_uuid", None)  # private: see above
     handlers = getattr(getattr(server, "_websock_server", None), "_incoming_handlers", None)
     message_type = getattr(_messages, "GuiUpdateMessage", None)

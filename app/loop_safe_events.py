@@ -21,9 +21,10 @@ import contextlib
 import functools
 from typing import Any
 
-from viser.infra import _async_message_buffer
+from letitroll.app.viser_private import private_module, shape_differs
 
-from letitroll.app.viser_private import shape_differs
+# None when this viser has no such module: warned at import, and install() does nothing.
+_async_message_buffer = private_module("viser.infra._async_message_buffer")
 
 Buffer: Any = getattr(_async_message_buffer, "AsyncMessageBuffer", None)
 FEATURE = "events safe to set from the publishing thread"
@@ -50,6 +51,8 @@ class LoopSafeEvent(asyncio.Event):
 
 def install() -> None:
     """Give every message buffer viser makes from now on a LoopSafeEvent (idempotent)."""
+    if _async_message_buffer is None:  # said once, at import
+        return
     if Buffer is None or not callable(getattr(Buffer, "push", None)):
         shape_differs("its message buffer class", FEATURE)
         return

@@ -16,11 +16,10 @@ import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
-from viser._messages import SetCameraLookAtMessage, SetCameraPositionMessage
-from viser.infra import StateSerializer
 
 from letitroll.app import loop_safe_events
 from letitroll.app.controls_common import refusing
@@ -32,12 +31,17 @@ from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
 from letitroll.app.sim_thread import Frame, Layout, MessageKind, SimulationThread
 from letitroll.app.snapshot_panel import SnapshotPanel
 from letitroll.app.status_text import starting_text
-from letitroll.app.viser_private import shape_differs
+from letitroll.app.viser_private import private_module, shape_differs
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import DEFAULT_RULE
 from letitroll.core.loop.session import Session
 from letitroll.core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
 from letitroll.core.world.scene import available_scenes
+
+if TYPE_CHECKING:
+    from viser.infra import StateSerializer
+
+_messages = private_module("viser._messages")  # None: warned, the replay's camera left out
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per status update: 10 Hz
@@ -297,15 +301,19 @@ def film_camera(
     for this; there is no public one in 1.1). A viser without it gets one warning and a
     replay that opens at the default camera."""
     insert = getattr(replay, "_insert_message", None)
-    if not callable(insert):
+    position_message = getattr(_messages, "SetCameraPositionMessage", None)
+    look_at_message = getattr(_messages, "SetCameraLookAtMessage", None)
+    if _messages is None:  # said once, at import
+        return
+    if not callable(insert) or position_message is None or look_at_message is None:
         shape_differs("its scene serializer", "a following camera in the replay")
         return
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     position = target + distance * 2.0 * scene.radius * direction
     x, y, z = (float(v) for v in position)
-    insert(SetCameraPositionMessage((x, y, z)))
+    insert(position_message((x, y, z)))
     x, y, z = (float(v) for v in target)
-    insert(SetCameraLookAtMessage((x, y, z)))
+    insert(look_at_message((x, y, z)))
 
 
 def record_label(recorder: LabRecorder) -> str:
