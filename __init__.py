@@ -19,7 +19,9 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from letitroll.app.notebook import serve
     from letitroll.core.config import SensorConfig, SessionConfig
+    from letitroll.core.loop.batch import SessionBatch, run_many
     from letitroll.core.loop.session import Session
     from letitroll.core.snapshot import read_snapshot, write_snapshot
 
@@ -30,8 +32,20 @@ _HOMES = {
     "SensorConfig": "letitroll.core.config",
     "read_snapshot": "letitroll.core.snapshot",
     "write_snapshot": "letitroll.core.snapshot",
+    "SessionBatch": "letitroll.core.loop.batch",
+    "run_many": "letitroll.core.loop.batch",
+    "serve": "letitroll.app.notebook",  # the lab: imports viser when first asked for
 }
-__all__ = ["SensorConfig", "Session", "SessionConfig", "read_snapshot", "write_snapshot"]
+__all__ = [
+    "SensorConfig",
+    "Session",
+    "SessionBatch",
+    "SessionConfig",
+    "read_snapshot",
+    "run_many",
+    "serve",
+    "write_snapshot",
+]
 
 
 def __getattr__(name: str) -> Any:
