@@ -2,7 +2,13 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-HASH := $(shell cksum < pyproject.toml | cut -d' ' -f1)
+# The install is redone when pyproject.toml or setup.py change, or a module is added, moved or
+# removed: the editable install is strict (a tree of links under build/, one per file, that
+# pyright and editors read as the package letitroll), and a new file needs a new link.
+HASH := $(shell { cat pyproject.toml setup.py; find . -name '*.py' -not -path './.venv/*' \
+	-not -path './build/*' -not -path './tests/*' -not -name _loop_ffi.py | LC_ALL=C sort; } \
+	| cksum | cut -d' ' -f1)
+EDITABLE := --config-settings editable_mode=strict
 RUNTIME_STAMP := $(VENV)/.runtime-$(HASH)
 TEST_STAMP := $(VENV)/.test-$(HASH)
 # Type stubs of the installed mujoco for pyright (its wheel has compiled modules, no .pyi).
@@ -33,12 +39,12 @@ $(BIN)/python: | $(COMPILER)
 	$(BIN)/python -m pip install --quiet --upgrade pip "setuptools>=77"
 
 $(RUNTIME_STAMP): $(BIN)/python pyproject.toml setup.py
-	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m pip install --quiet $(EDITABLE) -e .
 	rm -f $(VENV)/.runtime-*
 	touch $@ $(LOOP_STAMP)
 
 $(TEST_STAMP): $(BIN)/python pyproject.toml setup.py
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet $(EDITABLE) -e '.[test]'
 	rm -f $(VENV)/.test-* $(VENV)/.runtime-*
 	touch $@ $(RUNTIME_STAMP) $(LOOP_STAMP)
 

@@ -63,6 +63,15 @@ class BuildSharedLibrary(build_ext):
         folder.mkdir(parents=True, exist_ok=True)
         ffi_builder().write_module(folder)
 
+    def get_output_mapping(self) -> dict[str, str]:
+        """The cffi module as an output too, when built in place: a strict editable install
+        (``make``) links every output into its tree, and would leave this one out."""
+        mapping = super().get_output_mapping()
+        if self.inplace:
+            built = Path(self.build_lib) / "letitroll/core/loop/_loop_ffi.py"
+            mapping[str(built)] = str(HERE / "core/loop/_loop_ffi.py")
+        return mapping
+
 
 class BuildPackage(build_py):
     """build_py for a package whose folder is the repository's root: of the root's own
