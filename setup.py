@@ -13,7 +13,7 @@ import importlib.util
 from pathlib import Path
 
 import mujoco
-from setuptools import Extension, setup
+from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
 from setuptools.command.build_py import build_py
 
@@ -22,6 +22,17 @@ MUJOCO_DIR = Path(mujoco.__file__).resolve().parent
 LIBMUJOCO = next(MUJOCO_DIR.glob("libmujoco.so*"), None) or next(
     MUJOCO_DIR.glob("libmujoco*.dylib")
 )
+# Not packages of letitroll: the tests, the LpzRobots tools and build output.
+NOT_PACKAGES = ["tests", "tests.*", "tools", "tools.*", "build", "build.*"]
+
+
+def packages() -> list[str]:
+    """Every folder under the root with an __init__.py, as letitroll.<folder>: found, not
+    listed, so a new subpackage cannot be left out of the wheel."""
+    found = find_packages(where=str(HERE), exclude=NOT_PACKAGES)
+    return ["letitroll", *(f"letitroll.{name}" for name in sorted(found))]
+
+
 SOURCES = sorted(
     str(path.relative_to(HERE))
     for folder in ("core/loop", "core/controllers")
@@ -51,6 +62,15 @@ class BuildSharedLibrary(build_ext):
         )
         folder.mkdir(parents=True, exist_ok=True)
         ffi_builder().write_module(folder)
+
+    def get_output_mapping(self) -> dict[str, str]:
+        """The cffi module as an output too, when built in place: a strict editable install
+        (``make``) links every output into its tree, and would leave this one out."""
+        mapping = super().get_output_mapping()
+        if self.inplace:
+            built = Path(self.build_lib) / "letitroll/core/loop/_loop_ffi.py"
+            mapping[str(built)] = str(HERE / "core/loop/_loop_ffi.py")
+        return mapping
 
 
 class BuildPackage(build_py):
@@ -86,5 +106,7 @@ closed_loop = Extension(
 )
 
 setup(
-    ext_modules=[closed_loop], cmdclass={"build_ext": BuildSharedLibrary, "build_py": BuildPackage}
+    packages=packages(),
+    ext_modules=[closed_loop],
+    cmdclass={"build_ext": BuildSharedLibrary, "build_py": BuildPackage},
 )
