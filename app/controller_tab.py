@@ -20,6 +20,7 @@ from letitroll.app.gui_values import (
     target_labels,
     within,
 )
+from letitroll.app.number_box import NumberBox, add_number_box, shown_number
 from letitroll.core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
 from letitroll.core.controllers.registry import controller_config, presets
 from letitroll.core.loop.session import Session
@@ -103,6 +104,7 @@ class ControllerTab:
         self.shown: tuple[int | None, str] = (None, "")
         self._rule_inputs: list[str] = []
         self._rule_bindings: list[Binding] = []
+        self._rule_boxes: list[NumberBox] = []
         self.retargeted = False
         self.build_rule_controls(config)
         low, high = field_bounds(SensorConfig, "noise")
@@ -152,8 +154,10 @@ class ControllerTab:
             inputs.pop(key).remove()
         for binding in self._rule_bindings:
             bindings.remove(binding)
+        boxes = self.parts.boxes
+        boxes[:] = [box for box in boxes if box not in self._rule_boxes]
         before_inputs = set(inputs)
-        before_bindings = len(bindings)
+        before_bindings, before_boxes = len(bindings), len(boxes)
         shown = self.shown_controller(config)
         model = type(shown)
         with self.rule_folder:
@@ -169,6 +173,7 @@ class ControllerTab:
         self.shown = (self.target(), shown.rule)
         self._rule_inputs = sorted(set(inputs) - before_inputs)
         self._rule_bindings = bindings[before_bindings:]
+        self._rule_boxes = boxes[before_boxes:]
 
     def target(self) -> int | None:
         """The sphere the Controller tab sets, or None for all of them (also for a value that
@@ -205,18 +210,18 @@ class ControllerTab:
         gui = self.parts.gui
         if isinstance(value, bool):
             handle = gui.add_checkbox(name, value, hint=hint)
+            self.parts.bindings.append(
+                Binding(handle, lambda c: getattr(self.shown_controller(c), name))
+            )
+            handle.on_update(self._rule_setter(name, name))
         else:
-            low, high = field_bounds(model, name)
-            whole = isinstance(value, int)
-            handle = gui.add_number(
-                name, value, min=None if math.isinf(low) else low,
-                max=None if math.isinf(high) else high, step=1 if whole else 1e-4, hint=hint,
-            )  # fmt: skip
+            box = add_number_box(gui, name, model, name, value, self._rule_taker(name), hint)
+            self.parts.boxes.append(box)
+            handle = box.handle
+            self.parts.bindings.append(
+                Binding(handle, lambda c: shown_number(getattr(self.shown_controller(c), name)))
+            )
         self.parts.inputs[name] = handle
-        self.parts.bindings.append(
-            Binding(handle, lambda c: getattr(self.shown_controller(c), name))
-        )
-        handle.on_update(self._rule_setter(name, name))
 
     def _log_control(
         self, label: str, model: type[BaseModel], name: str, shown: RuleConfig, floor: float
@@ -240,20 +245,21 @@ class ControllerTab:
             f"{label} (log₁₀)", lo_exp, hi_exp, 0.01, exponent_of(value),
             marks=marks, hint=describe_field(model, name),
         )  # fmt: skip
-        exact = gui.add_number(
-            label, value, min=low, max=high, step=floor, hint=describe_field(model, name)
-        )
-        self.parts.inputs |= {f"{name}_log10": slider, name: exact}
+        exact = add_number_box(gui, label, model, name, value, self._rule_taker(name))
+        self.parts.boxes.append(exact)
+        self.parts.inputs |= {f"{name}_log10": slider, name: exact.handle}
         self.parts.bindings.extend(
             [
                 Binding(slider, exponent),
-                Binding(exact, lambda c: getattr(self.shown_controller(c), name)),
+                Binding(
+                    exact.handle,
+                    lambda c: shown_number(getattr(self.shown_controller(c), name)),
+                ),
             ]
         )
         slider.on_update(
             self._rule_setter(name, label, lambda e: 10.0 ** within(e, lo_exp, hi_exp))
         )
-        exact.on_update(self._rule_setter(name, label))
 
     def _rule_setter(self, name: str, what: str, convert: Callable[[Any], Any] = lambda v: v):
         """An on_update handler queuing ``name = convert(value)`` on the controller config of
@@ -270,6 +276,22 @@ class ControllerTab:
             self.parts.sim.submit(apply, what)
 
         return self.parts.guarded(what, act)
+
+    def _rule_taker(self, name: str) -> Callable[[float | int], None]:
+        """What a number box does with a checked value: queue ``name = value`` on the
+        controller config of the spheres the tab targets."""
+
+        def take(value: float | int) -> None:
+            target = self.target()
+
+            def apply(session: Session) -> None:
+                config = session.config
+                writable = config.controller if target is None else config.own_controller(target)
+                setattr(writable, name, value)
+
+            self.parts.sim.submit(apply, name)
+
+        return take
 
     def _setter(self, apply: Callable[[Session, Any], None], what: str):
         """An on_update handler queuing ``apply(session, value)`` for a person's change."""

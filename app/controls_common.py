@@ -12,6 +12,7 @@ from typing import Any
 
 import viser
 
+from letitroll.app.number_box import NumberBox
 from letitroll.app.sim_thread import MessageKind, SimulationThread, describe
 from letitroll.core.config import SessionConfig
 
@@ -54,7 +55,8 @@ class Binding:
 @dataclass
 class PanelParts:
     """What a tab builds with: the GUI, the simulation thread, the bindings ``sync`` keeps
-    showing the session's values, every control by a short name, and ``guarded``, which wraps
+    showing the session's values, every control by a short name, the number boxes, and
+    ``guarded``, which wraps
     a handler so that bad input becomes one message."""
 
     gui: viser.GuiApi
@@ -62,6 +64,7 @@ class PanelParts:
     guarded: Guard
     bindings: list[Binding] = field(default_factory=list)
     inputs: dict[str, Any] = field(default_factory=dict)
+    boxes: list[NumberBox] = field(default_factory=list)  # the number boxes, read in ``sync``
 
     @property
     def config(self) -> SessionConfig:

@@ -84,9 +84,14 @@ class Controls:
         """Show config values that changed in the session (reset, new seed, the other control
         of a pair) and, after a rejection, every value; a control a user is typing into or
         has just touched is left alone. (Clients' own changes reach other clients via viser.)"""
+        now = time.time()
+        for box in self.parts.boxes:  # what was typed, once the typing paused
+            if box.read_if_done(now, self.note):
+                self._resync = True
         if self.sim.pending:
             return
-        config, now = self.sim.frame.config, time.time()
+        config = self.sim.frame.config
+        typing = {id(box.handle) for box in self.parts.boxes if box.typed is not None}
         self.controller.follow(config)  # another rule shown: its own parameters
         resync = self._resync or self.controller.retargeted
         self._resync = self.controller.retargeted = False
@@ -94,7 +99,7 @@ class Controls:
             value = binding.read(config)
             if value == binding.shown and not resync:
                 continue
-            if now - binding.handle.update_timestamp < SYNC_QUIET_S:
+            if now - binding.handle.update_timestamp < SYNC_QUIET_S or id(binding.handle) in typing:
                 self._resync = resync  # try again next time
                 continue
             binding.shown = value

@@ -107,19 +107,44 @@ def scene_settings(settings: dict[str, object], info: SceneInfo) -> dict[str, ob
     return merged_settings(settings, recommended)
 
 
+SCENE_FREE = ("scene", "seed", "robots", "robot_preset")  # chosen apart from the scene
+
+
+def scene_reference(config: SessionConfig, info: SceneInfo) -> SessionConfig:
+    """The session a newly chosen scene starts: every default, the scene's experiment
+    settings over them, and this session's scene, seed, number of robots and robot era."""
+    base = SessionConfig.model_validate({name: getattr(config, name) for name in SCENE_FREE})
+    return SessionConfig.model_validate(scene_settings(base.model_dump(), info))
+
+
+def leaves(value: object, path: tuple[str, ...] = ()) -> dict[tuple[str, ...], object]:
+    """A nested dump's values by their path of keys."""
+    if not isinstance(value, dict):
+        return {path: value}
+    found: dict[tuple[str, ...], object] = {}
+    for key, item in value.items():
+        found |= leaves(item, (*path, str(key)))
+    return found
+
+
 def differences(config: SessionConfig, info: SceneInfo) -> list[str]:
-    """The scene's experiment settings the session no longer runs, as 'field = now' lines."""
-    dump = config.model_dump()
+    """Every setting in which the session differs from the scene's own (its experiment's
+    settings over the defaults), as 'field = now (scene: its value)'. Another rule is said
+    once (its rates are its own); a robot with a rule of its own is said once per robot."""
+    reference = scene_reference(config, info)
+    now, then = leaves(config.model_dump()), leaves(reference.model_dump())
+    other_rule = config.controller.rule != reference.controller.rule
     changed = []
-    rule = info.recommended.get("controller", {}).get("rule", config.controller.rule)
-    for path, value in recommended_items(info):
-        if path[0] == "controller" and path[1] != "rule" and config.controller.rule != rule:
-            continue  # another rule: its rule says it, its rates are its own
-        now: object = dump
-        for key in path:
-            now = now.get(key) if isinstance(now, dict) else None
-        if now != value:
-            changed.append(f"{'.'.join(path)} = {now}")
+    for path in sorted(set(now) | set(then)):
+        if path[0] in SCENE_FREE or path[0] == "own_controllers":
+            continue
+        if path[0] == "controller" and other_rule and path[1] != "rule":
+            continue
+        if now.get(path) != then.get(path):
+            changed.append(f"{'.'.join(path)} = {now.get(path)} (scene: {then.get(path)})")
+    changed += [
+        f"robot {robot} runs its own {own.rule}" for robot, own in config.own_controllers.items()
+    ]
     return changed
 
 

@@ -14,6 +14,7 @@ from letitroll.app.gui_values import (
     speed_of,
     whole_number,
 )
+from letitroll.app.number_box import add_number_box, shown_number
 from letitroll.core.config import ROBOT_PRESET_NAMES, SessionConfig
 
 
@@ -31,22 +32,21 @@ class SimulationTab:
         )
         self.speed.on_update(guarded("speed", lambda e: sim.set_speed(speed_of(e))))
 
-        low, high = field_bounds(SessionConfig, "seed")
-        seed = gui.add_number(
-            "Seed", config.seed, min=int(low), max=min(int(high - 1), 2**53), step=1,
+        seed = add_number_box(
+            gui,
+            "Seed",
+            SessionConfig,
+            "seed",
+            config.seed,
+            lambda value: None,
             hint=describe_field(SessionConfig, "seed") + " Used by Reset.",
-        )  # fmt: skip
-        parts.bindings.append(Binding(seed, lambda c: c.seed))
-
-        def check_seed(event: viser.GuiEvent) -> None:  # used by Reset; refuse a bad one now
-            value = whole_number(event.target.value)
-            if not low <= value < high:
-                raise ValueError(f"the seed must be from {int(low)} to {int(high) - 1}")
-
-        seed.on_update(guarded("seed", check_seed))
+            keep_taken=True,
+        )  # fmt: skip (a seed typed is checked at once, and kept in the box until Reset)
+        parts.boxes.append(seed)
+        parts.bindings.append(Binding(seed.handle, lambda c: shown_number(c.seed)))
         reset = gui.add_button("Reset (this seed)", icon=viser.Icon.REFRESH)
         reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
-        reset.on_click(guarded("reset", lambda e: sim.reset(whole_number(seed.value))))
+        reset.on_click(guarded("reset", lambda e: sim.reset(int(seed.parse(seed.value)))))
         reseed.on_click(guarded("reset", lambda e: sim.reset(random.randrange(2**31))))
 
         names = list(scene_names)
@@ -66,7 +66,7 @@ class SimulationTab:
         )  # fmt: skip
         parts.bindings.append(Binding(robot, lambda c: c.robot_preset))
         robot.on_update(guarded("robot", lambda e: sim.rebuild(robot_preset=str(e.target.value))))
-        low, high = field_bounds(SessionConfig, "robots")
+        low, high = field_bounds(SessionConfig, "robots")  # the slider's own bounds
         spheres = gui.add_slider(
             "Robots", int(low), int(high), 1, config.robots,
             hint="Number of robots, each with its own controller; builds a new world",
@@ -75,6 +75,6 @@ class SimulationTab:
         spheres.on_update(
             guarded("robots", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
         )
-        parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed}
+        parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed.handle}
         parts.inputs |= {"reset": reset, "reseed": reseed, "scene": scene, "robots": spheres}
         parts.inputs |= {"robot": robot}

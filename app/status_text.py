@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from letitroll.app.sim_thread import MAX_SPEED, Frame, differences, recommended_items
 
 
@@ -17,7 +19,8 @@ def world_text(frame: Frame) -> str:
 
 
 def scene_line(frame: Frame) -> str | None:
-    """Whether the session runs the settings its scene's experiment uses, as it is now."""
+    """What differs from the settings the session's scene starts with (its experiment's
+    settings over the defaults), or that it runs them; nothing for a scene without any."""
     info, scene = frame.scene_info, frame.config.scene
     if not info.recommended:
         return None
@@ -25,7 +28,16 @@ def scene_line(frame: Frame) -> str | None:
     if not changed:  # why these settings: the notice of the switch and the sidecar say it
         settings = ", ".join(f"{path[-1]} {value}" for path, value in recommended_items(info))
         return f"scene {scene} runs its experiment's settings ({settings})"
-    return f"scene {scene}: changed from its experiment's settings, now {', '.join(changed)}"
+    return f"scene {scene}, changed from its experiment's settings: {', '.join(changed)}"
+
+
+def time_text(t: float, frame: Frame) -> str:
+    """The session's time: to 0.1 s while it runs, to one control step when paused, so
+    that Single step shows its step."""
+    if frame.playing:
+        return f"{t:.1f}"
+    places = max(1, math.ceil(-math.log10(frame.config.control_dt) - 1e-9))
+    return f"{t:.{places}f}"
 
 
 def emergence_line(emerged: float | None) -> str:
@@ -51,7 +63,7 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
             achieved = f"achieved {frame.achieved:.2f}x real time"
         eig = abs(s.eigenvalues[robot]).max()
         lines = [
-            f"**t = {s.time:.1f} s** ({state}) · speed target {target}, {achieved}",
+            f"**t = {time_text(s.time, frame)} s** ({state}) · speed target {target}, {achieved}",
             f"robot {robot} ({s.rules[robot]}): rolling {s.speed[robot]:.2f} diameters/s"
             f" · |ξ| {s.xi_norm[robot]:.3f} · E {s.error[robot]:.3g} · max |λ| {eig:.2f}",
             f"{emergence_line(emerged)} · re-initialisations {s.reinitialisations[robot]}",

@@ -17,6 +17,7 @@ import pytest
 import viser
 from websockets.sync.client import ClientConnection, connect
 
+from letitroll.app.number_box import shown_number
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 
@@ -123,8 +124,9 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
     assert state(lab) == before
     config = lab.session.config
     wait_for(lambda: controls.inputs["noise"].value == config.sensors.noise, what="noise back")
-    wait_for(lambda: controls.inputs["eps_c"].value == config.controller.eps_c, what="eps_c back")
-    wait_for(lambda: controls.inputs["seed"].value == config.seed, what="seed back")
+    eps_c, seed = shown_number(config.controller.eps_c), shown_number(config.seed)
+    wait_for(lambda: controls.inputs["eps_c"].value == eps_c, what="eps_c back")
+    wait_for(lambda: controls.inputs["seed"].value == seed, what="seed back")
     wait_for(lambda: controls.inputs["scene"].value == config.scene, what="scene back")
     wait_for(lambda: controls.inputs["speed"].value == "1x", what="speed back")
     wait_for(lambda: controls.inputs["rule_target"].value == "all robots", what="target back")
@@ -157,4 +159,90 @@ def test_rapid_repeats_and_two_tabs_at_once_end_in_one_consistent_value(
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 1.0, what="the session runs on")
     assert first.received > 0 and second.received > 0
+    assert lab.sim.error is None
+
+
+def edge_texts(box: Any) -> tuple[list[str], list[str]]:
+    """What a number box must take (its field's ends, or just inside an open end) and must
+    refuse (just outside each end), as typed; from the box's pydantic field bounds."""
+    bounds, whole = box.bounds, box.whole
+    inside, outside = [], []
+    ends = ((bounds.low, bounds.low_inclusive, 1), (bounds.high, bounds.high_inclusive, -1))
+    for end, inclusive, step in ends:
+        if not math.isfinite(end):
+            continue
+        if whole:
+            first = int(end) if inclusive else int(end) + step  # exact beyond 2**53
+            inside.append(str(first))
+            outside.append(str(first - step))
+        else:
+            nudge = max(abs(end), 1.0) * 1e-9
+            inside.append(repr(end if inclusive else end + step * nudge))
+            outside.append(repr(end - step * nudge if inclusive else end))
+    return inside, outside
+
+
+def test_every_number_box_takes_exactly_its_field_s_range(
+    lab: Lab, tabs: tuple[Tab, Tab], wait_for: Wait
+) -> None:
+    """Each number box of the lab, the seed and every rule's own, typed at both ends of its
+    pydantic field's range and just beyond them: the ends reach the session (the seed: Reset
+    then uses it), the rest is refused with one message quoting what was typed, and the box
+    shows the session's value again. (The Seed box once refused 0 and 16: it read the Robots
+    slider's bounds.)"""
+    from letitroll.core.controllers.registry import RULE_NAMES, controller_config
+
+    tab, _ = tabs
+    controls = lab.controls
+    notes: list[str] = []
+    note = controls.note
+    controls.note = lambda message, kind="error": (notes.append(message), note(message, kind))
+
+    def session_value(box: Any) -> Any:
+        config = lab.sim.frame.config
+        return config.seed if box.field == "seed" else getattr(config.controller, box.field)
+
+    checked = 0
+    try:
+        for rule in RULE_NAMES:
+            lab.sim.submit(lambda s, r=rule: s.set_controller(r), "rule switch")
+            wait_for(lambda r=rule: controls.controller.shown[1] == r, 30, f"{rule}'s boxes")
+            boxes = list(controls.parts.boxes)
+            assert "seed" in [box.field for box in boxes] and len(boxes) > 1
+            cases = {}
+            for box in boxes:
+                inside, outside = edge_texts(box)
+                cases[box.field] = [(t, True) for t in inside] + [(t, False) for t in outside]
+            for k in range(max(len(texts) for texts in cases.values())):
+                # from the rule's defaults each time: bounds between fields (InvertMotorNStep's
+                # steps < buffersize) are the session's to check, not the box's
+                lab.sim.submit(lambda s, r=rule: s.set_controller(r), "defaults")
+                wait_for(lambda r=rule: lab.sim.frame.config.controller == controller_config(r),
+                         30, f"{rule}'s defaults")  # fmt: skip
+                notes.clear()
+                sent = [(box, *cases[box.field][k]) for box in boxes if k < len(cases[box.field])]
+                for box, text, _ in sent:  # every box at once: each is read on its own
+                    tab.send(box.handle, text)
+                for box, text, good in sent:
+                    what = f"{box.handle.label} = {text}"
+                    refused = f"{box.handle.label}: refused ({text} "
+                    if good:
+                        wait_for(lambda b=box, t=text: session_value(b) == b.parse(t)
+                                 or (b.field == "seed" and b.typed is None and b.value == t),
+                                 20, f"{what} taken")  # fmt: skip
+                    else:
+                        wait_for(lambda r=refused: any(n.startswith(r) for n in notes), 20,
+                                 f"{what} refused")  # fmt: skip
+                        wait_for(lambda b=box: b.value == shown_number(session_value(b)), 20,
+                                 f"{what}: the box shows the session's value again")  # fmt: skip
+                    assert good != any(n.startswith(refused) for n in notes), what
+                    checked += 1
+        seed = next(box for box in controls.parts.boxes if box.field == "seed")
+        tab.send(seed.handle, str(2**63 - 1))
+        wait_for(lambda: seed.typed is None, 20, "the highest seed read")
+        tab.send(controls.inputs["reset"], True)
+        wait_for(lambda: lab.sim.frame.config.seed == 2**63 - 1, 30, "Reset with the highest seed")
+    finally:
+        controls.note = note
+    assert checked > 40
     assert lab.sim.error is None

@@ -154,7 +154,9 @@ def test_each_scene_runs_what_its_experiment_uses_and_nothing_from_the_last_one(
         assert differences(config, sim.frame.scene_info) == []
     sim.submit(lambda s: s.set_controller("sox"), "rule switch")
     wait_for(lambda: sim.frame.config.controller.rule == "sox", what="sox")
-    assert differences(sim.frame.config, sim.frame.scene_info) == ["controller.rule = sox"]
+    assert differences(sim.frame.config, sim.frame.scene_info) == [
+        "controller.rule = sox (scene: homeokinetic)"
+    ]
 
 
 def test_a_robot_preset_builds_that_era_s_robot_and_back(
