@@ -7,6 +7,7 @@ with its three coloured masses inside; poses are pushed as one atomic update per
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,6 +100,75 @@ def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
     return centre + distance * direction, centre
 
 
+FOLLOW_SENT_KEPT = 150  # camera positions sent to a client that its reports may still show
+SAME_POSITION = 1e-4  # m: a reported camera position this close to one sent is that one
+
+
+class FollowCameras:
+    """The following camera of every client, kept by the server: each client's offset from
+    the followed sphere is its own, and changes only when the person orbits or zooms.
+
+    A client reports its camera at its own frame rate, and a report may be older than what
+    the server last sent, or made between the new position and the new look-at point of one
+    update. Taking every report's offset as the person's choice made the camera drift away
+    from a sphere on the move, the faster the slower the browser drew (at 3 to 6 frames a
+    second the sphere was a dot within a minute). So a report whose position is one the
+    server sent keeps the server's offset; any other position is the person's, and its
+    offset from its look-at point is the new one. Nothing depends on the frame rate."""
+
+    def __init__(self) -> None:
+        self.offsets: dict[int, NDArray[np.float64]] = {}
+        self.sent: dict[int, deque[NDArray[np.float64]]] = {}
+
+    def forget(self) -> None:
+        """A new world or camera mode: every client is aimed anew."""
+        self.offsets.clear()
+        self.sent.clear()
+
+    def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
+        """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
+        self.offsets[cid] = np.asarray(position, dtype=float) - np.asarray(look_at, dtype=float)
+        self.sent.setdefault(cid, deque(maxlen=FOLLOW_SENT_KEPT)).append(
+            np.asarray(position, dtype=float).copy()
+        )
+        with client.atomic():  # position first: the client moves the look-at point with it
+            client.camera.position = position
+            client.camera.look_at = look_at
+
+    def offset(self, cid: int, camera: Any) -> NDArray[np.float64]:
+        """The offset the client's camera keeps from the followed sphere."""
+        reported = np.asarray(camera.position, dtype=float)
+        kept = self.offsets.get(cid)
+        sent = self.sent.get(cid)
+        if kept is not None and sent:
+            gaps = np.abs(np.asarray(sent) - reported).max(axis=1)
+            if gaps.min() <= SAME_POSITION:  # one the server sent, maybe half applied
+                return kept
+        return reported - np.asarray(camera.look_at, dtype=float)  # the person moved it
+
+    def follow(
+        self, clients: dict[int, Any], target: NDArray[np.float64], length: float | None
+    ) -> None:
+        """Move each client's camera to ``target`` plus its offset (scaled to ``length``
+        metres when given), unless it is there already."""
+        for cid in set(self.offsets) - set(clients):
+            self.offsets.pop(cid, None)
+            self.sent.pop(cid, None)
+        target = np.asarray(target, dtype=float)
+        for cid, client in clients.items():
+            camera = client.camera
+            offset = self.offset(cid, camera)
+            if length is not None:
+                offset = offset / max(float(np.linalg.norm(offset)), 1e-9) * length
+            position = target + offset
+            if np.allclose(camera.look_at, target, atol=1e-3) and np.allclose(
+                camera.position, position, atol=1e-3
+            ):
+                self.offsets[cid] = offset
+                continue
+            self.place(cid, client, position, target)
+
+
 class SceneView:
     """Owns every 3D node of the lab; ``build`` for a new world, ``show`` for a new frame."""
 
@@ -110,6 +180,7 @@ class SceneView:
         self.radius = 0.5
         self.look_at = np.zeros(3)
         self.trails_visible = True
+        self.following = FollowCameras()
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -188,10 +259,9 @@ class SceneView:
         self.look_at = look_at
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        for client in clients.values():
-            with client.atomic():  # position first: the client moves the look-at point with it
-                client.camera.position = position
-                client.camera.look_at = look_at
+        self.following.forget()
+        for cid, client in clients.items():
+            self.following.place(cid, client, position, look_at)
 
     def _add_grid(self, meshes: list[GeomMesh]) -> None:
         """A ground grid on the lowest plane (or under the terrain), one line per diameter."""
@@ -306,16 +376,7 @@ class SceneView:
         target: NDArray[np.float64],
         distance: float | None = None,
     ) -> None:
-        """Keep each client's view direction but move its look-at point onto ``target``; with
-        ``distance`` (diameters, when the slider moved) also set how far the camera is."""
-        for client in clients.values():
-            camera = client.camera
-            offset = camera.position - camera.look_at
-            if distance is not None:
-                length = max(float(np.linalg.norm(offset)), 1e-9)
-                offset = offset / length * distance * 2.0 * self.radius
-            elif np.allclose(camera.look_at, target, atol=1e-3):
-                continue
-            with client.atomic():  # position first: the client moves the look-at point with it
-                camera.position = target + offset
-                camera.look_at = target
+        """Keep each client's camera at its own offset from ``target`` (see FollowCameras);
+        with ``distance`` (diameters, when the slider moved) also set how far it is."""
+        length = None if distance is None else distance * 2.0 * self.radius
+        self.following.follow(clients, target, length)

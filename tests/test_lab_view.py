@@ -170,3 +170,55 @@ def test_record_news_is_news_and_its_failures_are_failures() -> None:
     recorder.stop(lambda name, data: None)
     assert [kind for kind, _ in notes] == ["info", "error"], notes
     assert "world was rebuilt" in notes[0][1] and notes[1][1] == "nothing recorded yet"
+
+
+class SlowClient:
+    """A browser that draws a few frames a second, as viser's client does: the server's
+    camera updates land between its frames, and a report may show the new position with the
+    old look-at point (the look-at message not applied yet), or be older than both."""
+
+    def __init__(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        self.camera = type("Camera", (), {})()
+        self.camera.position, self.camera.look_at = position.copy(), look_at.copy()
+        self.shown = (position.copy(), look_at.copy())  # what the browser draws now
+
+    def atomic(self):
+        import contextlib
+
+        return contextlib.nullcontext()
+
+    def draw_a_frame(self, half_applied: bool) -> None:
+        """The browser applies what the server set and reports its camera: whole, or caught
+        between the position and the look-at message of one update."""
+        position, look_at = self.camera.position.copy(), self.camera.look_at.copy()
+        if half_applied:
+            self.camera.position, self.camera.look_at = position, self.shown[1].copy()
+        self.shown = (position, look_at)
+
+
+def test_the_follow_camera_holds_its_distance_however_slowly_the_browser_draws() -> None:
+    """The sphere rolls 1 m/s for 60 s while the server follows it at 30 Hz and the browser
+    draws 4 frames a second, every report half applied: the camera stays at its distance
+    (it drifted away by the sphere's travel between frames, report after report). Then the
+    person zooms in: the new distance is kept from then on."""
+    from letitroll.app.scene_view import FollowCameras
+
+    following = FollowCameras()
+    start, offset = np.zeros(3), np.array([-2.0, -3.0, 4.0])
+    client = SlowClient(start + offset, start)
+    following.place(0, client, start + offset, start)
+    for tick in range(60 * 30):
+        target = np.array([tick / 30.0, 0.0, 0.5])
+        following.follow({0: client}, target, None)
+        if tick % 8 == 0:
+            client.draw_a_frame(half_applied=True)
+        gap = np.linalg.norm(client.camera.position - target)
+        assert gap == pytest.approx(np.linalg.norm(offset), abs=0.05), tick
+    zoomed = client.camera.look_at + 0.5 * (client.camera.position - client.camera.look_at)
+    client.camera.position = zoomed  # the person's wheel: a position the server never sent
+    for tick in range(30):
+        following.follow({0: client}, target + np.array([tick / 30.0, 0.0, 0.0]), None)
+        client.draw_a_frame(half_applied=False)
+    assert np.linalg.norm(client.camera.position - client.camera.look_at) == pytest.approx(
+        0.5 * np.linalg.norm(offset), abs=0.05
+    )
