@@ -41,6 +41,7 @@ class Controls:
         self.message = ""
         self._message_at = 0.0
         self._resync = False
+        self._progress: dict[int, viser.NotificationHandle] = {}  # a job's one notice
         self.status = status if status is not None else self.gui.add_markdown("Starting…")
         self.parts = parts = PanelParts(self.gui, sim, self.guarded)
         self.bindings, self.inputs = parts.bindings, parts.inputs
@@ -79,6 +80,25 @@ class Controls:
             client.add_notification(
                 title, message, auto_close_seconds=8.0, color="red" if error else "blue"
             )
+
+    def progress(self, line: str | None) -> None:
+        """How far a long job is (rendering the MP4), in one notice per client that each
+        call updates, instead of a new notice every time; None removes it."""
+        clients = self.server.get_clients()
+        for cid in list(self._progress):
+            handle = self._progress[cid]
+            if line is None or cid not in clients:
+                handle.remove()
+                del self._progress[cid]
+        if line is None:
+            return
+        for cid, client in clients.items():
+            if cid in self._progress:
+                self._progress[cid].body = line
+            else:
+                self._progress[cid] = client.add_notification(
+                    "letitroll", line, loading=True, with_close_button=False, color="blue"
+                )
 
     def sync(self) -> None:
         """Show config values that changed in the session (reset, new seed, the other control

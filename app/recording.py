@@ -42,11 +42,28 @@ class RenderClock:
         return f"rendering the video: {100 * done // self.total}%, about {left:.0f} s left"
 
 
+def pose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
+    """Put ``data`` in the pose ``qpos`` with everything the renderer reads computed, as it is
+    for ``run --video`` after a step (mj_forward; with mj_kinematics and mj_camlight alone,
+    frames far from the origin lost the lit floor and its grid)."""
+    data.qpos[:] = qpos
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+
 class LabRecorder:
     """Keeps poses while recording; ``stop`` renders them into an MP4 in the background."""
 
-    def __init__(self, note: Callable[[str, MessageKind], None], radius: float = 0.5) -> None:
+    def __init__(
+        self,
+        note: Callable[[str, MessageKind], None],
+        radius: float = 0.5,
+        progress: Callable[[str | None], None] | None = None,
+    ) -> None:
+        """``note`` says news and failures; ``progress`` shows how far a render is, in one
+        notice that it updates (None: the render is over, the notice goes)."""
         self.note = note
+        self.progress = progress or (lambda line: None if line is None else note(line, "info"))
         self.radius = radius
         self.world: World | None = None
         self.frames: list[np.ndarray] = []
@@ -104,15 +121,13 @@ class LabRecorder:
                     writer,
                 ):
                     clock = RenderClock(len(frames))
-                    self.note(f"rendering the video of {len(frames) / FPS:.1f} s", "info")
+                    self.progress(f"rendering the video of {len(frames) / FPS:.1f} s")
                     for index, qpos in enumerate(frames):
-                        data.qpos[:] = qpos
-                        mujoco.mj_kinematics(world.model, data)
-                        mujoco.mj_camlight(world.model, data)  # the sun: without it, dusk
+                        pose(world.model, data, qpos)
                         writer.add(camera.frame(data))
                         line = clock.tick(index + 1)
                         if line is not None:
-                            self.note(line, "info")
+                            self.progress(line)
                 deliver(f"letitroll-{len(frames) / FPS:.0f}s.mp4", path.read_bytes())
             self.note(f"the video of {len(frames) / FPS:.1f} s is ready (downloaded)", "info")
         except VideoError as error:
@@ -120,4 +135,5 @@ class LabRecorder:
         except Exception as error:  # a failed render must not take the lab down
             self.note(f"the video failed: {type(error).__name__}: {error}", "error")
         finally:
+            self.progress(None)
             self.rendering = False

@@ -100,7 +100,7 @@ class Lab:
         self.controls.show_trails.on_update(
             lambda event: self.scene.show_trails(event.target.value)
         )
-        self.recorder = LabRecorder(self.controls.note)
+        self.recorder = LabRecorder(self.controls.note, progress=self.controls.progress)
         self.controls.record.on_click(refusing("record", self._record, self.controls.note))
         self.controls.save_replay.on_click(
             refusing("save replay", self._save_replay, self.controls.note)

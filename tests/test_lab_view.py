@@ -222,3 +222,64 @@ def test_the_follow_camera_holds_its_distance_however_slowly_the_browser_draws()
     assert np.linalg.norm(client.camera.position - client.camera.look_at) == pytest.approx(
         0.5 * np.linalg.norm(offset), abs=0.05
     )
+
+
+def test_the_lab_s_film_keeps_its_lit_floor_and_grid_far_from_the_origin() -> None:
+    """Record's frames are posed as run --video's are (mj_forward): from the origin out to
+    400 m the floor around the sphere is lit and its grid drawn. (Posed with mj_kinematics
+    alone, the floor went dark far from the origin, unlike run --video's films.)"""
+    import mujoco
+
+    from letitroll.app.recording import pose
+    from letitroll.core.experiments.video import FollowCamera, VideoSettings
+
+    session = Session(SessionConfig(seed=1))
+    session.advance(100)
+    world, radius = session.world, session.config.robot.radius
+    qpos = session.poses().qpos.copy()
+    camera = FollowCamera(world.model, VideoSettings(), int(world.body_ids[0]), radius)
+    try:
+        looks = []
+        for x in (0.0, 30.0, 80.0, 150.0, 400.0):
+            data = mujoco.MjData(world.model)
+            moved = qpos.copy()
+            moved[:2] = x, x / 3
+            pose(world.model, data, moved)
+            camera.trail = []
+            grey = camera.frame(data).astype(float).mean(axis=2)
+            ground = grey[-grey.shape[0] // 3 :]  # the floor in front of the camera
+            floor = float(np.median(ground))
+            lines = float((np.abs(ground - floor) > 12).mean())
+            looks.append((x, floor, lines))
+        for x, floor, lines in looks:
+            assert floor > 100, f"the floor is dark at x = {x}: {looks}"
+            assert lines > 0.01, f"no grid at x = {x}: {looks}"
+    finally:
+        camera.close()
+
+
+def test_record_s_progress_is_one_notice_that_updates() -> None:
+    """Rendering a recording reports its progress through one updating notice (``progress``),
+    closed at the end, not as a new notice each time; news and the result go to ``note``."""
+    import time
+
+    from letitroll.app.recording import LabRecorder
+
+    session = Session(SessionConfig(seed=1))
+    notes: list[str] = []
+    lines: list[str | None] = []
+    recorder = LabRecorder(lambda m, kind: notes.append(m), progress=lines.append)
+    recorder.start(session.world, session.config.robot.radius)
+    for _ in range(20):
+        session.advance(3)
+        recorder.add(session.world, session.poses().qpos)
+    delivered: list[str] = []
+    recorder.stop(lambda name, data: delivered.append(name))
+    deadline = time.monotonic() + 120
+    while recorder.rendering and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert delivered, notes
+    assert lines[0] is not None and lines[0].startswith("rendering the video")
+    assert lines[-1] is None and None not in lines[:-1]
+    assert not any("rendering" in note for note in notes)
+    assert any("is ready" in note for note in notes)

@@ -162,6 +162,11 @@ class FollowCamera:
         self.settings, self.body = settings, body
         self.relief = HeightMap.of(model)
         self.model = film_model(model, self.relief)
+        planes = (self.model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE) & (
+            self.model.geom_bodyid == 0
+        )
+        infinite = (self.model.geom_size[:, 0] <= 0) | (self.model.geom_size[:, 1] <= 0)
+        self.floors = set(np.flatnonzero(planes & infinite).tolist())
         self.context = gl_context(settings.width, settings.height)
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, settings.width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, settings.height)
@@ -233,10 +238,20 @@ class FollowCamera:
             self.model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
             self.scene,
         )  # fmt: skip
+        self._floor_under(centre)
         self._decorate(centre)
         mujoco.mjr_render(self.viewport, self.scene, self.render_context)
         mujoco.mjr_readPixels(self.pixels, None, self.viewport, self.render_context)
         return self.pixels[::-1]
+
+    def _floor_under(self, centre: np.ndarray) -> None:
+        """Draw an infinite floor under the sphere: MuJoCo draws it as a square of finite
+        size around its own origin, so tens of metres out the sphere rolled over plain
+        background. The floor is one colour (``film_model``), so moving it shows nothing."""
+        for k in range(self.scene.ngeom):
+            geom = self.scene.geoms[k]
+            if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and geom.objid in self.floors:
+                geom.pos[:2] = centre[:2]
 
     def _decorate(self, centre: np.ndarray) -> None:
         """A ground grid around the sphere (rolling shows against it; on a relief it follows
