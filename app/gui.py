@@ -22,6 +22,15 @@ from letitroll.app.simulation_tab import SimulationTab
 from letitroll.app.status_text import status_text
 from letitroll.app.view_tab import ViewTab
 
+WELCOME = (
+    "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "
+    "controller that starts knowing nothing. It learns only to make its own sensors "
+    "predictable yet sensitive (homeokinesis, Der, Martius & Hesse, *Let it roll*), and within "
+    "a minute or two it starts to roll, with no goal given.  \n"
+    "*Try first:* watch the plots on the left grow as it learns; **Push** (Controller tab) "
+    "kicks it, **Know nothing** starts learning again; choose another **Scene** (corridor, "
+    "basin, hills) or **Speed** 10x (Simulation tab)."
+)
 SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
 MESSAGE_SHOWN_S = 20.0  # a refusal stays in the Status block this long (wall time)
 
@@ -43,6 +52,7 @@ class Controls:
         self._resync = False
         self._progress: dict[int, viser.NotificationHandle] = {}  # a job's one notice
         self.status = status if status is not None else self.gui.add_markdown("Starting…")
+        self.welcome = self.gui.add_markdown(WELCOME)  # what this is, without any hovering
         self.parts = parts = PanelParts(self.gui, sim, self.guarded)
         self.bindings, self.inputs = parts.bindings, parts.inputs
         self.tabs = tabs = self.gui.add_tab_group()

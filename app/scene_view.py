@@ -87,13 +87,17 @@ def relief_grid(relief: HeightMap) -> NDArray[np.float32]:
     return segments.astype(np.float32)
 
 
-def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
-    """Camera position and look-at point that show the spheres and any finite terrain."""
-    points = [world.start_positions]
-    points += [m.mesh.bounds for m in meshes if not m.is_plane]
-    box = np.concatenate(points)
+def start_view(
+    world: World, meshes: list[GeomMesh], spheres: NDArray | None = None
+) -> tuple[NDArray, NDArray]:
+    """Camera position and look-at point that show the spheres (where they are now, with
+    their recent path, when ``spheres`` (K, 3) is given; else where they start) and any
+    finite terrain; an infinite floor alone adds nothing, so on the plane the overview is of
+    the spheres, not of an empty stretch of grid."""
+    here = world.start_positions if spheres is None or not len(spheres) else spheres
+    box = np.concatenate([here, *(m.mesh.bounds for m in meshes if not m.is_plane)])
     low, high = box.min(axis=0), box.max(axis=0)
-    centre = world.start_positions.mean(axis=0)
+    centre = np.asarray(here, dtype=float).mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
     distance = float(np.clip(0.9 * np.linalg.norm(high - low), 5.0, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
@@ -244,18 +248,25 @@ class SceneView:
             self.ground_nodes.append(self.handles[-1])  # the grid lies on that floor
         for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
-        self.overview = start_view(world, meshes)
+        self.world, self.meshes = world, meshes
         self.first_sphere = world.start_positions[0].copy()
 
-    def aim(self, clients: dict[int, viser.ClientHandle], follow: bool, distance: float) -> None:
+    def aim(
+        self,
+        clients: dict[int, viser.ClientHandle],
+        follow: bool,
+        distance: float,
+        spheres: NDArray | None = None,
+    ) -> None:
         """Point new clients and ``clients``: at the followed sphere from ``distance`` diameters
-        (south-west and above), or at the whole world."""
+        (south-west and above), or at the whole world with ``spheres`` (K, 3: where they
+        are and have been lately) in view."""
         if follow:
             direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
             look_at = self.first_sphere
             position = look_at + distance * 2.0 * self.radius * direction
         else:
-            position, look_at = self.overview
+            position, look_at = start_view(self.world, self.meshes, spheres)
         self.look_at = look_at
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at

@@ -215,7 +215,11 @@ class Lab:
             self.scene.build(frame.world, frame.radius)
             self._camera = None  # aim every client anew
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
-            self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1])
+            spheres = frame.poses.centre  # the overview shows them where they are, and their
+            trail = self.sim.history.trail()  # recent paths
+            if len(trail) and trail.shape[1] == len(spheres):
+                spheres = np.concatenate([spheres, trail.reshape(-1, 3)])
+            self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1], spheres)
         robot = self.controls.shown_robot(frame.layout.robot_count)
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
         if frame.layout != self._layout or rule != self.plots.rule:

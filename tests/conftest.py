@@ -81,6 +81,13 @@ RAMP_XML = """
 
 BROKEN_XML = "<mujoco><worldbody><geom type='plane'"  # cut off: not valid MJCF
 
+# Every wait below waits for an event; its limit is only how long to wait before calling the
+# event lost. Limits are what a test needs on a quiet machine times PATIENCE, so that a machine
+# five times slower or as busy (CI runners, a load average of 15 on two cores) still passes,
+# and a quiet one waits no longer than the event takes.
+PATIENCE = 5.0
+PAGE_TIMEOUT_MS = 150_000  # Playwright's limit for every action and wait on a page
+
 
 # Ports and waiting.
 
@@ -102,6 +109,7 @@ def wait_for() -> Callable[..., None]:
     """A function polling ``condition`` until true; the test fails naming ``what`` on timeout."""
 
     def wait_for(condition: Callable[[], Any], timeout: float = 10.0, what: str = "") -> None:
+        timeout *= PATIENCE  # a limit, not a pause: see PATIENCE
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if condition():
@@ -117,6 +125,7 @@ def wait_for_server() -> Callable[..., bytes]:
     """A function fetching ``url`` until the server answers; returns the body of the answer."""
 
     def wait_for_server(url: str, timeout: float = 30.0) -> bytes:
+        timeout *= PATIENCE
         deadline = time.monotonic() + timeout
         while True:
             try:
@@ -298,12 +307,15 @@ def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
 
 @pytest.fixture(scope="session")
 def open_lab(browser: Browser) -> Callable[[Lab], Page]:
-    """A function opening a new 1200x800 page on ``lab``, once its controls are there."""
+    """A function opening a new 1200x800 page on ``lab``, once its controls are there; every
+    wait on the page has a limit of PAGE_TIMEOUT_MS (explicit limits are multiplied too)."""
 
     def open_lab(lab: Lab) -> Page:
         page = browser.new_page(viewport={"width": 1200, "height": 800})
+        page.set_default_timeout(PAGE_TIMEOUT_MS)
+        page.set_default_navigation_timeout(PAGE_TIMEOUT_MS)
         page.goto(f"http://127.0.0.1:{lab.port}")
-        page.get_by_text("Reset (this seed)").wait_for(timeout=20_000)
+        page.get_by_text("Reset (this seed)").wait_for()
         return page
 
     return open_lab

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import pytest
+import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
@@ -31,7 +32,12 @@ def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
 
 def control(page: Page, lab: Lab, name: str) -> Locator:
     """The DOM element viser made for the lab control ``name`` (its id is the handle uuid)."""
-    return page.locator(f"[id='{lab.controls.inputs[name]._impl.uuid}']")
+    handle = lab.controls.inputs[name]
+    uuid = handle._impl.uuid
+    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
+        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
+                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
+    return page.locator(f"[id='{uuid}']")
 
 
 def test_page_loads_with_panels_and_status(page: Page, lab: Lab) -> None:
@@ -42,17 +48,16 @@ def test_page_loads_with_panels_and_status(page: Page, lab: Lab) -> None:
     assert page.get_by_role("tab", name="Plots").count() == 1
 
 
-def test_canvas_draws_and_the_sphere_moves(page: Page, lab: Lab, show_tab: ShowTab) -> None:
+def test_canvas_draws_and_the_sphere_moves(
+    page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
+) -> None:
     canvas = page.locator("canvas").first
     canvas.wait_for()
     show_tab(page, "Controller")
     control(page, lab, "push").click()  # a kick, so the sphere surely rolls visibly
-    time.sleep(0.3)
+    wait_for(lambda: len(canvas.screenshot()) > 10_000, what="a drawn scene, not a blank one")
     before = canvas.screenshot()
-    time.sleep(1.0)
-    after = canvas.screenshot()
-    assert len(before) > 10_000  # a drawn scene, not a blank canvas
-    assert before != after
+    wait_for(lambda: canvas.screenshot() != before, what="the view to change as it rolls")
 
 
 def test_eps_c_slider_changes_the_controller(
@@ -100,7 +105,7 @@ def test_rule_dropdown_switches_rule_and_shows_its_parameters(
     wait_for(lambda: lab.session.config.controller.rule == "invertmotornstep", what="rule switch")
     assert lab.session.config.controller.steps == 2  # set A
     wait_for(lambda: "steps" in lab.controls.inputs, what="the rule's own parameters")
-    page.get_by_text("adapt_rate", exact=True).wait_for(timeout=10_000)
+    page.get_by_text("adapt_rate", exact=True).wait_for(timeout=50_000)
     assert "regularization" not in lab.controls.inputs
     wait_for(lambda: "(invertmotornstep)" in page.get_by_text("speed target").inner_text())
     started = lab.session.time
@@ -134,7 +139,7 @@ def test_pause_stops_simulated_time(
     paused_at = lab.session.time
     time.sleep(0.7)
     assert lab.session.time == paused_at
-    page.get_by_text("(paused)").wait_for(timeout=5_000)
+    page.get_by_text("(paused)").wait_for(timeout=25_000)
     page.get_by_role("button", name="Play").click()
     wait_for(lambda: lab.session.time > paused_at, what="running again")
 
@@ -175,7 +180,7 @@ def test_a_failing_step_shows_its_message_and_reset_recovers(
     page.get_by_role("option", name="axis+ir", exact=True).click()
     # Nine sensors, three motors and lambda = 0: the session refuses to step.
     stopped = page.get_by_text("Stopped:", exact=True)
-    stopped.wait_for(timeout=10_000)
+    stopped.wait_for(timeout=50_000)
     assert "regularization must be > 0" in stopped.locator("xpath=..").inner_text()
     assert not lab.sim.frame.playing
     regularization.fill("0.001")

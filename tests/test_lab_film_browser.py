@@ -69,7 +69,7 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     page.get_by_role("button", name="Record").click()
     wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
     film_path, replay_path = tmp_path / "basin.mp4", tmp_path / "basin.html"
-    with page.expect_download(timeout=120_000) as film:
+    with page.expect_download(timeout=600_000) as film:
         page.get_by_role("button", name="Stop recording", exact=False).click()
     film.value.save_as(film_path)
     reader = imageio_ffmpeg.read_frames(str(film_path))
@@ -77,15 +77,15 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     frames = [np.frombuffer(f, dtype=np.uint8).reshape(height, width, 3) for f in reader]
     for index in (0, len(frames) // 2, len(frames) - 1):
         assert_relief_shows(frames[index], f"frame {index} of the MP4")
-    with page.expect_download(timeout=30_000) as replay:
+    with page.expect_download(timeout=150_000) as replay:
         page.get_by_role("button", name="Save replay").click()
     replay.value.save_as(replay_path)
     wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
     lab.stop()
     player = browser.new_page(viewport={"width": 1000, "height": 700})
     player.goto(replay_path.as_uri())
-    player.locator("canvas").first.wait_for(timeout=30_000)
-    player.locator(".mantine-Slider-root").first.wait_for(timeout=30_000)
+    player.locator("canvas").first.wait_for(timeout=150_000)
+    player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)
     # The software renderer draws the first frames a while after the canvas is there.
     wait_for(lambda: relief_problem(screenshot(player), "the replay") is None, 120, "the replay")
     pixels = screenshot(player)

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
+import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
@@ -41,7 +42,12 @@ def console(page: Page) -> list[str]:
 
 def control(page: Page, lab: Lab, name: str) -> Locator:
     """The DOM element viser made for the lab control ``name``."""
-    return page.locator(f"[id='{lab.controls.inputs[name]._impl.uuid}']")
+    handle = lab.controls.inputs[name]
+    uuid = handle._impl.uuid
+    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
+        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
+                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
+    return page.locator(f"[id='{uuid}']")
 
 
 def status(page: Page) -> str:
@@ -68,7 +74,7 @@ def test_a_first_start_says_what_it_does_until_the_first_step(
     try:
         page.goto(f"http://127.0.0.1:{lab.port}")
         starting = page.get_by_text("Starting", exact=True)
-        starting.wait_for(timeout=30_000)
+        starting.wait_for(timeout=150_000)
         text = starting.locator("xpath=..").inner_text()
         assert "the first control step is on its way" in text and "scene plane" in text
         assert "achieved" not in text and "t = " not in text
@@ -78,7 +84,7 @@ def test_a_first_start_says_what_it_does_until_the_first_step(
             box = title.bounding_box()
             assert box is not None and box["width"] > 300, title.inner_text()
         gate.set()
-        page.get_by_text("speed target").wait_for(timeout=30_000)
+        page.get_by_text("speed target").wait_for(timeout=150_000)
         running = page.get_by_text("speed target").inner_text()
         assert "Starting" not in running and "achieved 0.00x" not in running
     finally:
@@ -90,15 +96,15 @@ def test_a_first_start_says_what_it_does_until_the_first_step(
 def test_emergence_is_not_yet_until_it_happens_then_its_time(
     page: Page, lab: Lab, wait_for: Wait
 ) -> None:
-    page.get_by_text("speed target").wait_for(timeout=30_000)
+    page.get_by_text("speed target").wait_for(timeout=150_000)
     if lab.sim.history.emergence.times[0] is None:
-        page.get_by_text("rolling has not emerged yet").wait_for(timeout=10_000)
+        page.get_by_text("rolling has not emerged yet").wait_for(timeout=50_000)
     lab.sim.set_speed(100.0)
     wait_for(lambda: lab.sim.history.emergence.times[0] is not None, 120, "rolling to emerge")
     lab.sim.set_speed(1.0)
     when = lab.sim.history.emergence.times[0]
     assert when is not None
-    page.get_by_text(f"rolling emerged at t = {when:.1f} s").wait_for(timeout=10_000)
+    page.get_by_text(f"rolling emerged at t = {when:.1f} s").wait_for(timeout=50_000)
     assert "not emerged" not in status(page)
 
 
@@ -115,13 +121,13 @@ def test_scenes_run_their_experiment_and_switches_log_no_console_error(
         choose(page, lab, "scene", scene)
         wait_for(lambda: lab.sim.frame.config.scene == scene, 30, scene)  # noqa: B023
         assert (lab.session.config.sensors.kind, lab.session.config.controller.rule) == (kind, rule)
-        page.get_by_text(f"scene {scene} runs its experiment's settings").wait_for(timeout=10_000)
+        page.get_by_text(f"scene {scene} runs its experiment's settings").wait_for(timeout=50_000)
     assert lab.session.config.controller.eps_a == pytest.approx(0.02)  # the hills' own
     show_tab(page, "Controller")
     choose(page, lab, "rule", "sox")
     wait_for(lambda: lab.sim.frame.config.controller.rule == "sox", 30, "sox")
     changed = page.get_by_text("scene hills: changed from its experiment's settings")
-    changed.wait_for(timeout=10_000)
+    changed.wait_for(timeout=50_000)
     assert "controller.rule = sox" in changed.inner_text()
     assert "runs its experiment's settings" not in status(page)
     choose(page, lab, "sensors", "axis+ir")
@@ -166,13 +172,13 @@ def test_push_shows_a_sign_and_news_is_not_red_like_a_refusal(
     show_tab(page, "Controller")
     control(page, lab, "push").click()
     pushed = page.locator(".mantine-Notification-root", has_text="pushed at t =").first
-    pushed.wait_for(timeout=10_000)
+    pushed.wait_for(timeout=50_000)
     assert "blue" in (pushed.get_attribute("style") or "")
     box = control(page, lab, "eps_c")
     box.fill("7")  # beyond the rule's bound: refused
     box.press("Enter")
     refused = page.locator(".mantine-Notification-root", has_text="refused").first
-    refused.wait_for(timeout=10_000)
+    refused.wait_for(timeout=50_000)
     assert "red" in (refused.get_attribute("style") or "")
 
 
@@ -181,9 +187,9 @@ def test_a_hint_leaves_a_field_once_it_is_clicked(page: Page, lab: Lab, show_tab
     field = control(page, lab, "noise")
     field.hover()
     hint = page.locator(".mantine-Tooltip-tooltip", has_text="noise")
-    hint.first.wait_for(state="visible", timeout=10_000)
+    hint.first.wait_for(state="visible", timeout=50_000)
     field.get_by_role("slider").click()
-    hint.first.wait_for(state="hidden", timeout=10_000)
+    hint.first.wait_for(state="hidden", timeout=50_000)
     page.mouse.move(0, 0)
 
 
@@ -195,7 +201,7 @@ def test_a_corrupt_upload_gets_its_refusal_and_no_success_notice(
     show_tab(page, "Snapshots")
     page.locator("input[type=file]").set_input_files(str(bad))
     refusal = page.get_by_text("session.json.gz: named .gz but not gzip").first
-    refusal.wait_for(timeout=15_000)
+    refusal.wait_for(timeout=75_000)
     assert not page.get_by_text("File uploaded successfully").first.is_visible()
     assert lab.session.config.scene == "plane"  # the session runs on
 
@@ -212,7 +218,7 @@ def test_lengths_are_in_diameters_and_a_small_matrix_states_its_scale(
     wait_for(lambda: lab.plots.rule == "dep", 30, "DEP's plots")
     show_tab(page, "C and A")
     tables = page.get_by_text("C_u of robot 0").first
-    tables.wait_for(timeout=15_000)
+    tables.wait_for(timeout=75_000)
     text = page.locator("table").last.locator("xpath=..").inner_text()
     assert "±0.00)" not in text
 

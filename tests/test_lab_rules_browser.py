@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
+import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
@@ -27,7 +28,12 @@ def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
 
 
 def control(page: Page, lab: Lab, name: str) -> Locator:
-    return page.locator(f"[id='{lab.controls.inputs[name]._impl.uuid}']")
+    handle = lab.controls.inputs[name]
+    uuid = handle._impl.uuid
+    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
+        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
+                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
+    return page.locator(f"[id='{uuid}']")
 
 
 def choose(page: Page, lab: Lab, name: str, option: str) -> None:
@@ -67,13 +73,13 @@ def test_plots_follow_the_shown_spheres_rule(
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
     wait_for(lambda: charts.count() == 7, what="seven charts: Sox's S beside C and A")
-    page.get_by_text("Eigenvalues of A C + S (sox)").wait_for(timeout=10_000)
-    page.get_by_text("S (the world model's sensor branch)").wait_for(timeout=10_000)
+    page.get_by_text("Eigenvalues of A C + S (sox)").wait_for(timeout=50_000)
+    page.get_by_text("S (the world model's sensor branch)").wait_for(timeout=50_000)
     wait_for(lambda: lab.plots.extra_plot is not None and len(lab.plots.extra_plot.data[0]) > 3,
              what="points in the S plot")  # fmt: skip
     lab.controls.robot_shown.value = 0
     wait_for(lambda: charts.count() == 6, what="back to the paper rule's six charts")
-    page.get_by_text("Eigenvalues of R = C A (homeokinetic)").wait_for(timeout=10_000)
+    page.get_by_text("Eigenvalues of R = C A (homeokinetic)").wait_for(timeout=50_000)
 
 
 def test_all_spheres_rule_replaces_each_spheres_own(

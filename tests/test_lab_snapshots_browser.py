@@ -77,7 +77,7 @@ def test_save_download_upload_and_continue_to_the_bit(
     wait_for(lambda: lab.session.time > 4.0, timeout=30, what="some simulated time")
     pause()
     show_tab(page, "Snapshots")
-    with page.expect_download(timeout=20_000) as download:
+    with page.expect_download(timeout=100_000) as download:
         page.get_by_role("button", name="Save snapshot").click()
     saved = tmp_path / download.value.suggested_filename
     download.value.save_as(saved)
@@ -94,7 +94,7 @@ def test_save_download_upload_and_continue_to_the_bit(
     assert lab.session.time > saved_time
     upload(saved)
     wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="the upload to load")
-    page.get_by_text("loaded", exact=False).first.wait_for(timeout=10_000)
+    page.get_by_text("loaded", exact=False).first.wait_for(timeout=50_000)
     resumed = len(lab.sim.history.plot_data().row_t)  # plots resume where they were
     assert resumed >= len(snapshot.viewer.series["rows"].t) > 5
 
@@ -112,7 +112,7 @@ def test_a_bad_upload_gives_a_message_and_changes_nothing(
     junk = tmp_path / "junk.json"
     junk.write_text('{"format_version": 1, "config": {"seed": -3}}')
     upload(junk)
-    page.get_by_text("junk.json:", exact=False).first.wait_for(timeout=10_000)
+    page.get_by_text("junk.json:", exact=False).first.wait_for(timeout=50_000)
     assert lab.session is session and lab.session.time == before
 
 

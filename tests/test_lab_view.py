@@ -283,3 +283,32 @@ def test_record_s_progress_is_one_notice_that_updates() -> None:
     assert lines[-1] is None and None not in lines[:-1]
     assert not any("rendering" in note for note in notes)
     assert any("is ready" in note for note in notes)
+
+
+def test_the_overview_of_the_plane_shows_the_sphere_where_it_is() -> None:
+    """On the plane (an infinite floor, nothing else) the overview frames the sphere where it
+    has rolled to, and its recent path; it once framed the start, an empty stretch of grid."""
+    from letitroll.app.meshes import static_geom_meshes
+    from letitroll.app.scene_view import start_view
+
+    session = Session(SessionConfig(scene="plane"))
+    meshes = static_geom_meshes(session.model)
+    path = np.array([[30.0, 5.0, 0.5], [36.0, 8.0, 0.5], [40.0, 10.0, 0.5]])
+    position, look_at = start_view(session.world, meshes, path)
+    assert np.linalg.norm(look_at[:2] - path[:, :2].mean(axis=0)) < 3.0
+    for point in path:
+        assert np.linalg.norm(position - point) < 60.0
+        view = (look_at - position) / np.linalg.norm(look_at - position)
+        to_point = (point - position) / np.linalg.norm(point - position)
+        angle = np.degrees(np.arccos(np.clip(view @ to_point, -1, 1)))
+        assert angle < 75.0 / 2  # inside viser's default field of view (75 degrees)
+    start, _ = start_view(session.world, meshes)  # before any step: the start
+    assert np.linalg.norm(start[:2] - position[:2]) > 20.0
+
+
+def test_the_first_screen_says_what_the_lab_is_and_what_to_try() -> None:
+    """The panel's welcome text, shown without hovering: what you see, what to try first."""
+    from letitroll.app.gui import WELCOME
+
+    for words in ("sphere", "masses", "knowing nothing", "roll", "Try first", "Push", "Scene"):
+        assert words in WELCOME

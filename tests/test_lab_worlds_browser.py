@@ -6,7 +6,6 @@ sphere changes a visible share of the 3D view; the Plots panel draws the paper's
 from __future__ import annotations
 
 import io
-import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -41,14 +40,18 @@ def test_a_rolling_sphere_is_watchable_in_every_world(
     page = open_lab(lab)
     page.get_by_text("speed target").wait_for()
     assert lab.controls.view["camera"] == "follow"  # the default in every world
-    time.sleep(3.0)  # the software renderer settles
+    page.locator("canvas").first.wait_for()
     lab.sim.submit(lambda session: session.push(), "push")  # so that it surely rolls
     wait_for(lambda: lab.sim.frame.status.speed[0] > ROLLING, what="the sphere rolls")
-    before = canvas_pixels(page)
-    time.sleep(2.0)
-    after = canvas_pixels(page)
-    changed = float((np.abs(before - after).max(axis=2) > 16).mean())
-    assert changed >= MIN_CHANGED_SHARE, f"{scene}: {100 * changed:.2f}% of the view changed"
+    before, rolled_from = canvas_pixels(page), lab.session.time
+
+    def changed() -> float:
+        return float((np.abs(before - canvas_pixels(page)).max(axis=2) > 16).mean())
+
+    # a share of the view changes once the sphere has rolled 2 s (simulated), however slowly
+    # the page draws
+    wait_for(lambda: lab.session.time > rolled_from + 2.0, what="2 s of rolling")
+    wait_for(lambda: changed() >= MIN_CHANGED_SHARE, what=f"{scene}: the view to change")
     page.close()
 
 
@@ -64,8 +67,8 @@ def test_the_plots_draw_the_x_y_path_and_x_and_y_over_time(
     lab.sim.set_speed(1.0)
     page = open_lab(lab)
     show_tab(page, "Plots")
-    page.get_by_text("x(t) solid, y(t) dashed").wait_for(timeout=15_000)
-    page.get_by_text("x-y path, last 3 minutes").wait_for(timeout=15_000)
+    page.get_by_text("x(t) solid, y(t) dashed").wait_for(timeout=75_000)
+    page.get_by_text("x-y path, last 3 minutes").wait_for(timeout=75_000)
     paths = page.locator("svg polyline")
     wait_for(lambda: paths.count() == 2, what="one path per sphere")
     points = paths.first.get_attribute("points") or ""
@@ -94,10 +97,10 @@ def test_record_offers_a_replay_page_and_an_mp4(
     wait_for(lambda: lab.recorder.recording, what="recording")
     wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
     replay_path, film_path = tmp_path / "replay.html", tmp_path / "recording.mp4"
-    with page.expect_download(timeout=120_000) as film:
+    with page.expect_download(timeout=600_000) as film:
         page.get_by_role("button", name="Stop recording", exact=False).click()
     film.value.save_as(film_path)
-    with page.expect_download(timeout=30_000) as replay:
+    with page.expect_download(timeout=150_000) as replay:
         page.get_by_role("button", name="Save replay").click()
     replay.value.save_as(replay_path)
     reader = imageio_ffmpeg.read_frames(str(film_path))
@@ -108,8 +111,8 @@ def test_record_offers_a_replay_page_and_an_mp4(
     lab.stop()  # the replay must play with no server at all
     player = browser.new_page()
     player.goto(replay_path.as_uri())
-    player.locator("canvas").first.wait_for(timeout=30_000)
-    player.locator(".mantine-Slider-root").first.wait_for(timeout=30_000)  # the time slider
+    player.locator("canvas").first.wait_for(timeout=150_000)
+    player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)  # the time slider
     assert player.locator("canvas").first.screenshot()  # it draws
     player.close()
     page.close()
