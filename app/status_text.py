@@ -28,7 +28,7 @@ def scene_line(frame: Frame) -> str | None:
     if not changed:  # why these settings: the notice of the switch and the sidecar say it
         settings = ", ".join(f"{path[-1]} {value}" for path, value in recommended_items(info))
         return f"scene {scene} runs its experiment's settings ({settings})"
-    return f"scene {scene}, changed from its experiment's settings: {', '.join(changed)}"
+    return f"scene {scene}: changed from its experiment's settings, now {', '.join(changed)}"
 
 
 def time_text(t: float, frame: Frame) -> str:

@@ -134,3 +134,72 @@ def test_save_to_the_folder_and_load_from_the_list(
     wait_for(lambda: lab.snapshots.saved.value == name, what="the list to show the file")
     page.get_by_role("button", name="Load selected").click()
     wait_for(lambda: abs(lab.session.time - saved_time) < 1e-9, what="loading from the folder")
+
+
+PLOT_ENDS = """() => Object.values(window.__viserTestpoints?.uplots || {})
+    .map(u => [u.chart.scales.x.min, u.chart.scales.x.max])"""
+
+
+def plots_end_at(page: Page, t: float, within: float = 1.5) -> bool:
+    """Whether every chart on ``page`` shows a time range that ends at ``t`` (the plots keep
+    a point every 0.6 s, and one update may be on its way)."""
+    ranges = page.evaluate(PLOT_ENDS)
+    return len(ranges) >= 6 and all(
+        low is not None and high is not None and abs(high - t) <= within and low < high
+        for low, high in ranges
+    )
+
+
+def test_the_plots_end_at_the_session_s_time_after_an_upload_and_in_a_new_tab(
+    page: Page,
+    lab: Lab,
+    tmp_path: Path,
+    show_tab: ShowTab,
+    open_lab: Callable[[Lab], Page],
+    wait_for: Wait,
+    pause: Callable[[], None],
+    upload: Callable[[Path], None],
+) -> None:
+    """A snapshot uploaded after a Reset with a new seed, and a tab opened while recording:
+    the plots' time axis ends at the session's time (they once covered 0 to 18 s with the
+    status at 69.9 s, and 18.2 to 19 s in a tab opened during Record at 297.9 s)."""
+    from letitroll.core.snapshot import write_snapshot
+
+    show_tab(page, "Simulation")
+    if not lab.sim.frame.playing:
+        page.get_by_role("button", name="Play").click()
+    lab.sim.set_speed(10.0)
+    wait_for(lambda: lab.session.time > 30.0, 30, "30 s of simulated time")
+    saved: list = []
+    lab.sim.save_snapshot(saved.append)
+    wait_for(lambda: bool(saved), what="a snapshot")
+    path = tmp_path / "later.json.gz"
+    write_snapshot(saved[0], path)
+    page.get_by_role("button", name="Reset (new seed)").click()
+    wait_for(lambda: lab.session.time < 5.0, what="the reset")
+    wait_for(lambda: lab.session.time > 8.0, what="a few seconds after the reset")
+    lab.sim.set_speed(1.0)
+    wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "plots after the reset")
+    upload(path)
+    wait_for(lambda: lab.session.time > 29.0, what="the upload to load")
+    pause()
+    wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "plots after the upload")
+
+    show_tab(page, "Simulation")
+    page.get_by_role("button", name="Play").click()
+    lab.sim.set_speed(10.0)
+    show_tab(page, "View")
+    page.get_by_role("button", name="Record").click()
+    wait_for(lambda: lab.recorder.recording, what="recording")
+    later = lab.session.time + 20.0
+    wait_for(lambda: lab.session.time > later, 30, "20 s recorded")
+    lab.sim.set_speed(1.0)
+    second = open_lab(lab)
+    try:
+        wait_for(lambda: plots_end_at(second, lab.sim.frame.status.time), 20, "the new tab")
+        wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "the first tab")
+    finally:
+        second.close()
+        lab.recorder.recording = False  # stop without rendering: the film is tested elsewhere
+        lab.recorder.frames = []
+        lab.controls.record.label = "Record"
