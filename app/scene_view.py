@@ -30,6 +30,7 @@ RELIEF_GRID_RGB = (45, 62, 45)  # the grid that follows a relief, one line per d
 RELIEF_GRID_LIFT = 0.03  # drawn this far above the surface so the surface does not hide it
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
+OPEN_OVERVIEW_M = 20.0  # the overview of an open floor looks from at least this far
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
 
 
@@ -95,11 +96,13 @@ def start_view(
     finite terrain; an infinite floor alone adds nothing, so on the plane the overview is of
     the spheres, not of an empty stretch of grid."""
     here = world.start_positions if spheres is None or not len(spheres) else spheres
-    box = np.concatenate([here, *(m.mesh.bounds for m in meshes if not m.is_plane)])
+    terrain = [m.mesh.bounds for m in meshes if not m.is_plane]
+    box = np.concatenate([here, *terrain])
     low, high = box.min(axis=0), box.max(axis=0)
     centre = np.asarray(here, dtype=float).mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
-    distance = float(np.clip(0.9 * np.linalg.norm(high - low), 5.0, 60.0))
+    nearest = 5.0 if terrain else OPEN_OVERVIEW_M  # an overview, not a close follow
+    distance = float(np.clip(0.9 * np.linalg.norm(high - low), nearest, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     return centre + distance * direction, centre
 
@@ -123,11 +126,6 @@ class FollowCameras:
     def __init__(self) -> None:
         self.offsets: dict[int, NDArray[np.float64]] = {}
         self.sent: dict[int, deque[NDArray[np.float64]]] = {}
-
-    def forget(self) -> None:
-        """A new world or camera mode: every client is aimed anew."""
-        self.offsets.clear()
-        self.sent.clear()
 
     def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
         """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
@@ -185,6 +183,7 @@ class SceneView:
         self.look_at = np.zeros(3)
         self.trails_visible = True
         self.following = FollowCameras()
+        self.open = False  # set by build: whether the world is an open floor alone
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -249,6 +248,7 @@ class SceneView:
         for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
         self.world, self.meshes = world, meshes
+        self.open = not any(not m.is_plane for m in meshes)  # an infinite floor, no more
         self.first_sphere = world.start_positions[0].copy()
 
     def aim(
@@ -270,7 +270,6 @@ class SceneView:
         self.look_at = look_at
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        self.following.forget()
         for cid, client in clients.items():
             self.following.place(cid, client, position, look_at)
 

@@ -45,6 +45,7 @@ MIN_PLOT_INTERVAL = 0.1  # plots and trails at most at 10 Hz...
 PLOT_BYTES_PER_SECOND = 130_000  # ...and at most this many bytes a second to each tab
 TRAIL_BYTES_PER_SECOND = 50_000  # the trails likewise, apart: they should keep up
 MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
+OVERVIEW_TRAIL_POINTS = 50  # the overview frames this much of each path too: the last 10 s
 
 
 class Lab:
@@ -216,7 +217,7 @@ class Lab:
             self._camera = None  # aim every client anew
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
             spheres = frame.poses.centre  # the overview shows them where they are, and their
-            trail = self.sim.history.trail()  # recent paths
+            trail = self.sim.history.trail()[-OVERVIEW_TRAIL_POINTS:]  # last few seconds
             if len(trail) and trail.shape[1] == len(spheres):
                 spheres = np.concatenate([spheres, trail.reshape(-1, 3)])
             self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1], spheres)
@@ -239,6 +240,8 @@ class Lab:
             self.scene.follow(
                 self.server.get_clients(), frame.poses.centre[robot], camera[1] if moved else None
             )
+        elif self.scene.open:  # an open floor has no whole to show: the overview travels with
+            self.scene.follow(self.server.get_clients(), frame.poses.centre.mean(axis=0))  # them
         self._camera = camera
         self.published_frames += 1
         if tick % PLOT_EVERY == 0:

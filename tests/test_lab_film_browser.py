@@ -83,6 +83,7 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
     lab.stop()
     player = browser.new_page(viewport={"width": 1000, "height": 700})
+    player.set_default_timeout(150_000)  # a busy machine: see conftest's PATIENCE
     player.goto(replay_path.as_uri())
     player.locator("canvas").first.wait_for(timeout=150_000)
     player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)

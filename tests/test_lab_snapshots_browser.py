@@ -175,9 +175,10 @@ def test_the_plots_end_at_the_session_s_time_after_an_upload_and_in_a_new_tab(
     wait_for(lambda: bool(saved), what="a snapshot")
     path = tmp_path / "later.json.gz"
     write_snapshot(saved[0], path)
+    seed = lab.sim.frame.config.seed
     page.get_by_role("button", name="Reset (new seed)").click()
-    wait_for(lambda: lab.session.time < 5.0, what="the reset")
-    wait_for(lambda: lab.session.time > 8.0, what="a few seconds after the reset")
+    wait_for(lambda: lab.sim.frame.config.seed != seed, what="the reset with a new seed")
+    wait_for(lambda: 8.0 < lab.session.time < 29.0, what="a few seconds after the reset")
     lab.sim.set_speed(1.0)
     wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "plots after the reset")
     upload(path)

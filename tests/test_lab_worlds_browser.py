@@ -110,6 +110,7 @@ def test_record_offers_a_replay_page_and_an_mp4(
     wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
     lab.stop()  # the replay must play with no server at all
     player = browser.new_page()
+    player.set_default_timeout(150_000)  # a busy machine: see conftest's PATIENCE
     player.goto(replay_path.as_uri())
     player.locator("canvas").first.wait_for(timeout=150_000)
     player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)  # the time slider
