@@ -22,6 +22,15 @@ from letitroll.app.simulation_tab import SimulationTab
 from letitroll.app.status_text import status_text
 from letitroll.app.view_tab import ViewTab
 
+WELCOME = (
+    "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "
+    "controller that starts knowing nothing. It learns only to make its own sensors "
+    "predictable yet sensitive (homeokinesis, Der, Martius & Hesse, *Let it roll*), and within "
+    "a minute or two it starts to roll, with no goal given.  \n"
+    "*Try first:* watch the plots on the left grow as it learns; **Push** (Controller tab) "
+    "kicks it, **Know nothing** starts learning again; choose another **Scene** (corridor, "
+    "basin, hills) or **Speed** 10x (Simulation tab)."
+)
 SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
 MESSAGE_SHOWN_S = 20.0  # a refusal stays in the Status block this long (wall time)
 
@@ -41,7 +50,9 @@ class Controls:
         self.message = ""
         self._message_at = 0.0
         self._resync = False
+        self._progress: dict[int, viser.NotificationHandle] = {}  # a job's one notice
         self.status = status if status is not None else self.gui.add_markdown("Starting…")
+        self.welcome = self.gui.add_markdown(WELCOME)  # what this is, without any hovering
         self.parts = parts = PanelParts(self.gui, sim, self.guarded)
         self.bindings, self.inputs = parts.bindings, parts.inputs
         self.tabs = tabs = self.gui.add_tab_group()
@@ -80,13 +91,37 @@ class Controls:
                 title, message, auto_close_seconds=8.0, color="red" if error else "blue"
             )
 
+    def progress(self, line: str | None) -> None:
+        """How far a long job is (rendering the MP4), in one notice per client that each
+        call updates, instead of a new notice every time; None removes it."""
+        clients = self.server.get_clients()
+        for cid in list(self._progress):
+            handle = self._progress[cid]
+            if line is None or cid not in clients:
+                handle.remove()
+                del self._progress[cid]
+        if line is None:
+            return
+        for cid, client in clients.items():
+            if cid in self._progress:
+                self._progress[cid].body = line
+            else:
+                self._progress[cid] = client.add_notification(
+                    "letitroll", line, loading=True, with_close_button=False, color="blue"
+                )
+
     def sync(self) -> None:
         """Show config values that changed in the session (reset, new seed, the other control
         of a pair) and, after a rejection, every value; a control a user is typing into or
         has just touched is left alone. (Clients' own changes reach other clients via viser.)"""
+        now = time.time()
+        for box in self.parts.boxes:  # what was typed, once the typing paused
+            if box.read_if_done(now, self.note):
+                self._resync = True
         if self.sim.pending:
             return
-        config, now = self.sim.frame.config, time.time()
+        config = self.sim.frame.config
+        typing = {id(box.handle) for box in self.parts.boxes if box.typed is not None}
         self.controller.follow(config)  # another rule shown: its own parameters
         resync = self._resync or self.controller.retargeted
         self._resync = self.controller.retargeted = False
@@ -94,7 +129,7 @@ class Controls:
             value = binding.read(config)
             if value == binding.shown and not resync:
                 continue
-            if now - binding.handle.update_timestamp < SYNC_QUIET_S:
+            if now - binding.handle.update_timestamp < SYNC_QUIET_S or id(binding.handle) in typing:
                 self._resync = resync  # try again next time
                 continue
             binding.shown = value

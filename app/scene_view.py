@@ -7,6 +7,7 @@ with its three coloured masses inside; poses are pushed as one atomic update per
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +30,7 @@ RELIEF_GRID_RGB = (45, 62, 45)  # the grid that follows a relief, one line per d
 RELIEF_GRID_LIFT = 0.03  # drawn this far above the surface so the surface does not hide it
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
+OPEN_OVERVIEW_M = 20.0  # the overview of an open floor looks from at least this far
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
 
 
@@ -86,17 +88,87 @@ def relief_grid(relief: HeightMap) -> NDArray[np.float32]:
     return segments.astype(np.float32)
 
 
-def start_view(world: World, meshes: list[GeomMesh]) -> tuple[NDArray, NDArray]:
-    """Camera position and look-at point that show the spheres and any finite terrain."""
-    points = [world.start_positions]
-    points += [m.mesh.bounds for m in meshes if not m.is_plane]
-    box = np.concatenate(points)
+def start_view(
+    world: World, meshes: list[GeomMesh], spheres: NDArray | None = None
+) -> tuple[NDArray, NDArray]:
+    """Camera position and look-at point that show the spheres (where they are now, with
+    their recent path, when ``spheres`` (K, 3) is given; else where they start) and any
+    finite terrain; an infinite floor alone adds nothing, so on the plane the overview is of
+    the spheres, not of an empty stretch of grid."""
+    here = world.start_positions if spheres is None or not len(spheres) else spheres
+    terrain = [m.mesh.bounds for m in meshes if not m.is_plane]
+    box = np.concatenate([here, *terrain])
     low, high = box.min(axis=0), box.max(axis=0)
-    centre = world.start_positions.mean(axis=0)
+    centre = np.asarray(here, dtype=float).mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
-    distance = float(np.clip(0.9 * np.linalg.norm(high - low), 5.0, 60.0))
+    nearest = 5.0 if terrain else OPEN_OVERVIEW_M  # an overview, not a close follow
+    distance = float(np.clip(0.9 * np.linalg.norm(high - low), nearest, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     return centre + distance * direction, centre
+
+
+FOLLOW_SENT_KEPT = 150  # camera positions sent to a client that its reports may still show
+SAME_POSITION = 1e-4  # m: a reported camera position this close to one sent is that one
+
+
+class FollowCameras:
+    """The following camera of every client, kept by the server: each client's offset from
+    the followed sphere is its own, and changes only when the person orbits or zooms.
+
+    A client reports its camera at its own frame rate, and a report may be older than what
+    the server last sent, or made between the new position and the new look-at point of one
+    update. Taking every report's offset as the person's choice made the camera drift away
+    from a sphere on the move, the faster the slower the browser drew (at 3 to 6 frames a
+    second the sphere was a dot within a minute). So a report whose position is one the
+    server sent keeps the server's offset; any other position is the person's, and its
+    offset from its look-at point is the new one. Nothing depends on the frame rate."""
+
+    def __init__(self) -> None:
+        self.offsets: dict[int, NDArray[np.float64]] = {}
+        self.sent: dict[int, deque[NDArray[np.float64]]] = {}
+
+    def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
+        """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
+        self.offsets[cid] = np.asarray(position, dtype=float) - np.asarray(look_at, dtype=float)
+        self.sent.setdefault(cid, deque(maxlen=FOLLOW_SENT_KEPT)).append(
+            np.asarray(position, dtype=float).copy()
+        )
+        with client.atomic():  # position first: the client moves the look-at point with it
+            client.camera.position = position
+            client.camera.look_at = look_at
+
+    def offset(self, cid: int, camera: Any) -> NDArray[np.float64]:
+        """The offset the client's camera keeps from the followed sphere."""
+        reported = np.asarray(camera.position, dtype=float)
+        kept = self.offsets.get(cid)
+        sent = self.sent.get(cid)
+        if kept is not None and sent:
+            gaps = np.abs(np.asarray(sent) - reported).max(axis=1)
+            if gaps.min() <= SAME_POSITION:  # one the server sent, maybe half applied
+                return kept
+        return reported - np.asarray(camera.look_at, dtype=float)  # the person moved it
+
+    def follow(
+        self, clients: dict[int, Any], target: NDArray[np.float64], length: float | None
+    ) -> None:
+        """Move each client's camera to ``target`` plus its offset (scaled to ``length``
+        metres when given), unless it is there already."""
+        for cid in set(self.offsets) - set(clients):
+            self.offsets.pop(cid, None)
+            self.sent.pop(cid, None)
+        target = np.asarray(target, dtype=float)
+        for cid, client in clients.items():
+            camera = client.camera
+            offset = self.offset(cid, camera)
+            if length is not None:
+                offset = offset / max(float(np.linalg.norm(offset)), 1e-9) * length
+            position = target + offset
+            if np.allclose(camera.look_at, target, atol=1e-3) and np.allclose(
+                camera.position, position, atol=1e-3
+            ):
+                self.offsets[cid] = offset
+                continue
+            self.place(cid, client, position, target)
 
 
 class SceneView:
@@ -110,6 +182,8 @@ class SceneView:
         self.radius = 0.5
         self.look_at = np.zeros(3)
         self.trails_visible = True
+        self.following = FollowCameras()
+        self.open = False  # set by build: whether the world is an open floor alone
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -173,25 +247,31 @@ class SceneView:
             self.ground_nodes.append(self.handles[-1])  # the grid lies on that floor
         for r in range(len(world.robot_names)):
             self.robots.append(self._add_robot(r, radius))
-        self.overview = start_view(world, meshes)
+        self.world, self.meshes = world, meshes
+        self.open = not any(not m.is_plane for m in meshes)  # an infinite floor, no more
         self.first_sphere = world.start_positions[0].copy()
 
-    def aim(self, clients: dict[int, viser.ClientHandle], follow: bool, distance: float) -> None:
+    def aim(
+        self,
+        clients: dict[int, viser.ClientHandle],
+        follow: bool,
+        distance: float,
+        spheres: NDArray | None = None,
+    ) -> None:
         """Point new clients and ``clients``: at the followed sphere from ``distance`` diameters
-        (south-west and above), or at the whole world."""
+        (south-west and above), or at the whole world with ``spheres`` (K, 3: where they
+        are and have been lately) in view."""
         if follow:
             direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
             look_at = self.first_sphere
             position = look_at + distance * 2.0 * self.radius * direction
         else:
-            position, look_at = self.overview
+            position, look_at = start_view(self.world, self.meshes, spheres)
         self.look_at = look_at
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
-        for client in clients.values():
-            with client.atomic():  # position first: the client moves the look-at point with it
-                client.camera.position = position
-                client.camera.look_at = look_at
+        for cid, client in clients.items():
+            self.following.place(cid, client, position, look_at)
 
     def _add_grid(self, meshes: list[GeomMesh]) -> None:
         """A ground grid on the lowest plane (or under the terrain), one line per diameter."""
@@ -306,16 +386,7 @@ class SceneView:
         target: NDArray[np.float64],
         distance: float | None = None,
     ) -> None:
-        """Keep each client's view direction but move its look-at point onto ``target``; with
-        ``distance`` (diameters, when the slider moved) also set how far the camera is."""
-        for client in clients.values():
-            camera = client.camera
-            offset = camera.position - camera.look_at
-            if distance is not None:
-                length = max(float(np.linalg.norm(offset)), 1e-9)
-                offset = offset / length * distance * 2.0 * self.radius
-            elif np.allclose(camera.look_at, target, atol=1e-3):
-                continue
-            with client.atomic():  # position first: the client moves the look-at point with it
-                camera.position = target + offset
-                camera.look_at = target
+        """Keep each client's camera at its own offset from ``target`` (see FollowCameras);
+        with ``distance`` (diameters, when the slider moved) also set how far it is."""
+        length = None if distance is None else distance * 2.0 * self.radius
+        self.following.follow(clients, target, length)

@@ -49,6 +49,7 @@ MIN_PLOT_INTERVAL = 0.1  # plots and trails at most at 10 Hz...
 PLOT_BYTES_PER_SECOND = 130_000  # ...and at most this many bytes a second to each tab
 TRAIL_BYTES_PER_SECOND = 50_000  # the trails likewise, apart: they should keep up
 MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
+OVERVIEW_TRAIL_POINTS = 50  # the overview frames this much of each path too: the last 10 s
 
 
 class Lab:
@@ -104,7 +105,7 @@ class Lab:
         self.controls.show_trails.on_update(
             lambda event: self.scene.show_trails(event.target.value)
         )
-        self.recorder = LabRecorder(self.controls.note)
+        self.recorder = LabRecorder(self.controls.note, progress=self.controls.progress)
         self.controls.record.on_click(refusing("record", self._record, self.controls.note))
         self.controls.save_replay.on_click(
             refusing("save replay", self._save_replay, self.controls.note)
@@ -219,7 +220,11 @@ class Lab:
             self.scene.build(frame.world, frame.radius)
             self._camera = None  # aim every client anew
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
-            self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1])
+            spheres = frame.poses.centre  # the overview shows them where they are, and their
+            trail = self.sim.history.trail()[-OVERVIEW_TRAIL_POINTS:]  # last few seconds
+            if len(trail) and trail.shape[1] == len(spheres):
+                spheres = np.concatenate([spheres, trail.reshape(-1, 3)])
+            self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1], spheres)
         robot = self.controls.shown_robot(frame.layout.robot_count)
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
         if frame.layout != self._layout or rule != self.plots.rule:
@@ -239,6 +244,8 @@ class Lab:
             self.scene.follow(
                 self.server.get_clients(), frame.poses.centre[robot], camera[1] if moved else None
             )
+        elif self.scene.open:  # an open floor has no whole to show: the overview travels with
+            self.scene.follow(self.server.get_clients(), frame.poses.centre.mean(axis=0))  # them
         self._camera = camera
         self.published_frames += 1
         if tick % PLOT_EVERY == 0:

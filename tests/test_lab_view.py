@@ -170,3 +170,145 @@ def test_record_news_is_news_and_its_failures_are_failures() -> None:
     recorder.stop(lambda name, data: None)
     assert [kind for kind, _ in notes] == ["info", "error"], notes
     assert "world was rebuilt" in notes[0][1] and notes[1][1] == "nothing recorded yet"
+
+
+class SlowClient:
+    """A browser that draws a few frames a second, as viser's client does: the server's
+    camera updates land between its frames, and a report may show the new position with the
+    old look-at point (the look-at message not applied yet), or be older than both."""
+
+    def __init__(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        self.camera = type("Camera", (), {})()
+        self.camera.position, self.camera.look_at = position.copy(), look_at.copy()
+        self.shown = (position.copy(), look_at.copy())  # what the browser draws now
+
+    def atomic(self):
+        import contextlib
+
+        return contextlib.nullcontext()
+
+    def draw_a_frame(self, half_applied: bool) -> None:
+        """The browser applies what the server set and reports its camera: whole, or caught
+        between the position and the look-at message of one update."""
+        position, look_at = self.camera.position.copy(), self.camera.look_at.copy()
+        if half_applied:
+            self.camera.position, self.camera.look_at = position, self.shown[1].copy()
+        self.shown = (position, look_at)
+
+
+def test_the_follow_camera_holds_its_distance_however_slowly_the_browser_draws() -> None:
+    """The sphere rolls 1 m/s for 60 s while the server follows it at 30 Hz and the browser
+    draws 4 frames a second, every report half applied: the camera stays at its distance
+    (it drifted away by the sphere's travel between frames, report after report). Then the
+    person zooms in: the new distance is kept from then on."""
+    from letitroll.app.scene_view import FollowCameras
+
+    following = FollowCameras()
+    start, offset = np.zeros(3), np.array([-2.0, -3.0, 4.0])
+    client = SlowClient(start + offset, start)
+    following.place(0, client, start + offset, start)
+    for tick in range(60 * 30):
+        target = np.array([tick / 30.0, 0.0, 0.5])
+        following.follow({0: client}, target, None)
+        if tick % 8 == 0:
+            client.draw_a_frame(half_applied=True)
+        gap = np.linalg.norm(client.camera.position - target)
+        assert gap == pytest.approx(np.linalg.norm(offset), abs=0.05), tick
+    zoomed = client.camera.look_at + 0.5 * (client.camera.position - client.camera.look_at)
+    client.camera.position = zoomed  # the person's wheel: a position the server never sent
+    for tick in range(30):
+        following.follow({0: client}, target + np.array([tick / 30.0, 0.0, 0.0]), None)
+        client.draw_a_frame(half_applied=False)
+    assert np.linalg.norm(client.camera.position - client.camera.look_at) == pytest.approx(
+        0.5 * np.linalg.norm(offset), abs=0.05
+    )
+
+
+def test_the_lab_s_film_keeps_its_lit_floor_and_grid_far_from_the_origin() -> None:
+    """Record's frames are posed as run --video's are (mj_forward): from the origin out to
+    400 m the floor around the sphere is lit and its grid drawn. (Posed with mj_kinematics
+    alone, the floor went dark far from the origin, unlike run --video's films.)"""
+    import mujoco
+
+    from letitroll.app.recording import pose
+    from letitroll.core.experiments.video import FollowCamera, VideoSettings
+
+    session = Session(SessionConfig(seed=1))
+    session.advance(100)
+    world, radius = session.world, session.config.robot.radius
+    qpos = session.poses().qpos.copy()
+    camera = FollowCamera(world.model, VideoSettings(), int(world.body_ids[0]), radius)
+    try:
+        looks = []
+        for x in (0.0, 30.0, 80.0, 150.0, 400.0):
+            data = mujoco.MjData(world.model)
+            moved = qpos.copy()
+            moved[:2] = x, x / 3
+            pose(world.model, data, moved)
+            camera.trail = []
+            grey = camera.frame(data).astype(float).mean(axis=2)
+            ground = grey[-grey.shape[0] // 3 :]  # the floor in front of the camera
+            floor = float(np.median(ground))
+            lines = float((np.abs(ground - floor) > 12).mean())
+            looks.append((x, floor, lines))
+        for x, floor, lines in looks:
+            assert floor > 100, f"the floor is dark at x = {x}: {looks}"
+            assert lines > 0.01, f"no grid at x = {x}: {looks}"
+    finally:
+        camera.close()
+
+
+def test_record_s_progress_is_one_notice_that_updates() -> None:
+    """Rendering a recording reports its progress through one updating notice (``progress``),
+    closed at the end, not as a new notice each time; news and the result go to ``note``."""
+    import time
+
+    from letitroll.app.recording import LabRecorder
+
+    session = Session(SessionConfig(seed=1))
+    notes: list[str] = []
+    lines: list[str | None] = []
+    recorder = LabRecorder(lambda m, kind: notes.append(m), progress=lines.append)
+    recorder.start(session.world, session.config.robot.radius)
+    for _ in range(20):
+        session.advance(3)
+        recorder.add(session.world, session.poses().qpos)
+    delivered: list[str] = []
+    recorder.stop(lambda name, data: delivered.append(name))
+    deadline = time.monotonic() + 120
+    while recorder.rendering and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert delivered, notes
+    assert lines[0] is not None and lines[0].startswith("rendering the video")
+    assert lines[-1] is None and None not in lines[:-1]
+    assert not any("rendering" in note for note in notes)
+    assert any("is ready" in note for note in notes)
+
+
+def test_the_overview_of_the_plane_shows_the_sphere_where_it_is() -> None:
+    """On the plane (an infinite floor, nothing else) the overview frames the sphere where it
+    has rolled to, and its recent path; it once framed the start, an empty stretch of grid."""
+    from letitroll.app.meshes import static_geom_meshes
+    from letitroll.app.scene_view import start_view
+
+    session = Session(SessionConfig(scene="plane"))
+    meshes = static_geom_meshes(session.model)
+    path = np.array([[30.0, 5.0, 0.5], [36.0, 8.0, 0.5], [40.0, 10.0, 0.5]])
+    position, look_at = start_view(session.world, meshes, path)
+    assert np.linalg.norm(look_at[:2] - path[:, :2].mean(axis=0)) < 3.0
+    for point in path:
+        assert np.linalg.norm(position - point) < 60.0
+        view = (look_at - position) / np.linalg.norm(look_at - position)
+        to_point = (point - position) / np.linalg.norm(point - position)
+        angle = np.degrees(np.arccos(np.clip(view @ to_point, -1, 1)))
+        assert angle < 75.0 / 2  # inside viser's default field of view (75 degrees)
+    start, _ = start_view(session.world, meshes)  # before any step: the start
+    assert np.linalg.norm(start[:2] - position[:2]) > 20.0
+
+
+def test_the_first_screen_says_what_the_lab_is_and_what_to_try() -> None:
+    """The panel's welcome text, shown without hovering: what you see, what to try first."""
+    from letitroll.app.gui import WELCOME
+
+    for words in ("sphere", "masses", "knowing nothing", "roll", "Try first", "Push", "Scene"):
+        assert words in WELCOME
