@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from letitroll.app.sim_thread import MAX_SPEED, Frame, differences, recommended_items
+from letitroll.app.sim_thread import MAX_SPEED, Frame, differences
+from letitroll.core.scene_settings import recommended_items
 
 
 def starting_text(what: str) -> str:
