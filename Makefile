@@ -17,9 +17,6 @@ MUJOCO_STUBS := build/typings/mujoco/__init__.pyi
 LOOP_SOURCES := $(wildcard core/loop/*.c core/loop/*.h core/controllers/*.c core/controllers/*.h) \
 	core/loop/ffi_builder.py
 LOOP_STAMP := $(VENV)/.loop-built
-# pyright resolves `import letitroll...` through a link named letitroll to this folder (the
-# editable install maps the name with an import hook that static tools cannot follow).
-IMPORT_ROOT := build/import-root/letitroll
 
 .PHONY: serve run test test-fast lint typecheck format bench screenshot clean
 
@@ -59,10 +56,6 @@ $(MUJOCO_STUBS): $(TEST_STAMP)
 	rm -rf build/typings
 	mv build/typings.new build/typings
 
-$(IMPORT_ROOT):
-	mkdir -p $(dir $@)
-	ln -sfn ../.. $@
-
 # `make serve PORT=8123 SCENE=basin ...`: each variable given on make's command line (not one
 # from the environment, where PORT or HOST may mean something else) becomes the serve option of
 # that name (MAX_SNAPSHOT_MB is --max-snapshot-mb); ARGS='...' passes anything else as it is.
@@ -79,7 +72,7 @@ serve: $(RUNTIME_STAMP) $(LOOP_STAMP)
 run: $(RUNTIME_STAMP) $(LOOP_STAMP)
 	$(BIN)/letitroll run $(ARGS)
 
-test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP) | $(IMPORT_ROOT)
+test: $(TEST_STAMP) $(MUJOCO_STUBS) $(LOOP_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pyright
@@ -92,7 +85,7 @@ test-fast: $(TEST_STAMP) $(LOOP_STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check .
 
-typecheck: $(TEST_STAMP) $(MUJOCO_STUBS) | $(IMPORT_ROOT)
+typecheck: $(TEST_STAMP) $(MUJOCO_STUBS)
 	$(BIN)/pyright
 
 format: $(TEST_STAMP)
@@ -104,7 +97,7 @@ bench: $(RUNTIME_STAMP) $(LOOP_STAMP)
 
 # static/lab.png for the README: the running lab photographed in headless chromium.
 screenshot: $(TEST_STAMP)
-	$(BIN)/python -m letitroll.app.screenshot static/lab.png
+	$(BIN)/python -m letitroll.lab_tools.screenshot static/lab.png
 
 clean:
 	rm -rf $(VENV) build *.egg-info core/loop/_closed_loop*.so core/loop/_loop_ffi.py

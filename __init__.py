@@ -19,21 +19,21 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from letitroll.app.notebook import serve
-    from letitroll.core.config import SensorConfig, SessionConfig
-    from letitroll.core.loop.batch import SessionBatch, run_many
-    from letitroll.core.loop.session import Session
-    from letitroll.core.snapshot import read_snapshot, write_snapshot
+    from .app.notebook import serve
+    from .core.config import SensorConfig, SessionConfig
+    from .core.session.batch import SessionBatch, run_many
+    from .core.session.session import Session
+    from .core.snapshot import read_snapshot, write_snapshot
 
 # Each public name and the module that holds it.
 _HOMES = {
-    "Session": "letitroll.core.loop.session",
+    "Session": "letitroll.core.session.session",
     "SessionConfig": "letitroll.core.config",
     "SensorConfig": "letitroll.core.config",
     "read_snapshot": "letitroll.core.snapshot",
     "write_snapshot": "letitroll.core.snapshot",
-    "SessionBatch": "letitroll.core.loop.batch",
-    "run_many": "letitroll.core.loop.batch",
+    "SessionBatch": "letitroll.core.session.batch",
+    "run_many": "letitroll.core.session.batch",
     "serve": "letitroll.app.notebook",  # the lab: imports viser when first asked for
 }
 __all__ = [

@@ -10,8 +10,11 @@ from typing import Any
 import viser
 from pydantic import BaseModel
 
-from letitroll.app.controls_common import Binding, Kind, PanelParts
-from letitroll.app.gui_values import (
+from ..core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
+from ..core.controllers.registry import controller_config, presets
+from ..core.session.session import Session
+from .controls_common import Binding, Kind, PanelParts
+from .gui_values import (
     ALL_ROBOTS,
     describe_field,
     field_bounds,
@@ -20,10 +23,7 @@ from letitroll.app.gui_values import (
     target_labels,
     within,
 )
-from letitroll.app.number_box import NumberBox, add_number_box, shown_number
-from letitroll.core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
-from letitroll.core.controllers.registry import controller_config, presets
-from letitroll.core.loop.session import Session
+from .number_box import NumberBox, add_number_box, shown_number
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
 # Fields shown on a log slider with an exact number box, by their label.

@@ -12,9 +12,9 @@ from typing import Any
 
 import viser
 
-from letitroll.app.number_box import NumberBox
-from letitroll.app.sim_thread import MessageKind, SimulationThread, describe
-from letitroll.core.config import SessionConfig
+from ..core.config import SessionConfig
+from .number_box import NumberBox
+from .sim_thread import MessageKind, SimulationThread, describe
 
 Kind = MessageKind
 Handler = Callable[[viser.GuiEvent], None]

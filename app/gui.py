@@ -13,14 +13,14 @@ from collections.abc import Callable
 
 import viser
 
-from letitroll.app.controller_tab import ControllerTab
-from letitroll.app.controls_common import Handler, Kind, PanelParts, refusing
-from letitroll.app.gui_values import speed_label
-from letitroll.app.page_style import add_page_style
-from letitroll.app.sim_thread import Frame, SimulationThread
-from letitroll.app.simulation_tab import SimulationTab
-from letitroll.app.status_text import status_text
-from letitroll.app.view_tab import ViewTab
+from .controller_tab import ControllerTab
+from .controls_common import Handler, Kind, PanelParts, refusing
+from .gui_values import speed_label
+from .page_style import add_page_style
+from .sim_thread import Frame, SimulationThread
+from .simulation_tab import SimulationTab
+from .status_text import status_text
+from .view_tab import ViewTab
 
 WELCOME = (
     "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "

@@ -11,10 +11,10 @@ import math
 import viser
 from pydantic import BaseModel
 
-from letitroll.app.sim_thread import MAX_SPEED
-from letitroll.core.config import RuleConfig
-from letitroll.core.controllers.registry import RULE_NAMES, controller_config, presets
-from letitroll.core.fields import field_bounds as core_field_bounds
+from ..core.config import RuleConfig
+from ..core.controllers.registry import RULE_NAMES, controller_config, presets
+from ..core.fields import field_bounds as core_field_bounds
+from .sim_thread import MAX_SPEED
 
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 SPEEDS |= {"100x": 100.0, "as fast as it goes": MAX_SPEED}

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.loop.readout import Status
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.snapshot import SeriesSnapshot, ViewerBuffers
+from ..core.loop.recorder import Trajectory
+from ..core.session.readout import Status
+from ..core.snapshot import SeriesSnapshot, ViewerBuffers
 
 Array = NDArray[np.float64]
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import viser
 
-from letitroll.app.viser_private import private_module, shape_differs
+from .viser_private import private_module, shape_differs
 
 _messages = private_module("viser._messages")  # None: warned, and the guard is left out
 

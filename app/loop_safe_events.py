@@ -21,7 +21,7 @@ import contextlib
 import functools
 from typing import Any
 
-from letitroll.app.viser_private import private_module, shape_differs
+from .viser_private import private_module, shape_differs
 
 # None when this viser has no such module: warned at import, and install() does nothing.
 _async_message_buffer = private_module("viser.infra._async_message_buffer")

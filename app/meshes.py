@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from letitroll.core.world.appearance import plain_colour
+from ..core.world.appearance import plain_colour
 
 INFINITE_PLANE_HALF_SIZE = 50.0  # a plane of size 0 is infinite in MuJoCo; draw this much
 VISIBLE_GROUPS = (0, 1, 2)  # MuJoCo's viewer shows these geom groups by default

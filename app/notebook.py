@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from letitroll.app.server import Lab
-from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
-from letitroll.core.snapshot import DEFAULT_MAX_BYTES
+from ..core.config import SessionConfig
+from ..core.session.session import Session
+from ..core.snapshot import DEFAULT_MAX_BYTES
+from .server import Lab
 
 
 def serve(

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import viser
 from pydantic import BaseModel
 
-from letitroll.core.fields import Bounds, field_bounds, number, range_words
+from ..core.fields import Bounds, field_bounds, number, range_words
 
 TYPING_PAUSE_S = 0.8  # a box left alone this long (wall time) is read
 

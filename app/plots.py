@@ -18,8 +18,8 @@ import viser
 from numpy.typing import NDArray
 from viser import uplot
 
-from letitroll.app.history import PlotData
-from letitroll.core.controllers.registry import DEFAULT_RULE, RULES
+from ..core.controllers.registry import DEFAULT_RULE, RULES
+from .history import PlotData
 
 MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
 ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)

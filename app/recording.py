@@ -17,9 +17,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from letitroll.app.sim_thread import MessageKind
-from letitroll.core.experiments.video import VideoError, VideoSettings, filming
-from letitroll.core.world.build import World
+from ..core.video import VideoError, VideoSettings, filming
+from ..core.world.build import World
+from .sim_thread import MessageKind
 
 FPS = 30.0  # the publisher's pose rate: one frame per published frame
 MAX_FRAMES = int(FPS * 600)  # ten minutes; a longer recording stops by itself

@@ -17,11 +17,11 @@ import trimesh.visual
 import viser
 from numpy.typing import NDArray
 
-from letitroll.app.meshes import GeomMesh, static_geom_meshes
-from letitroll.core.loop.readout import Poses
-from letitroll.core.world.build import World
-from letitroll.core.world.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
-from letitroll.core.world.terrain import HeightMap, relief_colour
+from ..core.session.readout import Poses
+from ..core.world.build import World
+from ..core.world.robot import AXES, MASS_RGBA, MASS_VISUAL_RADIUS, SHELL_RGBA
+from ..core.world.terrain import HeightMap, relief_colour
+from .meshes import GeomMesh, static_geom_meshes
 
 GROUND_STEP = 10.0  # an infinite floor's drawn piece moves in steps of two grid sections
 TRAIL_COLOURS = ((235, 95, 0), (140, 40, 200), (0, 150, 150), (200, 20, 110))

@@ -21,22 +21,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 import viser
 
-from letitroll.app import loop_safe_events
-from letitroll.app.controls_common import refusing
-from letitroll.app.gui import Controls
-from letitroll.app.input_guard import guard_gui_input
-from letitroll.app.plots import Plots
-from letitroll.app.recording import LabRecorder
-from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
-from letitroll.app.sim_thread import Frame, Layout, MessageKind, SimulationThread
-from letitroll.app.snapshot_panel import SnapshotPanel
-from letitroll.app.status_text import starting_text
-from letitroll.app.viser_private import private_module, shape_differs
-from letitroll.core.config import SessionConfig
-from letitroll.core.controllers.registry import DEFAULT_RULE
-from letitroll.core.loop.session import Session
-from letitroll.core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
-from letitroll.core.world.scene import available_scenes
+from ..core.config import SessionConfig
+from ..core.controllers.registry import DEFAULT_RULE
+from ..core.session.session import Session
+from ..core.snapshot import DEFAULT_MAX_BYTES, Snapshot, materialise_scene
+from ..core.world.scene import available_scenes
+from . import loop_safe_events
+from .controls_common import refusing
+from .gui import Controls
+from .input_guard import guard_gui_input
+from .plots import Plots
+from .recording import LabRecorder
+from .scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
+from .sim_thread import Frame, Layout, MessageKind, SimulationThread
+from .snapshot_panel import SnapshotPanel
+from .status_text import starting_text
+from .viser_private import private_module, shape_differs
 
 if TYPE_CHECKING:
     from viser.infra import StateSerializer

@@ -24,18 +24,15 @@ from typing import Literal
 import numpy as np
 from pydantic import ValidationError
 
-from letitroll.app.history import History
-from letitroll.core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig
-from letitroll.core.errors import first_error_line
-from letitroll.core.loop.readout import Poses, Status
-from letitroll.core.loop.session import Session
-from letitroll.core.scene_settings import (
-    describe_scene_settings,
-    with_scene_settings,
-)
-from letitroll.core.snapshot import Snapshot
-from letitroll.core.world.build import World
-from letitroll.core.world.scene import SceneInfo, load_scene_info
+from ..core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig
+from ..core.errors import first_error_line
+from ..core.scene_settings import describe_scene_settings, with_scene_settings
+from ..core.session.readout import Poses, Status
+from ..core.session.session import Session
+from ..core.snapshot import Snapshot
+from ..core.world.build import World
+from ..core.world.scene import SceneInfo, load_scene_info
+from .history import History
 
 MAX_SPEED = math.inf
 MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long

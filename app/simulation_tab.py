@@ -6,16 +6,10 @@ import random
 
 import viser
 
-from letitroll.app.controls_common import Binding, PanelParts
-from letitroll.app.gui_values import (
-    SPEEDS,
-    describe_field,
-    field_bounds,
-    speed_of,
-    whole_number,
-)
-from letitroll.app.number_box import add_number_box, shown_number
-from letitroll.core.config import ROBOT_PRESET_NAMES, SessionConfig
+from ..core.config import ROBOT_PRESET_NAMES, SessionConfig
+from .controls_common import Binding, PanelParts
+from .gui_values import SPEEDS, describe_field, field_bounds, speed_of, whole_number
+from .number_box import add_number_box, shown_number
 
 
 class SimulationTab:

@@ -12,9 +12,7 @@ from pathlib import Path
 
 import viser
 
-from letitroll.app.controls_common import refusing
-from letitroll.app.sim_thread import SimulationThread
-from letitroll.core.snapshot import (
+from ..core.snapshot import (
     Snapshot,
     SnapshotError,
     list_snapshots,
@@ -25,6 +23,8 @@ from letitroll.core.snapshot import (
     snapshot_name,
     write_snapshot,
 )
+from .controls_common import refusing
+from .sim_thread import SimulationThread
 
 NONE_SAVED: str = "(none yet)"  # a str, so the dropdown takes any snapshot name
 

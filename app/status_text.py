@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from letitroll.app.sim_thread import MAX_SPEED, Frame, differences
-from letitroll.core.scene_settings import recommended_items
+from ..core.scene_settings import recommended_items
+from .sim_thread import MAX_SPEED, Frame, differences
 
 
 def starting_text(what: str) -> str:

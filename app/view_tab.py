@@ -7,9 +7,9 @@ import math
 
 import viser
 
-from letitroll.app.controls_common import PanelParts
-from letitroll.app.gui_values import within
-from letitroll.app.scene_view import FOLLOW_DISTANCE
+from .controls_common import PanelParts
+from .gui_values import within
+from .scene_view import FOLLOW_DISTANCE
 
 CAMERA_MODES = ("follow", "overview")
 FOLLOW_RANGE = (2.0, 60.0)  # diameters

@@ -11,6 +11,6 @@ import os
 # set wins. Set before anything below imports mujoco.
 os.environ.setdefault("MUJOCO_GL", "disable")
 
-from letitroll.cli.main import main
+from .main import main
 
 __all__ = ["main"]

@@ -8,27 +8,27 @@ import json
 import sys
 from pathlib import Path
 
-from letitroll.cli.options import UserError
+from .options import UserError
 
 
 def command_bench(args: argparse.Namespace) -> int:
     if args.soak is not None:
         if not args.soak > 0 or args.clients < 1:
             raise UserError("--soak MINUTES must be > 0 and --clients at least 1")
-        from letitroll.app.soak import run_soak
+        from ..lab_tools.soak import run_soak
 
         with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout is the JSON line
             result = run_soak(args.soak, args.clients)
         print(json.dumps(result))
         return 0
     if args.lab:
-        from letitroll.app.lab_benchmark import run_lab_benchmark
+        from ..lab_tools.lab_benchmark import run_lab_benchmark
 
         with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout is the JSON line
             result = run_lab_benchmark()
         print(json.dumps(result))
         return 0
-    from letitroll.core.experiments.benchmark import run_benchmarks
+    from ..experiments.benchmark import run_benchmarks
 
     if args.end_to_end_minutes < 0:
         raise UserError(f"--end-to-end-minutes {args.end_to_end_minutes}: must be 0 or more")

@@ -11,20 +11,20 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from letitroll.core.loop.errors import NativeLoopError
+from ..core.loop.errors import NativeLoopError
 
 try:  # the compiled loop first: a missing or mismatched build is one line, not a traceback
-    import letitroll.core.loop.native  # noqa: F401
+    from ..core.loop import native  # noqa: F401
 except NativeLoopError as error:
     sys.exit(f"letitroll: {error}")
 
-from letitroll.cli.bench import add_bench, command_bench
-from letitroll.cli.options import OneLineParser, UserError
-from letitroll.cli.reproduce import add_reproduce, command_reproduce
-from letitroll.cli.run import add_run, command_run
-from letitroll.cli.serve import add_serve, command_serve
-from letitroll.cli.sweep import add_sweep, command_sweep
-from letitroll.core.world.scene import SceneError
+from ..core.world.scene import SceneError
+from .bench import add_bench, command_bench
+from .options import OneLineParser, UserError
+from .reproduce import add_reproduce, command_reproduce
+from .run import add_run, command_run
+from .serve import add_serve, command_serve
+from .sweep import add_sweep, command_sweep
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,8 @@ from typing import Any, NoReturn, TypeVar, get_args
 from pydantic import BaseModel, ValidationError
 from pydantic.fields import FieldInfo
 
-from letitroll.core.errors import first_error_line
-from letitroll.core.fields import choices, range_words
+from ..core.errors import first_error_line
+from ..core.fields import choices, range_words
 
 M = TypeVar("M", bound=BaseModel)
 

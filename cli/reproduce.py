@@ -6,13 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from letitroll.cli.options import UserError
-from letitroll.cli.session_flags import add_rule_arguments
-from letitroll.core.controllers.registry import controller_config
+from ..core.controllers.registry import controller_config
+from .options import UserError
+from .session_flags import add_rule_arguments
 
 
 def command_reproduce(args: argparse.Namespace) -> int:
-    from letitroll.core.experiments.reproduce import reproduce
+    from ..experiments.reproduce import reproduce
 
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: must be at least 1")

@@ -10,10 +10,10 @@ from typing import Any
 
 from pydantic import BaseModel, Field, ValidationError
 
-from letitroll.cli.options import Option, UserError, validated
-from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, scene_session
-from letitroll.core.errors import first_error_line
-from letitroll.core.files import check_writable
+from ..core.errors import first_error_line
+from ..core.files import check_writable
+from .options import Option, UserError, validated
+from .session_flags import SESSION_OPTIONS, add_session_options, scene_session
 
 # 25 frames a second land on whole control steps (one every 4 at 10 ms; 30 gave 33.3) and
 # cost a quarter less to render than 33.3: see core.experiments.video.
@@ -93,7 +93,7 @@ def video_request(args: argparse.Namespace, plan: RunPlan) -> tuple[Path, Any] |
     """The --video file and its settings, checked before the run starts, or None."""
     if not args.video:
         return None
-    from letitroll.core.experiments.video import VideoSettings
+    from ..core.video import VideoSettings
 
     path = Path(args.video)
     if path.suffix.lower() != ".mp4":
@@ -118,10 +118,10 @@ def writable_place(flag: str, path: Path) -> None:
 
 
 def command_run(args: argparse.Namespace) -> int:
-    from letitroll.core.experiments.headless_run import run_experiment
-    from letitroll.core.experiments.video import VideoError
-    from letitroll.core.loop.session import Session
-    from letitroll.core.snapshot import SnapshotError, read_snapshot, write_snapshot
+    from ..core.session.session import Session
+    from ..core.snapshot import SnapshotError, read_snapshot, write_snapshot
+    from ..core.video import VideoError
+    from ..experiments.headless_run import run_experiment
 
     plan = validated(RunPlan, RUN_OPTIONS, args)
     out = Path(args.out)

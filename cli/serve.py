@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from letitroll.cli.options import UserError
-from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, scene_session
+from .options import UserError
+from .session_flags import SESSION_OPTIONS, add_session_options, scene_session
 
 
 def command_serve(args: argparse.Namespace) -> int:
-    from letitroll.core.snapshot import SnapshotError, read_snapshot
-    from letitroll.core.world.scene import SceneError, load_scene_info, load_scene_spec
+    from ..core.snapshot import SnapshotError, read_snapshot
+    from ..core.world.scene import SceneError, load_scene_info, load_scene_spec
 
     chosen = scene_session(args)
     config = chosen.config
@@ -36,7 +36,7 @@ def command_serve(args: argparse.Namespace) -> int:
     folder = Path(args.snapshots)
     if folder.exists() and not folder.is_dir():
         raise UserError(f"--snapshots {folder}: exists and is not a folder")
-    from letitroll.app.server import serve  # viser is loaded only to serve
+    from ..app.server import serve  # viser is loaded only to serve
 
     return serve(
         config, host=args.host, port=args.port, snapshot=snapshot, snapshots=folder,

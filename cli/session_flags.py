@@ -8,20 +8,12 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from letitroll.cli.options import (
-    Given,
-    Option,
-    UserError,
-    add_options,
-    flag_names,
-    given_flags,
-    validated,
-)
-from letitroll.core.config import SessionConfig
-from letitroll.core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
-from letitroll.core.errors import first_error_line
-from letitroll.core.scene_settings import describe_scene_settings, scene_rule, with_scene_settings
-from letitroll.core.world.scene import SceneError, load_scene_info
+from ..core.config import SessionConfig
+from ..core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
+from ..core.errors import first_error_line
+from ..core.scene_settings import describe_scene_settings, scene_rule, with_scene_settings
+from ..core.world.scene import SceneError, load_scene_info
+from .options import Given, Option, UserError, add_options, flag_names, given_flags, validated
 
 
 def session_option(flag: str, *path: str) -> Option:

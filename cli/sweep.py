@@ -8,12 +8,12 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from letitroll.cli.options import Option, UserError, add_options, comma_list, flag_names
-from letitroll.cli.session_flags import add_rule_arguments, session_option
-from letitroll.core.config import SessionConfig
-from letitroll.core.controllers.registry import DEFAULT_RULE
-from letitroll.core.errors import first_error_line
-from letitroll.core.experiments.sweep import Grid
+from ..core.config import SessionConfig
+from ..core.controllers.registry import DEFAULT_RULE
+from ..core.errors import first_error_line
+from ..experiments.sweep import Grid
+from .options import Option, UserError, add_options, comma_list, flag_names
+from .session_flags import add_rule_arguments, session_option
 
 SWEEP_OPTIONS = (
     session_option("--scene", "scene"),
@@ -26,8 +26,8 @@ SWEEP_OPTIONS = (
 
 
 def command_sweep(args: argparse.Namespace) -> int:
-    from letitroll.core.experiments.sweep import connect_cluster, run_sweep
-    from letitroll.core.world.scene import resolve_scene
+    from ..core.world.scene import resolve_scene
+    from ..experiments.sweep import connect_cluster, run_sweep
 
     try:
         grid = Grid(

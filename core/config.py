@@ -7,8 +7,8 @@ has exactly one home. Here live the robot's, the sensors' and the session's; eac
 rule's own parameters live beside its maths (``core/controllers/<rule>.py``, joined here in
 ``ControllerConfig``). Values that are not part of a session have their homes where they are
 used: a scene's geometry and recommendations (``SceneInfo``, core/world/scene.py), a sweep's
-grid (``Grid``, core/experiments/sweep.py), a film's size and rate (``VideoSettings``,
-core/experiments/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
+grid (``Grid``, experiments/sweep.py), a film's size and rate (``VideoSettings``,
+core/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
 """
 
 from __future__ import annotations
@@ -27,11 +27,11 @@ from pydantic import (
     model_validator,
 )
 
-from letitroll.core.controllers.dep import DepConfig
-from letitroll.core.controllers.homeokinetic import HomeokineticConfig
-from letitroll.core.controllers.invertmotornstep import InvertMotorNStepConfig
-from letitroll.core.controllers.sine import SineConfig
-from letitroll.core.controllers.sox import SoxConfig
+from .controllers.dep import DepConfig
+from .controllers.homeokinetic import HomeokineticConfig
+from .controllers.invertmotornstep import InvertMotorNStepConfig
+from .controllers.sine import SineConfig
+from .controllers.sox import SoxConfig
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 ServoKind = Literal["pid2007", "pid2005"]
@@ -417,9 +417,7 @@ def sensitivity_problem(config: SessionConfig) -> str | None:
 def merged_settings(base: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
     """A SessionConfig dump with ``settings`` laid over it: nested dicts merge field by field,
     and a controller naming another rule starts from that rule's defaults."""
-    from letitroll.core.controllers.registry import (
-        controller_config,  # the registry imports configs
-    )
+    from .controllers.registry import controller_config
 
     merged = {key: dict(value) if isinstance(value, dict) else value for key, value in base.items()}
     for key, value in settings.items():

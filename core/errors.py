@@ -7,7 +7,7 @@ from collections.abc import Mapping
 
 from pydantic import ValidationError
 
-from letitroll.core.controllers.registry import RULE_NAMES
+from .controllers.registry import RULE_NAMES
 
 RULE_TAGS = frozenset(RULE_NAMES)
 

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.metrics import EMERGENCE_SPEED, MODE_WINDOW, interval_speeds
+from .metrics import EMERGENCE_SPEED, MODE_WINDOW, interval_speeds
 
 Array = NDArray[np.float64]
 Ints = NDArray[np.int64]

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.metrics import (
+from .metrics import (
     EMERGENCE_BIN,
     EMERGENCE_HORIZON,
     EMERGENCE_MIN_WINDOWS,

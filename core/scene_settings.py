@@ -15,9 +15,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from letitroll.core.config import merged_settings
-from letitroll.core.controllers.registry import controller_config
-from letitroll.core.world.scene import SceneInfo
+from .config import merged_settings
+from .controllers.registry import controller_config
+from .world.scene import SceneInfo
 
 Path = tuple[str, ...]
 

@@ -21,10 +21,10 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from letitroll.core.config import N_MOTORS, SessionConfig
-from letitroll.core.errors import first_error_line
-from letitroll.core.files import write_atomically
-from letitroll.core.world.scene import SCENES_DIR, resolve_scene
+from .config import N_MOTORS, SessionConfig
+from .errors import first_error_line
+from .files import write_atomically
+from .world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
 # Each servo's saved state: target, integral, last error, started. A fact of this document;
@@ -201,7 +201,7 @@ class Snapshot(_Strict):
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:
-        from letitroll.core.controllers.registry import state_width
+        from .controllers.registry import state_width
 
         R, m, n = self.config.robots, N_MOTORS, self.config.n_sensors
         state_size = state_width(self.config.robot_controllers(), n, m)

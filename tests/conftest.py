@@ -277,7 +277,7 @@ def browser_missing(reason: str) -> NoReturn:
 @pytest.fixture(scope="session")
 def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
     """Debian's headless chromium driven by playwright, shared by every browser test."""
-    from letitroll.app import screenshot  # where chromium is and how the lab starts it
+    from letitroll.lab_tools import screenshot  # where chromium is and how the lab starts it
 
     if not os.path.exists(screenshot.CHROMIUM):
         browser_missing(

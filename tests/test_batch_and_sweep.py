@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import SessionConfig
-from letitroll.core.experiments.sweep import COLUMNS, Grid, run_one, run_sweep
-from letitroll.core.loop.batch import SessionBatch
-from letitroll.core.loop.session import Session
+from letitroll.core.session.batch import SessionBatch
+from letitroll.core.session.session import Session
+from letitroll.experiments.sweep import COLUMNS, Grid, run_one, run_sweep
 
 
 @pytest.mark.parametrize("threads", [1, 2])
@@ -125,7 +125,7 @@ def test_sweep_command_line_and_its_bad_arguments(
 
 def test_a_sweeps_eps_c_is_bounded_by_each_rules_own_field():
     """InvertMotorNStep and Sox take eps_C up to 5; the paper's rule up to 1."""
-    from letitroll.core.experiments.sweep import RunSpec
+    from letitroll.experiments.sweep import RunSpec
 
     common = {"scene": "plane", "sensors": "axis", "noise": 0.05, "seed": 0, "seconds": 1.0}
     for rule in ("invertmotornstep", "sox"):

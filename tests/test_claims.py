@@ -11,9 +11,9 @@ import pytest
 
 from letitroll.core import metrics
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
-from letitroll.core.experiments import eras
-from letitroll.core.experiments.paper import EXPERIMENTS
-from letitroll.core.experiments.results import CaseResult
+from letitroll.experiments import eras
+from letitroll.experiments.paper import EXPERIMENTS
+from letitroll.experiments.results import CaseResult
 
 T = np.arange(0, 60.0, 0.05)
 
@@ -98,11 +98,7 @@ def test_every_claim_runs_under_six_conditions_with_its_judge_pointed_within_it(
 
 
 def test_every_headline_uses_one_parameter_set_and_own_settings_are_named_rows():
-    from letitroll.core.experiments.paper import (
-        EXTRA_EXPERIMENTS,
-        HEADLINE_SETTINGS,
-        extra_key,
-    )
+    from letitroll.experiments.paper import EXTRA_EXPERIMENTS, HEADLINE_SETTINGS, extra_key
 
     assert all(e.settings == HEADLINE_SETTINGS for e in EXPERIMENTS)
     assert all(e.config(0).controller == HomeokineticConfig() for e in EXPERIMENTS)

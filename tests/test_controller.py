@@ -10,8 +10,8 @@ from letitroll.core.controllers.homeokinetic import HomeokineticController
 from letitroll.core.loop import servo
 from letitroll.core.loop.closed_loop import rule_parameters
 from letitroll.core.loop.native import lib, struct_fields
-from letitroll.core.loop.rule_step import RuleStepper
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
+from tests.rule_step import RuleStepper
 
 
 def make_controller(n: int, config: ControllerConfig, seed: int = 0) -> HomeokineticController:

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from letitroll.core.experiments.headless_run import CSV_DIGITS
 from letitroll.core.loop.native import format_rows
+from letitroll.experiments.headless_run import CSV_DIGITS
 
 
 def test_c_formatted_rows_are_pythons_text_to_the_character():

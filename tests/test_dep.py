@@ -11,7 +11,7 @@ import letitroll.core.controllers.dep as dep
 from letitroll.core.controllers.arrays import ControllerArrays
 from letitroll.core.loop.closed_loop import rule_parameters
 from letitroll.core.loop.native import lib, struct_fields
-from letitroll.core.loop.rule_step import RuleStepper
+from tests.rule_step import RuleStepper
 from tests.signals import smooth_walk
 
 M = 3

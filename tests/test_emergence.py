@@ -10,9 +10,9 @@ import pytest
 from letitroll.core import metrics
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import controller_config
-from letitroll.core.experiments.summary import summarise
-from letitroll.core.loop.session import Session
 from letitroll.core.metrics_stream import RiseStream, RollingStream
+from letitroll.core.session.session import Session
+from letitroll.experiments.summary import summarise
 from tests.test_metrics_stream import CHUNKINGS, chunks
 
 DT = 0.05

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import ROBOT_PRESETS, SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 ERA = "paper2006"
 

@@ -21,9 +21,9 @@ import pytest
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
-from letitroll.core.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
 from letitroll.core.files import PART_SUFFIX, append_line, cut_torn_line
 from letitroll.core.snapshot import read_snapshot
+from letitroll.experiments.sweep import COLUMNS, Grid, read_rows, run_sweep
 
 Wait = Callable[..., None]
 RUN_SECONDS = 3000  # a second or two of wall time here: long enough to be killed in every phase

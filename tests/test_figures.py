@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from letitroll.core.experiments.results import CaseResult, Outcome, Results
+from letitroll.experiments.results import CaseResult, Outcome, Results
 
 
 def sweep_rows(times: dict[tuple[str, float], list[float | None]]) -> list[dict[str, str]]:
@@ -27,7 +27,7 @@ def sweep_rows(times: dict[tuple[str, float], list[float | None]]) -> list[dict[
 
 def test_the_median_emergence_time_of_two_seeds_is_their_mean() -> None:
     """10.05 and 5.05 showed 10 (the upper median), not 7.55."""
-    from letitroll.core.experiments.sweep import cell_statistics
+    from letitroll.experiments.sweep import cell_statistics
 
     cells = cell_statistics(sweep_rows({("0.03", 0.04): [10.05, 5.05, None]}))
     cell = cells[("homeokinetic axis", "0.03", 0.04)]
@@ -38,7 +38,7 @@ def test_the_median_emergence_time_of_two_seeds_is_their_mean() -> None:
 def test_the_phase_diagram_s_colours_span_each_measure_s_range(tmp_path: Path) -> None:
     """Every cell rolled: the share's colour bar ran from 0.9 to 1.1 and the white labels
     vanished on the pale cells."""
-    from letitroll.core.experiments.sweep import draw_phase_diagram, label_colour
+    from letitroll.experiments.sweep import draw_phase_diagram, label_colour
 
     rows = sweep_rows({("0.03", 0.0): [5.05, 5.05], ("0.1", 0.0): [100.0, 110.0]})
     figure = draw_phase_diagram(rows, tmp_path / "phase.png")
@@ -98,7 +98,7 @@ def assert_says_what_it_shows(figure: Any) -> None:
 
 def test_the_family_figure_has_a_legend_and_axes_in_diameters(monkeypatch, tmp_path) -> None:
     from letitroll.core.controllers.registry import RULE_NAMES
-    from letitroll.core.experiments import family
+    from letitroll.experiments import family
 
     figures = captured(monkeypatch, family)
     results: Results = {
@@ -115,7 +115,7 @@ def test_the_family_figure_has_a_legend_and_axes_in_diameters(monkeypatch, tmp_p
 
 
 def test_the_hills_and_corridor_figures_label_their_panels(monkeypatch, tmp_path) -> None:
-    from letitroll.core.experiments import figures
+    from letitroll.experiments import figures
 
     drawn = captured(monkeypatch, figures)
     hills = runs_of("hills", 3, "hills", well_escape_times_s=[10.0, 30.0])

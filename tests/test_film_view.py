@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from letitroll.core import video
 from letitroll.core.config import SessionConfig
-from letitroll.core.experiments import video
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 from letitroll.core.world.terrain import HeightMap
 
 G = mujoco.mjtGeom

@@ -9,8 +9,8 @@ from letitroll.cli.options import OneLineParser
 from letitroll.cli.session_flags import SESSION_OPTIONS, add_session_options, session_config
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import LEARNING_RULE_NAMES, controller_config
-from letitroll.core.loop.batch import run_many
-from letitroll.core.loop.session import Session
+from letitroll.core.session.batch import run_many
+from letitroll.core.session.session import Session
 
 LEARNED = ("C", "H", "A", "B")
 

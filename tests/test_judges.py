@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from letitroll.core import metrics_shape as shape
-from letitroll.core.experiments import judges
-from letitroll.core.experiments.results import CaseResult
+from letitroll.experiments import judges
+from letitroll.experiments.results import CaseResult
 
 
 def run(key: str, seed: int, xy: np.ndarray | None = None, **summary) -> CaseResult:

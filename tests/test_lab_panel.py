@@ -10,7 +10,7 @@ from letitroll.app.status_text import emergence_line
 from letitroll.core.config import SensorConfig, SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 from letitroll.core.controllers.registry import controller_config
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 
 def test_a_rule_switch_keeps_only_the_rates_someone_set_inside_the_new_bounds() -> None:

@@ -12,7 +12,7 @@ import pytest
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 from letitroll.core.snapshot import list_snapshots, parse_snapshot
 
 if TYPE_CHECKING:

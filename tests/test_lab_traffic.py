@@ -9,8 +9,8 @@ from collections.abc import Callable
 import pytest
 
 from letitroll.app.server import Lab
-from letitroll.app.traffic import measure_tab_traffic
 from letitroll.core.config import SessionConfig
+from letitroll.lab_tools.traffic import measure_tab_traffic
 
 MAX_KILOBYTES_PER_SECOND = 250.0
 

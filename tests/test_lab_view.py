@@ -18,7 +18,7 @@ from letitroll.app.scene_view import RELIEF_GRID_LIFT, relief_grid, terrain_mesh
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
 from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 from letitroll.core.world.terrain import HeightMap
 
 
@@ -231,7 +231,7 @@ def test_the_lab_s_film_keeps_its_lit_floor_and_grid_far_from_the_origin() -> No
     import mujoco
 
     from letitroll.app.recording import pose
-    from letitroll.core.experiments.video import FollowCamera, VideoSettings
+    from letitroll.core.video import FollowCamera, VideoSettings
 
     session = Session(SessionConfig(seed=1))
     session.advance(100)

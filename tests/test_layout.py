@@ -21,7 +21,7 @@ PACKAGE = "letitroll"
 LAYERS: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
     # Pure parts: configs, fields, errors, files, measures, the snapshot document, the rules'
     # Python side, the worlds, the film. They never load the compiled loop.
-    ("basics", ("letitroll.core", "letitroll.scenes", "letitroll.core.experiments.video"), ()),
+    ("basics", ("letitroll.core", "letitroll.scenes", "letitroll.core.video"), ()),
     # The compiled loop and its Python side.
     ("loop", ("letitroll.core.loop",), ("basics",)),
     # The public Session, the batch, the copies viewers read, a session saved and made again.
@@ -29,18 +29,18 @@ LAYERS: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
         "session",
         (
             "letitroll.core.session",
-            "letitroll.core.loop.session",
-            "letitroll.core.loop.batch",
-            "letitroll.core.loop.readout",
-            "letitroll.core.loop.session_snapshot",
-            "letitroll.core.loop.session_parts",
+            "letitroll.core.session.session",
+            "letitroll.core.session.batch",
+            "letitroll.core.session.readout",
+            "letitroll.core.session.session_snapshot",
+            "letitroll.core.session.session_parts",
         ),
         ("basics", "loop"),
     ),
     # Headless experiments, reproduce, sweep, the bench's measures.
     (
         "experiments",
-        ("letitroll.experiments", "letitroll.core.experiments"),
+        ("letitroll.experiments", "letitroll.experiments"),
         ("basics", "loop", "session"),
     ),
     # The lab in the browser (viser).
@@ -50,11 +50,11 @@ LAYERS: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
         "lab tools",
         (
             "letitroll.lab_tools",
-            "letitroll.app.soak",
-            "letitroll.app.traffic",
-            "letitroll.app.viewer_client",
-            "letitroll.app.lab_benchmark",
-            "letitroll.app.screenshot",
+            "letitroll.lab_tools.soak",
+            "letitroll.lab_tools.traffic",
+            "letitroll.lab_tools.viewer_client",
+            "letitroll.lab_tools.lab_benchmark",
+            "letitroll.lab_tools.screenshot",
         ),
         ("basics", "loop", "session", "experiments", "lab"),
     ),

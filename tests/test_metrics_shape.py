@@ -10,8 +10,8 @@ import pytest
 
 from letitroll.core import metrics_shape as shape
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
 from letitroll.core.metrics import interval_speeds
+from letitroll.core.session.session import Session
 
 SETTLE = 10.0  # s: the first windows, while the drive starts the sphere rolling, are not read
 SECONDS = 30.0

@@ -11,7 +11,6 @@ import pytest
 
 from letitroll.core import metrics
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
 from letitroll.core.metrics_stream import (
     HEIGHT_BIN,
     BasinStream,
@@ -19,6 +18,7 @@ from letitroll.core.metrics_stream import (
     MotionStream,
     WellStream,
 )
+from letitroll.core.session.session import Session
 from letitroll.core.world.scene import load_scene_info
 
 CHUNKINGS = ["whole", 1, 7, "random"]

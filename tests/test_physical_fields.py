@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import RobotConfig, SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 SECONDS = 2.0
 MOVED = 0.002  # diameters (radius 0.5: 1 mm)

@@ -16,7 +16,7 @@ import pytest
 
 import letitroll
 from letitroll import SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 SECONDS = 40.0  # simulated before serving: the lab, paced at real time, would need 40 s more
 
@@ -73,7 +73,7 @@ def test_a_second_run_returns_the_rows_it_ran() -> None:
 
 
 def test_a_batch_s_second_run_returns_the_rows_it_ran() -> None:
-    from letitroll.core.loop.batch import SessionBatch
+    from letitroll.core.session.batch import SessionBatch
 
     configs = [SessionConfig(seed=seed) for seed in (1, 2)]
     with SessionBatch(configs) as batch:

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.readout import PUSH_SPEED
-from letitroll.core.loop.session import Session
+from letitroll.core.session.readout import PUSH_SPEED
+from letitroll.core.session.session import Session
 
 
 def test_poses_status_and_push():

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from letitroll.core.experiments.eras import case_key, conditions, matrix_section, own_condition
-from letitroll.core.experiments.paper import EXPERIMENTS
-from letitroll.core.experiments.report import verdict_section
-from letitroll.core.experiments.results import CaseResult, Results
+from letitroll.experiments.eras import case_key, conditions, matrix_section, own_condition
+from letitroll.experiments.paper import EXPERIMENTS
+from letitroll.experiments.report import verdict_section
+from letitroll.experiments.results import CaseResult, Results
 
 
 def hills_runs(key: str, escaped: list[int]) -> list[CaseResult]:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from letitroll.core.experiments.paper import EXPERIMENTS
+from letitroll.experiments.paper import EXPERIMENTS
 
 Cli = Callable[..., subprocess.CompletedProcess[str]]
 
@@ -63,8 +63,8 @@ def test_experiments_pickle_for_worker_processes():
 
 
 def test_study_verdict_says_where_ours_and_lpzrobots_agree():
-    from letitroll.core.experiments.results import CaseResult
-    from letitroll.core.experiments.studies import STUDIES, Variant, study_section
+    from letitroll.experiments.results import CaseResult
+    from letitroll.experiments.studies import STUDIES, Variant, study_section
 
     study = STUDIES[0].model_copy(
         update={

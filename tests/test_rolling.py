@@ -5,8 +5,8 @@ import numpy as np
 from letitroll.core import metrics
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import controller_config
-from letitroll.core.experiments.summary import summarise
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
+from letitroll.experiments.summary import summarise
 
 SEEDS = 5
 SECONDS = 120.0
@@ -81,7 +81,7 @@ def test_dep_moves_the_sphere_ten_diameters_in_most_seeds():
 
 def test_dep_with_axis_sensors_rolls_straight_and_fast_as_in_lpzrobots():
     """LpzRobots' DEP sphere (axis sensors, stock settings) rolls straight at 3.9 d/s on the
-    plane (measured there, core/experiments/lpz_measured.py). With the motors' sign as theirs
+    plane (measured there, experiments/lpz_measured.py). With the motors' sign as theirs
     ours does too; with it the other way round it crept at 0.85 d/s."""
     for seed in range(2):
         config = SessionConfig(seed=seed)

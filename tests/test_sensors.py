@@ -7,7 +7,7 @@ import pytest
 from letitroll.core.config import SessionConfig
 from letitroll.core.loop.closed_loop import data_pointer, model_pointer
 from letitroll.core.loop.native import lib, pointer
-from letitroll.core.loop.session import Session, ray_geomgroup
+from letitroll.core.session.session import Session, ray_geomgroup
 
 
 def session_with(kind: str, height: float | None = None, quat=None) -> Session:

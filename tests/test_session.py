@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 
 def trajectory_of(config: SessionConfig, seconds: float = 20.0) -> np.ndarray:

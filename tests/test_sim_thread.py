@@ -11,7 +11,7 @@ import pytest
 from letitroll.app.sim_thread import SimulationThread
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 
 class RecordingSimulation(SimulationThread):

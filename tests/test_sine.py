@@ -15,7 +15,7 @@ from letitroll.core.controllers.arrays import ControllerArrays
 from letitroll.core.controllers.registry import LEARNING_RULE_NAMES, RULE_NAMES, RULES
 from letitroll.core.loop.closed_loop import rule_parameters
 from letitroll.core.loop.native import lib, struct_fields
-from letitroll.core.loop.rule_step import RuleStepper
+from tests.rule_step import RuleStepper
 
 M = 3
 
@@ -90,7 +90,7 @@ def test_a_session_drives_a_switched_sphere_with_the_sine() -> None:
     """The lab's and the CLI's way in: a sphere switched to the rule follows its waveform
     (recorded motor values are this step's y) while the other keeps learning."""
     from letitroll.app.gui_values import rule_choices
-    from letitroll.core.loop.session import Session
+    from letitroll.core.session.session import Session
 
     assert rule_choices()["sine (quadrature xy)"] == ("sine", "quadrature_xy")
     session = Session(SessionConfig(robots=2, record_hz=100.0))

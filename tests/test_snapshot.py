@@ -14,7 +14,7 @@ import pytest
 
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import controller_config
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 from letitroll.core.snapshot import (
     DEFAULT_MAX_BYTES,
     SnapshotError,

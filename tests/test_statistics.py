@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from letitroll.core.experiments import statistics
-from letitroll.core.experiments.studies import mann_whitney_p as studies_mann_whitney_p
+from letitroll.experiments import statistics
 
 
 def test_mann_whitney_is_exact_for_small_samples() -> None:
@@ -18,7 +17,6 @@ def test_mann_whitney_is_exact_for_small_samples() -> None:
     assert statistics.mann_whitney_p([1, 2, 3, 4], [5, 6, 7, 8]) == pytest.approx(2 / 70)
     # one swap (U = 1): orderings with U <= 1 are 2 of 70 per tail
     assert statistics.mann_whitney_p([1, 2, 3, 5], [4, 6, 7, 8]) == pytest.approx(4 / 70)
-    assert studies_mann_whitney_p is statistics.mann_whitney_p  # callers keep working
 
 
 def test_mann_whitney_edge_cases() -> None:

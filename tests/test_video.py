@@ -13,7 +13,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from letitroll.core.experiments import video
+from letitroll.core import video
 
 Cli = Callable[..., subprocess.CompletedProcess[str]]
 
@@ -67,7 +67,7 @@ def test_without_a_renderer_the_message_names_what_to_install(
 
 @pytest.mark.slow
 def test_bench_reports_the_film_as_ratios_over_simulated_time() -> None:
-    from letitroll.core.experiments.benchmark import measure_video
+    from letitroll.experiments.benchmark import measure_video
 
     result = measure_video(seconds=1.0)
     assert result["video_settings"] == "640x480, 25 frames/s"

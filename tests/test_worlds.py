@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 from letitroll.core.world.scene import SceneError, available_scenes, load_scene_info
 
 WORLDS = ["plane", "basin", "corridor", "hills"]

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.controllers.arrays import ControllerArrays
+from .arrays import ControllerArrays
 
 Array = NDArray[np.float64]
 

@@ -90,7 +90,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
-from letitroll.core.controllers.invertmotornstep_maths import EPS_A_MAX, EPS_C_MAX
+from .invertmotornstep_maths import EPS_A_MAX, EPS_C_MAX
 
 __all__ = ["PRESETS", "InvertMotorNStepConfig"]
 

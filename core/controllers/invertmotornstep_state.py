@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.controllers.arrays import CompiledRuleController
-from letitroll.core.controllers.invertmotornstep import InvertMotorNStepConfig
-from letitroll.core.controllers.invertmotornstep_maths import (
+from .arrays import CompiledRuleController
+from .invertmotornstep import InvertMotorNStepConfig
+from .invertmotornstep_maths import (
     INITIAL_REINFORCE_FACTOR,
     XI_AVG_INIT,
     XI_AVG_RATE,

@@ -15,15 +15,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.controllers import (
-    dep,
-    homeokinetic,
-    invertmotornstep,
-    invertmotornstep_state,
-    sine,
-    sox,
-)
-from letitroll.core.controllers.arrays import ControllerArrays
+from . import dep, homeokinetic, invertmotornstep, invertmotornstep_state, sine, sox
+from .arrays import ControllerArrays
 
 Array = NDArray[np.float64]
 

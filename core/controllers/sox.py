@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.controllers.arrays import CompiledRuleController
+from .arrays import CompiledRuleController
 
 Array = NDArray[np.float64]
 

@@ -17,12 +17,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.config import SessionConfig
-from letitroll.core.controllers.arrays import ControllerArrays
-from letitroll.core.controllers.registry import RULES
-from letitroll.core.loop.native import ffi, lib, pointer, struct_fields
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.world.build import World
+from ..config import SessionConfig
+from ..controllers.arrays import ControllerArrays
+from ..controllers.registry import RULES
+from ..world.build import World
+from .native import ffi, lib, pointer, struct_fields
+from .recorder import Trajectory
 
 # What the bench's log of a run's physics inputs holds per physics step (ltrLoop.input_log).
 INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.metrics import Emergence, spectral_radius
-from letitroll.core.metrics_stream import RiseStream, RollingStream, Travel
+from ..metrics import Emergence, spectral_radius
+from ..metrics_stream import RiseStream, RollingStream, Travel
+from .recorder import Trajectory
 
 
 class EmergenceWatch:

@@ -14,7 +14,7 @@ from typing import Any
 
 import mujoco  # loads libmujoco, which the loop library links to by its soname
 
-from letitroll.core.loop.errors import NativeLoopError
+from .errors import NativeLoopError
 
 LOOP_DIR = Path(__file__).resolve().parent
 REBUILD = (
@@ -50,7 +50,7 @@ def check_struct_sizes(ffi: Any, library: Any) -> None:
 
 def _load() -> tuple[Any, Any]:
     try:
-        from letitroll.core.loop._loop_ffi import ffi
+        from ._loop_ffi import ffi
     except ImportError:
         raise NativeLoopError(f"the compiled loop is missing: {REBUILD}") from None
     library: Any = ffi.dlopen(str(library_path()))

@@ -16,8 +16,8 @@ loop.h's.
 
 from __future__ import annotations
 
-from letitroll.core import snapshot
-from letitroll.core.loop.native import lib
+from .. import snapshot
+from .native import lib
 
 # One servo's state, the last axis of the (R, 3, SERVO_STATE) array a Session keeps.
 TARGET = int(lib.LTR_SERVO_TARGET)

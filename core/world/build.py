@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.config import SessionConfig
-from letitroll.core.world.robot import AXES, RobotNames, add_robot
-from letitroll.core.world.scene import SceneInfo, load_scene_info, load_scene_spec, resolve_scene
+from ..config import SessionConfig
+from .robot import AXES, RobotNames, add_robot
+from .scene import SceneInfo, load_scene_info, load_scene_spec, resolve_scene
 
 ROBOT_SPACING = 2.5  # diameters between neighbouring start positions
 START_CLEARANCE = 0.002  # drop height above the ground at the start

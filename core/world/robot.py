@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from letitroll.core.config import RobotConfig
+from ..config import RobotConfig
 
 AXES = ("x", "y", "z")
 MASS_GEOM_GROUP = 3  # rays see groups 0-2 only, so the masses never block an IR sensor

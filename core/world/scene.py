@@ -13,7 +13,7 @@ from typing import Any, Literal
 import mujoco
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from letitroll.core.errors import first_error_line
+from ..errors import first_error_line
 
 # The shipped scenes are package data of the ``scenes`` package, so they are found the same way
 # from a source checkout, an editable install and a wheel (which pip always unpacks to files).

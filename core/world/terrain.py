@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.world.scene import SCENES_DIR, SceneInfo
+from .scene import SCENES_DIR, SceneInfo
 
 Array = NDArray[np.float64]
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
+from letitroll.core.session.session import Session
 
 AMPLITUDES = (0.5, 1.0)
 PERIODS = (25, 50, 100, 200, 400)

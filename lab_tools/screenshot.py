@@ -1,4 +1,4 @@
-"""``python -m letitroll.app.screenshot [PATH]``: a picture of the running lab for the README.
+"""``python -m letitroll.lab_tools.screenshot [PATH]``: a picture of the running lab for the README.
 
 Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headless chromium
 while the sphere rolls.
@@ -11,8 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from letitroll.app.server import Lab
-from letitroll.core.config import SessionConfig
+from ..app.server import Lab
+from ..core.config import SessionConfig
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"  # Debian's chromium
 ROLLING = 0.5  # diameters per second: wait for this speed before taking the picture

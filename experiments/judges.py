@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from letitroll.core.experiments.results import CaseResult, Results, Verdict, spread, values
-from letitroll.core.experiments.statistics import compare
-from letitroll.core.metrics_shape import CURVY, HEADING_STEP, SCALES, STRAIGHT
+from ..core.metrics_shape import CURVY, HEADING_STEP, SCALES, STRAIGHT
+from .results import CaseResult, Results, Verdict, spread, values
+from .statistics import compare
 
 # Fig. 2 draws whole paths of 1,000 to 10,000 diameters: its straight passages and curves are
 # features of that scale, so the judge reads net/path over windows of that much path.

@@ -17,9 +17,9 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter, MaxNLocator
 
-from letitroll.core.experiments.results import Outcome
-from letitroll.core.files import save_figure
-from letitroll.core.world.scene import load_scene_info
+from ..core.files import save_figure
+from ..core.world.scene import load_scene_info
+from .results import Outcome
 
 
 def _grid(count: int) -> tuple[Figure, list[Axes]]:

@@ -14,12 +14,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from letitroll.app.screenshot import CHROMIUM, CHROMIUM_ARGS
-from letitroll.app.server import Lab
-from letitroll.app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
-from letitroll.app.traffic import measure_tab_traffic
-from letitroll.core.config import SessionConfig
-from letitroll.core.loop.session import Session
+from ..app.server import Lab
+from ..app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
+from ..core.config import SessionConfig
+from ..core.session.session import Session
+from .screenshot import CHROMIUM, CHROMIUM_ARGS
+from .traffic import measure_tab_traffic
 
 TURNS = 3
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")

@@ -13,12 +13,12 @@ from typing import IO, Any
 
 import numpy as np
 
-from letitroll.core.experiments.summary import RunSummary
-from letitroll.core.experiments.video import FollowCamera, VideoSettings, VideoWriter, filming
-from letitroll.core.files import atomic_writer, write_atomically
-from letitroll.core.loop.native import format_rows
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.loop.session import Session
+from ..core.files import atomic_writer, write_atomically
+from ..core.loop.native import format_rows
+from ..core.loop.recorder import Trajectory
+from ..core.session.session import Session
+from ..core.video import FollowCamera, VideoSettings, VideoWriter, filming
+from .summary import RunSummary
 
 
 def trajectory_header(n_sensors: int, n_motors: int) -> list[str]:
@@ -83,9 +83,7 @@ def run_experiment(
     seconds done, and KeyboardInterrupt is raised once the files are in place (the caller
     saves a snapshot to continue from).
     """
-    from letitroll.core.snapshot import (
-        RECENT_SECONDS,  # rows a snapshot keeps: the rest are forgotten
-    )
+    from ..core.snapshot import RECENT_SECONDS
 
     started = session.time
     out.mkdir(parents=True, exist_ok=True)

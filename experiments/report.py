@@ -13,20 +13,14 @@ from pathlib import Path
 import numpy as np
 from pydantic import BaseModel
 
-from letitroll.core.experiments.claims import claims_section, emergence_section
-from letitroll.core.experiments.eras import (
-    CONTROLLERS,
-    ERA_LABELS,
-    judgement,
-    matrix_section,
-    own_condition,
-)
-from letitroll.core.experiments.eras import case_key as era_case_key
-from letitroll.core.experiments.family import family_section
-from letitroll.core.experiments.paper import HEADLINE_WORDS, Experiment, extra_experiments
-from letitroll.core.experiments.results import Outcome, Results, values
-from letitroll.core.experiments.studies import Study, study_section
-from letitroll.core.files import write_atomically
+from ..core.files import write_atomically
+from .claims import claims_section, emergence_section
+from .eras import CONTROLLERS, ERA_LABELS, judgement, matrix_section, own_condition
+from .eras import case_key as era_case_key
+from .family import family_section
+from .paper import HEADLINE_WORDS, Experiment, extra_experiments
+from .results import Outcome, Results, values
+from .studies import Study, study_section
 
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"
 

@@ -12,14 +12,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from letitroll.core.config import N_MOTORS
-from letitroll.core.controllers.registry import RULES
-from letitroll.core.loop import closed_loop
-from letitroll.core.loop.native import ffi, lib, pointer
-from letitroll.core.world.robot import AXES
+from ..config import N_MOTORS
+from ..controllers.registry import RULES
+from ..loop import closed_loop
+from ..loop.native import ffi, lib, pointer
+from ..world.robot import AXES
 
 if TYPE_CHECKING:
-    from letitroll.core.loop.session_parts import SessionParts as Session
+    from .session_parts import SessionParts as Session
 
 Array = NDArray[np.float64]
 

@@ -15,14 +15,14 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from letitroll.core.config import SensorKind, SessionConfig
-from letitroll.core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
-from letitroll.core.experiments import lpz_measured
-from letitroll.core.experiments.end_to_end import measure_end_to_end, measure_start_up
-from letitroll.core.experiments.summary import summarise
-from letitroll.core.loop import closed_loop
-from letitroll.core.loop.batch import SessionBatch
-from letitroll.core.loop.session import Session
+from ..core.config import SensorKind, SessionConfig
+from ..core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
+from ..core.loop import closed_loop
+from ..core.session.batch import SessionBatch
+from ..core.session.session import Session
+from . import lpz_measured
+from .end_to_end import measure_end_to_end, measure_start_up
+from .summary import summarise
 
 WARMUP_SECONDS = 20.0  # let rolling emerge first, so both loops step a rolling sphere
 REPEATS = 3
@@ -241,8 +241,8 @@ def measure_video(seconds: float = 10.0) -> dict[str, Any]:
     import resource
     import tempfile
 
-    from letitroll.core.experiments.headless_run import film
-    from letitroll.core.experiments.video import VideoError, VideoSettings
+    from ..core.video import VideoError, VideoSettings
+    from .headless_run import film
 
     settings = VideoSettings()
     result: dict[str, Any] = {}

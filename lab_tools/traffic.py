@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import time
 
-from letitroll.app.server import Lab
-from letitroll.app.viewer_client import ReadingClient
+from ..app.server import Lab
+from .viewer_client import ReadingClient
 
 FILL_SPEED = 100.0  # fast-forward until every plot window is full
 PLOT_WINDOW_FILL_S = 200.0  # simulated seconds: more than the plots' three minutes

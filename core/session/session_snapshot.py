@@ -10,15 +10,15 @@ from typing import TYPE_CHECKING, TypeVar
 import mujoco
 import numpy as np
 
-from letitroll.core import snapshot as snapshot_format
-from letitroll.core.controllers.arrays import ControllerArrays
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.snapshot import Snapshot
-from letitroll.core.world.scene import SceneError
+from .. import snapshot as snapshot_format
+from ..controllers.arrays import ControllerArrays
+from ..loop.recorder import Trajectory
+from ..snapshot import Snapshot
+from ..world.scene import SceneError
 
 if TYPE_CHECKING:  # a session module imports this one when it saves or loads
-    from letitroll.core.config import SessionConfig
-    from letitroll.core.loop.session_parts import SessionParts as Session
+    from ..config import SessionConfig
+    from .session_parts import SessionParts as Session
 
 S = TypeVar("S", bound="Session")  # the class a snapshot is made again as
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from letitroll.core import metrics
+from ..core import metrics
 
 LPZ_COMMIT = "7e1ef15e"
 LPZ_DATE = "2026-12-16"

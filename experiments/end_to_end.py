@@ -18,8 +18,8 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.config import SensorConfig
-from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from ..core.config import SensorConfig
+from ..core.controllers.homeokinetic import HomeokineticConfig
 
 REPEATS = 2  # best of: a whole process is noisier than a kernel loop
 PEER_SIMULATIONS = {"plane": "sphericalrobot", "corridor": "sphere_corridor"}

@@ -13,16 +13,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.config import SensorKind, SessionConfig, merged_settings
-from letitroll.core.controllers.registry import controller_config
-from letitroll.core.experiments.figures import (
-    draw_basin,
-    draw_corridor,
-    draw_feedback,
-    draw_hills,
-    draw_trajectories,
-)
-from letitroll.core.experiments.judges import (
+from ..core.config import SensorKind, SessionConfig, merged_settings
+from ..core.controllers.registry import controller_config
+from .figures import draw_basin, draw_corridor, draw_feedback, draw_hills, draw_trajectories
+from .judges import (
     judge_basin_circling,
     judge_fewer_laps_than,
     judge_laps_in_a_row,
@@ -30,7 +24,7 @@ from letitroll.core.experiments.judges import (
     judge_straighter_than,
     judge_wells_escaped,
 )
-from letitroll.core.experiments.results import CaseResult, Outcome, Results, Verdict
+from .results import CaseResult, Outcome, Results, Verdict
 
 Judge = Callable[[list[CaseResult], Results], Verdict]  # (its runs, every run) -> verdict
 Draw = Callable[[Path, Outcome], None]  # draws one figure file

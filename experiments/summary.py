@@ -11,10 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from letitroll.core import metrics
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.loop.session import Session
-from letitroll.core.metrics_stream import BasinStream, CorridorStream, MotionStream, WellStream
+from ..core import metrics
+from ..core.loop.recorder import Trajectory
+from ..core.metrics_stream import BasinStream, CorridorStream, MotionStream, WellStream
+from ..core.session.session import Session
 
 SERIES_POINTS = 300  # rows kept of each time series in summary.json
 WorldStream = BasinStream | CorridorStream | WellStream

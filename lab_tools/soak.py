@@ -18,11 +18,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from letitroll.app.lab_benchmark import free_port
-from letitroll.app.server import Lab
-from letitroll.app.sim_thread import MAX_SPEED
-from letitroll.app.viewer_client import ReadingClient, stalled_client
-from letitroll.core.config import SessionConfig
+from ..app.server import Lab
+from ..app.sim_thread import MAX_SPEED
+from ..core.config import SessionConfig
+from .lab_benchmark import free_port
+from .viewer_client import ReadingClient, stalled_client
 
 WARMUP_S = 5.0  # compile and settle before the first memory reading
 

@@ -24,13 +24,13 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from letitroll.core.config import SensorKind, SessionConfig
-from letitroll.core.controllers.registry import DEFAULT_RULE, RULES, controller_config
-from letitroll.core.files import append_line, cut_torn_line, save_figure, write_atomically
+from ..core.config import SensorKind, SessionConfig
+from ..core.controllers.registry import DEFAULT_RULE, RULES, controller_config
+from ..core.files import append_line, cut_torn_line, save_figure, write_atomically
 
 if TYPE_CHECKING:  # the loop is imported when a sweep runs, not when the CLI reads a grid
-    from letitroll.core.loop.recorder import Trajectory
-    from letitroll.core.loop.session import Session
+    from ..core.loop.recorder import Trajectory
+    from ..core.session.session import Session
 
 PARAMETERS = ("scene", "controller", "preset", "sensors", "eps_c", "noise", "seed", "seconds")
 METRICS = (
@@ -160,7 +160,7 @@ def crashed_row(spec: RunSpec, error: Exception) -> dict[str, Any]:
 
 def finished_row(spec: RunSpec, session: Session, trajectory: Trajectory) -> dict[str, Any]:
     """The runs.csv row of a finished run: its parameters, metrics and status."""
-    from letitroll.core.experiments.summary import summarise
+    from .summary import summarise
 
     summary = summarise(session, trajectory, spec.seconds)
     row: dict[str, Any] = {"key": spec.key, **spec.model_dump()}
@@ -174,7 +174,7 @@ def finished_row(spec: RunSpec, session: Session, trajectory: Trajectory) -> dic
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec headless and return its runs.csv row; a crash becomes a row too."""
-    from letitroll.core.loop.session import Session
+    from ..core.session.session import Session
 
     try:
         session = Session(spec.config())
@@ -188,7 +188,7 @@ def run_batched(specs: Sequence[RunSpec]) -> Iterator[dict[str, Any]]:
     """The rows of ``specs`` run on MuJoCo's batch, as each batch finishes. A run whose
     config does not build is a crashed row; a batch that raises runs again one by one, so
     that only the run at fault becomes a crashed row."""
-    from letitroll.core.loop.batch import WAVE, run_many
+    from ..core.session.batch import WAVE, run_many
 
     configs, runnable = [], []
     for spec in specs:

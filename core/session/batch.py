@@ -19,11 +19,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from letitroll.core.config import SessionConfig
-from letitroll.core.loop import closed_loop
-from letitroll.core.loop.native import ffi, lib
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.loop.session import CHUNK_STEPS, PreparedCall, Session
+from ..config import SessionConfig
+from ..loop import closed_loop
+from ..loop.native import ffi, lib
+from ..loop.recorder import Trajectory
+from .session import CHUNK_STEPS, PreparedCall, Session
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # Control steps per batch call on long stretches: each call costs every run its Python set-up

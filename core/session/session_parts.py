@@ -12,12 +12,12 @@ from typing import Any, Protocol
 import mujoco
 import numpy as np
 
-from letitroll.core.config import SessionConfig
-from letitroll.core.controllers.arrays import ControllerArrays
-from letitroll.core.controllers.registry import Controller
-from letitroll.core.loop.emergence import EmergenceWatch
-from letitroll.core.loop.recorder import Recorder
-from letitroll.core.world.build import World
+from ..config import SessionConfig
+from ..controllers.arrays import ControllerArrays
+from ..controllers.registry import Controller
+from ..loop.emergence import EmergenceWatch
+from ..loop.recorder import Recorder
+from ..world.build import World
 
 
 class SessionParts(Protocol):

@@ -16,14 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from letitroll.core.config import SensorKind
-from letitroll.core.controllers.registry import LEARNING_RULE_NAMES as RULE_NAMES
-from letitroll.core.controllers.registry import controller_config
-from letitroll.core.experiments import lpz_measured
-from letitroll.core.experiments.judges import judge_none
-from letitroll.core.experiments.paper import Experiment
-from letitroll.core.experiments.results import Results, values
-from letitroll.core.files import save_figure
+from ..core.config import SensorKind
+from ..core.controllers.registry import LEARNING_RULE_NAMES as RULE_NAMES
+from ..core.controllers.registry import controller_config
+from ..core.files import save_figure
+from . import lpz_measured
+from .judges import judge_none
+from .paper import Experiment
+from .results import Results, values
 
 SEEDS = 5
 SECONDS = 10 * 60.0

@@ -15,25 +15,20 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
-from letitroll.core import metrics, metrics_shape
-from letitroll.core.controllers.registry import DEFAULT_RULE, controller_config
-from letitroll.core.experiments.eras import SEEDS as ERA_SEEDS
-from letitroll.core.experiments.eras import (
-    era_experiments,
-    is_twin,
-    judge_against_twins,
-    with_twins,
-)
-from letitroll.core.experiments.family import SEEDS as FAMILY_SEEDS
-from letitroll.core.experiments.family import family_experiments
-from letitroll.core.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS, Experiment
-from letitroll.core.experiments.report import write_report
-from letitroll.core.experiments.results import CaseResult, Results
-from letitroll.core.experiments.studies import STUDIES
-from letitroll.core.experiments.summary import summarise
-from letitroll.core.loop.batch import run_many
-from letitroll.core.loop.recorder import Trajectory
-from letitroll.core.loop.session import Session
+from ..core import metrics, metrics_shape
+from ..core.controllers.registry import DEFAULT_RULE, controller_config
+from ..core.loop.recorder import Trajectory
+from ..core.session.batch import run_many
+from ..core.session.session import Session
+from .eras import SEEDS as ERA_SEEDS
+from .eras import era_experiments, is_twin, judge_against_twins, with_twins
+from .family import SEEDS as FAMILY_SEEDS
+from .family import family_experiments
+from .paper import EXPERIMENTS, EXTRA_EXPERIMENTS, Experiment
+from .report import write_report
+from .results import CaseResult, Results
+from .studies import STUDIES
+from .summary import summarise
 
 # every claim in both eras, three controllers, each beside its frozen twin
 ERA_EXPERIMENTS = with_twins(era_experiments())

@@ -15,12 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from letitroll.core.config import ROBOT_PRESET_NAMES
-from letitroll.core.controllers.registry import controller_config
-from letitroll.core.experiments.paper import EXPERIMENTS, SET_A, SET_B, Experiment
-from letitroll.core.experiments.results import Results, values
-from letitroll.core.experiments.studies import describe_p, mann_whitney_p
-from letitroll.core.metrics import EMERGENCE_SPEED, Emergence, judge_emergence, window_times
+from ..core.config import ROBOT_PRESET_NAMES
+from ..core.controllers.registry import controller_config
+from ..core.metrics import EMERGENCE_SPEED, Emergence, judge_emergence, window_times
+from .paper import EXPERIMENTS, SET_A, SET_B, Experiment
+from .results import Results, values
+from .statistics import describe_p, mann_whitney_p
 
 SEEDS = 10
 MAX_SECONDS = 20 * 60.0  # the 200 and 60 min free-space runs are cut to this here

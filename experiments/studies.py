@@ -14,16 +14,11 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.config import SensorKind
-from letitroll.core.experiments.judges import judge_none
-from letitroll.core.experiments.paper import SET_A, SET_B, Experiment
-from letitroll.core.experiments.results import Results, values
-from letitroll.core.experiments.statistics import (  # noqa: F401 (callers import them here)
-    compare,
-    describe_p,
-    effect_cell,
-    mann_whitney_p,
-)
+from ..core.config import SensorKind
+from .judges import judge_none
+from .paper import SET_A, SET_B, Experiment
+from .results import Results, values
+from .statistics import compare, describe_p, effect_cell
 
 
 class Variant(BaseModel):

@@ -10,18 +10,7 @@ import math
 
 import numpy as np
 
-from letitroll.core.experiments import lpz_measured
-from letitroll.core.experiments.eras import (
-    CONTROLLERS,
-    ERA_LABELS,
-    case_key,
-    conditions,
-    twin_emergence,
-    twin_key,
-)
-from letitroll.core.experiments.results import CaseResult, Results, values
-from letitroll.core.experiments.statistics import compare, describe_p, effect_cell
-from letitroll.core.metrics import (
+from ..core.metrics import (
     EMERGENCE_SPEED,
     EMERGENCE_STEP,
     EMERGENCE_SUSTAIN_S,
@@ -30,7 +19,7 @@ from letitroll.core.metrics import (
     TWIN_PERCENTILE,
     Emergence,
 )
-from letitroll.core.metrics_shape import (
+from ..core.metrics_shape import (
     INVOLVED_COMPONENT,
     JUMP_LEAD,
     JUMP_LIFT,
@@ -39,6 +28,10 @@ from letitroll.core.metrics_shape import (
     ONE_AXIS_DEGREES,
     SYNCHRONY,
 )
+from . import lpz_measured
+from .eras import CONTROLLERS, ERA_LABELS, case_key, conditions, twin_emergence, twin_key
+from .results import CaseResult, Results, values
+from .statistics import compare, describe_p, effect_cell
 
 # LpzRobots' sphere on its plane (studies.py's Fig. 4 note: InvertMotorNStep sets A and B,
 # 10 seeds x 20 min): its mean speeds ranged over these, in diameters per second.

@@ -16,31 +16,20 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from letitroll.core.config import (
-    N_MOTORS,
-    RuleConfig,
-    SensorKind,
-    SessionConfig,
-    sensitivity_problem,
-)
-from letitroll.core.controllers.arrays import ControllerArrays
-from letitroll.core.controllers.registry import (
-    RULES,
-    Controller,
-    controller_config,
-    draws_per_step,
-    state_width,
-)
-from letitroll.core.loop import closed_loop, readout, servo
-from letitroll.core.loop.emergence import EmergenceWatch
-from letitroll.core.loop.native import lib, pointer
-from letitroll.core.loop.readout import Poses, Status, push_velocity
-from letitroll.core.loop.recorder import Recorder, Trajectory
-from letitroll.core.world.build import World, build_world
-from letitroll.core.world.robot import MASS_GEOM_GROUP
+from ..config import N_MOTORS, RuleConfig, SensorKind, SessionConfig, sensitivity_problem
+from ..controllers.arrays import ControllerArrays
+from ..controllers.registry import RULES, Controller, controller_config, draws_per_step, state_width
+from ..loop import closed_loop, servo
+from ..loop.emergence import EmergenceWatch
+from ..loop.native import lib, pointer
+from ..loop.recorder import Recorder, Trajectory
+from ..world.build import World, build_world
+from ..world.robot import MASS_GEOM_GROUP
+from . import readout
+from .readout import Poses, Status, push_velocity
 
 if TYPE_CHECKING:  # the snapshot document is imported when a snapshot is made or read
-    from letitroll.core.snapshot import Snapshot, ViewerBuffers
+    from ..snapshot import Snapshot, ViewerBuffers
 
 CHUNK_STEPS = 1000  # control steps per call of the compiled loop on long stretches
 
@@ -341,14 +330,14 @@ class Session:
     # -------------------------------------------------------------- snapshots
     def snapshot(self, viewer: ViewerBuffers | None = None) -> Snapshot:
         """Everything needed to resume this session exactly (session_snapshot.py)."""
-        from letitroll.core.loop.session_snapshot import snapshot_of
+        from .session_snapshot import snapshot_of
 
         return snapshot_of(self, viewer)
 
     @classmethod
     def from_snapshot(cls, snapshot: Snapshot) -> Session:
         """A new session in exactly the state ``snapshot`` holds (session_snapshot.py)."""
-        from letitroll.core.loop.session_snapshot import session_from
+        from .session_snapshot import session_from
 
         return session_from(snapshot, cls)
 

@@ -25,9 +25,9 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from letitroll.core.files import PART_SUFFIX, part_path
-from letitroll.core.world.appearance import plain_colour
-from letitroll.core.world.terrain import HeightMap, relief_colour
+from .files import PART_SUFFIX, part_path
+from .world.appearance import plain_colour
+from .world.terrain import HeightMap, relief_colour
 
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, as the lab's camera
 GRID_HALF = 10  # grid lines (one per diameter) drawn this many each side of the sphere
