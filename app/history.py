@@ -108,6 +108,7 @@ class History:
         self.emergence = EmergenceWatch(robots, diameter)
         self._path = np.zeros(R)
         self._last_xy: Array | None = None
+        self.version = 0  # counts the changes: the publisher re-sends the plots when it moves
 
     def feed(self, rows: Trajectory, status: Status) -> None:
         """Add the rows recorded since the last call and a snapshot of the learning state."""
@@ -132,6 +133,7 @@ class History:
                      extra.ravel()]
                 )  # fmt: skip
                 self._learning.extend(np.array([status.time]), learning[None])
+            self.version += 1
 
     def plot_data(self) -> PlotData:
         """Copies of the plotted series (speed from path length over each kept interval)."""
@@ -188,6 +190,7 @@ class History:
             self._path = np.asarray(buffers.path, dtype=float)
             self._last_xy = None if buffers.last_xy is None else np.asarray(buffers.last_xy)
             self.emergence.times = list(buffers.emergence)
+            self.version += 1
 
     def _series(self) -> dict[str, ThinnedSeries]:
         return {"rows": self._rows, "learning": self._learning, "trail": self._trail}

@@ -125,7 +125,7 @@ class Lab:
         self.publish_errors = 0  # exceptions the publisher survived (bench --soak counts them)
         self._world_version = -1
         self._layout: Layout | None = None
-        self._plotted_step = -1
+        self._plotted: tuple[int, int, int] | None = None
         self._camera: tuple[str, float] | None = None  # (mode, follow distance) last applied
         self._next_plot = 0.0  # monotonic time the plots may be sent again
         self._next_trail = 0.0  # and the trails
@@ -235,7 +235,7 @@ class Lab:
                     layout.robot_count, layout.n_sensors, frame.status.C.shape[1], rule,
                     diameter=2.0 * frame.radius,
                 )  # fmt: skip
-            self._plotted_step = -1
+            self._plotted = None
         self.scene.show(frame.poses)
         self._record_frame(frame, robot, camera, tick)
         self.scene.keep_ground_under(frame.poses.centre[robot])
@@ -283,9 +283,11 @@ class Lab:
         PLOT_BYTES_PER_SECOND and TRAIL_BYTES_PER_SECOND of them; poses go on at 30 Hz."""
         history, now = self.sim.history, time.monotonic()
         shape = (history.robots, history.n, history.m)
-        fresh = frame.status.step_count != self._plotted_step
-        if fresh and shape == self.plots.shape and now >= self._next_plot:
-            self._plotted_step = frame.status.step_count
+        # what the plots show: a snapshot loaded while paused keeps the step count of the
+        # frame that announced it, so the history's own changes count too
+        shown = (frame.status.step_count, id(history), history.version)
+        if shown != self._plotted and shape == self.plots.shape and now >= self._next_plot:
+            self._plotted = shown
             data = history.plot_data()
             with self.server.atomic():
                 self.plots.show(data, robot)

@@ -31,6 +31,44 @@ if TYPE_CHECKING:  # the lab's fixtures import the app when a lab test asks for 
 
 ROOT = Path(__file__).resolve().parent.parent  # the checkout under test
 
+
+def missing_from_install(root: Path, installed: Path) -> list[str]:
+    """The package's modules under ``root`` that the installed package ``installed`` lacks.
+
+    The editable install is strict (a tree of links, one per file, that pyright and editors
+    read): a module added since the install has no link, and importing it fails with a bare
+    ModuleNotFoundError. Empty when the package is imported from the checkout itself."""
+    if installed.resolve() == root:
+        return []
+    skipped = {"tests", "tools", "build", ".venv", ".git"}
+    return sorted(
+        str(path.relative_to(root))
+        for path in root.rglob("*.py")
+        if not skipped & set(path.relative_to(root).parts)
+        and path.name != "setup.py"
+        and not (installed / path.relative_to(root)).exists()
+    )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Stops at once, in one line, when the install predates a module of the checkout."""
+    import letitroll
+
+    installed = Path(letitroll.__file__).parent
+    if (installed / "__init__.py").resolve() != ROOT / "__init__.py":
+        pytest.exit(
+            f"letitroll is installed from {installed.resolve()}, not from {ROOT}: "
+            "run `make test-fast` here, which installs this checkout",
+            returncode=4,
+        )
+    missing = missing_from_install(ROOT, installed)
+    if missing:
+        pytest.exit(f"the editable install has no link to {', '.join(missing[:3])}"
+                    f"{' ...' if len(missing) > 3 else ''} (added since it was made): run "
+                    "`make test-fast` (or any make target), which installs it again",
+                    returncode=4)  # fmt: skip
+
+
 # Scenes as inline MJCF, written to a temporary file by the fixtures below (robots are added in
 # code, so a scene is terrain only).
 ALL_GEOMS_XML = """

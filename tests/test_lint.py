@@ -5,7 +5,6 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -35,15 +34,18 @@ def test_ruff_passes_in_a_clone_whose_folder_is_no_python_name(tmp_path: Path, f
         assert done.returncode == 0, done.stdout + done.stderr
 
 
-def test_every_package_folder_is_a_python_name_and_listed() -> None:
+def test_every_package_folder_is_a_python_name_and_found() -> None:
     """What N999 no longer checks on __init__.py: each package folder is an identifier and
-    installs under the name pyproject gives it."""
-    listed = set(
-        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
-    )
+    is one of the packages setup.py finds (every folder with an __init__.py, but tests/ and
+    tools/), so it installs as letitroll.<folder>."""
+    from setuptools import find_packages
+
+    found = set(find_packages(where=str(ROOT), exclude=["tests", "tests.*", "tools", "tools.*",
+                                                       "build", "build.*"]))  # fmt: skip
     for init in tracked_files():
-        if Path(init).name != "__init__.py" or Path(init).parts[0] == "tests":
+        if Path(init).name != "__init__.py" or Path(init).parts[0] in ("tests", "tools"):
             continue
         parts = Path(init).parent.parts
         assert all(part.isidentifier() for part in parts), init
-        assert ".".join(["letitroll", *parts]) in listed, init
+        if parts:
+            assert ".".join(parts) in found, init
