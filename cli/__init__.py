@@ -1,7 +1,9 @@
 """The ``letitroll`` command line: run, bench, reproduce, sweep and serve.
 
-A package above ``letitroll.core`` and ``letitroll.app``: the core never imports the lab, and
-the lab's viser is loaded only by the commands that serve it (``serve``, ``bench --lab``).
+A package above every other layer (``core``, ``experiments``, ``app``, ``lab_tools``): the core
+never imports the lab, and the lab and its viser are loaded only by the commands that need
+them: ``serve`` imports ``letitroll.app``, ``bench --lab`` and ``bench --soak`` import
+``letitroll.lab_tools``, which imports the lab.
 """
 
 import os
