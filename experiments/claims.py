@@ -29,7 +29,15 @@ from ..core.metrics_shape import (
     SYNCHRONY,
 )
 from . import lpz_measured
-from .eras import CONTROLLERS, ERA_LABELS, case_key, conditions, twin_emergence, twin_key
+from .eras import (
+    CONTROLLERS,
+    ERA_LABELS,
+    TWIN_TOO,
+    case_key,
+    conditions,
+    twin_emergence,
+    twin_key,
+)
 from .results import CaseResult, Results, values
 from .statistics import compare, describe_p, effect_cell
 
@@ -44,6 +52,19 @@ def _label(era: str, controller: str) -> str:
 
 def _runs(results: Results, era: str, controller: str, experiment: str) -> list[CaseResult]:
     return results.get(case_key(era, controller, experiment), [])
+
+
+def _twins(results: Results, era: str, controller: str, experiment: str) -> list[CaseResult]:
+    return results.get(twin_key(case_key(era, controller, experiment)), [])
+
+
+def _with_twin(ok: bool, twin_ok: bool | None) -> str:
+    """A row's verdict beside its frozen twin's: the twin meeting the claim too is said."""
+    if not ok:
+        return "fails"
+    if twin_ok is None:
+        return "holds (no frozen twin ran)"
+    return f"holds; {TWIN_TOO}" if twin_ok else "holds; the frozen twin does not"
 
 
 def _present(results: Results) -> list[tuple[str, str]]:
@@ -148,8 +169,9 @@ def balancing_section(results: Results) -> list[str]:
         "the stretches of 10 s or more.",
         "",
         "| condition | IR: share | IR: stretches >= 10 s per 10 min, longest (s) | axis: "
-        "share | axis: stretches, longest | p (share) | Cliff's delta [95 %] | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        "share | axis: stretches, longest | p (share) | Cliff's delta [95 %] | frozen twin: "
+        "IR / axis share, p | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
@@ -167,15 +189,59 @@ def balancing_section(results: Results) -> list[str]:
         compared = compare(*shares)
         p = compared.p
         ok = np.nanmean(shares[0]) > np.nanmean(shares[1]) and p < 0.05
-        verdict = "holds" if ok else "fails"
+        twin_shares = [
+            values(_twins(results, era, controller, e), "balancing_share")
+            for e in ("corridor_ir", "corridor_axis")
+        ]
+        twin_ok = None
+        twin_cell = "-"
+        if all(len(t) for t in twin_shares):
+            twin_p = compare(*twin_shares).p
+            twin_ok = bool(
+                np.nanmean(twin_shares[0]) > np.nanmean(twin_shares[1]) and twin_p < 0.05
+            )
+            twin_cell = (
+                f"{np.nanmean(twin_shares[0]):.3f} / {np.nanmean(twin_shares[1]):.3f}, p "
+                f"{describe_p(twin_p)}"
+            )
         if ok:
             holds.append(_label(era, controller))
         lines.append(
             f"| {_label(era, controller)} | {' | '.join(cells)} | {describe_p(p)} | "
-            f"{effect_cell(compared.delta, compared.delta_ci)} | {verdict} |"
+            f"{effect_cell(compared.delta, compared.delta_ci)} | {twin_cell} | "
+            f"{_with_twin(ok, twin_ok)} |"
         )
     lines += ["", f"- Verdict: holds under {'; '.join(holds) or 'none'}.", ""]
     return lines
+
+
+def _modes_reading(runs: list[CaseResult]) -> tuple[list[str], bool]:
+    """A modes row's cells (one axis, two, equal footing, not kept, axis changes, airborne
+    and jumps per 10 min, jump heights) and whether the claim holds in these runs."""
+    shares = {
+        key: np.nanmean(values(runs, key))
+        for key in ("one_axis_share", "two_axis_share", "three_axis_share")
+    }
+    wandering = np.nanmean(values(runs, "wandering_share"))
+    switch = np.nanmean(values(runs, "axis_switch_rate"))
+    heights = np.array([h for r in runs for h in r.summary.get("jump_heights", [])])
+    airborne = sum(r.summary.get("airborne_count", 0) for r in runs)
+    minutes = sum(r.summary["seconds"] for r in runs) / 60 or math.nan
+    jumped = sum(bool(r.summary.get("jump_count")) for r in runs)
+    one, three = shares["one_axis_share"], shares["three_axis_share"]
+    ok = bool(one >= 0.05 and three >= 0.05 and jumped >= len(runs) / 2)
+    height = f"{np.median(heights):.2f}, {heights.max():.2f}" if len(heights) else "-"
+    cells = [
+        f"{one:.2f}",
+        f"{shares['two_axis_share']:.2f}",
+        f"{three:.2f}",
+        f"{wandering:.2f}",
+        f"{switch:.2f}",
+        f"{10 * airborne / minutes:.1f}",
+        f"{10 * len(heights) / minutes:.1f}",
+        height,
+    ]
+    return cells, ok
 
 
 def modes_section(results: Results) -> list[str]:
@@ -204,33 +270,23 @@ def modes_section(results: Results) -> list[str]:
         "",
         "| condition | sensors | one axis | two axes | equal footing | axis not kept | "
         "one-axis axis changes per window | airborne per 10 min | jumps per 10 min | jump "
-        "height (d): median, max | verdict |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "height (d): median, max | frozen twin: one axis, equal footing, jumps per 10 min | "
+        "verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
         for experiment, sensors in (("free_axis", "axis"), ("free_ir", "ir")):
             runs = _runs(results, era, controller, experiment)
-            shares = {
-                key: np.nanmean(values(runs, key))
-                for key in ("one_axis_share", "two_axis_share", "three_axis_share")
-            }
-            wandering = np.nanmean(values(runs, "wandering_share"))
-            switch = np.nanmean(values(runs, "axis_switch_rate"))
-            heights = np.array([h for r in runs for h in r.summary.get("jump_heights", [])])
-            airborne = sum(r.summary.get("airborne_count", 0) for r in runs)
-            minutes = sum(r.summary["seconds"] for r in runs) / 60 or math.nan
-            jumped = sum(bool(r.summary.get("jump_count")) for r in runs)
-            one, three = shares["one_axis_share"], shares["three_axis_share"]
-            ok = one >= 0.05 and three >= 0.05 and jumped >= len(runs) / 2
+            cells, ok = _modes_reading(runs)
+            twins = _twins(results, era, controller, experiment)
+            twin_cells, twin_ok = _modes_reading(twins) if twins else ([], None)
+            twin_cell = f"{twin_cells[0]}, {twin_cells[2]}, {twin_cells[6]}" if twin_cells else "-"
             if ok:
                 holds.append(f"{_label(era, controller)} ({sensors})")
-            height = f"{np.median(heights):.2f}, {heights.max():.2f}" if len(heights) else "-"
             lines.append(
-                f"| {_label(era, controller)} | {sensors} | {one:.2f} | "
-                f"{shares['two_axis_share']:.2f} | {three:.2f} | {wandering:.2f} | "
-                f"{switch:.2f} | {10 * airborne / minutes:.1f} | "
-                f"{10 * len(heights) / minutes:.1f} | {height} | {'holds' if ok else 'fails'} |"
+                f"| {_label(era, controller)} | {sensors} | {' | '.join(cells)} | {twin_cell} | "
+                f"{_with_twin(ok, twin_ok)} |"
             )
     lines += [
         "",
@@ -239,6 +295,18 @@ def modes_section(results: Results) -> list[str]:
         "",
     ]
     return lines
+
+
+def _basin_reading(runs: list[CaseResult]) -> tuple[list[str], bool]:
+    """A basin row's cells (seeds that circled, ratio, mode shares) and whether it holds."""
+    ratio = values(runs, "centrifugal_ratio")
+    finite = ratio[np.isfinite(ratio)]
+    one = np.nanmean(values(runs, "one_axis_share"))
+    three = np.nanmean(values(runs, "three_axis_share"))
+    mixed = np.nanmean(values(runs, "two_axis_share"))
+    ok = bool(len(finite) > 0 and np.mean(finite) < 0.5 and three + mixed > one)
+    spread = f"{finite.mean():.2f} ({finite.min():.2f}-{finite.max():.2f})" if len(finite) else "-"
+    return [f"{len(finite)}/{len(runs)}", spread, f"{one:.2f}", f"{three:.2f}", f"{mixed:.2f}"], ok
 
 
 def basin_section(results: Results) -> list[str]:
@@ -261,26 +329,20 @@ def basin_section(results: Results) -> list[str]:
         "that (under 0.5).",
         "",
         "| condition | seeds that circled | centrifugal ratio: mean (range) | one axis | "
-        "equal footing | two axes | verdict |",
-        "|---|---|---|---|---|---|---|",
+        "equal footing | two axes | frozen twin: seeds that circled, ratio | verdict |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
-        runs = _runs(results, era, controller, "basin_axis")
-        ratio = values(runs, "centrifugal_ratio")
-        finite = ratio[np.isfinite(ratio)]
-        one = np.nanmean(values(runs, "one_axis_share"))
-        three = np.nanmean(values(runs, "three_axis_share"))
-        mixed = np.nanmean(values(runs, "two_axis_share"))
-        ok = len(finite) > 0 and np.mean(finite) < 0.5 and three + mixed > one
+        cells, ok = _basin_reading(_runs(results, era, controller, "basin_axis"))
+        twins = _twins(results, era, controller, "basin_axis")
+        twin_cells, twin_ok = _basin_reading(twins) if twins else ([], None)
+        twin_cell = f"{twin_cells[0]}, {twin_cells[1]}" if twin_cells else "-"
         if ok:
             holds.append(_label(era, controller))
-        spread = (
-            f"{finite.mean():.2f} ({finite.min():.2f}-{finite.max():.2f})" if len(finite) else "-"
-        )
+        verdict = _with_twin(ok, twin_ok) if cells[0][0] != "0" else "-"
         lines.append(
-            f"| {_label(era, controller)} | {len(finite)}/{len(runs)} | {spread} | {one:.2f} | "
-            f"{three:.2f} | {mixed:.2f} | {'holds' if ok else 'fails' if len(finite) else '-'} |"
+            f"| {_label(era, controller)} | {' | '.join(cells)} | {twin_cell} | {verdict} |"
         )
     lines += [
         "",
@@ -308,28 +370,47 @@ def speed_section(results: Results) -> list[str]:
         f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP 3.91, Sox "
         "1.22 (axis sensors, family table).",
         "",
-        "| condition | sensors | mean speed (d/s) | fastest second (d/s) | path (d) | net "
-        "displacement (d) | minutes | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        "| condition | sensors | mean speed (d/s) | frozen twin (d/s) | p | Cliff's delta "
+        "[95 %] | fastest second (d/s) | path (d) | net displacement (d) | minutes | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     holds = []
     for era, controller in present:
         for experiment, sensors in (("free_axis", "axis"), ("free_ir", "ir")):
             runs = _runs(results, era, controller, experiment)
             speed = values(runs, "mean_speed")
-            ok = np.nanmedian(speed) >= low
+            twin_speed = values(_twins(results, era, controller, experiment), "mean_speed")
+            compared = compare(speed, twin_speed)
+            fast = bool(np.nanmedian(speed) >= low)
+            above_twin = bool(
+                len(twin_speed) and np.nanmedian(speed) > np.nanmedian(twin_speed)
+                and compared.p < 0.05
+            )  # fmt: skip
+            ok = fast and above_twin
             if ok:
                 holds.append(f"{_label(era, controller)} ({sensors})")
+            verdict = (
+                "holds"
+                if ok
+                else "fails: no faster than the frozen twin"
+                if fast and len(twin_speed)
+                else "fails"
+            )
+            twin_cell = f"{np.nanmean(twin_speed):.2f}" if len(twin_speed) else "-"
             lines.append(
                 f"| {_label(era, controller)} | {sensors} | {np.nanmean(speed):.2f} | "
+                f"{twin_cell} | {describe_p(compared.p)} | "
+                f"{effect_cell(compared.delta, compared.delta_ci)} | "
                 f"{np.nanmean(values(runs, 'max_speed_1s')):.2f} | "
                 f"{np.nanmean(values(runs, 'path_length')):.0f} | "
                 f"{np.nanmean(values(runs, 'net_displacement')):.0f} | "
-                f"{runs[0].summary['seconds'] / 60:.3g} | {'holds' if ok else 'fails'} |"
+                f"{runs[0].summary['seconds'] / 60:.3g} | {verdict} |"
             )
     lines += [
         "",
-        f"- Verdict (median speed at least LpzRobots' lowest, {low} d/s): holds under "
+        f"- Verdict (median speed at least LpzRobots' lowest, {low} d/s, and above the frozen "
+        "twins' median, Mann-Whitney p < 0.05 over seeds; Cliff's delta of learner over twin "
+        "with its 95 % bootstrap interval): holds under "
         f"{'; '.join(holds) or 'none'}.",
         "",
     ]

@@ -10,6 +10,7 @@ paper's rule only, and its verdict line names them; InvertMotorNStep runs its se
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
@@ -18,8 +19,9 @@ import numpy as np
 from ..core.config import ROBOT_PRESET_NAMES
 from ..core.controllers.registry import controller_config
 from ..core.metrics import EMERGENCE_SPEED, Emergence, judge_emergence, window_times
+from .judges import key_measure, seed_measures
 from .paper import EXPERIMENTS, SET_A, SET_B, Experiment
-from .results import Results, values
+from .results import Results, Verdict, values
 from .statistics import describe_p, mann_whitney_p
 
 SEEDS = 10
@@ -35,10 +37,12 @@ CONTROLLERS: tuple[tuple[str, str, dict[str, Any] | None, float | None], ...] = 
     ("set_b", "InvertMotorNStep set B", SET_B, None),
 )
 ERA_LABELS = {"lpzrobots": "today's sphere", "paper2006": "2006 sphere"}
-# Claims that compare two experiments (their judges say which way): (metric, the other).
-COMPARED: dict[str, tuple[str, str]] = {
-    "free_ir": ("straightness", "free_axis"),  # IR straighter than axis
-    "corridor_axis": ("longest_lap_run", "corridor_ir"),  # axis fewer laps than IR
+# Claims that compare two experiments, with the experiment compared against: the comparison
+# tests the judge's own headline measure per seed (judges.KEY_MEASURES: Fig. 4 the mean
+# net/path at Fig. 2's scale, Fig. 5 top the longest run of laps), which way the judge says.
+COMPARED: dict[str, str] = {
+    "free_ir": "free_axis",  # IR straighter than axis
+    "corridor_axis": "corridor_ir",  # axis fewer laps than IR
 }
 
 
@@ -105,6 +109,53 @@ def judge_against_twins(results: Results) -> None:
                 speeds,
             )
             summary.update(judged.fields())
+
+
+TWIN_TOO = "the frozen twin does it too: not evidence of learning"
+
+
+@dataclass(frozen=True)
+class TwinReading:
+    """A claim's judge applied to the frozen twins of its runs, beside the learners'."""
+
+    verdict: str
+    numbers: str
+    measure: str  # the judge's headline measure, in words
+    learner: float
+    twin: float
+
+    @property
+    def too(self) -> bool:
+        """The twin meets the judge as well: the claim is not evidence of learning."""
+        return self.verdict == "reproduced"
+
+    def values_words(self) -> str:
+        """'laps in a row: learner 0.57, frozen twin 0.12' ('' without a measure)."""
+        if not self.measure:
+            return ""
+        return f"{self.measure}: learner {self.learner:.2f}, frozen twin {self.twin:.2f}"
+
+
+def twin_judge(judge: Any, results: Results) -> Any:
+    """The judge pointed at twins: one comparing with another experiment compares with that
+    experiment's frozen twin (when it ran)."""
+    if isinstance(judge, partial) and "other" in judge.keywords:
+        other = twin_key(judge.keywords["other"])
+        if other in results:
+            return partial(judge.func, *judge.args, **{**judge.keywords, "other": other})
+    return judge
+
+
+def twin_reading(results: Results, key: str, judge: Any) -> TwinReading | None:
+    """The judge's verdict and headline measure on the frozen twins of the runs under
+    ``key``, beside the learners' measure; None when no twin ran."""
+    runs, twins = results.get(key, []), results.get(twin_key(key), [])
+    if not twins:
+        return None
+    verdict: Verdict = twin_judge(judge, results)(twins, results)
+    measure, learner = key_measure(judge, runs)
+    _, twin = key_measure(judge, twins)
+    return TwinReading(verdict[0], verdict[1], measure, learner, twin)
 
 
 def twin_emergence(runs: list[Any]) -> list[Emergence]:
@@ -224,17 +275,29 @@ def era_experiments(experiments: tuple[Experiment, ...] = EXPERIMENTS) -> list[E
     return cases
 
 
-def comparison(results: Results, era: str, controller: str, experiment: str) -> str:
-    """'a against b, p x' for a claim that compares two experiments, else ''."""
-    if experiment not in COMPARED:
+def compared_samples(
+    results: Results, experiment: Experiment, era: str, controller: str
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The per-seed headline measures of a comparing claim and of the experiment it compares
+    against, under one condition (None for a claim that compares nothing or did not run)."""
+    if experiment.key not in COMPARED:
+        return None
+    runs = results.get(case_key(era, controller, experiment.key), [])
+    others = results.get(case_key(era, controller, COMPARED[experiment.key]), [])
+    if not runs or not others:
+        return None
+    return seed_measures(experiment.judge, runs), seed_measures(experiment.judge, others)
+
+
+def comparison(results: Results, experiment: Experiment, era: str, controller: str) -> str:
+    """'measure a vs b, p x' for a claim that compares two experiments, else ''."""
+    samples = compared_samples(results, experiment, era, controller)
+    if samples is None:
         return ""
-    metric, other = COMPARED[experiment]
-    a = values(results.get(case_key(era, controller, experiment), []), metric)
-    b = values(results.get(case_key(era, controller, other), []), metric)
-    if not len(a) or not len(b):
-        return ""
+    a, b = samples
+    words, _ = key_measure(experiment.judge, [])
     p = mann_whitney_p(a, b)
-    return f"{np.nanmean(a):.2f} vs {np.nanmean(b):.2f}, p {describe_p(p)}"
+    return f"{words} {np.nanmean(a):.2f} vs {np.nanmean(b):.2f}, p {describe_p(p)}"
 
 
 def verdict_cell(
@@ -256,17 +319,35 @@ def judgement(
         return "not run", "not run", ""
     judge = _rebound(experiment, era, controller)
     verdict, numbers = judge(runs, results)
-    compared = comparison(results, era, controller, experiment.key)
+    compared = comparison(results, experiment, era, controller)
+    samples = compared_samples(results, experiment, era, controller)
     # a comparison only holds when the difference is significant (p < 0.05) as well
-    if compared and verdict == "reproduced":
-        metric_name, other = COMPARED[experiment.key]
-        a = values(runs, metric_name)
-        b = values(results.get(case_key(era, controller, other), []), metric_name)
-        if not mann_whitney_p(a, b) < 0.05:
-            verdict = "partly reproduced"
+    if samples is not None and verdict == "reproduced" and not mann_whitney_p(*samples) < 0.05:
+        verdict = "partly reproduced"
     short = {"reproduced": "holds", "partly reproduced": "partly", "not reproduced": "fails"}
-    text = short.get(verdict, verdict)
-    return verdict, text + (f" ({compared})" if compared else ""), numbers
+    text = short.get(verdict, verdict) + (f" ({compared})" if compared else "")
+    twin = twin_reading(results, key, judge)
+    if twin is not None:
+        text += f"; {twin.values_words() or 'frozen twin ' + twin.verdict}"
+        if twin.too and verdict in ("reproduced", "partly reproduced"):
+            text += f"; {TWIN_TOO}"
+        numbers += f"; frozen twin (same seeds, learning frozen): {twin.verdict}; {twin.numbers}"
+    return verdict, text, numbers
+
+
+def settings_words(case: Experiment) -> str:
+    """A case's settings in a few words: robot, rule and rates, noise, seeds' length."""
+    config = case.config(0)
+    rule = config.controller
+    rates = ", ".join(
+        f"{name} {getattr(rule, field):g}"
+        for name, field in (("eps_C", "eps_c"), ("eps_A", "eps_a"))
+        if isinstance(getattr(rule, field, None), float)
+    )
+    return (
+        f"{config.robot_preset}, {rule.rule} {rates}, noise {config.sensors.noise:g}, "
+        f"{case.sensors} sensors"
+    )
 
 
 def matrix_section(
@@ -302,13 +383,25 @@ def matrix_section(
         f"first row, rolling comes from learning, compares the {LEARNING_METRIC[1]} of "
         f"learner and twin in free space with axis sensors ({LEARNING_EXPERIMENT}): it holds "
         "when the learner is faster at p < 0.05, and says so when the twin rolls too (at "
-        f"{EMERGENCE_SPEED:g} d/s or faster).",
+        f"{EMERGENCE_SPEED:g} d/s or faster). Each cell ends with its settings in brackets "
+        "(robot, rule and rates, sensor noise, sensors) and gives the frozen twin's value of "
+        "the judge's headline measure beside the learner's; a claim the twin meets too says "
+        f"'{TWIN_TOO}'. The comparing claims (Fig. 4, Fig. 5 top) test that headline measure "
+        "per seed (Fig. 4: mean net/path at Fig. 2's scale, windows of 1,000 d of path or "
+        "more; Fig. 5 top: the longest run of laps), as their judges do.",
         "",
         f"| claim | {header} |",
         "|---|" + "---|" * len(present),
     ]
     learning = [learning_cell(results, era, controller) for era, controller in present]
-    lines.append("| rolling comes from learning | " + " | ".join(c for _, c in learning) + " |")
+    free = {c.key: c for c in era_experiments(tuple(e for e in EXPERIMENTS
+                                                    if e.key == LEARNING_EXPERIMENT))}  # fmt: skip
+    learning_cells = [
+        f"{cell} [{settings_words(free[case_key(*c, LEARNING_EXPERIMENT)])}]"
+        if verdict != "not run" else cell
+        for c, (verdict, cell) in zip(present, learning, strict=True)
+    ]  # fmt: skip
+    lines.append("| rolling comes from learning | " + " | ".join(learning_cells) + " |")
     holds_by_era: dict[str, int] = {}
     summary_lines = [
         "- Rolling comes from learning: holds under "
@@ -319,11 +412,13 @@ def matrix_section(
                      if v == "not reproduced") or "none")
         + "."
     ]  # fmt: skip
+    cases = {c.key: c for c in era_experiments(experiments)}
     for experiment in experiments:
         cells, holds, fails = [], [], []
         for era, controller in present:
             verdict, text = verdict_cell(results, experiment, era, controller)
-            cells.append(text)
+            case = cases[case_key(era, controller, experiment.key)]
+            cells.append(f"{text} [{settings_words(case)}]" if verdict != "not run" else text)
             label = f"{next(c[1] for c in CONTROLLERS if c[0] == controller)}, {ERA_LABELS[era]}"
             if verdict == "reproduced":
                 holds.append(label)

@@ -21,6 +21,7 @@ from ..core.controllers.registry import LEARNING_RULE_NAMES as RULE_NAMES
 from ..core.controllers.registry import controller_config
 from ..core.files import save_figure
 from . import lpz_measured
+from .eras import twin_key
 from .judges import judge_none
 from .paper import Experiment
 from .results import Results, values
@@ -107,7 +108,9 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
         "each rule's default parameters (`homeokinetic` is the paper's rule, `invertmotornstep` "
         "the authors' LpzRobots controller at its stock set B, `sox` its successor from 'The "
         "Playful Machine', `dep` differential extrinsic plasticity). Mean ± std over seeds; "
-        "lengths in diameters; a blank cell is a metric the world does not have. Rows "
+        "lengths in diameters; a blank cell is a metric the world does not have. Each rule's "
+        "row is followed by its frozen twin's (the same seeds and settings, learning frozen), "
+        "and the learners' emergence is measured against their twins. Rows "
         "marked *LpzRobots' measurement* are the authors' simulator, not ours: "
         f"{lpz_measured.FAMILY_COMMAND}, measured {lpz_measured.LPZ_DATE} (medians over their "
         "seeds; InvertMotorNStep set B there from the Fig. 5 study's 20 seeds).",
@@ -120,6 +123,10 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
             runs = results.get(case_key(scene, rule, sensors), [])
             cells = " | ".join(cell(runs, key, form) for key, _, form in COLUMNS)
             lines.append(f"| {scene} ({sensors}) | {rule} | {cells} |")
+            twins = results.get(twin_key(case_key(scene, rule, sensors)), [])
+            if twins:
+                cells = " | ".join(cell(twins, key, form) for key, _, form in COLUMNS)
+                lines.append(f"| {scene} ({sensors}) | {rule}, frozen twin | {cells} |")
             theirs = lpz_measured.FAMILY.get((scene, sensors, rule))
             if theirs:
                 marks = " | ".join(

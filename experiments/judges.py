@@ -7,6 +7,7 @@ experiments get the other one's key as ``other``, bound where the experiment is 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -205,3 +206,39 @@ def judge_wells_escaped(runs: list[CaseResult], results: Results) -> Verdict:
 def judge_none(runs: list[CaseResult], results: Results) -> Verdict:
     """For cases judged elsewhere (a parameter study judges all its cases at once)."""
     return "see the study", ""
+
+
+def _mean(runs: list[CaseResult], key: str) -> float:
+    data = values(runs, key)
+    return float(np.nanmean(data)) if np.isfinite(data).any() else math.nan
+
+
+# Each judge's headline measure, read the same way from a learner's runs and from its frozen
+# twin's, so a verdict can say "learner 0.57, frozen twin 0.12": (words, runs -> number).
+KEY_MEASURES: dict[str, tuple[str, Callable[[list[CaseResult]], float]]] = {
+    "judge_straight_and_curvy": (
+        "curvy share at the figure's scale",
+        lambda runs: figure_scale_shares(runs)[2],
+    ),
+    "judge_basin_circling": ("circling share", lambda runs: _mean(runs, "circling_share")),
+    "judge_straighter_than": (
+        "mean net/path at the figure's scale",
+        lambda runs: figure_scale_shares(runs)[3],
+    ),
+    "judge_fewer_laps_than": ("laps in a row", lambda runs: _mean(runs, "longest_lap_run")),
+    "judge_laps_in_a_row": ("laps in a row", lambda runs: _mean(runs, "longest_lap_run")),
+    "judge_wells_escaped": ("wells escaped", lambda runs: _mean(runs, "wells_escaped")),
+}
+
+
+def key_measure(judge: Callable[..., Verdict], runs: list[CaseResult]) -> tuple[str, float]:
+    """(words, value) of the judge's headline measure over ``runs`` (NaN where it has none)."""
+    name = getattr(getattr(judge, "func", judge), "__name__", "")
+    words, measure = KEY_MEASURES.get(name, ("", lambda runs: math.nan))
+    return words, (measure(runs) if runs else math.nan)
+
+
+def seed_measures(judge: Callable[..., Verdict], runs: list[CaseResult]) -> np.ndarray:
+    """The judge's headline measure of each run alone (the per-seed sample a comparison
+    between two experiments tests)."""
+    return np.array([key_measure(judge, [run])[1] for run in runs])

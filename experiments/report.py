@@ -15,12 +15,22 @@ from pydantic import BaseModel
 
 from ..core.files import write_atomically
 from .claims import claims_section, emergence_section
-from .eras import CONTROLLERS, ERA_LABELS, judgement, matrix_section, own_condition
+from .eras import (
+    CONTROLLERS,
+    ERA_LABELS,
+    TWIN_TOO,
+    TwinReading,
+    judgement,
+    matrix_section,
+    own_condition,
+    twin_reading,
+)
 from .eras import case_key as era_case_key
 from .family import family_section
 from .paper import HEADLINE_WORDS, Experiment, extra_experiments
 from .results import Outcome, Results, values
 from .studies import Study, study_section
+from .survival import survival_section
 
 QUICK_NOTE = " (quick smoke run: short runs, so the verdicts mean little)"
 
@@ -63,13 +73,18 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
     robot, rule, rates and noise), the verdict is that judgement (the same call), not a
     second one of other runs that could read otherwise; these runs then give the figures."""
     verdict, numbers = experiment.judge(results[experiment.key], results)
+    twin = twin_reading(results, experiment.key, experiment.judge)
     settings = json.dumps(experiment.settings) if experiment.settings else "defaults"
     runs = results[experiment.key]
     minutes = runs[0].summary["seconds"] / 60 if runs else experiment.duration(quick) / 60
     measured = [f"- Measured: {numbers}."]
+    if twin is not None:
+        measured.append(twin_line(twin))
     condition = own_condition(experiment)  # the table's column running what this runs
     judged = results.get(era_case_key(*condition, experiment.key), []) if condition else []
     if condition and judged:
+        case = era_case_key(*condition, experiment.key)
+        twin = twin_reading(results, case, experiment.judge) or twin
         verdict, _, table_numbers = judgement(results, experiment, *condition)
         table_minutes = judged[0].summary["seconds"] / 60
         label = next(c[1] for c in CONTROLLERS if c[0] == condition[1])
@@ -85,13 +100,33 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
         f"- Settings: {experiment.scene}, {experiment.sensors} sensors, {settings}.",
         *measured,
         f"- Verdict: **{verdict}**"
-        + (f" (with this experiment's own settings: {experiment.own})." if experiment.own else "."),
+        + (f" (with this experiment's own settings: {experiment.own})" if experiment.own else "")
+        + learning_words(verdict, twin)
+        + ".",
         *extra_rows(experiment, results),
         *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
         "",
         *(f"![{experiment.title}]({name})" for name, _ in experiment.figures),
         "",
     ]
+
+
+def twin_line(twin: TwinReading) -> str:
+    """The frozen twins' verdict and numbers under the same judge, as a verdict's line."""
+    values_words = f" ({twin.values_words()})" if twin.values_words() else ""
+    return (
+        f"- Frozen twin (the same seeds and settings, learning frozen){values_words}: "
+        f"**{twin.verdict}**; {twin.numbers}."
+    )
+
+
+def learning_words(verdict: str, twin: TwinReading | None) -> str:
+    """What the twin says of the verdict: learning's doing, or not evidence of learning."""
+    if twin is None or verdict not in ("reproduced", "partly reproduced"):
+        return ""
+    if twin.too:
+        return f"; {TWIN_TOO}"
+    return f"; the frozen twin does not ({twin.verdict}): a result of learning"
 
 
 def extra_rows(experiment: Experiment, results: Results) -> list[str]:
@@ -157,6 +192,7 @@ def write_report(
         "",
     ]
     lines += matrix_section(results) + emergence_section(results)
+    lines += survival_section(results, out)
     lines += ["## Verdicts", ""]
     for experiment in experiments:
         draw_figures(out, experiment, results, quick)

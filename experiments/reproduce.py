@@ -144,14 +144,14 @@ def reproduce(
         seeds, quick, progress=progress, controller=controller, experiments=with_twins(EXPERIMENTS)
     )
     if controller is None:  # the studies compare controllers, so they run with their own
-        cases = tuple(case for study in STUDIES for case in study.experiments())
+        cases = with_twins([case for study in STUDIES for case in study.experiments()])
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
         results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
         results |= run_all(seeds, quick, progress=progress, experiments=EXTRA_EXPERIMENTS)
         era_seeds = QUICK_STUDY_SEEDS if quick else ERA_SEEDS
         results |= run_all(era_seeds, quick, progress=progress, experiments=ERA_EXPERIMENTS)
         family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS
-        family = tuple(family_experiments())
+        family = with_twins(family_experiments())
         results |= run_all(family_seeds, quick, progress=progress, experiments=family)
     out.mkdir(parents=True, exist_ok=True)
     studies = STUDIES if controller is None else ()

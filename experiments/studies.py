@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..core.config import SensorKind
+from .eras import twin_key
 from .judges import judge_none
 from .paper import SET_A, SET_B, Experiment
 from .results import Results, values
@@ -90,11 +91,14 @@ def study_section(study: Study, results: Results) -> list[str]:
         "small samples, scipy.stats); effect: Cliff's delta of the first sensors over the "
         "second (1: every seed ahead) and the difference of medians, each with a 95 % "
         "bootstrap interval (seeded).",
-        "- Settings: the defaults, with each row's controller.",
+        "- Settings: the defaults, with each row's controller. Every case also ran its "
+        "frozen twin (the same seeds and settings, learning frozen): its mean ± std stands "
+        "beside ours, and its seeds below ours.",
         "",
         f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | Cliff's delta "
-        f"[95 %] | median difference [95 %] | LpzRobots, {first} | LpzRobots, {second} |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"[95 %] | median difference [95 %] | frozen twin, {first} | frozen twin, {second} | "
+        f"LpzRobots, {first} | LpzRobots, {second} |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     holds, flips, neither = [], [], []
     agree, disagree = [], []  # does IR lead or trail here as it does in LpzRobots?
@@ -112,8 +116,12 @@ def study_section(study: Study, results: Results) -> list[str]:
         effects = f"{effect_cell(compared.delta, compared.delta_ci)} | " + effect_cell(
             compared.median_difference, compared.median_difference_ci
         )
+        twins = " | ".join(
+            twin_cell(results, study.case_key(variant, s), study.metric) for s in (first, second)
+        )
         lines.append(
-            f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {effects} | {theirs} |"
+            f"| {variant.label} | {ours} | {ratio:.2f} | {describe_p(p)} | {effects} | {twins} | "
+            f"{theirs} |"
         )
         if first in ref and second in ref and ref[second] > 0:
             same_side = (ratio > 1) == (ref[first] / ref[second] > 1)
@@ -130,6 +138,10 @@ def study_section(study: Study, results: Results) -> list[str]:
             row = values(results[study.case_key(variant, sensors)], study.metric)
             cells = " | ".join(f"{v:.2f}" for v in row)
             lines.append(f"| {variant.label} | {sensors} | {cells} |")
+            twins = results.get(twin_key(study.case_key(variant, sensors)), [])
+            if twins:
+                cells = " | ".join(f"{v:.2f}" for v in values(twins, study.metric))
+                lines.append(f"| {variant.label} | {sensors}, frozen twin | {cells} |")
     verdict = (
         f"in our simulator the claim holds (IR significantly ahead) for "
         f"{', '.join(holds) or 'no setting'}; it flips (axis significantly ahead) for "
@@ -144,6 +156,14 @@ def study_section(study: Study, results: Results) -> list[str]:
         )
     lines += ["", f"- Verdict: {verdict}.", f"- LpzRobots: {study.reference_note}", ""]
     return lines
+
+
+def twin_cell(results: Results, key: str, metric: str) -> str:
+    """'mean ± std' of the metric over the frozen twins of the case ``key`` ('-' if none ran)."""
+    twins = values(results.get(twin_key(key), []), metric)
+    if not np.isfinite(twins).any():
+        return "-"
+    return f"{np.nanmean(twins):.2f} ± {np.nanstd(twins):.2f}"
 
 
 def rule_variants(set_a: dict[str, float], set_b: dict[str, float]) -> tuple[Variant, ...]:

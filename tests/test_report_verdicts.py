@@ -31,7 +31,7 @@ def test_the_hills_verdict_is_the_first_table_s_judgement() -> None:
     }
     table = matrix_section(results, (hills,))
     row = next(line for line in table if line.startswith(f"| {hills.figure}: {hills.title}"))
-    assert row.split("|")[2].strip() == "holds"
+    assert row.split("|")[2].strip().startswith("holds [lpzrobots, homeokinetic eps_C 0.03")
     section = "\n".join(verdict_section(hills, results, quick=True))
     assert "- Verdict: **reproduced**" in section, section
     assert "2/2 seeds left their first well" in section  # the judged runs' own numbers
