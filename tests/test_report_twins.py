@@ -104,9 +104,7 @@ def test_the_survival_curves_censor_seeds_that_never_emerged_and_are_drawn(
     key = eras.case_key(ERA, RULE, "free_axis")
     times = [10.0, 20.0, None, 40.0]
     results: Results = {
-        key: [
-            run(key, s, emergence_time_s=t, feedback_time_s=None) for s, t in enumerate(times)
-        ]
+        key: [run(key, s, emergence_time_s=t, feedback_time_s=None) for s, t in enumerate(times)]
     }
     curve = survival(results[key], "emergence_time_s")
     assert (curve.events, curve.censored) == (3, 1)
