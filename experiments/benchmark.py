@@ -15,6 +15,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from ..core import metrics
 from ..core.config import SensorKind, SessionConfig
 from ..core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config
 from ..core.loop import closed_loop
@@ -203,27 +204,70 @@ def measure_batches(seconds: float, sizes: tuple[int, ...] = BATCH_SIZES) -> dic
 
 
 def emergence_check(seeds: int) -> dict[str, Any]:
-    """Default settings on the plane with axis sensors: when does rolling emerge per seed
-    (core.metrics: half the run's steady speed, sustained 10 s), beside LpzRobots' sphere
-    from the same know-nothing start (lpz_measured, measured there on its date)?"""
-    times, steady = [], []
+    """Default settings on the plane with axis sensors: when does rolling emerge per seed,
+    by the report's definition (core.metrics: against the frozen twin of each seed, 2 s
+    windows every 0.5 s), and, for the comparison with LpzRobots' sphere from the same
+    know-nothing start, by the earlier definition (5 s windows at half the run's steady
+    speed) that its stored numbers were judged by (lpz_measured, measured there on its
+    date). Their stored 5 s window speeds cannot be re-judged by the new definition: it
+    needs 0.5 s readings and their frozen twin, neither stored. Every key names its
+    definition; no number is compared across the two."""
+    times, earlier, steady, feedback, thresholds = [], [], [], [], []
     for seed in range(seeds):
-        session = Session(SessionConfig(seed=seed))
-        trajectory = session.run(EMERGENCE_SECONDS)
-        summary = summarise(session, trajectory, EMERGENCE_SECONDS)
-        times.append(summary["emergence_time_s"])
-        steady.append(summary["steady_speed"])
+        summaries = []
+        for frozen in (False, True):
+            config = SessionConfig(seed=seed)
+            config.controller = config.controller.model_copy(update={"frozen": frozen})
+            session = Session(config)
+            trajectory = session.run(EMERGENCE_SECONDS)
+            summaries.append(summarise(session, trajectory, EMERGENCE_SECONDS))
+            if not frozen:
+                diameter = 2 * session.config.robot.radius
+                xy = trajectory.position[:, 0, :2]
+                earlier.append(metrics.emergence_time(trajectory.t, xy, diameter))
+        learner, twin = summaries
+        speeds = np.array(learner["window_speeds_dps"])
+        judged = metrics.judge_emergence(
+            metrics.window_times(learner["window_first_row_s"] or 0.0, len(speeds)),
+            speeds,
+            learner.get("feedback_time_s"),
+            float(learner["seconds"]),
+            [np.array(twin["window_speeds_dps"])],
+        )
+        times.append(judged.rolling_s)
+        feedback.append(judged.feedback_s)
+        thresholds.append(judged.threshold)
+        steady.append(learner["steady_speed"])
     within = sum(t is not None and t < EMERGENCE_LIMIT for t in times)
-    found = [t for t in times if t is not None]
     theirs = [t for t in lpz_measured.emergence_times().values() if t is not None]
+
+    def rounded(data: list[float | None]) -> list[float | None]:
+        return [None if t is None else round(t, 2) for t in data]
+
+    def median(data: list[float | None]) -> float | None:
+        found = [t for t in data if t is not None]
+        return round(float(np.median(found)), 2) if found else None
+
     return {
-        "emergence_times_s": [None if t is None else round(t, 2) for t in times],
-        "emergence_median_s": round(float(np.median(found)), 2) if found else None,
-        "steady_speeds_dps": [None if v is None else round(v, 2) for v in steady],
+        "emergence_definition": "against the frozen twin of each seed (core.metrics: 2 s "
+        "windows read every 0.5 s above the twin's 99th percentile, at least 0.3 d/s, "
+        "sustained 10 s)",
+        "emergence_times_s": rounded(times),
+        "emergence_median_s": median(times),
+        "emergence_twin_thresholds_dps": rounded(thresholds),
+        "feedback_times_s": rounded(feedback),
         "emerged_within_60s": f"{within}/{seeds}",
+        "steady_speeds_dps": rounded(steady),
+        # ours by the earlier definition, the one LpzRobots' stored numbers use
+        "emergence_earlier_definition": "5 s windows, the first two at half the run's steady "
+        "speed (core.metrics.emergence_time); LpzRobots' stored numbers use this one",
+        "emergence_earlier_definition_times_s": rounded(earlier),
+        "emergence_earlier_definition_median_s": median(earlier),
         # LpzRobots' constants as measured there (not timed now: those keys need --peer)
         "emergence_lpz_measured_median_s": round(float(np.median(theirs)), 2),
         "emergence_lpz_measured_range_s": [min(theirs), max(theirs)],
+        "emergence_lpz_measured_definition": "earlier (5 s windows); not re-judged by the new "
+        "one: their stored speeds have 5 s resolution and no frozen twin",
     }
 
 
