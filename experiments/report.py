@@ -29,6 +29,7 @@ from .eras import case_key as era_case_key
 from .family import family_section
 from .paper import HEADLINE_WORDS, Experiment, extra_experiments
 from .results import Outcome, Results, values
+from .sensitivity import sensitivity_section
 from .studies import Study, study_section
 from .survival import survival_section
 
@@ -166,10 +167,12 @@ def write_report(
     studies: Sequence[Study] = (),
     family: bool = False,
     note: str = "",
+    sensitivity_cost: str = "",
 ) -> Path:
     """Draw every figure into ``out`` and write ``out/report.md``; returns its path. With
     ``family`` the results hold the rule-family cases too, and their section is written;
-    ``note`` says how this report's runs differ from ``reproduce``'s (a cut-down run)."""
+    ``note`` says how this report's runs differ from ``reproduce``'s (a cut-down run);
+    ``sensitivity_cost`` what the sensitivity stage cost, when it ran."""
     seeds = len(results[experiments[0].key]) if experiments else 0
     made = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
@@ -204,6 +207,7 @@ def write_report(
             lines += study_section(study, results)
     if family:
         lines += family_section(results, out, quick)
+    lines += sensitivity_section(results, out, sensitivity_cost)
     claims = {e.key: results[e.key] for e in experiments if e.key in results}
     lines += ["## Metrics (mean ± std over seeds)", "", *metrics_table(claims, experiments), ""]
     report = out / "report.md"

@@ -7,6 +7,7 @@ and the report is written from what the runs return.
 
 from __future__ import annotations
 
+import resource
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
@@ -20,6 +21,7 @@ from ..core.controllers.registry import DEFAULT_RULE, controller_config
 from ..core.loop.recorder import Trajectory
 from ..core.session.batch import run_many
 from ..core.session.session import Session
+from . import sensitivity
 from .eras import SEEDS as ERA_SEEDS
 from .eras import era_experiments, is_twin, judge_against_twins, with_twins
 from .family import SEEDS as FAMILY_SEEDS
@@ -143,6 +145,7 @@ def reproduce(
     results = run_all(
         seeds, quick, progress=progress, controller=controller, experiments=with_twins(EXPERIMENTS)
     )
+    sensitivity_cost = ""
     if controller is None:  # the studies compare controllers, so they run with their own
         cases = with_twins([case for study in STUDIES for case in study.experiments()])
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
@@ -153,8 +156,17 @@ def reproduce(
         family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS
         family = with_twins(family_experiments())
         results |= run_all(family_seeds, quick, progress=progress, experiments=family)
+        size = sensitivity.QUICK if quick else sensitivity.DEFAULT
+        began = resource.getrusage(resource.RUSAGE_SELF)
+        cases = sensitivity.experiments(size)
+        results |= run_all(size.seeds, quick, progress=progress, experiments=cases)
+        ended = resource.getrusage(resource.RUSAGE_SELF)
+        cpu = ended.ru_utime + ended.ru_stime - began.ru_utime - began.ru_stime
+        hours = sensitivity.simulated_seconds(size) / 3600
+        sensitivity_cost = f"{hours:.3g} simulated hours in {cpu / 60:.1f} CPU minutes (measured)"
     out.mkdir(parents=True, exist_ok=True)
     studies = STUDIES if controller is None else ()
     return write_report(
-        out, results, EXPERIMENTS, quick, controller, studies, family=controller is None
-    )
+        out, results, EXPERIMENTS, quick, controller, studies, family=controller is None,
+        sensitivity_cost=sensitivity_cost if controller is None else "",
+    )  # fmt: skip
