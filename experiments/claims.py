@@ -392,7 +392,7 @@ def speed_section(results: Results) -> list[str]:
             verdict = (
                 "holds"
                 if ok
-                else "fails: no faster than the frozen twin"
+                else "fails: not faster than the frozen twin at p < 0.05"
                 if fast and len(twin_speed)
                 else "fails"
             )

@@ -131,7 +131,7 @@ class TwinReading:
 
     def values_words(self) -> str:
         """'laps in a row: learner 0.57, frozen twin 0.12' ('' without a measure)."""
-        if not self.measure:
+        if not self.measure or (np.isnan(self.learner) and np.isnan(self.twin)):
             return ""
         return f"{self.measure}: learner {self.learner:.2f}, frozen twin {self.twin:.2f}"
 
@@ -295,6 +295,8 @@ def comparison(results: Results, experiment: Experiment, era: str, controller: s
     if samples is None:
         return ""
     a, b = samples
+    if not np.isfinite(a).any() or not np.isfinite(b).any():
+        return ""
     words, _ = key_measure(experiment.judge, [])
     p = mann_whitney_p(a, b)
     return f"{words} {np.nanmean(a):.2f} vs {np.nanmean(b):.2f}, p {describe_p(p)}"
@@ -328,7 +330,10 @@ def judgement(
     text = short.get(verdict, verdict) + (f" ({compared})" if compared else "")
     twin = twin_reading(results, key, judge)
     if twin is not None:
-        text += f"; {twin.values_words() or 'frozen twin ' + twin.verdict}"
+        if compared and not np.isnan(twin.twin):
+            text += f"; frozen twin {twin.twin:.2f}"
+        else:
+            text += f"; {twin.values_words() or 'frozen twin ' + twin.verdict}"
         if twin.too and verdict in ("reproduced", "partly reproduced"):
             text += f"; {TWIN_TOO}"
         numbers += f"; frozen twin (same seeds, learning frozen): {twin.verdict}; {twin.numbers}"

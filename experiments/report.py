@@ -91,6 +91,7 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
         label = next(c[1] for c in CONTROLLERS if c[0] == condition[1])
         measured = [
             f"- Measured in these {len(runs)} seeds (the figures' runs): {numbers}.",
+            *measured[1:],  # their frozen twins
             f"- Judged as in the first table ({label}, {ERA_LABELS[condition[0]]}; "
             f"{len(judged)} seeds x {table_minutes:.3g} min): {table_numbers}.",
         ]
@@ -123,11 +124,14 @@ def twin_line(twin: TwinReading) -> str:
 
 def learning_words(verdict: str, twin: TwinReading | None) -> str:
     """What the twin says of the verdict: learning's doing, or not evidence of learning."""
-    if twin is None or verdict not in ("reproduced", "partly reproduced"):
+    if twin is None:
         return ""
+    shown = f" ({twin.values_words()})" if twin.values_words() else ""
+    if verdict not in ("reproduced", "partly reproduced"):
+        return shown
     if twin.too:
-        return f"; {TWIN_TOO}"
-    return f"; the frozen twin does not ({twin.verdict}): a result of learning"
+        return f"; {TWIN_TOO}{shown}"
+    return f"; the frozen twin does not ({twin.verdict}): a result of learning{shown}"
 
 
 def extra_rows(experiment: Experiment, results: Results) -> list[str]:

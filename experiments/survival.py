@@ -38,8 +38,8 @@ def present(results: Results) -> list[tuple[str, str]]:
 
 
 def draw_survival(path: Path, results: Results) -> bool:
-    """Both times' curves, one line per condition with its 95 % band; False (nothing drawn)
-    without free-space runs."""
+    """Both times' curves, one line per condition (the 95 % bands are left out: six of them
+    hide each other); False (nothing drawn) without free-space runs."""
     shown = present(results)
     if not shown:
         return False
@@ -52,11 +52,7 @@ def draw_survival(path: Path, results: Results) -> bool:
             times = np.concatenate([[0.0], curve.times, [end]])
             surviving = np.concatenate([[1.0], curve.surviving, curve.surviving[-1:]])
             label = f"{label_of(condition)} ({curve.events}/{len(runs)} seeds)"
-            (line,) = axis.step(times, surviving, where="post", lw=1.4, label=label)
-            if curve.events:
-                low = np.concatenate([[1.0], curve.low, curve.low[-1:]])
-                high = np.concatenate([[1.0], curve.high, curve.high[-1:]])
-                axis.fill_between(times, low, high, step="post", alpha=0.12, color=line.get_color())
+            axis.step(times, surviving, where="post", lw=1.4, label=label)
         axis.set_xscale("symlog", linthresh=10.0)
         axis.set_xlabel("time since the know-nothing start (s)")
         axis.set_title(title, fontsize=10)
@@ -67,7 +63,7 @@ def draw_survival(path: Path, results: Results) -> bool:
     first.legend(fontsize=7, loc="lower left")
     figure.suptitle(
         "Free space, axis sensors: emergence over seeds (a seed that never emerged is "
-        "censored at its run's end; bands: 95 %)",
+        "censored at its run's end)",
         fontsize=10,
     )
     figure.tight_layout()

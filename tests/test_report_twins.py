@@ -55,7 +55,7 @@ def test_a_claim_the_frozen_twin_meets_too_says_it_is_not_evidence_of_learning()
     cell = hills_row(results).split("|")[2]
     assert "frozen twin 1.00" in cell and eras.TWIN_TOO in cell
     section = "\n".join(verdict_section(HILLS, results, quick=True))
-    assert f"- Verdict: **reproduced**; {eras.TWIN_TOO}." in section
+    assert f"- Verdict: **reproduced**; {eras.TWIN_TOO} (wells escaped: learner 1.25, " in section
 
 
 def straightness_runs(key: str, ratios: list[float]) -> list[CaseResult]:
@@ -77,7 +77,7 @@ def test_the_fig4_cell_compares_net_path_at_the_figure_s_scale_with_the_twin_s()
     verdict, cell, numbers = eras.judgement(results, FREE_IR, ERA, RULE)
     assert verdict == "reproduced"
     assert "mean net/path at the figure's scale 0.84 vs 0.34, p 0.008" in cell
-    assert "learner 0.84, frozen twin 0.50" in cell
+    assert "p 0.008); frozen twin 0.50" in cell
     assert "frozen twin (same seeds, learning frozen): not reproduced" in numbers
 
 
@@ -95,7 +95,7 @@ def test_high_velocity_holds_only_above_the_frozen_twin() -> None:
         twin = eras.twin_key(eras.case_key(ERA, RULE, experiment))
         results[twin] = [run(twin, s, mean_speed=3.0 + 0.1 * s) for s in range(5)]
     rows = [line for line in speed_section(results) if line.startswith("| paper's rule, today's")]
-    assert all(r.endswith("| fails: no faster than the frozen twin |") for r in rows)
+    assert all(r.endswith("| fails: not faster than the frozen twin at p < 0.05 |") for r in rows)
 
 
 def test_the_survival_curves_censor_seeds_that_never_emerged_and_are_drawn(
