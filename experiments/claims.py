@@ -196,7 +196,7 @@ def balancing_section(results: Results) -> list[str]:
         twin_ok = None
         twin_cell = "-"
         if all(len(t) for t in twin_shares):
-            twin_p = compare(*twin_shares).p
+            twin_p = compare(twin_shares[0], twin_shares[1]).p
             twin_ok = bool(
                 np.nanmean(twin_shares[0]) > np.nanmean(twin_shares[1]) and twin_p < 0.05
             )
