@@ -19,6 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import NullLocator
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..core.config import SensorKind, SessionConfig
@@ -183,8 +184,14 @@ def draw(path: Path, results: Results) -> None:
             axis = axes[row, column]
             for measure, name, style in lines:
                 axis.plot(shown, [r[measure] for r in readings], style, ms=4, label=name)
+            if all(math.isnan(r[m]) for r in readings for m, _, _ in lines):
+                axis.text(0.5, 0.5, "not measured (paths too short)", ha="center",
+                          va="center", transform=axis.transAxes, fontsize=8)  # fmt: skip
             axis.axvline(headline, color="0.6", lw=0.8, ls=":")
             axis.set_xscale("log")
+            axis.set_xticks(shown, [f"{v:g}" for v in shown])
+            axis.xaxis.set_minor_locator(NullLocator())
+            axis.set_xlim(min(shown) / 1.3, max(shown) * 1.3)
             axis.grid(alpha=0.3)
             if column == 0:
                 axis.set_ylabel(label, fontsize=9)
