@@ -142,9 +142,11 @@ def extra_rows(experiment: Experiment, results: Results) -> list[str]:
             verdict, numbers = row.judge(results[row.key], results)
             shown = json.dumps(settings)
             shown = f": {shown}" if len(shown) <= 100 else ""  # a whole rule's set: its name
+            twin = twin_reading(results, row.key, row.judge)
+            twin_words = f"; frozen twin: {twin.verdict}; {twin.numbers}" if twin else ""
             lines.append(
                 f"- Extra row, {name} (this experiment's own setting, not the headline's"
-                f"{shown}): **{verdict}**; {numbers}."
+                f"{shown}): **{verdict}**{learning_words(verdict, twin)}; {numbers}{twin_words}."
             )
     return lines
 

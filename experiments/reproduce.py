@@ -150,7 +150,8 @@ def reproduce(
         cases = with_twins([case for study in STUDIES for case in study.experiments()])
         study_seeds = QUICK_STUDY_SEEDS if quick else max(study.seeds for study in STUDIES)
         results |= run_all(study_seeds, quick, progress=progress, experiments=cases)
-        results |= run_all(seeds, quick, progress=progress, experiments=EXTRA_EXPERIMENTS)
+        extras = with_twins(EXTRA_EXPERIMENTS)
+        results |= run_all(seeds, quick, progress=progress, experiments=extras)
         era_seeds = QUICK_STUDY_SEEDS if quick else ERA_SEEDS
         results |= run_all(era_seeds, quick, progress=progress, experiments=ERA_EXPERIMENTS)
         family_seeds = QUICK_STUDY_SEEDS if quick else FAMILY_SEEDS

@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
-from letitroll.experiments import eras
+from letitroll.experiments import eras, family
 from letitroll.experiments.claims import speed_section
-from letitroll.experiments.paper import EXPERIMENTS
-from letitroll.experiments.report import verdict_section
+from letitroll.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS
+from letitroll.experiments.report import extra_rows, verdict_section
 from letitroll.experiments.results import CaseResult, Results
+from letitroll.experiments.studies import STUDIES, study_section
 from letitroll.experiments.survival import FIGURE, survival, survival_section
 
 ERA, RULE = eras.conditions()[0]  # today's sphere, the paper's rule: the headline's column
@@ -113,3 +114,46 @@ def test_the_survival_curves_censor_seeds_that_never_emerged_and_are_drawn(
     assert (tmp_path / FIGURE).stat().st_size > 10_000
     row = next(line for line in lines if line.startswith("| paper's rule, today's sphere"))
     assert row == "| paper's rule, today's sphere | 3/4, 20.0 | 0/4, not reached |"
+
+
+def test_the_studies_and_the_family_show_each_case_beside_its_frozen_twin(
+    tmp_path: Path,
+) -> None:
+    study = STUDIES[0]
+    results: Results = {}
+    for variant in study.variants:
+        for sensors in study.sensors:
+            key = study.case_key(variant, sensors)
+            results[key] = [run(key, s, longest_lap_run=4.0 + s) for s in range(3)]
+            results[eras.twin_key(key)] = [run(key, s, longest_lap_run=0.5) for s in range(3)]
+    lines = study_section(study, results)
+    row = next(line for line in lines if line.startswith(f"| {study.variants[0].label} | 5.00"))
+    assert "| 0.50 ± 0.00 | 0.50 ± 0.00 |" in row  # both sensors' twins
+    assert any(
+        line.startswith(f"| {study.variants[0].label} | ir, frozen twin | 0.50") for line in lines
+    )
+
+    results = {}
+    for scene, sensors in family.WORLDS:
+        for rule in family.RULE_NAMES:
+            key = family.case_key(scene, rule, sensors)
+            results[key] = [run(key, s, mean_speed=3.0) for s in range(2)]
+            results[eras.twin_key(key)] = [run(key, s, mean_speed=1.1) for s in range(2)]
+    lines = family.family_section(results, tmp_path, quick=True)
+    assert "| plane (axis) | sox, frozen twin | never | 1.10 ± 0.00 |" in "\n".join(lines)
+    assert {f.name for f in tmp_path.iterdir()} >= {"family_plane.png", "family_hills.png"}
+
+
+def test_an_extra_row_is_judged_beside_its_own_frozen_twin() -> None:
+    row = next(e for e in EXTRA_EXPERIMENTS if e.key.startswith("hills_axis+"))
+    results: Results = {
+        row.key: [run(row.key, s, wells_escaped=2) for s in range(4)],
+        eras.twin_key(row.key): [run(row.key, s, wells_escaped=0) for s in range(4)],
+    }
+    lines = [line for line in extra_rows(HILLS, results) if line.startswith("- Extra row")]
+    assert len(lines) == 1
+    assert (
+        "**reproduced**; the frozen twin does not (not reproduced): a result of learning"
+        in lines[0]
+    )
+    assert "frozen twin: not reproduced; wells escaped 0.0" in lines[0]
