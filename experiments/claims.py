@@ -205,7 +205,7 @@ def balancing_section(results: Results) -> list[str]:
                 f"{describe_p(twin_p)}"
             )
         if ok:
-            holds.append(_label(era, controller))
+            holds.append(_label(era, controller) + (" (the frozen twin too)" if twin_ok else ""))
         lines.append(
             f"| {_label(era, controller)} | {' | '.join(cells)} | {describe_p(p)} | "
             f"{effect_cell(compared.delta, compared.delta_ci)} | {twin_cell} | "
@@ -283,7 +283,10 @@ def modes_section(results: Results) -> list[str]:
             twin_cells, twin_ok = _modes_reading(twins) if twins else ([], None)
             twin_cell = f"{twin_cells[0]}, {twin_cells[2]}, {twin_cells[6]}" if twin_cells else "-"
             if ok:
-                holds.append(f"{_label(era, controller)} ({sensors})")
+                holds.append(
+                    f"{_label(era, controller)} ({sensors})"
+                    + (" (the frozen twin too)" if twin_ok else "")
+                )
             lines.append(
                 f"| {_label(era, controller)} | {sensors} | {' | '.join(cells)} | {twin_cell} | "
                 f"{_with_twin(ok, twin_ok)} |"
@@ -339,7 +342,7 @@ def basin_section(results: Results) -> list[str]:
         twin_cells, twin_ok = _basin_reading(twins) if twins else ([], None)
         twin_cell = f"{twin_cells[0]}, {twin_cells[1]}" if twin_cells else "-"
         if ok:
-            holds.append(_label(era, controller))
+            holds.append(_label(era, controller) + (" (the frozen twin too)" if twin_ok else ""))
         verdict = _with_twin(ok, twin_ok) if cells[0][0] != "0" else "-"
         lines.append(
             f"| {_label(era, controller)} | {' | '.join(cells)} | {twin_cell} | {verdict} |"

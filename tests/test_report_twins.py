@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from letitroll.experiments import eras, family
-from letitroll.experiments.claims import speed_section
+from letitroll.experiments.claims import modes_section, speed_section
 from letitroll.experiments.paper import EXPERIMENTS, EXTRA_EXPERIMENTS
 from letitroll.experiments.report import extra_rows, verdict_section
 from letitroll.experiments.results import CaseResult, Results
@@ -157,3 +157,25 @@ def test_an_extra_row_is_judged_beside_its_own_frozen_twin() -> None:
         in lines[0]
     )
     assert "frozen twin: not reproduced; wells escaped 0.0" in lines[0]
+
+
+def test_a_mode_the_frozen_twin_shows_too_is_not_called_learning_s() -> None:
+    modes = {"one_axis_share": 0.3, "two_axis_share": 0.3, "three_axis_share": 0.2,
+             "jump_count": 2, "jump_heights": [0.1, 0.2], "wandering_share": 0.1,
+             "axis_switch_rate": 0.1}  # fmt: skip
+    results: Results = {}
+    for experiment in ("free_axis", "free_ir"):
+        key = eras.case_key(ERA, RULE, experiment)
+        results[key] = [run(key, s, **modes) for s in range(2)]
+        results[eras.twin_key(key)] = [run(key, s, **modes) for s in range(2)]
+    lines = modes_section(results)
+    rows = [line for line in lines if line.startswith("| paper's rule, today's sphere")]
+    assert len(rows) == 2 and all(r.endswith(f"| holds; {eras.TWIN_TOO} |") for r in rows)
+    assert "0.30, 0.20, 20.0 |" in rows[0]  # the twin's one axis, equal footing, jumps
+    assert "today's sphere (axis) (the frozen twin too)" in lines[-2]
+    for experiment in ("free_axis", "free_ir"):  # the twin rolls about one axis only
+        twin = eras.twin_key(eras.case_key(ERA, RULE, experiment))
+        alone = modes | {"one_axis_share": 1.0, "three_axis_share": 0.0}
+        results[twin] = [run(twin, s, **alone) for s in range(2)]
+    rows = [line for line in modes_section(results) if line.startswith("| paper's rule, today's")]
+    assert all(r.endswith("| holds; the frozen twin does not |") for r in rows)
