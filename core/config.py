@@ -176,6 +176,20 @@ class RobotConfig(_Model):
         le=1.0,
         description="Penetration over which the impedance ramps (solimp): the shell sinks ~2 cm.",
     )
+    contact_stiffness: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=100000.0,
+        description="0: MuJoCo's impedance contact (solref, solimp above). Above 0: a linear "
+        "spring of this many N/m under the shell, as ODE's ERP/CFM contact (LpzRobots: 2000); "
+        "use with cone elliptic, impratio 100, so friction stays hard.",
+    )
+    contact_damping: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=10000.0,
+        description="Damper beside contact_stiffness, N s/m (LpzRobots: 25); only with it.",
+    )
     yaw_damping: float = Field(
         default=0.04,
         ge=0.0,
@@ -199,6 +213,11 @@ class RobotConfig(_Model):
                     f"{name} {getattr(self, name):g} acts only with contact_condim 6 "
                     f"(MuJoCo ignores it on condim {self.contact_condim} contacts); set both"
                 )
+        if self.contact_damping > 0 and self.contact_stiffness == 0:
+            raise ValueError(
+                f"contact_damping {self.contact_damping:g} acts only with contact_stiffness > 0 "
+                "(the impedance contact takes its damping from contact_dampratio)"
+            )
         return self
 
 

@@ -46,6 +46,8 @@ ROBOT_CASES: dict[str, tuple[Any, dict[str, Any]]] = {
     "contact_dmin": (0.9, {}),
     "contact_dmax": (0.6, {}),
     "contact_width": (0.001, {}),
+    "contact_stiffness": (2000.0, {}),
+    "contact_damping": (25.0, {"contact_stiffness": 2000.0}),
     "yaw_damping": (1.0, {}),
     "yaw_damping_threshold": (5.0, {}),
 }
@@ -100,3 +102,9 @@ def test_a_friction_that_cannot_act_is_refused(field: str) -> None:
     with pytest.raises(ValueError, match=f"{field} 0.005 acts only with contact_condim 6"):
         RobotConfig(**{field: 0.005})
     RobotConfig(**{field: 0.005, "contact_condim": 6})  # where it acts it is taken
+
+
+def test_a_contact_damping_without_its_spring_is_refused() -> None:
+    with pytest.raises(ValueError, match="contact_damping 25 acts only with contact_stiffness"):
+        RobotConfig(contact_damping=25.0)
+    RobotConfig(contact_stiffness=2000.0, contact_damping=25.0)  # with its spring it is taken

@@ -28,6 +28,28 @@ MASS_RGBA = ((0.9, 0.25, 0.2, 1.0), (0.2, 0.75, 0.3, 1.0), (0.25, 0.4, 0.95, 1.0
 
 # Unit quaternions (w, x, y, z) turning a site's +z onto +-x, +-y, +-z of the sphere body.
 _HALF = float(np.sqrt(0.5))
+# The spring contact (RobotConfig.contact_stiffness): a constant, low impedance makes MuJoCo's
+# soft constraint a spring-damper (only SPRING_IMPEDANCE of the other forces is cancelled
+# rigidly), and its negative solref is in reference acceleration: N/m times SPRING_SCALE,
+# fitted so that 2000 N/m sinks the resting 4 kg sphere 21 mm, as LpzRobots' ODE contact.
+SPRING_IMPEDANCE = 0.05
+SPRING_SCALE = 595.0 / 2000.0
+
+
+def contact_solref(config: RobotConfig) -> list[float]:
+    """The shell's solref: time constant and damping ratio, or (-stiffness, -damping)."""
+    if config.contact_stiffness > 0:
+        return [-config.contact_stiffness * SPRING_SCALE, -config.contact_damping * SPRING_SCALE]
+    return [config.contact_timeconst, config.contact_dampratio]
+
+
+def contact_solimp(config: RobotConfig) -> list[float]:
+    """The shell's solimp: the impedance ramp, or the spring's constant low impedance."""
+    if config.contact_stiffness > 0:
+        return [SPRING_IMPEDANCE, SPRING_IMPEDANCE, config.contact_width, 0.5, 2.0]
+    return [config.contact_dmin, config.contact_dmax, config.contact_width, 0.5, 2.0]
+
+
 IR_DIRECTIONS: tuple[
     tuple[str, tuple[float, float, float], tuple[float, float, float, float]], ...
 ] = (
@@ -100,8 +122,8 @@ def add_robot(
         friction=[config.friction, config.torsional_friction, config.rolling_friction],
         rgba=list(SHELL_RGBA),
         mass=0.0,
-        solref=[config.contact_timeconst, config.contact_dampratio],
-        solimp=[config.contact_dmin, config.contact_dmax, config.contact_width, 0.5, 2.0],
+        solref=contact_solref(config),
+        solimp=contact_solimp(config),
     )
     # MuJoCo mixes two geoms' contact parameters (the larger friction wins), so without a
     # priority a floor's friction of 1 or a wall's 0.2 would override the shell's. With it the

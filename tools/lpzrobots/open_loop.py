@@ -8,9 +8,12 @@ Printed per point: the mean speed in diameters/s, the masses' swing (half the ra
 slider's place, in travels), and the slip (1 - |v| / (|w| r) while rolling).
 
     .venv/bin/python tools/lpzrobots/open_loop.py [--peer BUILD] [--seconds S] [--set k=v ...]
+        [--world k=v ...]
 
 BUILD is the folder tools/lpzrobots/build printed; ``--set`` changes a robot field of ours
-(e.g. ``--set contact_timeconst=0.02``) to test one difference at a time.
+(e.g. ``--set contact_timeconst=0.02``), ``--world`` a session field (``--world cone=elliptic``)
+to test one difference at a time. LpzRobots' contact spring: ``--set contact_stiffness=2000
+--set contact_damping=25 --world cone=elliptic --world impratio=100``.
 """
 
 from __future__ import annotations
@@ -57,9 +60,15 @@ def summary(state: np.ndarray, travel: float, radius: float) -> dict[str, float]
     return {"speed": speed, "swing": swing, "slip": slip}
 
 
-def ours(amplitude: float, period: float, seconds: float, changes: dict[str, float]) -> np.ndarray:
+def ours(
+    amplitude: float,
+    period: float,
+    seconds: float,
+    changes: dict[str, float],
+    world: dict[str, float | str] | None = None,
+) -> np.ndarray:
     """Our sphere's state log under the sine drive, the columns of sphere_corridor's."""
-    config = SessionConfig(scene="plane", physics_dt=0.01, control_every=1)
+    config = SessionConfig(scene="plane", physics_dt=0.01, control_every=1, **(world or {}))
     config.robot = config.robot.model_copy(update=changes)
     session = Session(config)
     robot = config.robot
@@ -106,19 +115,29 @@ def theirs(build: Path, amplitude: float, period: float, seconds: float) -> np.n
         return rows[rows[:, 0] <= seconds + 1e-9]  # -simtime counts whole minutes
 
 
+def number_or_word(text: str) -> float | str:
+    """A --world value: a number where it reads as one (impratio=100), else the word."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--peer", type=Path, help="LpzRobots build folder")
     parser.add_argument("--seconds", type=float, default=SECONDS)
     parser.add_argument("--set", action="append", default=[], help="robot field=value of ours")
+    parser.add_argument("--world", action="append", default=[], help="session field=value")
     args = parser.parse_args()
     changes = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
+    world = {k: number_or_word(v) for k, v in (item.split("=", 1) for item in args.world)}
     config = SessionConfig().robot.model_copy(update=changes)
-    print(f"# open loop on the plane, {args.seconds:g} s, read after {SKIP:g} s; ours {changes}")
+    print(f"# open loop, plane, {args.seconds:g} s, read after {SKIP:g} s; ours {changes} {world}")
     print("A     N    ours d/s  swing  slip   | theirs d/s swing  slip   | ours/theirs")
     for amplitude in AMPLITUDES:
         for period in PERIODS:
-            a = summary(ours(amplitude, period, args.seconds, changes), config.travel, 0.5)
+            a = summary(ours(amplitude, period, args.seconds, changes, world), config.travel, 0.5)
             line = f"{amplitude:<5g} {period:<4d} {a['speed']:8.2f}  {a['swing']:5.2f}"
             line += f"  {a['slip']:5.2f}"
             if args.peer:

@@ -1,0 +1,66 @@
+"""The open-loop drive against LpzRobots' stored speeds (experiments/lpz_open_loop.py).
+
+Both spheres driven by SineController's script, y_i = A sin(2 pi k / N + i pi / 2), on the
+plane from rest; speed from 10 to 40 s. At A = 0.5, N = 25 (4 Hz) the default contact rolls
+at about half LpzRobots' speed; ODE's linear contact spring (2000 N/m, 25 N s/m) on ours
+brings it within 20 %. The resting sink is LpzRobots' too. (A = 1 at N = 25 to 100 is still
+at 0.5 to 0.8 of theirs with the spring: docs/lpzrobots.md.)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from letitroll.core.config import SessionConfig
+from letitroll.core.session.session import Session
+from letitroll.experiments.lpz_open_loop import OPEN_LOOP_SPEEDS, RESTING_CENTRE_HEIGHT
+
+SPRING = {"contact_stiffness": 2000.0, "contact_damping": 25.0}
+HARD_FRICTION = {"cone": "elliptic", "impratio": 100.0}
+SECONDS, SKIP, DT = 40.0, 10.0, 0.01
+
+
+def open_loop_run(amplitude: float, period: int, robot: dict[str, Any], world: dict[str, Any]):
+    """Centre positions (rows every 0.1 s) of ours under the sine drive, with yaw damping."""
+    config = SessionConfig(scene="plane", physics_dt=DT, control_every=1, **world)
+    config.robot = config.robot.model_copy(update=robot)
+    session, r = Session(config), config.robot
+    body, qvel = int(session.world.body_ids[0]), int(session.world.qvel_adr[0])
+    qpos = int(session.world.qpos_adr[0])
+    steps = round(SECONDS / DT)
+    k, i = np.arange(steps)[:, None], np.arange(3)[None, :]
+    targets = amplitude * np.sin(2 * np.pi * k / period + i * np.pi / 2) * r.travel * r.motor_sign
+    rows = []
+    for step in range(steps):
+        if step % 10 == 0:
+            rows.append([step * DT, *session.data.qpos[qpos : qpos + 3]])
+        rotation = session.data.xmat[body].reshape(3, 3)
+        w_z = float(rotation[2] @ session.data.qvel[qvel + 3 : qvel + 6])
+        damped = abs(w_z) > r.yaw_damping_threshold
+        session.data.xfrc_applied[body, 5] = -r.yaw_damping * w_z if damped else 0.0
+        session.replay_targets(targets[step : step + 1, None, :])
+    return np.array(rows)
+
+
+def speed(rows: np.ndarray) -> float:
+    """Mean speed of the centre after SKIP, diameters (1 m) per second."""
+    keep = rows[rows[:, 0] >= SKIP - 1e-9]
+    return float(np.sum(np.linalg.norm(np.diff(keep[:, 1:3], axis=0), axis=1))) / (
+        keep[-1, 0] - keep[0, 0]
+    )
+
+
+def test_the_contact_spring_matches_lpzrobots_at_a_fast_drive() -> None:
+    theirs = OPEN_LOOP_SPEEDS[(0.5, 25)]
+    with_spring = speed(open_loop_run(0.5, 25, SPRING, HARD_FRICTION))
+    default = speed(open_loop_run(0.5, 25, {}, {}))
+    assert with_spring == pytest.approx(theirs, rel=0.2)
+    assert default < 0.7 * theirs  # the difference the spring removes, so the test can fail
+
+
+def test_the_contact_spring_sinks_the_resting_sphere_as_ode_does() -> None:
+    rows = open_loop_run(0.0, 25, SPRING, HARD_FRICTION)
+    assert rows[-1, 3] == pytest.approx(RESTING_CENTRE_HEIGHT, abs=0.002)
