@@ -36,6 +36,7 @@ from .controllers.sox import SoxConfig
 SensorKind = Literal["axis", "ir", "axis+ir"]
 ServoKind = Literal["pid2007", "pid2005"]
 IrOrder = Literal["ours", "lpzrobots"]
+AxisReading = Literal["z_projection", "z_axis"]
 RobotPreset = Literal["lpzrobots", "paper2006"]
 SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
 SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
@@ -208,6 +209,12 @@ class SensorConfig(_Model):
     kind: SensorKind = Field(
         default="axis", description="axis: 3 values; ir: 6 rays; axis+ir: 9 values."
     )
+    axis_reading: AxisReading = Field(
+        default="z_projection",
+        description="Axis values: z_projection, the world z of the shell's three axes (row 2 "
+        "of R; LpzRobots' ZProjection, today's); z_axis, its z axis in world coordinates "
+        "(column 2; Sphererobot3Masses' axisZsensor at db9f607f, 2006).",
+    )
     noise: float = Field(
         default=0.04,
         ge=0.0,
@@ -262,7 +269,13 @@ ROBOT_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
             "contact_timeconst": 0.02,  # hard contacts (ERP 1): as hard as MuJoCo holds at 0.01 s
             "yaw_damping": 0.0,  # came in 2007-08
         },
-        "sensors": {"ir_inset": 0.0, "ir_order": "lpzrobots", "ir_range": 2.0, "ir_exponent": 1.5},
+        "sensors": {
+            "axis_reading": "z_axis",  # A.column(2) in getSensors, 6d7509f2 to 8da1fa5b
+            "ir_inset": 0.0,
+            "ir_order": "lpzrobots",
+            "ir_range": 2.0,
+            "ir_exponent": 1.5,
+        },
     },
 }
 ROBOT_PRESET_NAMES: tuple[str, ...] = tuple(ROBOT_PRESETS)

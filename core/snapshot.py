@@ -166,6 +166,19 @@ def _with_old_motor_sign(data: object) -> object:
     return data
 
 
+def _with_old_axis_reading(data: object) -> object:
+    """A snapshot from before SensorConfig.axis_reading read row 2 of R in every preset
+    (paper2006 now reads column 2, as db9f607f did): it resumes so, exactly as it was."""
+    if not isinstance(data, dict) or not isinstance(data.get("config"), dict):
+        return data
+    config = data["config"]
+    sensors = config.get("sensors")
+    if isinstance(sensors, dict) and "axis_reading" not in sensors:
+        sensors = {**sensors, "axis_reading": "z_projection"}
+        data = {**data, "config": {**config, "sensors": sensors}}
+    return data
+
+
 class Snapshot(_Strict):
     """A whole session at one moment."""
 
@@ -197,7 +210,7 @@ class Snapshot(_Strict):
                 f"unknown format version {data.get('format_version')!r} "
                 f"(this letitroll reads version {FORMAT_VERSION})"
             )
-        return _with_old_motor_sign(data)
+        return _with_old_axis_reading(_with_old_motor_sign(data))
 
     @model_validator(mode="after")
     def _shapes_fit_the_config(self) -> Snapshot:

@@ -133,3 +133,22 @@ def test_the_papers_rule_learns_alike_under_either_motor_sign():
         paths.append(session.run(20.0).position[:, 0, :2])
     assert np.abs(paths[0][-1] - paths[0][0]).max() > 5.0  # it rolled
     np.testing.assert_array_equal(paths[0], paths[1])
+
+
+def test_a_2006_snapshot_from_before_the_axis_reading_resumes_as_saved():
+    """A paper2006 snapshot saved while the preset read row 2 of R resumes reading row 2, and
+    goes on exactly as the session it was saved from; a new paper2006 config reads column 2."""
+    from letitroll.core.snapshot import Snapshot
+
+    config = SessionConfig.model_validate(
+        {"seed": 2, "robot_preset": ERA, "sensors": {"axis_reading": "z_projection"}}
+    )
+    session = Session(config)
+    session.run(5.0)
+    data = session.snapshot().model_dump(mode="json")
+    del data["config"]["sensors"]["axis_reading"]
+    resumed = Session.from_snapshot(Snapshot.model_validate(data))
+    assert resumed.config.sensors.axis_reading == "z_projection"
+    assert resumed.config.robot_preset == ERA
+    np.testing.assert_array_equal(resumed.run(5.0).position, session.run(5.0).position)
+    assert SessionConfig(robot_preset=ERA).sensors.axis_reading == "z_axis"

@@ -105,3 +105,36 @@ def test_the_loops_rays_hit_what_mujocos_multiray_hits_to_the_bit(scene):
         assert not np.any((ours >= 0) & (ours <= cutoff) & ~within)
         hits += int(within.sum())
     assert hits > 100, "the test should see walls, floors and bowls"
+
+
+def test_z_axis_reading_is_column_2_and_z_projection_row_2_after_a_tilt():
+    """The two axis readings differ in sign after a tilt about x: column 2 of R (the body's z
+    axis in world coordinates, db9f607f's A.column(2)) against row 2 (LpzRobots' ZProjection)."""
+    angle = 0.4
+    quat = [np.cos(angle / 2), np.sin(angle / 2), 0, 0]
+    session = session_with("axis", quat=quat)
+    rotation = session.data.xmat[session.world.body_ids[0]].reshape(3, 3)
+    np.testing.assert_array_equal(session.sensor_values()[0], rotation[2])
+    session.config.sensors.axis_reading = "z_axis"
+    column = session.sensor_values()[0]
+    np.testing.assert_array_equal(column, rotation[:, 2])
+    np.testing.assert_allclose(column, [0, -np.sin(angle), np.cos(angle)], atol=1e-9)
+
+
+def test_the_presets_axis_readings():
+    """Today's sphere reads row 2 (the default); the 2006 sphere column 2, as db9f607f did."""
+    assert SessionConfig().sensors.axis_reading == "z_projection"
+    assert SessionConfig(robot_preset="paper2006").sensors.axis_reading == "z_axis"
+
+
+def test_todays_axis_values_are_row_2_to_the_bit_while_it_rolls():
+    """Today's sphere reads exactly the matrix elements it always read (xmat 6, 7, 8), at every
+    pose of a rolling run, also in front of the IR values."""
+    for kind in ("axis", "axis+ir"):
+        session = session_with(kind)
+        body = session.world.body_ids[0]
+        for _ in range(20):
+            session.advance(100)
+            values = session.sensor_values()[0]
+            np.testing.assert_array_equal(values[:3], session.data.xmat[body][6:9])
+        assert np.linalg.norm(session.positions()[0, :2]) > 0.5  # it rolled: the test saw tilts

@@ -31,6 +31,7 @@ SENSOR_KINDS = {
     "ir": lib.LTR_SENSORS_IR,
     "axis+ir": lib.LTR_SENSORS_AXIS_IR,
 }
+AXIS_READINGS = {"z_projection": lib.LTR_AXIS_Z_PROJECTION, "z_axis": lib.LTR_AXIS_Z_AXIS}
 SERVO_KINDS = {"pid2007": lib.LTR_SERVO_PID_2007, "pid2005": lib.LTR_SERVO_PID_2005}
 # The IR values' order (SensorConfig.ir_order) as rays of x+, x-, y+, y-, z+, z- (robot.py).
 IR_ORDERS = {"ours": (0, 1, 2, 3, 4, 5), "lpzrobots": (2, 3, 1, 0, 5, 4)}  # y+ y- x- x+ z- z+
@@ -116,6 +117,7 @@ def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
         "servo_kind": SERVO_KINDS[r.servo_kind],
         "servo_lowpass": r.servo_lowpass,
         "sensor_kind": SENSOR_KINDS[s.kind],
+        "axis_reading": AXIS_READINGS[s.axis_reading],
         "ir_range": s.ir_range * 2.0 * r.radius,  # in diameters in the config
         "ir_exponent": s.ir_exponent,
         "ir_inset": s.ir_inset,

@@ -91,10 +91,11 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
   const int body = loop->bodies[robot].body;
   const double* xmat = d->xmat + 9 * body;
   int offset = 0;
-  if (p->sensor_kind != LTR_SENSORS_IR) { /* row 2 of the rotation: z of the body's axes */
-    out[0] = xmat[6];
-    out[1] = xmat[7];
-    out[2] = xmat[8];
+  if (p->sensor_kind != LTR_SENSORS_IR) {
+    /* row 2 of the rotation (z of the body's axes) or column 2 (the body's z axis) */
+    const int first = p->axis_reading == LTR_AXIS_Z_AXIS ? 2 : 6;
+    const int stride = p->axis_reading == LTR_AXIS_Z_AXIS ? 3 : 1;
+    for (int k = 0; k < 3; k++) out[k] = xmat[first + stride * k];
     offset = 3;
   }
   if (p->sensor_kind == LTR_SENSORS_AXIS) return;

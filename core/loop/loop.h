@@ -20,6 +20,11 @@ enum { LTR_STEP_OK = 0, LTR_STEP_DIVERGED = 1 };
 /* The sensor kinds (SensorConfig.kind). */
 enum { LTR_SENSORS_AXIS = 0, LTR_SENSORS_IR = 1, LTR_SENSORS_AXIS_IR = 2 };
 
+/* What the axis values read (SensorConfig.axis_reading): row 2 of the shell's rotation, the
+ * world z of its three axes (LpzRobots' ZProjection), or column 2, its z axis in world
+ * coordinates (OnlyZAxis; the 2006 sphere's code). */
+enum { LTR_AXIS_Z_PROJECTION = 0, LTR_AXIS_Z_AXIS = 1 };
+
 /* The servo's form (RobotConfig.servo_kind): LpzRobots' PID of 2007 on (OneAxisServo), or
  * the 2005-06 slider servo (SliderServo with PID::stepWithD). */
 enum { LTR_SERVO_PID_2007 = 0, LTR_SERVO_PID_2005 = 1 };
@@ -49,6 +54,7 @@ typedef struct {           /* the physical and sensing constants of a run, from 
   int servo_kind;           /* LTR_SERVO_PID_* */
   double servo_lowpass;     /* LTR_SERVO_PID_2005: share per step the I term moves to KI e */
   int sensor_kind;          /* LTR_SENSORS_* */
+  int axis_reading;         /* LTR_AXIS_* */
   double ir_range;          /* reach of a ray beyond its start (length) */
   double ir_exponent;       /* value s ** exponent */
   double ir_inset;          /* rays start this far inside the shell */
