@@ -84,8 +84,8 @@ def emergence_section(results: Results) -> list[str]:
         f"are against {EMERGENCE_SPEED:g} d/s. 'twin rolls' counts the learners that did "
         "not emerge while their frozen twin rolls too. LpzRobots' times are the earlier "
         "definition (the first two 5 s windows at half the run's steady speed) on its "
-        f"sphere's stored 5 s window speeds: {lpz_measured.EMERGENCE_COMMAND}, measured "
-        f"{lpz_measured.LPZ_DATE}; they cannot be re-judged at this resolution.",
+        f"sphere's 5 s window speeds: {lpz_measured.EMERGENCE_COMMAND}, "
+        f"{lpz_measured.provenance()}; they cannot be re-judged at this resolution.",
         "",
         "| condition | threshold (d/s) | learner: rolled | rolling (s) | feedback (s) | "
         "lag (s) | twin rolls | twin: rolled | twin rolling (s) | twin feedback (s) | "
@@ -298,6 +298,7 @@ def speed_section(results: Results) -> list[str]:
         return []
     low, high = LPZ_PLANE_SPEEDS
     theirs = np.array([v or np.nan for v in lpz_measured.steady_speeds().values()])
+    lpz_family = lpz_measured.family()
     lines = [
         "### Abstract: large distances with high velocity",
         "",
@@ -305,8 +306,9 @@ def speed_section(results: Results) -> list[str]:
         "with high velocity (it gives no numbers).",
         f"- LpzRobots' sphere (*their measurement*): mean speed {low}-{high} d/s with "
         "InvertMotorNStep sets A and B (10 seeds x 20 min, studies.py); steady speed "
-        f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP 3.91, Sox "
-        "1.22 (axis sensors, family table).",
+        f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP "
+        f"{lpz_family[('plane', 'axis', 'dep')]['mean_speed']:.2f}, Sox "
+        f"{lpz_family[('plane', 'axis', 'sox')]['mean_speed']:.2f} (axis sensors, family table).",
         "",
         "| condition | sensors | mean speed (d/s) | fastest second (d/s) | path (d) | net "
         "displacement (d) | minutes | verdict |",

@@ -109,7 +109,7 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
         "Playful Machine', `dep` differential extrinsic plasticity). Mean ± std over seeds; "
         "lengths in diameters; a blank cell is a metric the world does not have. Rows "
         "marked *LpzRobots' measurement* are the authors' simulator, not ours: "
-        f"{lpz_measured.FAMILY_COMMAND}, measured {lpz_measured.LPZ_DATE} (medians over their "
+        f"{lpz_measured.FAMILY_COMMAND}, {lpz_measured.provenance()} (medians over their "
         "seeds; InvertMotorNStep set B there from the Fig. 5 study's 20 seeds).",
         "",
         "| world | rule | " + " | ".join(header for _, header, _ in COLUMNS) + " |",
@@ -120,7 +120,7 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
             runs = results.get(case_key(scene, rule, sensors), [])
             cells = " | ".join(cell(runs, key, form) for key, _, form in COLUMNS)
             lines.append(f"| {scene} ({sensors}) | {rule} | {cells} |")
-            theirs = lpz_measured.FAMILY.get((scene, sensors, rule))
+            theirs = lpz_measured.family().get((scene, sensors, rule))
             if theirs:
                 marks = " | ".join(
                     form.format(theirs[key]) if key in theirs else "" for key, _, form in COLUMNS

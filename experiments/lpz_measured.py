@@ -1,22 +1,25 @@
-"""LpzRobots' own measurements that the report and the bench set beside ours: constants,
-each with the date it was measured, the LpzRobots commit and how (the command line and the
-analysis). They are LpzRobots' numbers, not ours; ``letitroll reproduce --peer`` is where
-they would be measured anew.
+"""LpzRobots' own measurements that the report and the bench set beside ours, as one table:
+each entry names the committed driver's options, the seeds and minutes, the analysis that
+turns its pose logs into numbers, and the numbers that analysis gave on the date stored.
 
-Measured on 2026-12-16 with LpzRobots HEAD 7e1ef15e (github.com/georgmartius/lpzrobots),
-built headless; the sphere of ``ode_robots/simulations/sphere_corridor`` with its ``-robot
-era`` settings (shell 1.0, travel 0.25, IR range 2, exponent 1.5), 0.01 s steps. Each number
-states its command: ``start_opt`` is the driver tools/lpzrobots/sphere_corridor/main.cpp,
-built by ``tools/lpzrobots/build CLONE`` (which prints BUILD), run as
-``cd BUILD/src/ode_robots/simulations/sphere_corridor && LD_LIBRARY_PATH=BUILD/install/lib
-./start_opt -nographics -threads 1 -set "{realtimefactor=0}" -simtime MIN ...`` with the
-options given, the pose log (``-poslog FILE``, every 0.1 s) as the data. They were measured
-with this driver's predecessor, whose options these are; its coloured sensor noise is
-``-noisekind colour`` here. Checked 2026-12-17: the committed driver gives seed 1's emergence
-window speeds below to the fourth decimal, and DEP on the plane 3.90 to 3.92 d/s per seed.
+They are LpzRobots' numbers, not ours. ``letitroll reproduce`` uses the stored ones and says
+the command that made them; ``letitroll reproduce --peer BUILD`` runs every entry's command
+anew (experiments/lpz_peer.py) and the report uses what it measured, saying so.
+
+Stored on 2026-12-16 with LpzRobots HEAD 7e1ef15e (github.com/georgmartius/lpzrobots), built
+headless by ``tools/lpzrobots/build CLONE`` (which prints BUILD). ``start_opt`` is the driver
+tools/lpzrobots/sphere_corridor/main.cpp, run as ``cd BUILD/src/ode_robots/simulations/
+sphere_corridor && LD_LIBRARY_PATH=BUILD/install/lib ./start_opt -nographics -threads 1 -set
+"{realtimefactor=0}" -simtime MIN OPTIONS -poslog FILE -r SEED``; the pose log (every 0.1 s,
+``t x y z`` in sphere diameters) is the data. They were stored with this driver's
+predecessor, whose options these are (its coloured sensor noise is ``-noisekind colour``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -24,18 +27,48 @@ from ..core import metrics
 
 LPZ_COMMIT = "7e1ef15e"
 LPZ_DATE = "2026-12-16"
+DRIVER = "sphere_corridor"  # the folder under BUILD/src/ode_robots/simulations
+COMMON_OPTIONS = ("-nographics", "-threads", "1", "-set", "{realtimefactor=0}")
+CORRIDOR_CENTRE = (0.0, 0.0)  # the driver's corridor: wall faces at radius 9 and 11
+WINDOW_S = 5.0  # the emergence entry's speed windows
 
-# Emergence from the know-nothing start, plane, axis sensors, InvertMotorNStep at the 2006
-# simulation's settings (steps 2, epsC 0.01, epsA 0.005, rootE 3, noise 0.03) with
-# C = cInit I: `start_opt -simtime 2 -plane -ctrl era -robot era -sensors axis -cinit 0.01
-# -noise 0.03 -noisekind colour -poslog FILE -r SEED`, seeds 1-10, 2 min each. Their speed
-# in 5 s windows (horizontal path per window / 5 s, centres sampled
-# every 0.1 s), per seed, in diameters per second: the first 24 windows (0-120 s).
-EMERGENCE_COMMAND = (
-    f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -simtime 2 -plane -ctrl era -robot era "
-    "-sensors axis -cinit 0.01 -noise 0.03 -noisekind colour -poslog FILE -r SEED`, seeds 1-10"
-)
-EMERGENCE_WINDOW_SPEEDS: dict[int, tuple[float, ...]] = {
+# What an entry's numbers are: per seed, its speed in WINDOW_S windows (every whole window of
+# the log, diameters/s: horizontal path / WINDOW_S); or the median over its seeds of summary
+# keys: mean_speed (path / duration), longest_lap_run (turns round the corridor's centre,
+# core.metrics), moving_share (1 s intervals above core.metrics.EMERGENCE_SPEED).
+Analysis = Literal["window_speeds", "medians"]
+WindowSpeeds = Mapping[int, tuple[float, ...]]
+Medians = Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class PeerEntry:
+    """One LpzRobots measurement: how the driver runs it, how it is read, what it gave."""
+
+    name: str
+    options: tuple[str, ...]  # the driver's options besides COMMON_OPTIONS, -simtime, -poslog, -r
+    minutes: int
+    seeds: tuple[int, ...]
+    analysis: Analysis
+    stored: WindowSpeeds | Medians  # the numbers of LPZ_DATE
+    note: str = ""
+
+    def command(self) -> str:
+        """The command line, FILE and SEED standing for each seed's log and seed."""
+        first, last = self.seeds[0], self.seeds[-1]
+        return (
+            f"LpzRobots {LPZ_COMMIT} {DRIVER} `start_opt -simtime {self.minutes} "
+            f"{' '.join(self.options)} -poslog FILE -r SEED`, seeds {first}-{last}"
+        )
+
+    def arguments(self, seed: int, log: str) -> list[str]:
+        """The driver's arguments for one seed, its pose log written to ``log``."""
+        simtime = ["-simtime", str(self.minutes)]
+        return [*COMMON_OPTIONS, *simtime, *self.options, "-poslog", log, "-r", str(seed)]
+
+
+# The emergence entry's stored window speeds, per seed (the first 23 whole 5 s windows).
+STORED_WINDOW_SPEEDS: dict[int, tuple[float, ...]] = {
     1: (
         0.6495,
         2.3371,
@@ -289,39 +322,144 @@ EMERGENCE_WINDOW_SPEEDS: dict[int, tuple[float, ...]] = {
 }
 
 
+def driver_options(text: str) -> tuple[str, ...]:
+    """Options as written on the command line, one word each."""
+    return tuple(text.split())
+
+
+def family_entry(scene: str, sensors: str, rule: str, stored: Medians) -> PeerEntry:
+    """A cell of the family table: the rule at its stock settings with LpzRobots' stock noise
+    (level 0.1, coloured), 5 seeds, 10 min on the plane or 20 min in the corridor; -ctrl sox
+    and dep make Sox and DEP with their getDefaultConf(), -ctrl default InvertMotorNStep at
+    its stock set B (20 seeds, those of the Fig. 5 study)."""
+    ctrl = "default" if rule == "invertmotornstep" else rule
+    where = ("-plane",) if scene == "plane" else ()
+    options = ("-ctrl", ctrl, "-robot", "era", "-sensors", sensors, "-noise", "0.1")
+    seeds = tuple(range(1, 21 if rule == "invertmotornstep" else 6))
+    return PeerEntry(
+        name=f"family/{scene}/{sensors}/{rule}",
+        options=(*options, "-noisekind", "colour", *where),
+        minutes=10 if scene == "plane" else 20,
+        seeds=seeds,
+        analysis="medians",
+        stored=stored,
+    )
+
+
+# THE TABLE: every LpzRobots number the report, the bench, README.md, DESIGN.md and docs/ cite.
+TABLE: tuple[PeerEntry, ...] = (
+    PeerEntry(
+        name="emergence",
+        options=driver_options(
+            "-plane -ctrl era -robot era -sensors axis -cinit 0.01 -noise 0.03 -noisekind colour"
+        ),
+        minutes=2,
+        seeds=tuple(range(1, 11)),
+        analysis="window_speeds",
+        stored=STORED_WINDOW_SPEEDS,
+        note="InvertMotorNStep at the 2006 simulation's set (steps 2, epsC 0.01, epsA 0.005, "
+        "rootE 3) from C = 0.01 I, plane, axis sensors, noise 0.03",
+    ),
+    family_entry("plane", "axis", "sox", {"mean_speed": 1.22}),
+    family_entry("plane", "ir", "sox", {"mean_speed": 1.66}),
+    family_entry("plane", "axis", "dep", {"mean_speed": 3.91}),
+    family_entry("plane", "ir", "dep", {"mean_speed": 1.21}),
+    family_entry("corridor", "axis", "sox", {"longest_lap_run": 7.5, "moving_share": 0.97}),
+    family_entry("corridor", "ir", "sox", {"longest_lap_run": 2.2, "moving_share": 0.77}),
+    family_entry("corridor", "axis", "dep", {"longest_lap_run": 48.6, "moving_share": 1.0}),
+    family_entry("corridor", "ir", "dep", {"longest_lap_run": 8.6, "moving_share": 0.96}),
+    family_entry("corridor", "axis", "invertmotornstep", {"longest_lap_run": 5.8}),
+    family_entry("corridor", "ir", "invertmotornstep", {"longest_lap_run": 10.6}),
+)
+ENTRIES: dict[str, PeerEntry] = {entry.name: entry for entry in TABLE}
+EMERGENCE_COMMAND = ENTRIES["emergence"].command()
+FAMILY_COMMAND = (
+    f"LpzRobots {LPZ_COMMIT} {DRIVER} `start_opt -ctrl RULE -robot era -sensors KIND "
+    "-noise 0.1 -noisekind colour [-plane] -simtime MIN -poslog FILE -r SEED`, seeds 1-5, "
+    "plane 10 min, corridor 20 min (RULE sox, dep; default for InvertMotorNStep, seeds 1-20); "
+    "each cell is an entry of experiments/lpz_measured.py's TABLE"
+)
+
+
+# ------------------------------------------------------------------------------ the analyses
+def window_speeds(log: np.ndarray) -> tuple[float, ...]:
+    """Speed in each whole WINDOW_S window of a pose log (rows t x y z), diameters/s."""
+    t, xy = log[:, 0], log[:, 1:3]
+    speeds = []
+    for start in np.arange(0.0, t[-1] - WINDOW_S + 1e-9, WINDOW_S):
+        inside = (t >= start - 1e-9) & (t <= start + WINDOW_S + 1e-9)
+        speeds.append(round(metrics.path_length(t[inside], xy[inside]) / WINDOW_S, 4))
+    return tuple(speeds)
+
+
+SUMMARIES: dict[str, Callable[[np.ndarray], float]] = {
+    "mean_speed": lambda log: (
+        metrics.path_length(log[:, 0], log[:, 1:3]) / (log[-1, 0] - log[0, 0])
+    ),
+    "longest_lap_run": lambda log: metrics.longest_lap_run(log[:, 1:3], CORRIDOR_CENTRE),
+    "moving_share": lambda log: metrics.moving_share(log[:, 0], log[:, 1:3]),
+}
+
+
+def analyse(entry: PeerEntry, logs: Mapping[int, np.ndarray]) -> WindowSpeeds | Medians:
+    """An entry's numbers from its seeds' pose logs, in the form and rounding of ``stored``."""
+    if entry.analysis == "window_speeds":
+        return {seed: window_speeds(logs[seed]) for seed in entry.seeds}
+    return {
+        key: round(float(np.median([SUMMARIES[key](logs[seed]) for seed in entry.seeds])), 2)
+        for key in entry.stored
+    }
+
+
+# ------------------------------------------------------------- the numbers the report reads
+@dataclass(frozen=True)
+class PeerNumbers:
+    """Every entry's numbers and where they come from, as the report states it."""
+
+    values: Mapping[str, WindowSpeeds | Medians]
+    provenance: str  # "measured 2026-12-16" or "measured now with --peer BUILD at commit X"
+
+
+STORED = PeerNumbers({e.name: e.stored for e in TABLE}, f"measured {LPZ_DATE}")
+_active = [STORED]  # what the report reads; ``use`` swaps in a fresh measurement
+
+
+def use(numbers: PeerNumbers) -> None:
+    """Make the report read ``numbers`` (``reproduce --peer``) instead of the stored ones."""
+    _active[0] = numbers
+
+
+def active() -> PeerNumbers:
+    return _active[0]
+
+
+def provenance() -> str:
+    """How the numbers the report prints were made: stored on a date, or measured now."""
+    return active().provenance
+
+
+def emergence_window_speeds() -> WindowSpeeds:
+    speeds = active().values["emergence"]
+    return {int(seed): tuple(v) for seed, v in speeds.items() if isinstance(v, tuple)}
+
+
 def emergence_times() -> dict[int, float | None]:
-    """LpzRobots' emergence time per seed by our definition (core.metrics), from their
+    """LpzRobots' emergence time per seed by the earlier definition (core.metrics), from their
     window speeds: the same 5 s windows, steady speed, half of it for 10 s."""
-    speeds = EMERGENCE_WINDOW_SPEEDS
+    speeds = emergence_window_speeds()
     return {seed: metrics.emergence_from_speeds(np.array(s)) for seed, s in speeds.items()}
 
 
 def steady_speeds() -> dict[int, float | None]:
     """LpzRobots' steady speed per seed (diameters/s) by our definition."""
-    return {s: metrics.steady_speed(np.array(v)) for s, v in EMERGENCE_WINDOW_SPEEDS.items()}
+    return {s: metrics.steady_speed(np.array(v)) for s, v in emergence_window_speeds().items()}
 
 
-# The rule family in LpzRobots' sphere, 5 seeds each (seeds 1-5), plane 10 min, corridor
-# 20 min (wall faces at radius 9 and 11), each rule at its stock settings with LpzRobots'
-# stock noise (level 0.1): `start_opt -simtime 10|20 -ctrl sox|dep -robot era -sensors axis|ir
-# -noise 0.1 -noisekind colour [-plane] -poslog FILE -r SEED` (-ctrl sox and dep make Sox and
-# DEP with their getDefaultConf()). Medians over the seeds; InvertMotorNStep set B (`-ctrl
-# default`, same options, 20 min) from the Fig. 5 study's 20 seeds (studies.py).
-# Keys: (scene, sensors, rule) -> {summary key: value}.
-FAMILY_COMMAND = (
-    f"LpzRobots {LPZ_COMMIT} sphere_corridor `start_opt -ctrl RULE -robot era -sensors KIND "
-    "-noise 0.1 -noisekind colour [-plane] -simtime MIN -poslog FILE -r SEED`, seeds 1-5, "
-    "plane 10 min, corridor 20 min (RULE sox, dep; default for InvertMotorNStep)"
-)
-FAMILY: dict[tuple[str, str, str], dict[str, float]] = {
-    ("plane", "axis", "sox"): {"mean_speed": 1.22},
-    ("plane", "ir", "sox"): {"mean_speed": 1.66},
-    ("plane", "axis", "dep"): {"mean_speed": 3.91},
-    ("plane", "ir", "dep"): {"mean_speed": 1.21},
-    ("corridor", "axis", "sox"): {"longest_lap_run": 7.5, "moving_share": 0.97},
-    ("corridor", "ir", "sox"): {"longest_lap_run": 2.2, "moving_share": 0.77},
-    ("corridor", "axis", "dep"): {"longest_lap_run": 48.6, "moving_share": 1.0},
-    ("corridor", "ir", "dep"): {"longest_lap_run": 8.6, "moving_share": 0.96},
-    ("corridor", "axis", "invertmotornstep"): {"longest_lap_run": 5.8},
-    ("corridor", "ir", "invertmotornstep"): {"longest_lap_run": 10.6},
-}
+def family() -> dict[tuple[str, str, str], dict[str, float]]:
+    """The family table's cells: (scene, sensors, rule) -> {summary key: median}."""
+    cells = {}
+    for name, numbers in active().values.items():
+        if name.startswith("family/"):
+            scene, sensors, rule = name.split("/")[1:]
+            cells[(scene, sensors, rule)] = {k: float(v) for k, v in numbers.items()}
+    return cells

@@ -1,0 +1,147 @@
+"""``reproduce --peer``: LpzRobots' numbers measured anew from a build's pose logs, against a
+fake build whose start_opt writes pose logs in the driver's format (CI has no LpzRobots)."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from letitroll.experiments import lpz_measured, lpz_peer
+from letitroll.experiments.family import family_section
+
+# The fake driver: the sphere goes straight at SPEED x seed d/s on the plane, and round the
+# corridor's centre line (radius 10) at the same speed; the log is the driver's format.
+FAKE_START_OPT = """#!{python}
+import math, sys
+args = sys.argv[1:]
+value = lambda name: args[args.index(name) + 1]
+seed, minutes, log = int(value("-r")), float(value("-simtime")), value("-poslog")
+speed = {speed} * seed
+with open(log, "w") as out:
+    out.write("# sphere_corridor log: t x y z (s, sphere diameters)\\n")
+    for k in range(round(minutes * 600)):
+        t = 0.1 * k
+        if "-plane" in args:
+            x, y = speed * t, 0.0
+        else:
+            x, y = 10 * math.cos(speed * t / 10), 10 * math.sin(speed * t / 10)
+        out.write("%.2f %.6f %.6f %.6f\\n" % (t, x, y, 0.5))
+"""
+SPEED = 0.5
+COMMIT = "0123456789abcdef0123456789abcdef01234567"
+
+
+@pytest.fixture
+def fake_build(tmp_path: Path) -> Path:
+    build = tmp_path / "build"
+    folder = lpz_peer.driver_folder(build)
+    folder.mkdir(parents=True)
+    (build / "install" / "lib").mkdir(parents=True)
+    start = folder / "start_opt"
+    start.write_text(FAKE_START_OPT.format(python=sys.executable, speed=SPEED))
+    start.chmod(0o755)
+    shutil.copy(lpz_peer.COMMITTED_DRIVER, folder / "main.cpp")
+    (build / ".lpzrobots-commit").write_text(COMMIT + "\n")
+    return build
+
+
+@pytest.fixture
+def stored_afterwards():
+    yield
+    lpz_measured.use(lpz_measured.STORED)
+
+
+def entries(*names: str) -> tuple[lpz_measured.PeerEntry, ...]:
+    return tuple(lpz_measured.ENTRIES[name] for name in names)
+
+
+def test_the_peer_path_reads_the_fake_builds_pose_logs(fake_build, tmp_path, stored_afterwards):
+    chosen = entries("emergence", "family/plane/axis/dep", "family/corridor/ir/dep")
+    fresh = lpz_peer.measure(fake_build, tmp_path / "logs", chosen)
+    assert fresh.provenance == f"measured now with --peer {fake_build} at commit {COMMIT[:8]}"
+    speeds = fresh.values["emergence"]
+    assert sorted(speeds) == list(range(1, 11))
+    for seed, windows in speeds.items():  # 2 min logged to 119.9 s: 23 whole 5 s windows
+        assert len(windows) == 23
+        np.testing.assert_allclose(windows, SPEED * seed, atol=1e-4)
+    assert fresh.values["family/plane/axis/dep"] == {"mean_speed": round(SPEED * 3, 2)}
+    corridor = fresh.values["family/corridor/ir/dep"]  # the median seed: 3
+    turns = SPEED * 3 * (20 * 60 - 0.1) / (2 * math.pi * 10)
+    assert corridor["longest_lap_run"] == pytest.approx(turns, abs=0.01)
+    assert corridor["moving_share"] == 1.0
+
+    lpz_measured.use(fresh)  # the report now prints these, and says where they come from
+    times = lpz_measured.emergence_times()
+    assert set(times) == set(range(1, 11))
+    text = "\n".join(family_section({}, tmp_path, quick=True))
+    assert fresh.provenance in text
+    row = next(
+        line for line in text.splitlines() if "plane (axis) | *LpzRobots' measurement*, dep" in line
+    )
+    assert f"{SPEED * 3:.2f}" in [cell.strip() for cell in row.split("|")]
+
+
+def test_every_lpzrobots_number_the_report_prints_comes_from_the_table(tmp_path, stored_afterwards):
+    """Each family entry set to a number of its own: the report's rows print those numbers,
+    and none of the stored ones is left in them."""
+    marked = {}
+    for i, entry in enumerate(lpz_measured.TABLE):
+        if entry.analysis == "medians":
+            marked[entry.name] = {key: 100.0 + i + k / 10 for k, key in enumerate(entry.stored)}
+        else:
+            marked[entry.name] = entry.stored
+    lpz_measured.use(lpz_measured.PeerNumbers(marked, "measured for the test"))
+    text = "\n".join(family_section({}, tmp_path, quick=True))
+    rows = [line for line in text.splitlines() if "LpzRobots' measurement" in line]
+    cells = {cell.strip() for row in rows for cell in row.split("|")}
+    for numbers in marked.values():
+        for value in numbers.values():
+            if isinstance(value, float):
+                assert f"{value:.2f}" in cells
+    stored = {
+        f"{v:.2f}" for e in lpz_measured.TABLE for v in e.stored.values() if isinstance(v, float)
+    }
+    assert not stored & cells
+    assert "measured for the test" in text
+
+
+def test_each_entry_states_its_command_with_the_committed_drivers_options():
+    driver = lpz_peer.COMMITTED_DRIVER.read_text()
+    for entry in lpz_measured.TABLE:
+        assert entry.command().startswith(f"LpzRobots {lpz_measured.LPZ_COMMIT} sphere_corridor")
+        for option in entry.options:
+            if option.startswith("-"):
+                assert f'"{option}"' in driver, f"{entry.name}: {option} is not the driver's"
+
+
+def run_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    command = [sys.executable, "-m", "letitroll.cli", "reproduce", *args]
+    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)
+
+
+def test_reproduce_only_peer_compares_fresh_with_stored(fake_build, tmp_path):
+    done = run_cli("--peer", str(fake_build), "--only-peer", "--out", "out", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    comparison = (tmp_path / "out" / "lpzrobots" / "comparison.md").read_text()
+    assert f"at commit {COMMIT[:8]}" in comparison
+    for entry in lpz_measured.TABLE:
+        assert entry.command() in comparison
+    assert (tmp_path / "out/lpzrobots/emergence/seed-10.log").is_file()  # the data stays
+    assert not (tmp_path / "out" / "report.md").exists()  # only the peer's part ran
+
+
+def test_peer_on_a_folder_that_is_not_a_build_is_one_line(tmp_path):
+    done = run_cli("--peer", str(tmp_path), "--only-peer", "--out", "out", cwd=tmp_path)
+    assert done.returncode != 0
+    assert len(done.stderr.strip().splitlines()) == 1
+    assert "not an LpzRobots build" in done.stderr and "Traceback" not in done.stderr
+    alone = run_cli("--only-peer", cwd=tmp_path)
+    assert alone.returncode != 0 and len(alone.stderr.strip().splitlines()) == 1
