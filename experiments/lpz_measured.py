@@ -405,10 +405,12 @@ def analyse(entry: PeerEntry, logs: Mapping[int, np.ndarray]) -> WindowSpeeds | 
     """An entry's numbers from its seeds' pose logs, in the form and rounding of ``stored``."""
     if entry.analysis == "window_speeds":
         return {seed: window_speeds(logs[seed]) for seed in entry.seeds}
-    return {
+    keys = [str(key) for key in entry.stored]
+    medians: dict[str, float] = {
         key: round(float(np.median([SUMMARIES[key](logs[seed]) for seed in entry.seeds])), 2)
-        for key in entry.stored
+        for key in keys
     }
+    return medians
 
 
 # ------------------------------------------------------------- the numbers the report reads
@@ -461,5 +463,7 @@ def family() -> dict[tuple[str, str, str], dict[str, float]]:
     for name, numbers in active().values.items():
         if name.startswith("family/"):
             scene, sensors, rule = name.split("/")[1:]
-            cells[(scene, sensors, rule)] = {k: float(v) for k, v in numbers.items()}
+            cells[(scene, sensors, rule)] = {
+                str(k): float(v) for k, v in numbers.items() if isinstance(v, float | int)
+            }
     return cells
