@@ -50,8 +50,9 @@ class PeerEntry:
     minutes: int
     seeds: tuple[int, ...]
     analysis: Analysis
-    stored: WindowSpeeds | Medians  # the numbers of LPZ_DATE
+    stored: WindowSpeeds | Medians  # the numbers measured on ``date``
     note: str = ""
+    date: str = LPZ_DATE
 
     def command(self) -> str:
         """The command line, FILE and SEED standing for each seed's log and seed."""
@@ -346,6 +347,22 @@ def family_entry(scene: str, sensors: str, rule: str, stored: Medians) -> PeerEn
     )
 
 
+def frozen_entry(c_init: str) -> PeerEntry:
+    """LpzRobots' sphere rolls with learning frozen (issue 27): InvertMotorNStep at its stock
+    set from C = c_init I with epsC = epsA = 0 (-frozen), LpzRobots' stock noise, plane, axis
+    sensors, 2 seeds x 1 min; its speed from 30 s on (README.md, docs/science.md: 1.1 d/s)."""
+    options = f"-plane -ctrl default -robot era -sensors axis -cinit {c_init} -noise 0.1"
+    return PeerEntry(
+        name=f"frozen/cinit-{c_init}",
+        options=driver_options(f"{options} -noisekind colour -frozen"),
+        minutes=1,
+        seeds=(1, 2),
+        analysis="medians",
+        stored={"speed_after_30s": 1.12},
+        date="2026-12-17",
+    )
+
+
 # THE TABLE: every LpzRobots number the report, the bench, README.md, DESIGN.md and docs/ cite.
 TABLE: tuple[PeerEntry, ...] = (
     PeerEntry(
@@ -370,6 +387,7 @@ TABLE: tuple[PeerEntry, ...] = (
     family_entry("corridor", "ir", "dep", {"longest_lap_run": 8.6, "moving_share": 0.96}),
     family_entry("corridor", "axis", "invertmotornstep", {"longest_lap_run": 5.8}),
     family_entry("corridor", "ir", "invertmotornstep", {"longest_lap_run": 10.6}),
+    *(frozen_entry(c_init) for c_init in ("0.01", "0.1", "1.0")),
 )
 ENTRIES: dict[str, PeerEntry] = {entry.name: entry for entry in TABLE}
 EMERGENCE_COMMAND = ENTRIES["emergence"].command()
@@ -398,6 +416,7 @@ SUMMARIES: dict[str, Callable[[np.ndarray], float]] = {
     ),
     "longest_lap_run": lambda log: metrics.longest_lap_run(log[:, 1:3], CORRIDOR_CENTRE),
     "moving_share": lambda log: metrics.moving_share(log[:, 0], log[:, 1:3]),
+    "speed_after_30s": lambda log: SUMMARIES["mean_speed"](log[log[:, 0] >= 30.0 - 1e-9]),
 }
 
 

@@ -135,15 +135,16 @@ def differences(fresh: PeerNumbers) -> list[str]:
         f"# LpzRobots' numbers: stored ({lpz_measured.STORED.provenance}) against fresh "
         f"({fresh.provenance})",
         "",
-        "| entry | command | number | stored | fresh | largest difference | |",
-        "|---|---|---|---|---|---|---|",
+        "| entry | command | number | stored | on | fresh | largest difference | |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for entry in TABLE:
         now: Mapping[Any, Any] = fresh.values.get(entry.name, {})
         for key, value in entry.stored.items():
             worst, where = compare(value, now.get(key))
             lines.append(
-                f"| {entry.name} | {entry.command()} | {key} | {value} | {now.get(key)} | "
+                f"| {entry.name} | {entry.command()} | {key} | {value} | {entry.date} | "
+                f"{now.get(key)} | "
                 f"{worst:.4g} | {where} |"
             )
     return [*lines, ""]

@@ -63,7 +63,9 @@ def entries(*names: str) -> tuple[lpz_measured.PeerEntry, ...]:
 
 
 def test_the_peer_path_reads_the_fake_builds_pose_logs(fake_build, tmp_path, stored_afterwards):
-    chosen = entries("emergence", "family/plane/axis/dep", "family/corridor/ir/dep")
+    chosen = entries(
+        "emergence", "family/plane/axis/dep", "family/corridor/ir/dep", "frozen/cinit-0.01"
+    )
     fresh = lpz_peer.measure(fake_build, tmp_path / "logs", chosen)
     assert fresh.provenance == f"measured now with --peer {fake_build} at commit {COMMIT[:8]}"
     speeds = fresh.values["emergence"]
@@ -76,6 +78,7 @@ def test_the_peer_path_reads_the_fake_builds_pose_logs(fake_build, tmp_path, sto
     turns = SPEED * 3 * (20 * 60 - 0.1) / (2 * math.pi * 10)
     assert corridor["longest_lap_run"] == pytest.approx(turns, abs=0.01)
     assert corridor["moving_share"] == 1.0
+    assert fresh.values["frozen/cinit-0.01"] == {"speed_after_30s": SPEED * 1.5}  # seeds 1, 2
 
     lpz_measured.use(fresh)  # the report now prints these, and says where they come from
     times = lpz_measured.emergence_times()
@@ -101,8 +104,8 @@ def test_every_lpzrobots_number_the_report_prints_comes_from_the_table(tmp_path,
     text = "\n".join(family_section({}, tmp_path, quick=True))
     rows = [line for line in text.splitlines() if "LpzRobots' measurement" in line]
     cells = {cell.strip() for row in rows for cell in row.split("|")}
-    for numbers in marked.values():
-        for value in numbers.values():
+    for name, numbers in marked.items():
+        for value in numbers.values() if name.startswith("family/") else ():
             if isinstance(value, float):
                 assert f"{value:.2f}" in cells
     stored = {

@@ -25,6 +25,11 @@
  *                     with their stock configurations; sine: LpzRobots' SineController, open
  *                     loop, y_i = A sin(2 pi k / N + i pi / 2) at control step k
  *   -cinit X          InvertMotorNStep's start C = X I (its conf.cInit; default 1)
+ *   -frozen           learning off, as letitroll's --frozen twin: InvertMotorNStep's epsC,
+ *                     epsA, adaptrate and noiseB (B's own noise) 0, Sox's epsC and epsA 0,
+ *                     so C, H, A and B stay at their start; not for dep or sine
+ *   -param KEY=VALUE  set the rule's parameter KEY (its setParam; repeatable), after -ctrl
+ *                     era's set and before -frozen; an unknown KEY stops the run
  *   -period N         sine: steps per period (default 50)
  *   -amplitude A      sine: amplitude A of the motor values (default 1)
  *   -noise X          strength of the uniform noise One2OneWiring adds to each sensor
@@ -62,6 +67,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <ode_robots/axisorientationsensor.h>
 #include <ode_robots/irsensor.h>
@@ -115,6 +123,8 @@ struct Options {
   double noise = 0.03;
   double ir_exponent = -1;  // unset: the robot's choice
   double c_init = 1.0;
+  bool frozen = false;
+  std::vector<std::pair<std::string, double>> params;  // -param KEY=VALUE, in order
   double period = 50;
   double amplitude = 1.0;
   double log_dt = 0.1;
@@ -190,14 +200,36 @@ class CorridorSim : public Simulation {
 
   void usage() const override {
     printf("  sphere_corridor: -sensors axis|ir|axis+ir  -irexp E  -robot default|era\n"
-           "                   -ctrl default|era|sox|dep|sine  -cinit X  -period N  -amplitude A\n"
+           "                   -ctrl default|era|sox|dep|sine  -cinit X  -frozen  -param K=V\n"
+           "                   -period N  -amplitude A\n"
            "                   -noise X  -noisekind white|colour  -corners N  -plane\n"
            "                   -poslog FILE  -statelog FILE  -logdt S"
            "  (see the header of main.cpp)\n");
   }
 
  private:
+  // The rule, then -param's settings and -frozen's rates; exits when the rule lacks one.
   AbstractController* make_controller() const {
+    AbstractController* controller = make_rule();
+    std::vector<std::pair<std::string, double>> settings = options.params;
+    if (options.frozen) {
+      if (options.rule != Rule::invertmotornstep && options.rule != Rule::sox) {
+        fprintf(stderr, "sphere_corridor: -frozen is for InvertMotorNStep and Sox\n");
+        exit(2);
+      }
+      for (const char* rate : {"epsC", "epsA"}) settings.push_back({rate, 0.0});
+      if (options.rule == Rule::invertmotornstep)
+        for (const char* rate : {"adaptrate", "noiseB"}) settings.push_back({rate, 0.0});
+    }
+    for (const auto& p : settings)
+      if (!controller->setParam(p.first, p.second)) {
+        fprintf(stderr, "sphere_corridor: the rule has no parameter %s\n", p.first.c_str());
+        exit(2);
+      }
+    return controller;
+  }
+
+  AbstractController* make_rule() const {
     switch (options.rule) {
       case Rule::sox:
         return new Sox(Sox::getDefaultConf());
@@ -312,6 +344,14 @@ int main(int argc, char** argv) {
     else if (strcmp(v, "white") != 0) return fail("-noisekind takes white or colour, not ", v);
   }
   if ((v = value_of(argc, argv, "-cinit"))) options.c_init = atof(v);
+  options.frozen = has_flag(argc, argv, "-frozen");
+  for (int i = 1; i + 1 < argc; i++) {
+    if (strcmp(argv[i], "-param") != 0) continue;
+    const char* equals = strchr(argv[i + 1], '=');
+    if (!equals || equals == argv[i + 1]) return fail("-param takes KEY=VALUE, not ", argv[i + 1]);
+    const std::string key(argv[i + 1], equals - argv[i + 1]);
+    options.params.push_back({key, atof(equals + 1)});
+  }
   if ((v = value_of(argc, argv, "-period"))) {
     options.period = atof(v);
     if (!(options.period > 0)) return fail("-period must be > 0, not ", v);
