@@ -112,7 +112,7 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
         "row is followed by its frozen twin's (the same seeds and settings, learning frozen), "
         "and the learners' emergence is measured against their twins. Rows "
         "marked *LpzRobots' measurement* are the authors' simulator, not ours: "
-        f"{lpz_measured.FAMILY_COMMAND}, measured {lpz_measured.LPZ_DATE} (medians over their "
+        f"{lpz_measured.FAMILY_COMMAND}, {lpz_measured.provenance()} (medians over their "
         "seeds; InvertMotorNStep set B there from the Fig. 5 study's 20 seeds).",
         "",
         "| world | rule | " + " | ".join(header for _, header, _ in COLUMNS) + " |",
@@ -127,7 +127,7 @@ def family_section(results: Results, out: Path, quick: bool) -> list[str]:
             if twins:
                 cells = " | ".join(cell(twins, key, form) for key, _, form in COLUMNS)
                 lines.append(f"| {scene} ({sensors}) | {rule}, frozen twin | {cells} |")
-            theirs = lpz_measured.FAMILY.get((scene, sensors, rule))
+            theirs = lpz_measured.family().get((scene, sensors, rule))
             if theirs:
                 marks = " | ".join(
                     form.format(theirs[key]) if key in theirs else "" for key, _, form in COLUMNS
