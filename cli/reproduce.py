@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..core.controllers.registry import controller_config
 from .options import UserError
+from .reproduce_only import add_only_arguments, command_only
 from .session_flags import add_rule_arguments
 
 
@@ -16,6 +17,8 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: must be at least 1")
+    if args.only:
+        return command_only(args)
 
     def progress(done: int, total: int) -> None:
         print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
@@ -38,3 +41,4 @@ def add_reproduce(parser: argparse.ArgumentParser) -> None:
     add_rule_arguments(parser)
     parser.add_argument("--seeds", type=int, default=5, help="Seeds per experiment, at least 1.")
     parser.add_argument("--quick", action="store_true", help="Short runs: a smoke test.")
+    add_only_arguments(parser)
