@@ -15,6 +15,7 @@ import viser
 
 from .controller_tab import ControllerTab
 from .controls_common import Handler, Kind, PanelParts, refusing
+from .experiments_tab import add_experiments_tab
 from .gui_values import speed_label
 from .page_style import add_page_style
 from .sim_thread import Frame, SimulationThread
@@ -62,6 +63,7 @@ class Controls:
             self.controller = ControllerTab(parts, self.note)
         with tabs.add_tab("View", viser.Icon.EYE):
             self.view_tab = ViewTab(parts, studio_lighting)
+        self.experiments = add_experiments_tab(tabs, parts, server, self.note)
         v = self.view_tab
         self.view, self.camera, self.follow_distance = v.view, v.camera, v.follow_distance
         self.record, self.save_replay, self.show_trails = v.record, v.save_replay, v.show_trails

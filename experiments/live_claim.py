@@ -12,6 +12,7 @@ the GIL released, on one thread (``letitroll bench --lab`` measures the ratio).
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -298,6 +299,7 @@ class SeedPoint:
 State = Literal["running", "done", "stopped", "loaded"]
 SeedRunner = Callable[["LiveRun", int], list[CaseResult]]
 BATCH_THREADS = 1  # one core for the experiment: the lab's simulation keeps the other
+WORKER_NICENESS = int(os.environ.get("LETITROLL_EXPERIMENT_NICE", "19"))
 
 
 def run_seed(run: LiveRun, seed: int) -> list[CaseResult]:
@@ -395,6 +397,8 @@ class LiveRun:
             self.on_change()
 
     def _work(self) -> None:
+        if WORKER_NICENESS:  # this thread (and the batch threads it makes) yield to the lab's
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WORKER_NICENESS)
         for seed in range(self.settings.seeds):
             if self.stopping:
                 break

@@ -79,6 +79,43 @@ def lab_rate(lab: Lab, wall: float) -> float:
     return rate
 
 
+def lab_rates(lab: Lab, wall: float) -> tuple[float, float]:
+    """(simulated s, published frames) per wall s of the lab at full speed for ``wall`` s."""
+    frames = lab.published_frames
+    began = time.perf_counter()
+    rate = lab_rate(lab, wall)
+    return rate, (lab.published_frames - frames) / (time.perf_counter() - began)
+
+
+def experiment_cost(lab: Lab, wall: float) -> dict[str, Any]:
+    """The lab's own rate while the Experiments tab runs an experiment, over its rate
+    without one, in turns: the simulation at full speed (simulated s per wall s) and the
+    frames the publisher sends the viewers (per wall s)."""
+    from ..experiments.live_claim import CLAIMS, LiveRun, LiveSettings
+
+    slot = lab.controls.experiments.slot
+    sim_ratios, frame_ratios = [], []
+    for _ in range(TURNS):
+        alone, alone_frames = lab_rates(lab, wall)
+        run = slot.start(LiveRun(CLAIMS["free_ir"], LiveSettings(seeds=1, seconds=3600.0)))
+        while run.fraction <= 0 and run.running:  # the batch is built and stepping
+            time.sleep(0.05)
+        beside, beside_frames = lab_rates(lab, wall)
+        run.stop()
+        run.join()
+        sim_ratios.append(beside / alone)
+        frame_ratios.append(beside_frames / alone_frames)
+    return {
+        "experiment_settings": "free_ir, its learner, twin and free_axis's beside it (4 runs "
+        "on one batch thread), while the lab runs at full speed",
+        "lab_rate_during_experiment_ratio": round(sorted(sim_ratios)[len(sim_ratios) // 2], 3),
+        "lab_frames_during_experiment_ratio": round(
+            sorted(frame_ratios)[len(frame_ratios) // 2], 3
+        ),
+        "lab_rate_during_experiment_turns": [round(r, 3) for r in sim_ratios],
+    }
+
+
 def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
     """The JSON line of ``letitroll bench --lab``."""
     from playwright.sync_api import sync_playwright  # a test dependency, needed only here
@@ -101,6 +138,7 @@ def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
                 time.sleep(0.3)
                 headless.append(headless_rate(config, wall))
                 served.append(lab_rate(lab, wall))
+            experiment = experiment_cost(lab, wall)
             # 1x: CPU of this process (all its threads) and of the browser, in cores.
             lab.sim.reset()
             lab.sim.set_speed(1.0)
@@ -129,6 +167,7 @@ def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
         "lab_browser_cpu_cores_at_1x": round(browser_cores, 3),
         "lab_achieved_real_time_factor_at_1x": round(achieved, 3),
         **traffic,
+        **experiment,
         "lab_turns_headless": [round(v, 1) for v in headless],
         "lab_turns_served": [round(v, 1) for v in served],
     }

@@ -43,8 +43,8 @@ LAYERS: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
         ("letitroll.experiments", "letitroll.experiments"),
         ("basics", "loop", "session"),
     ),
-    # The lab in the browser (viser).
-    ("lab", ("letitroll.app",), ("basics", "loop", "session")),
+    # The lab in the browser (viser); its Experiments tab drives experiments/live_claim.py.
+    ("lab", ("letitroll.app",), ("basics", "loop", "session", "experiments")),
     # What measures the lab from outside, as a browser does.
     (
         "lab tools",
