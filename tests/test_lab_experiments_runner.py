@@ -131,3 +131,28 @@ def test_a_kept_folder_reads_back(tmp_path):
     with pytest.raises(live_claim_files.KeptError):
         live_claim_files.loaded_run(b"not a zip")
     assert math.isfinite(run.points[0].measures["hills_axis"][0])
+
+
+def test_reproduce_only_writes_the_folder_the_tab_downloads(letitroll, tmp_path):
+    """The command the tab prints runs the same experiment and writes the same folder."""
+    settings = LiveSettings(seeds=2, seconds=6.0, eps_c=0.05)
+    line = live_claim.command(CLAIMS["learning"], settings, out=str(tmp_path / "out"))
+    result = letitroll(*line.split()[1:], timeout=900)
+    assert result.returncode == 0, result.stderr
+    assert "seed 0: mean speed" in result.stderr and "seed 1: mean speed" in result.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert LiveSettings.model_validate(summary["settings"]) == settings
+    tab = finished(LiveRun(CLAIMS["learning"], settings).start())
+    assert tab.verdict is not None
+    assert summary["verdict"]["verdict"] == tab.verdict.verdict
+    assert summary["verdict"]["numbers"] == tab.verdict.numbers
+    assert result.stdout.splitlines()[0] == tab.verdict.line()
+
+
+def test_reproduce_only_refuses_a_bad_value_in_one_line(letitroll):
+    result = letitroll("reproduce", "--only", "learning", "--seconds", "1")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "--seconds" in result.stderr
+    result = letitroll("reproduce", "--only", "learning", "--rule", "dep", "--eps-c", "0.1")
+    assert result.returncode == 2 and "dep has no eps_c" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
