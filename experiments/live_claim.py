@@ -31,8 +31,16 @@ from ..core.metrics_shape import CURVY, STRAIGHT
 from ..core.session.batch import SessionBatch
 from ..core.session.session import CHUNK_STEPS
 from . import lpz_measured
-from .claims import LPZ_PLANE_SPEEDS
-from .eras import case_key, judge_against_twins, judgement, learning_cell, twin_key, twin_of
+from .claims import LPZ_PLANE_SPEEDS, balancing_section, modes_section
+from .eras import (
+    case_key,
+    judge_against_twins,
+    judgement,
+    label_of,
+    learning_cell,
+    twin_key,
+    twin_of,
+)
 from .paper import EXPERIMENTS, Experiment
 from .reproduce import case_result
 from .results import CaseResult, Results, values
@@ -61,6 +69,12 @@ class LiveClaim(BaseModel):
     )
     learning: bool = Field(
         default=False, description="Judged as 'rolling comes from learning' (learner vs twin)."
+    )
+    section: Literal["balancing", "modes"] | None = Field(
+        default=None, description="Judged by this section of claims.py (its verdict line)."
+    )
+    also: tuple[str, ...] = Field(
+        default=(), description="paper.py keys run beside, not plotted (what a section reads)."
     )
 
     @property
@@ -140,6 +154,29 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         metric="wells_escaped",
         metric_label="wells escaped",
         thresholds=(("a well left", 1.0),),
+    ),
+    LiveClaim(
+        key="balancing",
+        label="Fig. 6: balancing at the curved wall",
+        sentence="The IR sphere balances carefully at the wall so that the rotation about one "
+        "axis is preserved; much better with IR than with axis sensors.",
+        experiments=("corridor_ir", "corridor_axis"),
+        also=("free_axis",),  # the section reads the conditions that ran free space
+        metric="balancing_share",
+        metric_label="share of the run balancing at the wall",
+        section="balancing",
+    ),
+    LiveClaim(
+        key="modes",
+        label="Free space: two rolling modes and the jumps",
+        sentence="The sphere rolls about one body axis with that axis's mass steering, and "
+        "alternatively with all three masses shifting on an equal footing; occasionally it "
+        "jumps.",
+        experiments=("free_axis", "free_ir"),
+        metric="three_axis_share",
+        metric_label="share of rolling on an equal footing",
+        thresholds=(("5 % of the rolling", 0.05),),
+        section="modes",
     ),
 )
 CLAIMS = {claim.key: claim for claim in LIVE_CLAIMS}
@@ -246,9 +283,14 @@ def live_experiment(claim: LiveClaim, key: str, settings: LiveSettings) -> Exper
 
 
 def planned(claim: LiveClaim, settings: LiveSettings) -> list[Experiment]:
-    """Every run of one seed: each experiment of the claim, then each one's frozen twin."""
+    """Every run of one seed: each experiment of the claim, then each one's frozen twin,
+    then what the claim's section reads beside them."""
     runs = [live_experiment(claim, key, settings) for key in claim.experiments]
-    return runs + [twin_of(e) for e in runs]
+    return (
+        runs
+        + [twin_of(e) for e in runs]
+        + [live_experiment(claim, k, settings) for k in claim.also]
+    )
 
 
 @dataclass(frozen=True)
@@ -274,6 +316,8 @@ def judged(claim: LiveClaim, settings: LiveSettings, results: Results) -> Verdic
     if claim.learning:
         verdict, text = learning_cell(results, settings.robot, CONDITION)
         numbers = text
+    elif claim.section is not None:
+        verdict, text, numbers = section_verdict(claim, settings, results)
     else:
         verdict, text, numbers = judgement(results, claim.experiment, settings.robot, CONDITION)
     if len(claim.experiments) > 1:
@@ -284,6 +328,33 @@ def judged(claim: LiveClaim, settings: LiveSettings, results: Results) -> Verdic
         against = values(results.get(twin_key(key), []), claim.metric)
         what = f"{claim.metric_label}, learner against its frozen twin"
     return Verdict(verdict, text, numbers, compare(learner, against), what)
+
+
+SECTION_CONDITION = "homeokinetic"  # a first-table condition: claims.py's sections read those
+SECTIONS = {"balancing": balancing_section, "modes": modes_section}
+
+
+def section_verdict(
+    claim: LiveClaim, settings: LiveSettings, results: Results
+) -> tuple[str, str, str]:
+    """(verdict, text, the section's rows) of a claim that claims.py judges inside its
+    section: the runs put under one of the first table's conditions (the section reads
+    those), the verdict read from the section's own verdict line."""
+    era = settings.robot
+    live, table = case_key(era, CONDITION, ""), case_key(era, SECTION_CONDITION, "")
+    under = {key.replace(live, table, 1): runs for key, runs in results.items()}
+    lines = SECTIONS[claim.section](under)  # type: ignore[index]
+    label = label_of((era, SECTION_CONDITION))
+    rows = [line for line in lines if line.startswith(f"| {label} |")]
+    said = next((line for line in lines if line.startswith("- Verdict")), "")
+    held = said.split("holds under ", 1)[-1].rstrip(".").split("; ")
+    holding = [entry for entry in held if entry.startswith(label)]
+    verdict = "reproduced" if holding else "not reproduced"
+    where = [entry.removeprefix(label).strip(" ()") for entry in holding]
+    text = "holds" + (f" ({', '.join(w for w in where if w)})" if any(where) else "")
+    text = text if holding else "fails"
+    numbers = " / ".join(" ".join(row.split()) for row in rows)
+    return verdict, text, f"the section's rows: {numbers}"
 
 
 @dataclass

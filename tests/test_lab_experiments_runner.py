@@ -156,3 +156,28 @@ def test_reproduce_only_refuses_a_bad_value_in_one_line(letitroll):
     result = letitroll("reproduce", "--only", "learning", "--rule", "dep", "--eps-c", "0.1")
     assert result.returncode == 2 and "dep has no eps_c" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("key", ["modes", "balancing"])
+def test_a_section_claim_is_the_sections_own_verdict(key):
+    """Claims judged inside a section of the report (claims.py) read that section over the
+    report's own runs of the same settings: the same rows, and its verdict line."""
+    from letitroll.experiments.claims import balancing_section, modes_section
+    from letitroll.experiments.eras import label_of
+
+    claim = CLAIMS[key]
+    run = finished(LiveRun(claim, TINY).start())
+    assert run.verdict is not None
+    wanted = {case_key("lpzrobots", "homeokinetic", k) for k in (*claim.experiments, *claim.also)}
+    cases = [
+        case.model_copy(update={"quick_seconds": TINY.seconds})
+        for case in era_experiments(EXPERIMENTS)
+        if case.key in wanted
+    ]
+    report = run_all(TINY.seeds, True, experiments=with_twins(cases))
+    lines = {"modes": modes_section, "balancing": balancing_section}[key](report)
+    label = label_of(("lpzrobots", "homeokinetic"))
+    rows = [" ".join(line.split()) for line in lines if line.startswith(f"| {label} |")]
+    assert rows and all(row in run.verdict.numbers for row in rows)
+    said = next(line for line in lines if line.startswith("- Verdict"))
+    assert (label in said.split("holds under ", 1)[1]) == (run.verdict.verdict == "reproduced")
