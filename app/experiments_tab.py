@@ -40,6 +40,7 @@ from .plots import colour
 
 REFRESH_S = 0.25  # how often the tab copies the run's state into its handles
 OWN = "the experiment's own"
+NONE_YET: str = "(none yet)"
 HUES = (0.6, 0.02)  # the first experiment blue, the second red
 HIDDEN_X = -1.0  # the chart's one starting point sits left of its range (viser 1.1 needs one)
 
@@ -192,7 +193,8 @@ class ExperimentsTab:
         )  # fmt: skip
         self.verdict = gui.add_markdown(verdict_words(None))
         self.log = gui.add_markdown("")
-        self.watch = gui.add_dropdown("Seed to watch", ("(none yet)",))
+        none_yet: tuple[str, ...] = (NONE_YET,)  # a str, so the dropdown takes any seed's name
+        self.watch = gui.add_dropdown("Seed to watch", none_yet)
         self.open_seed = gui.add_button("Open in the 3D view", icon=viser.Icon.EYE)
         self.download = gui.add_button("Download (zip)", icon=viser.Icon.DOWNLOAD, disabled=True)
         self.upload = gui.add_upload_button(
@@ -272,7 +274,7 @@ class ExperimentsTab:
         return tuple(
             f"seed {seed}, {key}, {role}" for seed in done for key in keys
             for role in ("learner", "frozen twin")
-        ) or ("(none yet)",)  # fmt: skip
+        ) or (NONE_YET,)  # fmt: skip
 
     def _open_seed(self) -> None:
         """Rebuild the live session from the chosen seed's settings, at its start."""

@@ -3,7 +3,8 @@
 At "as fast as it goes", simulated seconds per wall second with the lab running and one headless
 chromium connected, over the same session stepped headless in the same process (measured in
 turns, so drift on a shared machine hits both). At 1x, the CPU the server process uses (all its
-threads) and the browser's processes use, in cores.
+threads) and the browser's processes use, in cores. And the lab's own rate while the
+Experiments tab runs an experiment, over its rate without one (the tab's promise: at least half).
 """
 
 from __future__ import annotations
