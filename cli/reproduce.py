@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..core.controllers.registry import controller_config
 from .options import UserError
+from .reproduce_only import add_only_arguments, command_only
 from .session_flags import add_rule_arguments
 
 
@@ -16,6 +17,8 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: must be at least 1")
+    if args.only:
+        return command_only(args)
 
     def progress(done: int, total: int) -> None:
         print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
@@ -77,3 +80,4 @@ def add_reproduce(parser: argparse.ArgumentParser) -> None:
         help="With --peer: measure LpzRobots' numbers and compare them with the stored ones "
         "(OUT/lpzrobots/comparison.md), without running our experiments.",
     )
+    add_only_arguments(parser)
