@@ -35,8 +35,10 @@ WINDOW_S = 5.0  # the emergence entry's speed windows
 # What an entry's numbers are: per seed, its speed in WINDOW_S windows (every whole window of
 # the log, diameters/s: horizontal path / WINDOW_S); or the median over its seeds of summary
 # keys: mean_speed (path / duration), longest_lap_run (turns round the corridor's centre,
-# core.metrics), moving_share (1 s intervals above core.metrics.EMERGENCE_SPEED).
-Analysis = Literal["window_speeds", "medians"]
+# core.metrics), moving_share (1 s intervals above core.metrics.EMERGENCE_SPEED),
+# speed_after_30s (mean speed from 30 s on), straightness (net/path over 30 s stretches,
+# averaged); or the mean over its seeds of such keys.
+Analysis = Literal["window_speeds", "medians", "means"]
 WindowSpeeds = Mapping[int, tuple[float, ...]]
 Medians = Mapping[str, float]
 
@@ -363,6 +365,56 @@ def frozen_entry(c_init: str) -> PeerEntry:
     )
 
 
+# The parameter studies' InvertMotorNStep settings (experiments/studies.py): -ctrl and -param.
+STUDY_SETTINGS: dict[str, tuple[str, ...]] = {
+    "set_a": driver_options("-ctrl era"),
+    "set_b": driver_options("-ctrl default"),
+    "set_b_eps_a_0.005": driver_options("-ctrl default -param epsA=0.005"),
+    "set_b_eps_c_0.01_adapted": driver_options(
+        "-ctrl default -param epsC=0.01 -param adaptrate=0.001"
+    ),
+    "set_b_root_e_3": driver_options("-ctrl default -param rootE=3"),
+    "set_b_steps_2": driver_options("-ctrl default -param steps=2"),
+}
+
+
+def study_entry(study: str, setting: str, sensors: str, stored: Medians) -> PeerEntry:
+    """A study's LpzRobots reference: the mean over its seeds, 20 min, LpzRobots' stock noise;
+    Fig. 5 in the corridor over 20 seeds, Fig. 4 on the plane over 10. Stored with the
+    predecessor driver; these commands are its settings written with -ctrl and -param."""
+    where = ("-plane",) if study == "fig4" else ()
+    options = (*STUDY_SETTINGS[setting], "-robot", "era", "-sensors", sensors, "-noise", "0.1")
+    return PeerEntry(
+        name=f"{study}_study/{setting}/{sensors}",
+        options=(*options, "-noisekind", "colour", *where),
+        minutes=20,
+        seeds=tuple(range(1, 11 if study == "fig4" else 21)),
+        analysis="means",
+        stored=stored,
+    )
+
+
+STUDY_ENTRIES: tuple[PeerEntry, ...] = (
+    *(
+        study_entry("fig5", setting, sensors, {"longest_lap_run": value})
+        for setting, values in {
+            "set_a": (4.7, 5.9),
+            "set_b": (10.6, 5.8),
+            "set_b_eps_a_0.005": (11.2, 2.1),
+            "set_b_eps_c_0.01_adapted": (3.1, 8.3),
+            "set_b_root_e_3": (5.1, 9.9),
+            "set_b_steps_2": (9.0, 9.3),
+        }.items()
+        for sensors, value in zip(("ir", "axis"), values, strict=True)
+    ),
+    *(
+        study_entry("fig4", setting, sensors, {"straightness": value})
+        for setting, values in {"set_a": (0.91, 0.94), "set_b": (0.82, 0.90)}.items()
+        for sensors, value in zip(("ir", "axis"), values, strict=True)
+    ),
+)
+
+
 # THE TABLE: every LpzRobots number the report, the bench, README.md, DESIGN.md and docs/ cite.
 TABLE: tuple[PeerEntry, ...] = (
     PeerEntry(
@@ -388,6 +440,7 @@ TABLE: tuple[PeerEntry, ...] = (
     family_entry("corridor", "axis", "invertmotornstep", {"longest_lap_run": 5.8}),
     family_entry("corridor", "ir", "invertmotornstep", {"longest_lap_run": 10.6}),
     *(frozen_entry(c_init) for c_init in ("0.01", "0.1", "1.0")),
+    *STUDY_ENTRIES,
 )
 ENTRIES: dict[str, PeerEntry] = {entry.name: entry for entry in TABLE}
 EMERGENCE_COMMAND = ENTRIES["emergence"].command()
@@ -417,6 +470,7 @@ SUMMARIES: dict[str, Callable[[np.ndarray], float]] = {
     "longest_lap_run": lambda log: metrics.longest_lap_run(log[:, 1:3], CORRIDOR_CENTRE),
     "moving_share": lambda log: metrics.moving_share(log[:, 0], log[:, 1:3]),
     "speed_after_30s": lambda log: SUMMARIES["mean_speed"](log[log[:, 0] >= 30.0 - 1e-9]),
+    "straightness": lambda log: float(np.mean(metrics.straightness(log[:, 0], log[:, 1:3]))),
 }
 
 
@@ -425,11 +479,12 @@ def analyse(entry: PeerEntry, logs: Mapping[int, np.ndarray]) -> WindowSpeeds | 
     if entry.analysis == "window_speeds":
         return {seed: window_speeds(logs[seed]) for seed in entry.seeds}
     keys = [str(key) for key in entry.stored]
-    medians: dict[str, float] = {
-        key: round(float(np.median([SUMMARIES[key](logs[seed]) for seed in entry.seeds])), 2)
+    middle = np.median if entry.analysis == "medians" else np.mean
+    summaries: dict[str, float] = {
+        key: round(float(middle([SUMMARIES[key](logs[seed]) for seed in entry.seeds])), 2)
         for key in keys
     }
-    return medians
+    return summaries
 
 
 # ------------------------------------------------------------- the numbers the report reads

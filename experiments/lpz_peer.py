@@ -115,7 +115,7 @@ def measure(
     return PeerNumbers(values, where)
 
 
-SAME = 5e-5  # half the last stored decimal of the window speeds
+SAME = 1e-4 + 1e-9  # one unit of the last stored decimal of the window speeds (rounding)
 
 
 def compare(stored: object, fresh: object) -> tuple[float, str]:

@@ -2,7 +2,7 @@
  * InvertMotorNStep (or Sox, DEP, or an open-loop sine), in letitroll's circular corridor or on
  * the bare plane. Part of letitroll (tools/lpzrobots), built by tools/lpzrobots/build against an
  * LpzRobots tree; written against LpzRobots' public classes. `letitroll bench --peer` times it
- * against `letitroll run`; core/experiments/lpz_measured.py names the command of every stored
+ * against `letitroll run`; experiments/lpz_measured.py names the command of every stored
  * number it made.
  *
  * Options (besides LpzRobots' own: -nographics -simtime MIN -r SEED -threads N -set {k=v,...}):
