@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -68,13 +69,14 @@ def test_the_peer_path_reads_the_fake_builds_pose_logs(fake_build, tmp_path, sto
     )
     fresh = lpz_peer.measure(fake_build, tmp_path / "logs", chosen)
     assert fresh.provenance == f"measured now with --peer {fake_build} at commit {COMMIT[:8]}"
-    speeds = fresh.values["emergence"]
+    values: dict[str, Any] = dict(fresh.values)
+    speeds = values["emergence"]
     assert sorted(speeds) == list(range(1, 11))
     for seed, windows in speeds.items():  # 2 min logged to 119.9 s: 23 whole 5 s windows
         assert len(windows) == 23
         np.testing.assert_allclose(windows, SPEED * seed, atol=1e-4)
     assert fresh.values["family/plane/axis/dep"] == {"mean_speed": round(SPEED * 3, 2)}
-    corridor = fresh.values["family/corridor/ir/dep"]  # the median seed: 3
+    corridor = values["family/corridor/ir/dep"]  # the median seed: 3
     turns = SPEED * 3 * (20 * 60 - 0.1) / (2 * math.pi * 10)
     assert corridor["longest_lap_run"] == pytest.approx(turns, abs=0.01)
     assert corridor["moving_share"] == 1.0
