@@ -541,3 +541,13 @@ def family() -> dict[tuple[str, str, str], dict[str, float]]:
                 str(k): float(v) for k, v in numbers.items() if isinstance(v, float | int)
             }
     return cells
+
+
+def by_sensors(prefix: str) -> dict[str, float]:
+    """A study's reference by sensor kind: the one number of each entry '<prefix>/<sensors>'."""
+    found = {}
+    for name, numbers in active().values.items():
+        head, _, sensors = name.rpartition("/")
+        if head == prefix:
+            found[sensors] = next(float(v) for v in numbers.values() if isinstance(v, float | int))
+    return found

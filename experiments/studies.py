@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from ..core.config import SensorKind
+from . import lpz_measured
 from .judges import judge_none
 from .paper import SET_A, SET_B, Experiment
 from .results import Results, values
@@ -30,6 +31,11 @@ class Variant(BaseModel):
     settings: dict[str, Any] = Field(description="SessionConfig values on top of the study's.")
     reference: dict[str, float] = Field(
         default_factory=dict, description="LpzRobots' mean of the metric by sensor kind."
+    )
+    lpz_entry: str = Field(
+        default="",
+        description="Where the reference is read instead: lpz_measured.TABLE's entries "
+        "'<lpz_entry>/<sensors>' (stored, or measured now with reproduce --peer).",
     )
 
 
@@ -104,7 +110,8 @@ def study_section(study: Study, results: Results) -> list[str]:
         compared = compare(a, b)
         p = compared.p
         ratio = np.nanmean(a) / np.nanmean(b) if np.nanmean(b) > 0 else math.inf
-        ref = variant.reference
+        entry = variant.lpz_entry
+        ref = lpz_measured.by_sensors(entry) if entry else variant.reference
         ours = (
             f"{np.nanmean(a):.2f} ± {np.nanstd(a):.2f} | {np.nanmean(b):.2f} ± {np.nanstd(b):.2f}"
         )
@@ -146,13 +153,21 @@ def study_section(study: Study, results: Results) -> list[str]:
     return lines
 
 
-def rule_variants(set_a: dict[str, float], set_b: dict[str, float]) -> tuple[Variant, ...]:
+def rule_variants(study: str) -> tuple[Variant, ...]:
     """The paper's rule and the authors' controller at sets A and B, beside LpzRobots' results
     for the two sets (by sensor kind)."""
     return (
         Variant(label="homeokinetic (the paper's rule)", settings={}),
-        Variant(label="InvertMotorNStep set A", settings={"controller": SET_A}, reference=set_a),
-        Variant(label="InvertMotorNStep set B", settings={"controller": SET_B}, reference=set_b),
+        Variant(
+            label="InvertMotorNStep set A",
+            settings={"controller": SET_A},
+            lpz_entry=f"{study}/set_a",
+        ),
+        Variant(
+            label="InvertMotorNStep set B",
+            settings={"controller": SET_B},
+            lpz_entry=f"{study}/set_b",
+        ),
     )
 
 
@@ -170,32 +185,33 @@ STUDIES: tuple[Study, ...] = (
         quick_seconds=60.0,
         seeds=10,
         variants=(
-            *rule_variants(set_a={"ir": 4.7, "axis": 5.9}, set_b={"ir": 10.6, "axis": 5.8}),
+            *rule_variants("fig5_study"),
             Variant(
                 label="set B, epsA 0.005",
                 settings={"controller": SET_B | {"eps_a": 0.005}},
-                reference={"ir": 11.2, "axis": 2.1},
+                lpz_entry="fig5_study/set_b_eps_a_0.005",
             ),
             Variant(
                 label="set B, epsC 0.01 adapted",
                 settings={"controller": SET_B | {"eps_c": 0.01, "adapt_rate": 0.001}},
-                reference={"ir": 3.1, "axis": 8.3},
+                lpz_entry="fig5_study/set_b_eps_c_0.01_adapted",
             ),
             Variant(
                 label="set B, rootE 3",
                 settings={"controller": SET_B | {"root_e": 3}},
-                reference={"ir": 5.1, "axis": 9.9},
+                lpz_entry="fig5_study/set_b_root_e_3",
             ),
             Variant(
                 label="set B, steps 2",
                 settings={"controller": SET_B | {"steps": 2}},
-                reference={"ir": 9.0, "axis": 9.3},
+                lpz_entry="fig5_study/set_b_steps_2",
             ),
         ),
-        reference_note="20 seeds x 20 min per setting in the same corridor (wall faces at "
-        "radius 9 and 11), LpzRobots HEAD built headless; set A: IR 4.7 against axis 5.9 (p "
-        "0.06), set B: 10.6 against 5.8 (p < 0.001). 'IR beats axis' holds for some settings "
-        "and flips for others there too.",
+        reference_note="the LpzRobots columns are means over 20 seeds x 20 min per setting in "
+        "the same corridor (wall faces at radius 9 and 11), the fig5_study entries of "
+        "experiments/lpz_measured.py; on the seeds stored 2026-12-16 IR against axis gave p "
+        "0.06 with set A and p < 0.001 with set B (no entry makes these p values). 'IR beats "
+        "axis' holds for some settings and flips for others there too.",
     ),
     Study(
         key="fig4_study",
@@ -208,9 +224,10 @@ STUDIES: tuple[Study, ...] = (
         seconds=20 * 60.0,
         quick_seconds=60.0,
         seeds=10,
-        variants=rule_variants(set_a={"ir": 0.91, "axis": 0.94}, set_b={"ir": 0.82, "axis": 0.90}),
-        reference_note="10 seeds x 20 min on their plane: straightness IR 0.91 / axis 0.94 "
-        "(set A), 0.82 / 0.90 (set B); moving 0.98-0.99 and 1.7-2.4 diameters/s in all four. "
-        "IR is not straighter there either.",
+        variants=rule_variants("fig4_study"),
+        reference_note="the LpzRobots columns are means over 10 seeds x 20 min on their plane, "
+        "the fig4_study entries of experiments/lpz_measured.py; moving 0.98-0.99 and 1.7-2.4 "
+        "diameters/s in all four (stored 2026-12-16; no entry makes these). IR is not "
+        "straighter there either.",
     ),
 )

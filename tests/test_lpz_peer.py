@@ -150,3 +150,23 @@ def test_peer_on_a_folder_that_is_not_a_build_is_one_line(tmp_path):
     assert "not an LpzRobots build" in done.stderr and "Traceback" not in done.stderr
     alone = run_cli("--only-peer", cwd=tmp_path)
     assert alone.returncode != 0 and len(alone.stderr.strip().splitlines()) == 1
+
+
+def test_the_studies_lpzrobots_references_come_from_the_table(stored_afterwards):
+    """Every LpzRobots setting of the parameter studies reads its reference from the table's
+    entries (one per sensor kind), the active ones: fresh numbers replace the stored."""
+    from letitroll.experiments.studies import STUDIES
+
+    referenced = [v for study in STUDIES for v in study.variants if v.lpz_entry]
+    assert len(referenced) == 8 and not any(v.reference for v in referenced)
+    marked: dict[str, Any] = {
+        e.name: {k: 500.0 + i for k in e.stored} for i, e in enumerate(lpz_measured.TABLE)
+    }
+    lpz_measured.use(lpz_measured.PeerNumbers(marked, "measured for the test"))
+    for variant in referenced:
+        ref = lpz_measured.by_sensors(variant.lpz_entry)
+        assert set(ref) == {"ir", "axis"}
+        for sensors, value in ref.items():
+            assert marked[f"{variant.lpz_entry}/{sensors}"] == {
+                next(iter(lpz_measured.ENTRIES[f"{variant.lpz_entry}/{sensors}"].stored)): value
+            }
