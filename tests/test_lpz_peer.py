@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -68,13 +69,14 @@ def test_the_peer_path_reads_the_fake_builds_pose_logs(fake_build, tmp_path, sto
     )
     fresh = lpz_peer.measure(fake_build, tmp_path / "logs", chosen)
     assert fresh.provenance == f"measured now with --peer {fake_build} at commit {COMMIT[:8]}"
-    speeds = fresh.values["emergence"]
+    values: dict[str, Any] = dict(fresh.values)
+    speeds = values["emergence"]
     assert sorted(speeds) == list(range(1, 11))
     for seed, windows in speeds.items():  # 2 min logged to 119.9 s: 23 whole 5 s windows
         assert len(windows) == 23
         np.testing.assert_allclose(windows, SPEED * seed, atol=1e-4)
     assert fresh.values["family/plane/axis/dep"] == {"mean_speed": round(SPEED * 3, 2)}
-    corridor = fresh.values["family/corridor/ir/dep"]  # the median seed: 3
+    corridor = values["family/corridor/ir/dep"]  # the median seed: 3
     turns = SPEED * 3 * (20 * 60 - 0.1) / (2 * math.pi * 10)
     assert corridor["longest_lap_run"] == pytest.approx(turns, abs=0.01)
     assert corridor["moving_share"] == 1.0
@@ -148,3 +150,23 @@ def test_peer_on_a_folder_that_is_not_a_build_is_one_line(tmp_path):
     assert "not an LpzRobots build" in done.stderr and "Traceback" not in done.stderr
     alone = run_cli("--only-peer", cwd=tmp_path)
     assert alone.returncode != 0 and len(alone.stderr.strip().splitlines()) == 1
+
+
+def test_the_studies_lpzrobots_references_come_from_the_table(stored_afterwards):
+    """Every LpzRobots setting of the parameter studies reads its reference from the table's
+    entries (one per sensor kind), the active ones: fresh numbers replace the stored."""
+    from letitroll.experiments.studies import STUDIES
+
+    referenced = [v for study in STUDIES for v in study.variants if v.lpz_entry]
+    assert len(referenced) == 8 and not any(v.reference for v in referenced)
+    marked: dict[str, Any] = {
+        e.name: {k: 500.0 + i for k in e.stored} for i, e in enumerate(lpz_measured.TABLE)
+    }
+    lpz_measured.use(lpz_measured.PeerNumbers(marked, "measured for the test"))
+    for variant in referenced:
+        ref = lpz_measured.by_sensors(variant.lpz_entry)
+        assert set(ref) == {"ir", "axis"}
+        for sensors, value in ref.items():
+            assert marked[f"{variant.lpz_entry}/{sensors}"] == {
+                next(iter(lpz_measured.ENTRIES[f"{variant.lpz_entry}/{sensors}"].stored)): value
+            }
