@@ -95,7 +95,7 @@ def _claim(key: str, others: tuple[str, ...] = (), **fields: Any) -> LiveClaim:
     )
 
 
-LAPS = lpz_measured.FAMILY
+LAPS = lpz_measured.family()
 LIVE_CLAIMS: tuple[LiveClaim, ...] = (
     LiveClaim(
         key="learning",
