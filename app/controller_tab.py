@@ -125,8 +125,9 @@ class ControllerTab:
             "(know nothing).*"
         )
         know_nothing = gui.add_button("Know nothing", icon=viser.Icon.ERASER)
+        forget = Session.know_nothing  # the frozen twin starts again too, as the null control
         know_nothing.on_click(
-            guarded("know nothing", lambda e: sim.submit(Session.know_nothing, "know nothing"))
+            guarded("know nothing", lambda e: sim.submit(forget, "know nothing", forget))
         )
         self.push = gui.add_button(
             "Push", icon=viser.Icon.HAND_FINGER, hint="A random sideways kick to every robot"
@@ -136,7 +137,9 @@ class ControllerTab:
             session.push()
             note(f"pushed at t = {session.time:.1f} s: a sideways kick to every robot", "info")
 
-        self.push.on_click(guarded("push", lambda e: sim.submit(push, "push")))
+        self.push.on_click(  # the twin gets the same kick (drawn from the seed and the time)
+            guarded("push", lambda e: sim.submit(push, "push", Session.push))
+        )
         parts.inputs |= {"rule": rule, "rule_target": self.rule_target}
         parts.inputs |= {"noise": noise, "sensors": sensors}
         parts.inputs |= {"know_nothing": know_nothing, "push": self.push}

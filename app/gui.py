@@ -26,13 +26,16 @@ WELCOME = (
     "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "
     "controller that starts knowing nothing. It learns only to make its own sensors "
     "predictable yet sensitive (homeokinesis, Der, Martius & Hesse, *Let it roll*), and within "
-    "a minute or two it starts to roll, with no goal given.  \n"
+    "a minute or two it starts to roll, with no goal given. The grey sphere is its **frozen "
+    "twin**: the same start and noise with learning off; what it does, noise does, and the "
+    "difference is what learning adds.  \n"
     "*Try first:* watch the plots on the left grow as it learns; **Push** (Controller tab) "
     "kicks it, **Know nothing** starts learning again; choose another **Scene** (corridor, "
     "basin, hills) or **Speed** 10x (Simulation tab)."
 )
 SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
 MESSAGE_SHOWN_S = 20.0  # a refusal stays in the Status block this long (wall time)
+TWIN_SETTLE_S = 5.0  # a ticked "Frozen twin" builds two worlds before the session shows it
 
 
 class Controls:
@@ -148,6 +151,10 @@ class Controls:
         speed = speed_label(frame.speed)
         if self.speed.value != speed and self.speed.update_timestamp < quiet:
             self.speed.value = speed
+        twin = self.simulation.twin  # on or off as the session is (a snapshot may change it)
+        settled = twin.update_timestamp < time.time() - TWIN_SETTLE_S
+        if twin.value != bool(frame.layout.twins) and settled and not self.sim.pending:
+            twin.value = bool(frame.layout.twins)
         emerged = emergence[robot] if robot < len(emergence) else None
         recent = time.monotonic() - self._message_at < MESSAGE_SHOWN_S
         self.status.content = status_text(frame, robot, emerged, self.message if recent else "")

@@ -23,6 +23,7 @@ from .history import PlotData
 
 MOTOR_HUES = (0.0, 0.36, 0.62)  # red, green, blue: the colours of the x, y and z masses
 ROBOT_HUES = (0.08, 0.78, 0.5, 0.9)
+TWIN_STROKE = "rgb(120,120,130)"  # the frozen twin's lines: grey, as its sphere
 X_SCALE = {"x": uplot.Scale(time=False, auto=True)}  # viser 1.1: seconds, not dates
 # viser 1.1's client never draws a chart that was created, or updated, without points, whatever
 # data comes later; so every chart starts with one point and is never sent an empty series.
@@ -83,9 +84,23 @@ def matrix_table(name: str, matrix: NDArray[np.float64], rows: str, cols: str) -
 PATH_SIZE = (400, 300)  # pixels of the x-y path view
 
 
-def path_svg(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
+def sphere_names(robots: int, twins: int) -> list[str]:
+    """What the plots call each sphere: the learner(s), then the frozen twin('s spheres)."""
+    if not twins:
+        return [f"robot {r}" for r in range(robots)]
+    learners = ["learner"] if robots == 1 else [f"robot {r}" for r in range(robots)]
+    return learners + (["frozen twin"] if twins == 1 else [f"twin {r}" for r in range(twins)])
+
+
+def sphere_stroke(r: int, robots: int) -> str:
+    """Sphere ``r``'s line colour; the spheres from ``robots`` on are the twin's (grey)."""
+    return TWIN_STROKE if r >= robots else colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45)
+
+
+def path_svg(x: NDArray[np.float64], y: NDArray[np.float64], robots: int | None = None) -> str:
     """The x-y path of every sphere (K, R, in diameters) over the plot window as an inline
-    SVG, equal scales, north up, a dot where each path ends (as the paper's Figs. 2 to 4)."""
+    SVG, equal scales, north up, a dot where each path ends (as the paper's Figs. 2 to 4);
+    the spheres from ``robots`` on are a frozen twin's, drawn grey and dashed."""
     width, height = PATH_SIZE
     margin = 14
     title = "<div style='font-size:12px;text-align:center'><b>x-y path, last 3 minutes</b>"
@@ -102,13 +117,15 @@ def path_svg(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
         )
 
     parts = []
+    learners = x.shape[1] if robots is None else robots
     for r in range(x.shape[1]):
-        stroke = colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45)
+        stroke = sphere_stroke(r, learners)
+        dash = " stroke-dasharray='4 3'" if r >= learners else ""
         points = pixels(x[:, r], y[:, r])
         path = " ".join(f"{u:.1f},{v:.1f}" for u, v in points)
         end_u, end_v = points[-1]
         parts.append(
-            f"<polyline points='{path}' fill='none' stroke='{stroke}' stroke-width='1.5'/>"
+            f"<polyline points='{path}' fill='none' stroke='{stroke}' stroke-width='1.5'{dash}/>"
             f"<circle cx='{end_u:.1f}' cy='{end_v:.1f}' r='3' fill='{stroke}'/>"
         )
     bar = max(1.0, 10.0 ** np.floor(np.log10(span / 2)))  # a scale bar of a round length
@@ -135,6 +152,7 @@ class Plots:
         self.rule = DEFAULT_RULE
         self.diameter = 1.0  # positions are shown in diameters of the sphere
         self.robot = 0
+        self.learners = 0  # spheres of the learner; those after them in the data are a twin's
 
     def build(
         self,
@@ -143,12 +161,16 @@ class Plots:
         n_motors: int,
         rule: str = DEFAULT_RULE,
         diameter: float = 1.0,
+        twins: int = 0,
     ) -> None:
         """Show the charts for R robots with n sensors and m motors, the shown sphere running
-        ``rule``. The charts are made once and then given new titles, series and a first
-        point: a chart removed while its last data is on the way makes viser's client log
-        'Tried to update non-existent component'."""
-        self.shape = (robots, n_sensors, n_motors)
+        ``rule``, and the ``twins`` spheres of a frozen twin in the speed and path plots
+        (the data holds R + twins spheres). The charts are made once and then given new
+        titles, series and a first point: a chart removed while its last data is on the way
+        makes viser's client log 'Tried to update non-existent component'."""
+        self.shape = (robots + twins, n_sensors, n_motors)
+        self.learners = robots
+        names = sphere_names(robots, twins)
         self.rule, self.diameter = rule, diameter
         entry = RULES[rule]
         extra = entry.extra_matrix
@@ -169,15 +191,12 @@ class Plots:
         ]
         eig_series = [line(f"Re λ{k}", colour(MOTOR_HUES[k])) for k in range(m)]
         eig_series += [line(f"|λ{k}|", colour(MOTOR_HUES[k], 0.6), (5, 4)) for k in range(m)]
-        speed_series = [
-            line(f"robot {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45)) for r in range(robots)
-        ]
+        speed_series = [line(name, sphere_stroke(r, robots)) for r, name in enumerate(names)]
         position_series = [
-            line(f"{axis} robot {r}", colour(ROBOT_HUES[r % len(ROBOT_HUES)], 0.45),
-                 None if axis == "x" else (5, 4))
+            line(f"{axis} {name}", sphere_stroke(r, robots), None if axis == "x" else (5, 4))
             for axis in ("x", "y")
-            for r in range(robots)
-        ]  # fmt: skip
+            for r, name in enumerate(names)
+        ]
         rows, cols = self.extra_shape
         extra_series = [
             line(f"{extra.name}{i}{j}", colour(MOTOR_HUES[i % 3], shade(j, cols)))
@@ -191,7 +210,12 @@ class Plots:
             "a": (f"{a_title}; colour = motor x/y/z", a_series),
             "eig": (f"Eigenvalues of {entry.loop_matrix} ({rule})", eig_series),
             "extra": ("" if extra is None else f"{extra.name} ({extra.what})", extra_series),
-            "speed": ("Speed (diameters/s)", speed_series),
+            "speed": (
+                "Speed (diameters/s), learner against its frozen twin"
+                if twins
+                else "Speed (diameters/s)",
+                speed_series,
+            ),
             "position": ("x(t) solid, y(t) dashed, in diameters (as Fig. 5)", position_series),
         }
         if not self.handles:
@@ -265,7 +289,7 @@ class Plots:
     def show(self, data: PlotData, robot: int) -> None:
         """Push the plotted series of ``robot`` (series with no points yet are left as they
         are: a chart once sent no points is never drawn again by viser 1.1's client)."""
-        r = min(robot, self.shape[0] - 1)
+        r = min(robot, self.learners - 1)
         t, K = data.learn_t, len(data.learn_t)
         if K:
             self.c_plot.data = (t, *data.C[:, r].reshape(K, self.c_count).T)
@@ -281,7 +305,7 @@ class Plots:
             self.speed_plot.data = (data.row_t, *data.speed.T)
             x, y = data.x / self.diameter, data.y / self.diameter
             self.position_plot.data = (data.row_t, *x.T, *y.T)
-            self.path_view.content = path_svg(x, y)
+            self.path_view.content = path_svg(x, y, self.learners)
 
     def payload_bytes(self, data: PlotData) -> int:
         """About what ``show`` sends for ``data``: every charted number as float64 (viser's

@@ -32,6 +32,11 @@ CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, so
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
 OPEN_OVERVIEW_M = 20.0  # the overview of an open floor looks from at least this far
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
+TWIN_SHELL_RGB = (90, 90, 100)  # the frozen twin: a dark grey, fainter shell
+TWIN_OPACITY = 0.18
+TWIN_TRAIL_RGB = (110, 110, 120)
+TWIN_LANE = 2.5  # diameters: on an open floor the twin's own world is drawn this far aside
+LABEL_LIFT = 1.3  # radii above a sphere's centre, where its label floats
 
 
 def rgb255(rgba: tuple[float, ...]) -> tuple[int, int, int]:
@@ -54,6 +59,7 @@ class RobotNodes:
     body: viser.FrameHandle
     masses: tuple[viser.IcosphereHandle, ...]
     trail: viser.LineSegmentsHandle
+    label: viser.LabelHandle | None = None  # "learner" or "frozen twin" when a twin runs
 
 
 def terrain_mesh(meshes: list[GeomMesh]) -> trimesh.Trimesh:
@@ -184,6 +190,8 @@ class SceneView:
         self.trails_visible = True
         self.following = FollowCameras()
         self.open = False  # set by build: whether the world is an open floor alone
+        self.learners = 0  # spheres of the learner's world; those after them are the twin's
+        self.twin_offset = np.zeros(3)  # where the twin's world is drawn from the learner's
         self.fill_light = server.scene.add_light_hemisphere(
             "/fill_light", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=1.2
         )
@@ -198,8 +206,9 @@ class SceneView:
         scene.configure_default_lights(True, cast_shadow=studio)
         self.fill_light.visible = not studio
 
-    def build(self, world: World, radius: float) -> None:
-        """Replace the scene with ``world``: terrain, ground grid, spheres; aim new clients."""
+    def build(self, world: World, radius: float, twins: int = 0) -> None:
+        """Replace the scene with ``world``: terrain, ground grid, spheres, and ``twins``
+        spheres of a frozen twin's world (app/twin.py), each labelled; aim new clients."""
         for handle in self.handles:
             handle.remove()
         self.handles, self.robots, self.radius = [], [], radius
@@ -245,10 +254,15 @@ class SceneView:
         self._add_grid(meshes)
         if self.ground_nodes:
             self.ground_nodes.append(self.handles[-1])  # the grid lies on that floor
-        for r in range(len(world.robot_names)):
-            self.robots.append(self._add_robot(r, radius))
+        self.learners = learners = len(world.robot_names)
+        for r in range(learners + twins):
+            self.robots.append(self._add_robot(r, radius, twin=r >= learners, labelled=twins > 0))
         self.world, self.meshes = world, meshes
         self.open = not any(not m.is_plane for m in meshes)  # an infinite floor, no more
+        # The twin runs in a world of its own. An open floor is the same everywhere, so its
+        # copy is drawn beside the learner's (side by side from the start); in a bounded
+        # world it is drawn where it is, a faint sphere the learner passes through.
+        self.twin_offset = np.array([0.0, TWIN_LANE * 2.0 * radius if self.open else 0.0, 0.0])
         self.first_sphere = world.start_positions[0].copy()
 
     def aim(
@@ -299,7 +313,8 @@ class SceneView:
             )
         )
 
-    def _add_robot(self, r: int, radius: float) -> RobotNodes:
+    def _add_robot(self, r: int, radius: float, twin: bool, labelled: bool) -> RobotNodes:
+        """Sphere ``r``'s nodes; a twin's shell and trail are grey and fainter."""
         scene = self.server.scene
         body = scene.add_frame(
             f"/robot{r}", axes_length=1.08 * radius, axes_radius=0.012, origin_radius=0.02
@@ -307,8 +322,8 @@ class SceneView:
         shell = scene.add_icosphere(
             f"/robot{r}/shell",
             radius=radius,
-            color=rgb255(SHELL_RGBA),
-            opacity=0.3,
+            color=TWIN_SHELL_RGB if twin else rgb255(SHELL_RGBA),
+            opacity=TWIN_OPACITY if twin else 0.3,
             subdivisions=4,
             side="double",
         )
@@ -324,22 +339,40 @@ class SceneView:
         trail = scene.add_line_segments(
             f"/trail{r}",
             np.zeros((1, 2, 3)),
-            TRAIL_COLOURS[r % len(TRAIL_COLOURS)],
+            self._trail_rgb(r),
             thickness=4.0,
             thickness_units="screen",
             visible=self.trails_visible,
         )
         self.handles += [shell, body, *masses, trail]  # the child before its parent
-        return RobotNodes(body, masses, trail)
+        label = None
+        if labelled:  # a label of its own, not the body's child: it must not turn with it
+            text = "frozen twin" if twin else ("learner" if self.learners == 1 else f"robot {r}")
+            label = scene.add_label(f"/label{r}", text, anchor="bottom-center")
+            self.handles.append(label)
+        return RobotNodes(body, masses, trail, label)
+
+    def _trail_rgb(self, r: int) -> tuple[int, int, int]:
+        if r >= self.learners:
+            return TWIN_TRAIL_RGB
+        return TRAIL_COLOURS[r % len(TRAIL_COLOURS)]
+
+    def _drawn_at(self, r: int) -> NDArray[np.float64]:
+        """How far sphere ``r`` is drawn from where it is: the twin's world may lie aside."""
+        return self.twin_offset if r >= self.learners else np.zeros(3)
 
     def show(self, poses: Poses) -> None:
         """Move every sphere and mass to ``poses``, as one atomic update."""
         with self.server.atomic():
             for r, nodes in enumerate(self.robots[: len(poses.centre)]):
-                nodes.body.position = poses.centre[r]
+                aside = self._drawn_at(r)
+                nodes.body.position = poses.centre[r] + aside
                 nodes.body.wxyz = poses.wxyz[r]
                 for axis, mass in enumerate(nodes.masses):
-                    mass.position = poses.masses[r, axis]
+                    mass.position = poses.masses[r, axis] + aside
+                if nodes.label is not None:
+                    lift = np.array([0.0, 0.0, LABEL_LIFT * self.radius])
+                    nodes.label.position = poses.centre[r] + aside + lift
 
     def show_trail(self, trail: NDArray[np.float64]) -> None:
         """Draw each sphere's recent path (K, R, 3) on the ground, fading into it with age."""
@@ -350,10 +383,10 @@ class SceneView:
         age = 0.15 + 0.85 * np.linspace(0.0, 1.0, len(trail) - 1)[:, None, None] ** 0.7
         with self.server.atomic():
             for r, nodes in enumerate(self.robots[: trail.shape[1]]):
-                path = trail[:, r].copy()
+                path = trail[:, r] + self._drawn_at(r)
                 path[:, 2] -= self.radius - 0.01
                 segments = np.stack([path[:-1], path[1:]], axis=1)
-                colour = np.array(TRAIL_COLOURS[r % len(TRAIL_COLOURS)], dtype=float)
+                colour = np.array(self._trail_rgb(r), dtype=float)
                 colours = ground + (colour - ground) * np.broadcast_to(age, segments.shape)
                 nodes.trail.points = segments.astype(np.float32)  # viser stores float32
                 nodes.trail.colors = colours.astype(np.uint8)

@@ -64,15 +64,17 @@ class Lab:
         snapshots: Path = Path("snapshots"),
         max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
         announce: Callable[[Lab], None] | None = None,
+        twin: bool = True,
     ) -> None:
         """Serve at once, saying what it does in the Status block while it builds the world;
-        ``announce(lab)`` is called as soon as the lab has its address."""
+        ``announce(lab)`` is called as soon as the lab has its address. ``twin``: run the
+        learner's frozen twin beside it (app/twin.py)."""
         loop_safe_events.install()  # before viser makes its message buffers
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: serve says where
             self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()
         try:
-            self._build(config, studio_lighting, snapshots, max_snapshot_bytes, announce)
+            self._build(config, studio_lighting, snapshots, max_snapshot_bytes, announce, twin)
         except BaseException:  # Ctrl-C or a failure while building: no server left behind
             self.server.stop()
             raise
@@ -84,13 +86,14 @@ class Lab:
         snapshots: Path,
         max_snapshot_bytes: int,
         announce: Callable[[Lab], None] | None,
+        twin: bool,
     ) -> None:
         """Everything but the server: the Status block first, then the world and the panels."""
         world = f"scene {config.scene}, {config.robots} robot(s), {config.sensors.kind} sensors"
         status = self.server.gui.add_markdown(starting_text(f"building the world: {world}"))
         if announce is not None:
             announce(self)
-        self.sim = SimulationThread(config, on_message=self._message)
+        self.sim = SimulationThread(config, on_message=self._message, twin=twin)
         status.content = starting_text(f"{world}: setting up the controls and plots")
         self.server.scene.set_up_direction("+z")
         self.scene = SceneView(self.server)
@@ -217,7 +220,7 @@ class Lab:
         camera = (str(view["camera"]), float(view["follow_distance"]))
         if frame.layout.world_version != self._world_version:
             self._world_version = frame.layout.world_version
-            self.scene.build(frame.world, frame.radius)
+            self.scene.build(frame.world, frame.radius, frame.layout.twins)
             self._camera = None  # aim every client anew
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
             spheres = frame.poses.centre  # the overview shows them where they are, and their
@@ -233,7 +236,7 @@ class Lab:
                 layout = frame.layout
                 self.plots.build(
                     layout.robot_count, layout.n_sensors, frame.status.C.shape[1], rule,
-                    diameter=2.0 * frame.radius,
+                    diameter=2.0 * frame.radius, twins=layout.twins,
                 )  # fmt: skip
             self._plotted = None
         self.scene.show(frame.poses)
@@ -355,8 +358,10 @@ def serve(
     snapshot: Snapshot | None = None,
     snapshots: Path = Path("snapshots"),
     max_snapshot_bytes: int = DEFAULT_MAX_BYTES,
+    twin: bool = True,
 ) -> int:
-    """Run the lab until Ctrl-C (from ``snapshot`` when given); prints where to open it."""
+    """Run the lab until Ctrl-C (from ``snapshot`` when given, with its twin if it has one;
+    else with a frozen twin when ``twin``); prints where to open it."""
     if snapshot is not None:
         config = snapshot.config.model_copy(deep=True)
         config.scene = materialise_scene(snapshot.scene)
@@ -374,7 +379,7 @@ def serve(
     try:  # Ctrl-C may come while the world is being built: the address is out by then
         lab = Lab(
             config, host, port, snapshots=snapshots, max_snapshot_bytes=max_snapshot_bytes,
-            announce=announce,
+            announce=announce, twin=twin and snapshot is None,
         )  # fmt: skip
         if snapshot is not None:  # queued first: the thread loads it before any step
             lab.sim.load_snapshot(snapshot, "the snapshot given on the command line")

@@ -33,6 +33,7 @@ from ..core.snapshot import Snapshot
 from ..core.world.build import World
 from ..core.world.scene import SceneInfo, load_scene_info
 from .history import History
+from .twin import follow, frozen_config, joined_poses, joined_rows, joined_status
 
 MAX_SPEED = math.inf
 MAX_WALL_PER_ADVANCE = 0.02  # s: at full speed one advance call lasts about this long
@@ -47,8 +48,9 @@ class Layout:
     """What the drawing depends on: a new world (scene, spheres) or a new controller shape."""
 
     world_version: int  # increases every time a new Session (world) is built
-    robot_count: int
+    robot_count: int  # the learner's robots; a frozen twin's follow them in poses and status
     n_sensors: int
+    twins: int = 0  # robots of the frozen twin's world (app/twin.py), 0 without one
 
 
 @dataclass(frozen=True)
@@ -135,9 +137,13 @@ class SimulationThread(threading.Thread):
         self,
         config: SessionConfig,
         on_message: Callable[[str, MessageKind], None] | None = None,
+        twin: bool = False,
     ) -> None:
+        """``twin``: run a frozen twin beside the session (app/twin.py; the lab asks for it)."""
         super().__init__(name="letitroll-sim", daemon=True)
         self.session = Session(config)
+        # the learner's frozen twin (app/twin.py), or None
+        self.twin: Session | None = Session(frozen_config(config)) if twin else None
         self.scene_info = load_scene_info(config.scene)
         self._config = self.session.config.model_copy(deep=True)
         self.on_message = on_message or (lambda message, kind: None)
@@ -146,7 +152,7 @@ class SimulationThread(threading.Thread):
         self.error: str | None = None
         self.wall_per_step = 1e-4
         self._world_version = 0
-        self._commands: queue.SimpleQueue[tuple[Command, str]] = queue.SimpleQueue()
+        self._commands: queue.SimpleQueue[tuple[Command, str, Command | None]] = queue.SimpleQueue()
         self._rebuild_lock = threading.Lock()
         self._rebuild_changes: dict[str, object] = {}
         self._stop_event = threading.Event()
@@ -155,9 +161,11 @@ class SimulationThread(threading.Thread):
         self._publish()
 
     # ------------------------------------------------------------- requests
-    def submit(self, command: Command, what: str) -> None:
-        """Queue ``command(session)``; ``what`` names it in the message if it fails."""
-        self._commands.put((command, what))
+    def submit(self, command: Command, what: str, on_twin: Command | None = None) -> None:
+        """Queue ``command(session)`` (and ``on_twin(twin)`` when there is a frozen twin, for
+        what acts on the session itself: know nothing, a push); ``what`` names it in the
+        message if it fails. Settings reach the twin without it (``twin.follow``)."""
+        self._commands.put((command, what, on_twin))
 
     def set_playing(self, playing: bool) -> None:
         self.submit(lambda session: setattr(self, "playing", playing), "play/pause")
@@ -179,6 +187,8 @@ class SimulationThread(threading.Thread):
 
         def do_reset(session: Session) -> None:
             session.reset(seed)
+            if self.twin is not None:
+                self.twin.reset(seed)
             if self.error is not None:  # stopped by an error: a reset starts it again
                 self.error, self.playing = None, True
             self._new_history()
@@ -197,6 +207,7 @@ class SimulationThread(threading.Thread):
                 pending, self._rebuild_changes = self._rebuild_changes, {}
             if not pending:  # an earlier queued request built it already
                 return
+            with_twin = bool(pending.pop("twin", self.twin is not None))
             settings = session.config.model_dump() | pending
             preset = pending.get("robot_preset")
             if isinstance(preset, str) and preset != session.config.robot_preset:
@@ -207,41 +218,61 @@ class SimulationThread(threading.Thread):
             if switched and info.recommended:
                 settings = with_scene_settings(settings, info)  # as the command line does
             new = Session(SessionConfig.model_validate(settings))
+            twin = Session(frozen_config(new.config)) if with_twin else None
             self.session, self._world_version, self.error = new, self._world_version + 1, None
-            self.scene_info = info
+            self.twin, self.scene_info = twin, info
             self._new_history()
             if switched and info.recommended:
                 self.on_message(describe_scene_settings(new.config.scene, info), "info")
 
         self.submit(do_rebuild, "new world")
 
+    def set_twin(self, on: bool) -> None:
+        """Run a frozen twin beside the learner, or not: a new world, both from the start."""
+        self.rebuild(twin=on)
+
     def save_snapshot(self, deliver: Callable[[Snapshot], None]) -> None:
-        """Take a snapshot between steps (plots included) and hand it to ``deliver``."""
-        self.submit(lambda session: deliver(session.snapshot(self.history.buffers())), "save")
+        """Take a snapshot between steps (plots and the frozen twin included) and hand it to
+        ``deliver``."""
+
+        def take(session: Session) -> None:
+            snapshot = session.snapshot(self.history.buffers())
+            if self.twin is not None:
+                snapshot = snapshot.model_copy(update={"twin": self.twin.snapshot()})
+            deliver(snapshot)
+
+        self.submit(take, "save")
 
     def load_snapshot(self, snapshot: Snapshot, source: str) -> None:
         """Replace the running session by ``snapshot``'s; the old one runs on if it fails."""
 
         def do_load(session: Session) -> None:
             new = Session.from_snapshot(snapshot)
+            twin = None if snapshot.twin is None else Session.from_snapshot(snapshot.twin)
+            if twin is not None and twin.time != new.time:
+                raise ValueError("its frozen twin is at another time than the session")
             info = load_scene_info(new.config.scene)
             rows = new.recorder.take()
-            previous = self.session, self._world_version, self.history
+            previous = self.session, self.twin, self._world_version, self.history
             self.session, self._world_version, self.error = new, self._world_version + 1, None
+            self.twin = twin
             self._new_history()
             try:
                 if snapshot.viewer is not None:
                     self.history.restore(snapshot.viewer)
+                elif twin is not None:
+                    self.history.feed(joined_rows(rows, twin.recorder.take()), self._status())
                 else:
                     self.history.feed(rows, new.status())
             except ValueError:
-                self.session, self._world_version, self.history = previous
+                self.session, self.twin, self._world_version, self.history = previous
                 raise
             self.scene_info = info
             c = new.config
             self.on_message(
                 f"loaded {source}: scene {c.scene}, {c.sensors.kind} sensors, "
-                f"{c.robots} robot(s), t = {new.time:.1f} s",
+                f"{c.robots} robot(s), t = {new.time:.1f} s, "
+                + ("with its frozen twin" if twin else "no frozen twin in it"),
                 "info",
             )
 
@@ -249,7 +280,7 @@ class SimulationThread(threading.Thread):
 
     def stop(self) -> None:
         self._stop_event.set()
-        self._commands.put((lambda session: None, "stop"))
+        self._commands.put((lambda session: None, "stop", None))
 
     @property
     def pending(self) -> bool:
@@ -259,13 +290,28 @@ class SimulationThread(threading.Thread):
     # ---------------------------------------------------------------- state
     @property
     def layout(self) -> Layout:
-        return Layout(self._world_version, self.session.robot_count, self.session.n_sensors)
+        twins = 0 if self.twin is None else self.twin.robot_count
+        return Layout(self._world_version, self.session.robot_count, self.session.n_sensors, twins)
 
     def _new_history(self) -> None:
-        s = self.session
-        self.history = History(s.robot_count, s.n_sensors, N_MOTORS, 2.0 * s.config.robot.radius)
+        s, twins = self.session, self.layout.twins
+        spheres = s.robot_count + twins
+        self.history = History(spheres, s.n_sensors, N_MOTORS, 2.0 * s.config.robot.radius)
         self.session.recorder.clear()
+        if self.twin is not None:
+            self.twin.recorder.clear()
         self._rate.clear()
+
+    def _poses(self) -> Poses:
+        """The learner's spheres, then the frozen twin's."""
+        poses = self.session.poses()
+        return poses if self.twin is None else joined_poses(poses, self.twin.poses())
+
+    def _status(self) -> Status:
+        """The learner's status, then the frozen twin's, emergence judged against the twin."""
+        if self.twin is None:
+            return self.session.status()
+        return joined_status(self.session, self.twin)
 
     def _publish(self) -> None:
         """Snapshot the session into a new Frame (read by other threads without locks)."""
@@ -273,8 +319,8 @@ class SimulationThread(threading.Thread):
             layout=self.layout,
             world=self.session.world,
             radius=self.session.config.robot.radius,
-            poses=self.session.poses(),
-            status=self.session.status(),
+            poses=self._poses(),
+            status=self._status(),
             playing=self.playing and self.error is None,
             speed=self.speed,
             achieved=self._achieved(),
@@ -296,15 +342,19 @@ class SimulationThread(threading.Thread):
         while True:
             try:
                 if applied or wait <= 0:
-                    command, what = self._commands.get_nowait()
+                    command, what, on_twin = self._commands.get_nowait()
                 else:
-                    command, what = self._commands.get(timeout=wait)
+                    command, what, on_twin = self._commands.get(timeout=wait)
             except queue.Empty:
                 return applied
             applied = True
             layout, history = self.layout, self.history
             try:
                 command(self.session)
+                if self.twin is not None:
+                    follow(self.twin, self.session)  # its settings, frozen
+                    if on_twin is not None:
+                        on_twin(self.twin)
             except Exception as error:
                 self.on_message(f"{what} failed: {describe(error)}", "error")
             if self.layout != layout and self.history is history:
@@ -315,6 +365,8 @@ class SimulationThread(threading.Thread):
         began = time.perf_counter()
         try:
             self.session.advance(steps)
+            if self.twin is not None:
+                self.twin.advance(steps)
         except Exception as error:
             self.error = describe(error)
             self.playing = False
@@ -323,7 +375,10 @@ class SimulationThread(threading.Thread):
             return
         now = time.perf_counter()
         self.wall_per_step = 0.8 * self.wall_per_step + 0.2 * (now - began) / max(steps, 1)
-        self.history.feed(self.session.recorder.take(), self.session.status())
+        rows = self.session.recorder.take()
+        if self.twin is not None:
+            rows = joined_rows(rows, self.twin.recorder.take())
+        self.history.feed(rows, self._status())
         self._rate.append((now, self.session.time))
         while len(self._rate) > 2 and now - self._rate[0][0] > RATE_WINDOW:
             self._rate.popleft()

@@ -69,6 +69,13 @@ class SimulationTab:
         spheres.on_update(
             guarded("robots", lambda e: sim.rebuild(robots=whole_number(e.target.value)))
         )
+        self.twin = gui.add_checkbox(
+            "Frozen twin", initial_value=sim.twin is not None,
+            hint="Run the same session with learning frozen beside the learner (grey, same "
+            "seed and start, a world of its own): what learning adds; builds a new world",
+        )  # fmt: skip
+        self.twin.on_update(guarded("frozen twin", lambda e: sim.set_twin(bool(e.target.value))))
+        parts.inputs |= {"twin": self.twin}
         parts.inputs |= {"play": self.play, "step": step, "speed": self.speed, "seed": seed.handle}
         parts.inputs |= {"reset": reset, "reseed": reseed, "scene": scene, "robots": spheres}
         parts.inputs |= {"robot": robot}

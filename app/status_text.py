@@ -16,7 +16,24 @@ def starting_text(what: str) -> str:
 def world_text(frame: Frame) -> str:
     """One line naming the world and what runs in it."""
     c = frame.config
-    return f"scene {c.scene}, {c.robots} robot(s), {c.sensors.kind} sensors"
+    twin = ", and its frozen twin" if frame.layout.twins else ""
+    return f"scene {c.scene}, {c.robots} robot(s){twin}, {c.sensors.kind} sensors"
+
+
+def twin_line(frame: Frame, robot: int) -> str | None:
+    """The frozen twin of the shown sphere beside it: its speed, and that it learns nothing;
+    None without a twin."""
+    if not frame.layout.twins:
+        return None
+    s, learners = frame.status, frame.layout.robot_count
+    twin = learners + min(robot, frame.layout.twins - 1)
+    if twin >= len(s.speed):
+        return None
+    name = "robot" if learners == 1 else f"robot {robot}"
+    return (
+        f"frozen twin (grey, learning off, same seed and start): rolling "
+        f"{s.speed[twin]:.2f} diameters/s against the {name}'s {s.speed[robot]:.2f}"
+    )
 
 
 def scene_line(frame: Frame) -> str | None:
@@ -73,8 +90,12 @@ def status_text(frame: Frame, robot: int, emerged: float | None, message: str) -
             f"{emergence_line(emerged, s.emergence_messages, robot)}"
             f" · re-initialisations {s.reinitialisations[robot]}",
         ]
-    if len(s.rules) > 1:
-        lines.append("rules: " + " · ".join(f"robot {r} {rule}" for r, rule in enumerate(s.rules)))
+        twin = twin_line(frame, robot)
+        if twin:
+            lines.append(twin)
+    rules = s.rules[: frame.layout.robot_count]  # the twin's are the learner's, frozen
+    if len(rules) > 1:
+        lines.append("rules: " + " · ".join(f"robot {r} {rule}" for r, rule in enumerate(rules)))
     scene = scene_line(frame)
     if scene:
         lines.append(scene)

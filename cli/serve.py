@@ -40,7 +40,7 @@ def command_serve(args: argparse.Namespace) -> int:
 
     return serve(
         config, host=args.host, port=args.port, snapshot=snapshot, snapshots=folder,
-        max_snapshot_bytes=max_bytes,
+        max_snapshot_bytes=max_bytes, twin=not args.no_twin,
     )  # fmt: skip
 
 
@@ -54,6 +54,12 @@ def add_serve(parser: argparse.ArgumentParser) -> None:
         "--port", type=int, default=8080, help="Port, 1 to 65535; moves up when taken."
     )
     parser.add_argument("--snapshot", metavar="FILE", help="Start from a saved session.")
+    parser.add_argument(
+        "--no-twin",
+        action="store_true",
+        help="No frozen twin beside the learner (the lab runs one by default: the same "
+        "session with learning frozen, in a world of its own).",
+    )
     parser.add_argument(
         "--snapshots", default="snapshots", metavar="DIR", help="Server-side snapshot folder."
     )

@@ -188,6 +188,11 @@ class Snapshot(_Strict):
     )
     recording: RecordingSnapshot
     viewer: ViewerBuffers | None = None
+    twin: Snapshot | None = Field(
+        default=None,
+        description="The lab's frozen twin: this session with learning frozen, in a world "
+        "of its own (app/twin.py); the lab's viewer buffers hold both.",
+    )
 
     @model_validator(mode="before")
     @classmethod

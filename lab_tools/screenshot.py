@@ -1,7 +1,7 @@
 """``python -m letitroll.lab_tools.screenshot [PATH]``: a picture of the running lab for the README.
 
-Starts the lab, lets rolling emerge at 20x, then photographs it at 1x in headless chromium
-while the sphere rolls.
+Starts the lab, lets the learner start rolling at 20x, then photographs it at 1x in headless
+chromium beside its frozen twin.
 """
 
 from __future__ import annotations
@@ -28,16 +28,22 @@ CHROMIUM_ARGS = [
 ]
 
 
-def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 45.0) -> None:
-    """Run ``config`` for ``warmup_s`` simulated seconds, then save a 1600x1000 screenshot."""
+def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 3.0) -> None:
+    """Run ``config`` for ``warmup_s`` simulated seconds, then save a 1600x1000 screenshot.
+
+    Early and in the overview, so that the learner and its frozen twin are both in view
+    (after a minute on the plane they are dozens of diameters apart); the session waits,
+    paused, while the browser loads, which on a busy machine takes tens of seconds."""
     from playwright.sync_api import sync_playwright  # a test dependency, needed only here
 
     lab = Lab(config, port=8765).start()
     try:
         lab.sim.set_speed(20.0)
         while lab.session.time < warmup_s:
-            time.sleep(0.2)
+            time.sleep(0.05)
+        lab.sim.set_playing(False)
         lab.sim.set_speed(1.0)
+        lab.controls.view["camera"] = lab.controls.camera.value = "overview"  # both spheres
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1600, "height": 1000})
@@ -46,8 +52,12 @@ def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 45.0) -
             time.sleep(6.0)  # let the software renderer settle and the plots fill
             for close in page.locator(".mantine-Notification-closeButton").all():
                 close.click()
+            lab.sim.set_playing(True)
             deadline = time.monotonic() + 30.0  # a moment when the sphere is rolling
-            while time.monotonic() < deadline and lab.sim.frame.status.speed[0] < ROLLING:
+            shown = lab.session.time + 1.5
+            while time.monotonic() < deadline and (
+                lab.sim.frame.status.speed[0] < ROLLING or lab.session.time < shown
+            ):
                 time.sleep(0.1)
             page.screenshot(path=str(path))
             browser.close()
@@ -58,5 +68,5 @@ def take_screenshot(path: Path, config: SessionConfig, warmup_s: float = 45.0) -
 if __name__ == "__main__":
     target = Path(sys.argv[1] if len(sys.argv) > 1 else "static/lab.png")
     target.parent.mkdir(parents=True, exist_ok=True)
-    take_screenshot(target, SessionConfig(seed=1))
+    take_screenshot(target, SessionConfig(seed=3))
     print(f"wrote {target}")
