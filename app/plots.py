@@ -142,6 +142,22 @@ def path_svg(x: NDArray[np.float64], y: NDArray[np.float64], robots: int | None 
     )
 
 
+def retitle(chart: viser.GuiUplotHandle, title: str, series: tuple) -> bool:
+    """Give ``chart`` this title and these series if it has others; True if it had.
+
+    viser 1.1's client builds a new uPlot whenever a chart's options arrive anew (uPlot
+    marks up the series objects it is given, so even the same series compare unequal), and
+    it carries each chart's x range over as a share of the data's span, read from the old
+    uPlot. A new uPlot that gets its first data in the same render reads a range never
+    applied: after a snapshot's upload the charts kept ending at about 0.8 t. So unchanged
+    options are not sent again, and after a change the data waits for the next render
+    (``Plots.series_changed``)."""
+    if chart.title == title and tuple(chart.series) == series:
+        return False
+    chart.title, chart.series = title, series
+    return True
+
+
 class Plots:
     """The uPlot charts and matrix tables of one layout (robots, sensors, motors)."""
 
@@ -168,6 +184,7 @@ class Plots:
         (the data holds R + twins spheres). The charts are made once and then given new
         titles, series and a first point: a chart removed while its last data is on the way
         makes viser's client log 'Tried to update non-existent component'."""
+        self.series_changed = False  # a chart's series or title changed: see ``retitle``
         self.shape = (robots + twins, n_sensors, n_motors)
         self.learners = robots
         names = sphere_names(robots, twins)
@@ -223,7 +240,7 @@ class Plots:
         else:
             for key, (title, series) in charts.items():  # the caller makes this atomic
                 chart = self._charts[key]
-                chart.title, chart.series = title, (time_series(), *series)
+                self.series_changed |= retitle(chart, title, (time_series(), *series))
                 chart.data = tuple(START for _ in range(len(series) + 1))
             self.error_plot.data = (START, START, START)
             self.path_view.content = path_svg(np.zeros((0, robots)), np.zeros((0, robots)))

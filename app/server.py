@@ -239,6 +239,8 @@ class Lab:
                     diameter=2.0 * frame.radius, twins=layout.twins,
                 )  # fmt: skip
             self._plotted = None
+            if self.plots.series_changed:  # a new uPlot in the browser: its first point
+                self._next_plot = time.monotonic() + 3 * MIN_PLOT_INTERVAL  # shown alone
         self.scene.show(frame.poses)
         self._record_frame(frame, robot, camera, tick)
         self.scene.keep_ground_under(frame.poses.centre[robot])

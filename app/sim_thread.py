@@ -249,8 +249,9 @@ class SimulationThread(threading.Thread):
         def do_load(session: Session) -> None:
             new = Session.from_snapshot(snapshot)
             twin = None if snapshot.twin is None else Session.from_snapshot(snapshot.twin)
-            if twin is not None and twin.time != new.time:
-                raise ValueError("its frozen twin is at another time than the session")
+            twin_apart = twin is not None and twin.step_count != new.step_count
+            if twin_apart:  # made by hand: the lab keeps the two at one time
+                twin = None
             info = load_scene_info(new.config.scene)
             rows = new.recorder.take()
             previous = self.session, self.twin, self._world_version, self.history
@@ -272,7 +273,13 @@ class SimulationThread(threading.Thread):
             self.on_message(
                 f"loaded {source}: scene {c.scene}, {c.sensors.kind} sensors, "
                 f"{c.robots} robot(s), t = {new.time:.1f} s, "
-                + ("with its frozen twin" if twin else "no frozen twin in it"),
+                + (
+                    "with its frozen twin"
+                    if twin
+                    else "its frozen twin left out (at another time)"
+                    if twin_apart
+                    else "no frozen twin in it"
+                ),
                 "info",
             )
 

@@ -43,10 +43,12 @@ def pause(page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait) -> Callable[[
 
 @pytest.fixture
 def advance_on_server(lab: Lab, wait_for: Wait) -> Callable[[int], None]:
-    """A function stepping the lab's session ``steps`` control steps, behind the page's back."""
+    """A function stepping the lab's session ``steps`` control steps, behind the page's back
+    (its frozen twin too: the two keep one time)."""
 
     def advance_on_server(steps: int) -> None:
-        lab.sim.submit(lambda session: session.advance(steps), "test advance")
+        advance = lambda session: session.advance(steps)  # noqa: E731
+        lab.sim.submit(advance, "test advance", advance)
         wait_for(lambda: not lab.sim.pending, what="the advance to be applied")
         time.sleep(0.1)
 
@@ -150,29 +152,45 @@ def plots_end_at(page: Page, t: float, within: float = 1.5) -> bool:
     )
 
 
-def test_the_plots_end_at_the_session_s_time_after_a_reset_and_in_a_new_tab(
+def test_the_plots_end_at_the_session_s_time_after_a_reset_an_upload_and_in_a_new_tab(
     page: Page,
     lab: Lab,
+    tmp_path: Path,
     show_tab: ShowTab,
     open_lab: Callable[[Lab], Page],
     wait_for: Wait,
+    pause: Callable[[], None],
+    upload: Callable[[Path], None],
 ) -> None:
-    """After a Reset with a new seed, and in a tab opened while recording, the plots' time
-    axis ends at the session's time (a tab opened during Record once showed 18.2 to 19 s at
-    t = 297.9 s). Not yet after a snapshot's upload: there five of the six charts keep
-    showing about 80 % of the loaded history (the server sends all of it; viser 1.1's client
-    keeps each chart's x range relative to its data), which is left open."""
+    """After a Reset with a new seed, a snapshot uploaded after it, and in a tab opened while
+    recording, the plots' time axis ends at the session's time (they once covered 0 to 18 s
+    with the status at 69.9 s, then 80 % of the loaded history, and 18.2 to 19 s in a tab
+    opened during Record at 297.9 s)."""
+    from letitroll.core.snapshot import write_snapshot
+
     show_tab(page, "Simulation")
     if not lab.sim.frame.playing:
         page.get_by_role("button", name="Play").click()
     lab.sim.set_speed(10.0)
     wait_for(lambda: lab.session.time > 30.0, 30, "30 s of simulated time")
+    saved: list = []
+    lab.sim.save_snapshot(saved.append)
+    wait_for(lambda: bool(saved), what="a snapshot")
+    path = tmp_path / "later.json.gz"
+    write_snapshot(saved[0], path)
     seed = lab.sim.frame.config.seed
     page.get_by_role("button", name="Reset (new seed)").click()
     wait_for(lambda: lab.sim.frame.config.seed != seed, what="the reset with a new seed")
     wait_for(lambda: 8.0 < lab.session.time < 29.0, what="a few seconds after the reset")
     lab.sim.set_speed(1.0)
     wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "plots after the reset")
+    upload(path)
+    wait_for(lambda: lab.session.time > 29.0, what="the upload to load")
+    pause()
+    wait_for(lambda: plots_end_at(page, lab.sim.frame.status.time), 20, "plots after the upload")
+
+    show_tab(page, "Simulation")
+    page.get_by_role("button", name="Play").click()
 
     lab.sim.set_speed(10.0)
     show_tab(page, "View")
