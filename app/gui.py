@@ -119,8 +119,12 @@ class Controls:
         has just touched is left alone. (Clients' own changes reach other clients via viser.)"""
         now = time.time()
         for box in self.parts.boxes:  # what was typed, once the typing paused
-            if box.read_if_done(now, self.note):
+            refusals: list[str] = []
+            if box.read_if_done(now, refusals.append):
                 self._resync = True
+            if refusals:  # the box shows the session's value before anyone reads why, so a
+                self._show_session_value(box.handle)  # value sent on reading it stays
+                self.note(refusals[0])
         if self.sim.pending:
             return
         config = self.sim.frame.config
@@ -138,6 +142,13 @@ class Controls:
             binding.shown = value
             if binding.handle.value != value:
                 binding.handle.value = value
+
+    def _show_session_value(self, handle: viser.GuiInputHandle) -> None:
+        """Put ``handle`` back to the session's value now (its binding's reading)."""
+        for binding in self.bindings:
+            if binding.handle is handle:
+                binding.shown = binding.read(self.sim.frame.config)
+                handle.value = binding.shown
 
     def show(self, frame: Frame, emergence: list[float | None]) -> None:
         """Status text, play/pause label and the sphere pickers for ``frame``."""

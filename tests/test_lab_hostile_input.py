@@ -88,11 +88,6 @@ def state(lab: Lab) -> dict[str, Any]:
     }
 
 
-@pytest.mark.skip(
-    reason="flaky since the number boxes became text boxes read after a typing pause: one "
-    "raw value can give two messages, so the waits fall out of step and one times out "
-    "(seen twice in a whole run on 2026-12-17); left open in that day's closing note"
-)
 def test_every_control_refuses_bad_values_and_the_session_runs_on(
     lab: Lab, tabs: tuple[Tab, Tab], wait_for: Wait
 ) -> None:
@@ -103,12 +98,16 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
     numbers = ["seed", "robots", "noise", "eps_c", "eps_a", "regularization", "eps_c_log10"]
     numbers += ["eps_a_log10", "regularization_log10", "update_clip", "init_scale"]
     choices = ["speed", "scene", "rule", "rule_target", "sensors"]
+    boxes = {id(box.handle): box for box in controls.parts.boxes}  # read after a pause
     refused = 0
     for name in numbers:
+        box = boxes.get(id(controls.inputs[name]))
         for bad in BAD_NUMBERS:
             controls.message = ""
             tab.send(controls.inputs[name], bad)
             wait_for(lambda: controls.message != "", timeout=5.0, what=f"{name} = {bad!r} refused")
+            if box is not None:  # one message per value: nothing left to read in the box
+                wait_for(lambda b=box: b.typed is None, timeout=5.0, what=f"{name} read")
             refused += 1
     for name in choices:
         for bad in BAD_CHOICES:
