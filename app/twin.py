@@ -43,6 +43,8 @@ def follow(twin: Session, learner: Session) -> None:
     twin.config = wanted
     if sensors_changed:
         twin.set_sensors(wanted.sensors.kind)
+    else:  # now, not at its next step: a viewer reads its arrays (a new rule's size) first
+        twin._sync_controllers()
 
 
 def joined_rows(learner: Trajectory, twin: Trajectory) -> Trajectory:

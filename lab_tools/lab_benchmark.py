@@ -79,14 +79,17 @@ def lab_rate(lab: Lab, wall: float) -> float:
     return rate
 
 
-def run_lab_benchmark(wall: float = 4.0) -> dict[str, Any]:
-    """The JSON line of ``letitroll bench --lab``."""
+def run_lab_benchmark(wall: float = 4.0, twin: bool = True) -> dict[str, Any]:
+    """The JSON line of ``letitroll bench --lab`` (the lab as it opens: with its frozen twin,
+    which the headless session it is compared with does not run)."""
     from playwright.sync_api import sync_playwright  # a test dependency, needed only here
 
     config = SessionConfig()
-    lab = Lab(config.model_copy(deep=True), port=free_port(), studio_lighting=False).start()
+    lab = Lab(config.model_copy(deep=True), port=free_port(), studio_lighting=False, twin=twin)
+    lab.start()
     result: dict[str, Any] = {
-        "lab_settings": "plane, 1 sphere, axis sensors; chromium headless 1200x800, plain light"
+        "lab_settings": "plane, 1 sphere, axis sensors; chromium headless 1200x800, plain light",
+        "lab_frozen_twin": twin,
     }
     try:
         with sync_playwright() as pw:

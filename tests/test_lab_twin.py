@@ -62,6 +62,10 @@ def test_the_twin_follows_settings_know_nothing_and_push_but_never_learns() -> N
     sim._apply_commands(0.0)
     stepped(sim, 10)
     assert sim.frame.status.C.shape == (2, 3, 6)
+    sim.submit(lambda session: session.set_controller("sox"), "rule")
+    sim._apply_commands(0.0)
+    sim._publish()  # read before any step: the twin's arrays are the new rule's already
+    assert sim.frame.status.rules == ("sox", "sox") and sim.twin.config.controller.frozen
 
 
 def test_a_snapshot_keeps_the_twin_and_the_switch_takes_it_away() -> None:
