@@ -74,9 +74,14 @@ def joined_poses(learner: Poses, twin: Poses) -> Poses:
 
 
 def against_twin(learner: EmergenceWatch, twin: EmergenceWatch) -> tuple[list, list[str]]:
-    """Each learning sphere's emergence time and line, judged against the twin's window
-    speeds (an old snapshot's pinned time kept, as the watch itself keeps it)."""
+    """Each learning sphere's emergence time and line, judged against the window speeds of
+    the twin and of any sphere frozen in the learner's own world (an old snapshot's pinned
+    time kept, as the watch itself keeps it)."""
     speeds = [np.array(stream.speeds) for stream in twin.streams]
+    in_world = [
+        s for r, s in enumerate(learner.streams) if r < len(learner.frozen) and learner.frozen[r]
+    ]
+    speeds += [np.array(stream.speeds) for stream in in_world]
     times, lines = [], []
     for robot, stream in enumerate(learner.streams):
         pinned = learner.pinned[robot]

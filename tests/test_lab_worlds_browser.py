@@ -70,7 +70,8 @@ def test_the_plots_draw_the_x_y_path_and_x_and_y_over_time(
     page.get_by_text("x(t) solid, y(t) dashed").wait_for(timeout=75_000)
     page.get_by_text("x-y path, last 3 minutes").wait_for(timeout=75_000)
     paths = page.locator("svg polyline")
-    wait_for(lambda: paths.count() == 2, what="one path per sphere")
+    wait_for(lambda: paths.count() == 4, what="one path per sphere, and per twin sphere")
+    assert paths.nth(2).get_attribute("stroke-dasharray")  # the frozen twin's, dashed grey
     points = paths.first.get_attribute("points") or ""
     assert len(points.split()) > 20
     wait_for(lambda: len(lab.plots.position_plot.data[0]) > 20, what="x(t) points")
