@@ -27,13 +27,16 @@ WELCOME = (
     "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "
     "controller that starts knowing nothing. It learns only to make its own sensors "
     "predictable yet sensitive (homeokinesis, Der, Martius & Hesse, *Let it roll*), and within "
-    "a minute or two it starts to roll, with no goal given.  \n"
+    "a minute or two it starts to roll, with no goal given. The grey sphere is its **frozen "
+    "twin**: the same start and noise with learning off; what it does, noise does, and the "
+    "difference is what learning adds.  \n"
     "*Try first:* watch the plots on the left grow as it learns; **Push** (Controller tab) "
     "kicks it, **Know nothing** starts learning again; choose another **Scene** (corridor, "
     "basin, hills) or **Speed** 10x (Simulation tab)."
 )
 SYNC_QUIET_S = 0.5  # a control a user touched this recently is not overwritten
 MESSAGE_SHOWN_S = 20.0  # a refusal stays in the Status block this long (wall time)
+TWIN_SETTLE_S = 5.0  # a ticked "Frozen twin" builds two worlds before the session shows it
 
 
 class Controls:
@@ -118,8 +121,12 @@ class Controls:
         has just touched is left alone. (Clients' own changes reach other clients via viser.)"""
         now = time.time()
         for box in self.parts.boxes:  # what was typed, once the typing paused
-            if box.read_if_done(now, self.note):
+            refusals: list[str] = []
+            if box.read_if_done(now, refusals.append):
                 self._resync = True
+            if refusals:  # the box shows the session's value before anyone reads why, so a
+                self._show_session_value(box.handle)  # value sent on reading it stays
+                self.note(refusals[0])
         if self.sim.pending:
             return
         config = self.sim.frame.config
@@ -138,6 +145,13 @@ class Controls:
             if binding.handle.value != value:
                 binding.handle.value = value
 
+    def _show_session_value(self, handle: viser.GuiInputHandle) -> None:
+        """Put ``handle`` back to the session's value now (its binding's reading)."""
+        for binding in self.bindings:
+            if binding.handle is handle:
+                binding.shown = binding.read(self.sim.frame.config)
+                handle.value = binding.shown
+
     def show(self, frame: Frame, emergence: list[float | None]) -> None:
         """Status text, play/pause label and the sphere pickers for ``frame``."""
         self.play.label = "Pause" if frame.playing else "Play"
@@ -150,6 +164,10 @@ class Controls:
         speed = speed_label(frame.speed)
         if self.speed.value != speed and self.speed.update_timestamp < quiet:
             self.speed.value = speed
+        twin = self.simulation.twin  # on or off as the session is (a snapshot may change it)
+        settled = twin.update_timestamp < time.time() - TWIN_SETTLE_S
+        if twin.value != bool(frame.layout.twins) and settled and not self.sim.pending:
+            twin.value = bool(frame.layout.twins)
         emerged = emergence[robot] if robot < len(emergence) else None
         recent = time.monotonic() - self._message_at < MESSAGE_SHOWN_S
         self.status.content = status_text(frame, robot, emerged, self.message if recent else "")
