@@ -11,7 +11,7 @@ import viser
 from pydantic import BaseModel
 
 from ..core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
-from ..core.controllers.registry import controller_config, presets
+from ..core.controllers.registry import controller_config, log_fields, presets, rates
 from ..core.session.session import Session
 from .controls_common import Binding, Kind, PanelParts
 from .gui_values import (
@@ -27,8 +27,8 @@ from .number_box import NumberBox, add_number_box, shown_number
 
 LOG_FLOOR = 1e-4  # log sliders start here when the field allows 0
 # Fields shown on a log slider with an exact number box, by their label.
-LOG_FIELDS = {"eps_c": "eps_C", "eps_a": "eps_A", "regularization": "Regularization"}
-RATES = ("eps_c", "eps_a")  # what a switch of rule keeps, where the new rule has it
+LOG_FIELDS = log_fields()
+RATES = rates()  # what a switch of rule keeps, where the new rule has it
 
 
 def carried_rates(before: RuleConfig, rule: str) -> dict[str, float]:

@@ -184,8 +184,7 @@ class Plots:
             for i in range(rows)
             for j in range(cols)
         ] if extra is not None else [line("-", colour(0.0))]  # fmt: skip
-        c_title = "C (controller, normalised)" if rule == "dep" else "C (controller)"
-        a_title = "A (fixed model)" if rule == "dep" else "A (world model)"
+        c_title, a_title = entry.c_title, entry.a_title
         charts = {
             "c": (f"{c_title}; colour = motor x/y/z", c_series),
             "a": (f"{a_title}; colour = motor x/y/z", a_series),

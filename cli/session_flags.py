@@ -9,7 +9,13 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..core.config import SessionConfig
-from ..core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
+from ..core.controllers.registry import (
+    DEFAULT_RULE,
+    RULE_NAMES,
+    controller_config,
+    presets,
+    rule_help,
+)
 from ..core.errors import first_error_line
 from ..core.scene_settings import describe_scene_settings, scene_rule, with_scene_settings
 from ..core.world.scene import SceneError, load_scene_info
@@ -142,10 +148,7 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
         default=DEFAULT_RULE,
         choices=None if many else RULE_NAMES,
         action=Given,
-        help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "
-        f"paper's, invertmotornstep the authors' LpzRobots controller, sox its successor "
-        f"(The Playful Machine), dep differential extrinsic plasticity, sine a scripted "
-        f"open-loop drive (no learning). Choices: {rules}.",
+        help=f"{rule_help(many)} Choices: {rules}.",
     )
     named = "; ".join(f"{rule}: {', '.join(presets(rule))}" for rule in RULE_NAMES)
     parser.add_argument(

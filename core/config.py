@@ -5,7 +5,7 @@ The same models feed the command line, the GUI sliders (their bounds come from t
 constraints, read by ``core/fields.py``) and the snapshot file, so every value of a session
 has exactly one home. Here live the robot's, the sensors' and the session's; each learning
 rule's own parameters live beside its maths (``core/controllers/<rule>.py``, joined here in
-``ControllerConfig``). Values that are not part of a session have their homes where they are
+``RuleConfig``). Values that are not part of a session have their homes where they are
 used: a scene's geometry and recommendations (``SceneInfo``, core/world/scene.py), a sweep's
 grid (``Grid``, experiments/sweep.py), a film's size and rate (``VideoSettings``,
 core/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
@@ -14,7 +14,7 @@ core/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
 from __future__ import annotations
 
 import os
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import (
     AliasChoices,
@@ -27,11 +27,8 @@ from pydantic import (
     model_validator,
 )
 
-from .controllers.dep import DepConfig
-from .controllers.homeokinetic import HomeokineticConfig
-from .controllers.invertmotornstep import InvertMotorNStepConfig
-from .controllers.sine import SineConfig
-from .controllers.sox import SoxConfig
+from .controllers.registry import ALL_RULES, DEFAULT_RULE, RULES
+from .controllers.rule import Rule
 
 SensorKind = Literal["axis", "ir", "axis+ir"]
 ServoKind = Literal["pid2007", "pid2005"]
@@ -288,23 +285,24 @@ def _rule_of(value: Any) -> str:
     """The rule a controller config names; a config without one (older snapshots) is the
     paper's rule."""
     if isinstance(value, dict):
-        return value.get("rule", "homeokinetic")
-    return getattr(value, "rule", "homeokinetic")
+        return value.get("rule", DEFAULT_RULE)
+    return getattr(value, "rule", DEFAULT_RULE)
 
 
-# Any rule's config, for type hints.
-RuleConfig = HomeokineticConfig | InvertMotorNStepConfig | SoxConfig | DepConfig | SineConfig
+def rule_config_union(rules: tuple[Rule, ...]) -> Any:
+    """The tagged union of the rules' configs, for pydantic: each config is chosen by its
+    ``rule`` field (``_rule_of``)."""
+    tagged = tuple(Annotated[rule.config, Tag(rule.name)] for rule in rules)
+    return Annotated[Union[tagged], Discriminator(_rule_of)]  # noqa: UP007 (built at run time)
 
-# The learning rule and its parameters: the paper's rule by default; each rule's config lives
-# in its module under core/controllers and names itself in its ``rule`` field.
-ControllerConfig = Annotated[
-    Annotated[HomeokineticConfig, Tag("homeokinetic")]
-    | Annotated[InvertMotorNStepConfig, Tag("invertmotornstep")]
-    | Annotated[SoxConfig, Tag("sox")]
-    | Annotated[DepConfig, Tag("dep")]
-    | Annotated[SineConfig, Tag("sine")],
-    Discriminator(_rule_of),
-]
+
+if TYPE_CHECKING:  # for type checkers, which cannot read a union built at run time
+    from .controllers.rule import RuleSettings as RuleConfig
+else:
+    # Any rule's config: the rule and its parameters, the paper's rule by default. Each rule's
+    # config lives in its module under core/controllers and names itself in its ``rule``
+    # field; the union is derived from the registry's list.
+    RuleConfig = rule_config_union(ALL_RULES)
 
 
 class SessionConfig(_Model):
@@ -350,8 +348,8 @@ class SessionConfig(_Model):
     )
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)
-    controller: ControllerConfig = Field(default_factory=HomeokineticConfig)
-    own_controllers: dict[Annotated[int, Field(ge=0, lt=MAX_ROBOTS)], ControllerConfig] = Field(
+    controller: RuleConfig = Field(default_factory=RULES[DEFAULT_RULE].config)
+    own_controllers: dict[Annotated[int, Field(ge=0, lt=MAX_ROBOTS)], RuleConfig] = Field(
         default_factory=dict,
         # Snapshots written before 2026-12-16 call it sphere_controllers.
         validation_alias=AliasChoices("own_controllers", "sphere_controllers"),

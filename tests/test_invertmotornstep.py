@@ -14,7 +14,7 @@ from pydantic import ValidationError
 
 import letitroll.core.controllers.invertmotornstep as imn
 import letitroll.core.controllers.invertmotornstep_maths as imn_maths
-import letitroll.core.controllers.invertmotornstep_state as imn_state
+import letitroll.core.controllers.invertmotornstep_reference as imn_state
 from letitroll.core.controllers.arrays import ControllerArrays
 from letitroll.core.loop.closed_loop import rule_parameters
 from letitroll.core.loop.native import lib, struct_fields
@@ -378,11 +378,6 @@ def c_stepper(n: int, config: imn.InvertMotorNStepConfig) -> tuple[RuleStepper, 
     return RuleStepper(config, arrays), arrays
 
 
-def uniform_from_normal(draws: np.ndarray) -> np.ndarray:
-    """The uniform u_b in [-1, 1) the C step makes of its standard normal draws."""
-    return np.array([math.erf(d / math.sqrt(2.0)) for d in draws])
-
-
 def assert_c_matches_reference(
     stepper: RuleStepper,
     arrays: ControllerArrays,
@@ -430,7 +425,7 @@ def test_c_step_matches_numpy_step(n: int, preset: str) -> None:
         for name in ("C", "H", "A", "B"):
             getattr(arrays, name)[0] = getattr(state, name)
         imn_state.pack_state(state, arrays.rule_state[0])
-        y_ref = imn_state.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        y_ref = imn_state.step(state, config, xs[t], imn_state.uniform_from_normal(draws[t]))
         assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
         assert_c_matches_reference(stepper, arrays, y_ref, state)
         eps_c.append(state.eps_c)
@@ -449,7 +444,7 @@ def test_c_step_keeps_pace_with_numpy_step(n: int, preset: str) -> None:
     row = np.empty_like(arrays.rule_state[0])
     close = {"rtol": 0, "atol": 1e-10}
     for t in range(T):
-        y_ref = imn_state.step(state, config, xs[t], uniform_from_normal(draws[t]))
+        y_ref = imn_state.step(state, config, xs[t], imn_state.uniform_from_normal(draws[t]))
         assert stepper.step(xs[t], draws[t]) == lib.LTR_STEP_OK
         np.testing.assert_allclose(stepper.y, y_ref, **close)
         np.testing.assert_allclose(arrays.xi[0], state.xi, **close)

@@ -216,17 +216,18 @@ def test_server_side_listing_and_plain_names(tmp_path):
     assert list_snapshots(tmp_path / "missing") == []
 
 
-def test_a_snapshot_of_the_numba_loop_loads_and_continues():
-    """Saved by the loop before it was C (commit e63ef71: two spheres, IR, one running
-    InvertMotorNStep set A, 20 s in). It loads, continues, and goes where that loop went."""
+def test_a_snapshot_from_before_the_c_loop_loads_and_continues():
+    """Saved by the loop before it was C (the numba loop of commit e63ef71: two spheres, IR,
+    one running InvertMotorNStep set A, 20 s in). It loads, continues, and goes where that
+    loop went."""
     data = Path(__file__).parent / "data"
-    session = Session.from_snapshot(read_snapshot(data / "numba_loop_snapshot.json.gz"))
+    session = Session.from_snapshot(read_snapshot(data / "snapshot_before_the_c_loop.json.gz"))
     assert session.time == pytest.approx(20.0)
     assert [c.rule for c in session.config.robot_controllers()] == [
         "homeokinetic", "invertmotornstep"
     ]  # fmt: skip
     trajectory = session.run(2.0)
-    expected = json.loads((data / "numba_loop_continuation.json").read_text())
+    expected = json.loads((data / "snapshot_before_the_c_loop_continuation.json").read_text())
     assert np.isfinite(trajectory.position).all()
     np.testing.assert_allclose(trajectory.position[-1], expected["positions"], atol=0.05)
 

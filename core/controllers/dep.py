@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
+from .rule import Rule, RuleIO, RuleMatrix
 
 Array = NDArray[np.float64]
 
@@ -170,3 +171,37 @@ class DepController(CompiledRuleController):
     """One robot's DEP as a session drives it outside the compiled loop."""
 
     start = staticmethod(know_nothing)
+
+
+def reference_step(io: RuleIO, config: DepConfig) -> None:
+    """``step`` on the loop's arrays and row, as the C step takes them (``RuleIO``): chi goes
+    where the other rules keep their model error (the glossary's xi)."""
+    m, n = io.C.shape
+    C_update, history = unpack(io.state, n, m)
+    y, chi, error = step(io.C, io.H, io.A, C_update, history, io.has_prev, io.y_prev, io.x, config)
+    io.y[...] = y
+    io.xi[...] = chi
+    io.error[...] = error
+
+
+RULE = Rule(
+    name="dep",
+    summary="differential extrinsic plasticity",
+    config=DepConfig,
+    reference=reference_step,
+    c_step="ltr_dep_step",
+    c_params="ltrDepParams",
+    controller=DepController,
+    state_size=state_size,
+    start_only=frozenset({"c_init"}),
+    frozen_parameters={"urate": 0.0, "eps_h": 0.0},
+    presets=PRESETS,
+    loop_matrix="C A",
+    c_title="C (controller, normalised)",
+    a_title="A (fixed model)",
+    extra_matrix=RuleMatrix(
+        "C_u",
+        "the low-passed product before normalisation",
+        lambda row, n, m: unpack(row, n, m)[0],
+    ),
+)

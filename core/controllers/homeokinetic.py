@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import ControllerArrays
+from .rule import Rule, RuleIO
 
 Array = NDArray[np.float64]
 
@@ -123,6 +124,22 @@ def clip_update(update: Array, bound: float | None) -> Array:
     return update if bound is None else np.clip(update, -bound, bound)
 
 
+def reference_step(io: RuleIO, config: HomeokineticConfig) -> None:
+    """One step of the rule in plain numpy, the specification ``homeokinetic.c`` follows:
+    learn from the last step (when there is one), then y = tanh(C x + H)."""
+    if io.has_prev:
+        xi = io.x - (io.A @ io.y_prev + io.B)
+        error = homeokinetic_error(io.C, io.H, io.A, io.x_prev, xi, config.regularization)
+        dC, dH = learning_gradients(io.C, io.H, io.A, io.x_prev, xi, config.regularization)
+        io.C[...] += clip_update(config.eps_c * dC, config.update_clip)
+        io.H[...] += clip_update(config.eps_c * dH, config.update_clip)
+        io.A[...] += clip_update(config.eps_a * np.outer(xi, io.y_prev), config.model_update_clip)
+        io.B[...] += clip_update(config.eps_a * xi, config.model_update_clip)
+        io.xi[...] = xi
+        io.error[...] = error
+    io.y[...] = np.tanh(io.C @ io.x + io.H)
+
+
 class HomeokineticController:
     """One robot's controller: a view into ``ControllerArrays`` plus the reference step.
 
@@ -188,29 +205,18 @@ class HomeokineticController:
 
         A NaN or Inf anywhere re-initialises the controller and returns zero motor values.
         """
-        s, cfg = self.arrays, self.config
-        r = self.robot
-        if s.has_prev[r]:
-            x_prev, y_prev = s.x_prev[r], s.y_prev[r]
-            xi = x - (self.A @ y_prev + self.B)
-            try:
-                error = homeokinetic_error(self.C, self.H, self.A, x_prev, xi, cfg.regularization)
-                dC, dH = learning_gradients(self.C, self.H, self.A, x_prev, xi, cfg.regularization)
-            except np.linalg.LinAlgError:  # singular Q: treat like any other divergence
-                return self.recover()
-            self.C[...] += clip_update(cfg.eps_c * dC, cfg.update_clip)
-            self.H[...] += clip_update(cfg.eps_c * dH, cfg.update_clip)
-            self.A[...] += clip_update(cfg.eps_a * np.outer(xi, y_prev), cfg.model_update_clip)
-            self.B[...] += clip_update(cfg.eps_a * xi, cfg.model_update_clip)
-            s.xi[r] = xi
-            s.error[r] = error
-        y = np.tanh(self.C @ x + self.H)
+        s, r = self.arrays, self.robot
+        io = RuleIO.of_robot(s, r, x)
+        try:
+            reference_step(io, self.config)
+        except np.linalg.LinAlgError:  # singular Q: treat like any other divergence
+            return self.recover()
         s.x_prev[r] = x
-        s.y_prev[r] = y
+        s.y_prev[r] = io.y
         s.has_prev[r] = 1
         if not (s.is_finite(r) and np.isfinite(s.error[r])):
             return self.recover()
-        return y.copy()
+        return io.y.copy()
 
     def recover(self) -> Array:
         """The divergence guard: count it, start knowing nothing, keep the motors at rest
@@ -218,3 +224,18 @@ class HomeokineticController:
         self.arrays.reinitialisations[self.robot] += 1
         self.know_nothing()
         return np.zeros(self.arrays.n_motors)
+
+
+RULE = Rule(
+    name="homeokinetic",
+    summary="the paper's",
+    config=HomeokineticConfig,
+    reference=reference_step,
+    c_step="ltr_homeokinetic_step",
+    c_params="ltrHomeokineticParams",
+    controller=HomeokineticController,
+    start_only=frozenset({"init_scale"}),
+    frozen_parameters={"eps_c": 0.0, "eps_a": 0.0},
+    rates=("eps_c", "eps_a"),
+    log_fields={"eps_c": "eps_C", "eps_a": "eps_A", "regularization": "Regularization"},
+)

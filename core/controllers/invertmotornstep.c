@@ -1,7 +1,7 @@
 /* InvertMotorNStep, one step in place: invertmotornstep.py's module docstring gives the
  * steps 1 to 3 and the letters a to f used below, its numpy ``step`` is the specification.
  * Everything beyond C, H, A, B lives in the robot's state row, laid out by ``row_layout``
- * in invertmotornstep_state.py (mirrored by ``Layout`` here; the tests compare whole rows). */
+ * in invertmotornstep_reference.py (mirrored by ``Layout`` here; the tests compare whole rows). */
 #include "invertmotornstep.h"
 
 #include <math.h>

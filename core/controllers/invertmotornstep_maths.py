@@ -1,6 +1,6 @@
 """InvertMotorNStep's maths: the constants its source hard-codes and the rule as pure numpy
 functions of arrays (no state). The order of one step is in ``invertmotornstep``'s docstring;
-``invertmotornstep_state.step`` strings these together.
+``invertmotornstep_reference.step`` strings these together.
 """
 
 from __future__ import annotations

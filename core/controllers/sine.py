@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
+from .rule import Rule, RuleIO
 
 Array = NDArray[np.float64]
 
@@ -114,3 +115,22 @@ class SineController(CompiledRuleController):
     """One robot's sine drive as a session runs it outside the compiled loop."""
 
     start = staticmethod(know_nothing)
+
+
+def reference_step(io: RuleIO, config: SineConfig) -> None:
+    """``step`` as the C step takes it (``RuleIO``): xi and E are left as they were."""
+    io.y[...] = step(io.state, len(io.y), config)
+
+
+RULE = Rule(
+    name="sine",
+    summary="a scripted open-loop drive (no learning)",
+    config=SineConfig,
+    reference=reference_step,
+    c_step="ltr_sine_step",
+    c_params="ltrSineParams",
+    controller=SineController,
+    state_size=state_size,
+    presets=PRESETS,
+    learns=False,
+)

@@ -56,6 +56,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
+from .rule import Rule, RuleIO, RuleMatrix
 
 Array = NDArray[np.float64]
 
@@ -233,3 +234,39 @@ class SoxController(CompiledRuleController):
     """One robot's Sox as a session drives it outside the compiled loop."""
 
     start = staticmethod(know_nothing)
+
+
+def reference_step(io: RuleIO, config: SoxConfig) -> None:
+    """``step`` on the loop's arrays and row, as the C step takes them (``RuleIO``); the
+    damping pulls C back to its start, c_init I."""
+    m, n = io.C.shape
+    S = sensor_branch(io.state, n)
+    start_C = config.c_init * np.eye(m, n)
+    x_prev, y_prev = (io.x_prev, io.y_prev) if io.has_prev else (None, None)
+    y, xi, error = step(io.C, io.H, io.A, io.B, S, start_C, x_prev, y_prev, io.x, config)
+    io.y[...] = y
+    if io.has_prev:
+        io.xi[...] = xi
+        io.error[...] = error
+
+
+RULE = Rule(
+    name="sox",
+    summary="its successor (The Playful Machine)",
+    config=SoxConfig,
+    reference=reference_step,
+    c_step="ltr_sox_step",
+    c_params="ltrSoxParams",
+    controller=SoxController,
+    state_size=state_size,
+    start_only=frozenset({"s_init"}),
+    frozen_parameters={"eps_c": 0.0, "eps_a": 0.0, "damping": 0.0},
+    presets=PRESETS,
+    rates=("eps_c", "eps_a"),
+    log_fields={"eps_c": "eps_C", "eps_a": "eps_A"},
+    loop_eigenvalues=loop_eigenvalues,
+    loop_matrix="A C + S",
+    extra_matrix=RuleMatrix(
+        "S", "the world model's sensor branch", lambda row, n, m: sensor_branch(row, n)
+    ),
+)

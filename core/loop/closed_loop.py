@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 
 from ..config import SessionConfig
 from ..controllers.arrays import ControllerArrays
-from ..controllers.registry import RULES
+from ..controllers.registry import ALL_RULES, RULES
+from ..controllers.rule import Rule
 from ..world.build import World
 from .native import ffi, lib, pointer, struct_fields
 from .recorder import Trajectory
@@ -74,27 +75,49 @@ def native_values(config: Any) -> dict[str, float]:
     return values
 
 
-# What a frozen rule (``frozen`` in its config) runs with: every rate that moves C, H, A, B
-# (or, for InvertMotorNStep, S of Sox and DEP's C_u, what they are made from) at 0, and what
-# moves them without a rate (Sox's damping, InvertMotorNStep's bias noise and rate adaptation)
-# off. InvertMotorNStep keeps its rates in the state row: ``write_rates`` puts 0 there.
-FROZEN_PARAMETERS: dict[str, dict[str, float]] = {
-    "homeokinetic": {"eps_c": 0.0, "eps_a": 0.0},
-    "invertmotornstep": {"adapt_rate": 0.0, "noise_b": 0.0},
-    "sox": {"eps_c": 0.0, "eps_a": 0.0, "damping": 0.0},
-    "dep": {"urate": 0.0, "eps_h": 0.0},
-}
+# A frozen rule (``frozen`` in its config) runs with its ``Rule.frozen_parameters``: every rate
+# that moves C, H, A, B (or, for InvertMotorNStep, S of Sox and DEP's C_u, what they are made
+# from) at 0, and what moves them without a rate (Sox's damping, InvertMotorNStep's bias noise
+# and rate adaptation) off. InvertMotorNStep keeps its rates in the state row: ``write_rates``
+# puts 0 there.
 
 
 def rule_parameters(config: Any) -> Any:
     """The C parameter struct of ``config``'s rule, filled by field name; a field the config
     (or the rule's ``native_params``) does not give is an error, not a silent zero. A frozen
-    config learns nothing (``FROZEN_PARAMETERS``)."""
+    config learns nothing (``Rule.frozen_parameters``)."""
     rule = RULES[config.rule]
     values = dict(rule.native_params(config) if rule.native_params else native_values(config))
     if getattr(config, "frozen", False):
-        values |= FROZEN_PARAMETERS.get(config.rule, {})
+        values |= rule.frozen_parameters
     return fill(ffi.new(f"{rule.c_params} *"), rule.c_params, values, f"the {config.rule} config")
+
+
+def unread_config_fields(rule: Rule) -> set[str]:
+    """The config fields of ``rule`` that reach no field of its C struct and are not declared
+    start-only: each would be a setting without effect in the loop."""
+    if rule.native_params is not None:  # the rule maps its fields itself; its tests check it
+        return set()
+    declared = set(rule.config.model_fields) - {"rule", "frozen"} - rule.start_only
+    return declared - set(struct_fields(rule.c_params))
+
+
+def _check_rule_structs() -> None:
+    """Fail at import when a rule's config and its C struct disagree: a struct field without
+    a config field (``fill`` would refuse it at run time) or a config field the struct drops."""
+    for rule in ALL_RULES:
+        unread = unread_config_fields(rule)
+        if unread:
+            raise ImportError(
+                f"{rule.c_params} has no field for {sorted(unread)} of the {rule.name} config "
+                "(add them to its header, or to the rule's start_only)"
+            )
+        missing = set(struct_fields(rule.c_params)) - set(rule.config.model_fields)
+        if rule.native_params is None and missing:
+            raise ImportError(f"{rule.c_params} has {sorted(missing)}, no {rule.name} field")
+
+
+_check_rule_structs()
 
 
 def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:

@@ -1,4 +1,4 @@
-"""InvertMotorNStep's state: the dataclass of one controller, the numpy reference step (the
+"""InvertMotorNStep's numpy reference: the state of one controller, the reference step (the
 specification the C step is tested against), the flat row the compiled loop keeps per robot,
 and the controller a session drives.
 """
@@ -6,13 +6,14 @@ and the controller a session drives.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .arrays import CompiledRuleController
-from .invertmotornstep import InvertMotorNStepConfig
+from .invertmotornstep_config import InvertMotorNStepConfig
 from .invertmotornstep_maths import (
     INITIAL_REINFORCE_FACTOR,
     XI_AVG_INIT,
@@ -27,6 +28,7 @@ from .invertmotornstep_maths import (
     model_update,
     relative_error_scaling,
 )
+from .rule import RuleIO
 
 Array = NDArray[np.float64]
 
@@ -238,6 +240,23 @@ def know_nothing(
     A[...] = np.eye(n, m)
     H[...] = 0.0
     B[...] = 0.0
+
+
+def uniform_from_normal(draws: Array) -> Array:
+    """The uniform values in [-1, 1) the step makes of standard normal draws: erf(d / sqrt 2),
+    as the C step does."""
+    return np.array([math.erf(d / math.sqrt(2.0)) for d in draws])
+
+
+def reference_step(io: RuleIO, config: InvertMotorNStepConfig) -> None:
+    """``step`` on the loop's arrays and row, as the C step takes them (``RuleIO``)."""
+    m, n = io.C.shape
+    state = unpack_state(io.C, io.H, io.A, io.B, io.state, n, m, config, io.xi)
+    io.y[...] = step(state, config, io.x, uniform_from_normal(io.draws[:n]))
+    for name in ("C", "H", "A", "B", "xi"):
+        getattr(io, name)[...] = getattr(state, name)
+    io.error[...] = state.E
+    pack_state(state, io.state)
 
 
 def write_rates(row: Array, n: int, m: int, config: InvertMotorNStepConfig) -> None:
