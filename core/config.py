@@ -14,7 +14,7 @@ core/video.py) and how long ``run`` runs (``RunPlan``, cli/run.py).
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union, get_args
 
 from pydantic import (
     AliasChoices,
@@ -30,13 +30,15 @@ from pydantic import (
 from .controllers.registry import ALL_RULES, DEFAULT_RULE, RULES
 from .controllers.rule import Rule
 
+# The sensor kinds, the one list (loop.h's LTR_SENSORS_* follow it, checked at import).
 SensorKind = Literal["axis", "ir", "axis+ir"]
 ServoKind = Literal["pid2007", "pid2005"]
 IrOrder = Literal["ours", "lpzrobots"]
 RobotPreset = Literal["lpzrobots", "paper2006"]
-SENSOR_KINDS: tuple[str, ...] = ("axis", "ir", "axis+ir")
-SENSOR_COUNTS: dict[str, int] = {"axis": 3, "ir": 6, "axis+ir": 9}
+SENSOR_KINDS: tuple[str, ...] = get_args(SensorKind)
+SENSOR_COUNTS: dict[str, int] = dict(zip(SENSOR_KINDS, (3, 6, 9), strict=True))
 N_MOTORS = 3  # one servo per internal mass
+MAX_SENSORS = 9  # the compiled loop's stack buffers (loop.h's LTR_MAX_SENSORS, checked at import)
 MAX_ROBOTS = 16  # robots one world may hold
 
 
@@ -370,6 +372,11 @@ class SessionConfig(_Model):
 
     @model_validator(mode="after")
     def _invertible_sensitivity(self) -> SessionConfig:
+        if self.n_sensors > MAX_SENSORS:
+            raise ValueError(
+                f"sensors {self.sensors.kind} give {self.n_sensors} values; the compiled loop "
+                f"takes at most {MAX_SENSORS}"
+            )
         problem = sensitivity_problem(self)
         if problem:
             raise ValueError(problem)

@@ -406,13 +406,16 @@ def circling_share(
     return circling / len(starts)
 
 
+WALL_TOLERANCE = 0.05  # a gap to the wall under this (length) counts as touching it
+
+
 def touching_a_wall(
     xy: Array,
     centre: tuple[float, float],
     corridor_radius: float,
     corridor_width: float,
-    sphere_radius: float = 0.5,
-    tolerance: float = 0.05,
+    sphere_radius: float,
+    tolerance: float = WALL_TOLERANCE,
 ) -> NDArray[np.bool_]:
     """Per row, whether the sphere touches a corridor wall (within ``tolerance``)."""
     radius, _ = polar(xy, centre)
@@ -426,8 +429,8 @@ def wall_contacts_per_minute(
     centre: tuple[float, float],
     corridor_radius: float,
     corridor_width: float,
-    sphere_radius: float = 0.5,
-    tolerance: float = 0.05,
+    sphere_radius: float,
+    tolerance: float = WALL_TOLERANCE,
 ) -> float:
     """How often per minute the sphere comes to touch a corridor wall (entries into contact)."""
     if len(t) < 2 or t[-1] <= t[0]:
@@ -483,55 +486,7 @@ def straightness(t: Array, xy: Array, window: float = 30.0, min_path: float = 1e
     return np.array(ratios)
 
 
-# Rolling modes (the paper's free space: rolling about one body axis, that axis's mass
-# steering, or all three masses shifting on an equal footing), from the motor values: over a
-# MODE_WINDOW, each mass's swing is its motor value's standard deviation; about one axis the
-# mass on the rotation axis hardly swings (it only steers), so the smallest swing is under
-# ONE_AXIS_RATIO of the largest; on an equal footing it is over THREE_AXIS_RATIO of it.
-MODE_WINDOW = 5.0  # s: a few turns at 1-3 d/s (a turn is pi diameters)
-ONE_AXIS_RATIO = 0.35
-THREE_AXIS_RATIO = 0.7
-ONE_AXIS, THREE_AXES, MIXED, STILL = 0, 1, 2, 3  # the modes, as numbers
-
-
-def rolling_modes(t: Array, xy: Array, motors: Array, window: float = MODE_WINDOW) -> tuple:
-    """Per consecutive ``window``: (mode (W,), the steering axis or -1 (W,)), a window slower
-    than EMERGENCE_SPEED being STILL."""
-    if len(t) < 2:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    edges = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, window))
-    speeds = interval_speeds(t, xy, window)
-    modes, axes = [], []
-    for k, (start, stop) in enumerate(itertools.pairwise(edges)):
-        swing = motors[start : stop + 1].std(axis=0)
-        ratio = swing.min() / swing.max() if swing.max() > 0 else 1.0
-        if speeds[k] <= EMERGENCE_SPEED:
-            modes.append(STILL)
-        elif ratio < ONE_AXIS_RATIO:
-            modes.append(ONE_AXIS)
-        elif ratio > THREE_AXIS_RATIO:
-            modes.append(THREE_AXES)
-        else:
-            modes.append(MIXED)
-        axes.append(int(np.argmin(swing)) if modes[-1] == ONE_AXIS else -1)
-    return np.array(modes, dtype=np.int64), np.array(axes, dtype=np.int64)
-
-
-def mode_shares(t: Array, xy: Array, motors: Array) -> dict[str, float]:
-    """Shares of the rolling windows in each mode, and how often the steering axis changes
-    between consecutive one-axis windows (per one-axis window)."""
-    modes, axes = rolling_modes(t, xy, motors)
-    rolling = modes != STILL
-    count = int(rolling.sum())
-    one = axes[modes == ONE_AXIS]
-    switches = int(np.count_nonzero(np.diff(one) != 0)) if len(one) > 1 else 0
-    return {
-        "one_axis_share": float(np.mean(modes[rolling] == ONE_AXIS)) if count else 0.0,
-        "three_axis_share": float(np.mean(modes[rolling] == THREE_AXES)) if count else 0.0,
-        "mixed_share": float(np.mean(modes[rolling] == MIXED)) if count else 0.0,
-        "axis_switch_rate": switches / len(one) if len(one) else 0.0,
-    }
-
+MODE_WINDOW = 5.0  # s: rolling modes are judged per window (metrics_shape): a few turns at 1-3 d/s
 
 HOP_THRESHOLD = 0.05  # diameters above the resting height: off the floor, not a bump
 
@@ -546,42 +501,6 @@ def hops(z: Array, diameter: float = 1.0, threshold: float = HOP_THRESHOLD) -> A
     starts = np.flatnonzero(above & ~np.concatenate([[False], above[:-1]]))
     ends = np.flatnonzero(above & ~np.concatenate([above[1:], [False]]))
     return np.array([lift[a : b + 1].max() for a, b in zip(starts, ends, strict=True)])
-
-
-def wall_balancing(
-    t: Array,
-    xy: Array,
-    motors: Array,
-    centre: tuple[float, float],
-    corridor_radius: float,
-    corridor_width: float,
-    sphere_radius: float = 0.5,
-    tolerance: float = 0.05,
-) -> Array:
-    """Durations (s) of the stretches in which the sphere rolls along a corridor wall,
-    touching it, about one and the same body axis (Fig. 6: it balances at the curved wall so
-    that its rotation axis is kept): consecutive MODE_WINDOWs, each touching a wall most of
-    the time, rolling about one axis, the axis the same as in the window before."""
-    if len(t) < 2:
-        return np.zeros(0)
-    modes, axes = rolling_modes(t, xy, motors)
-    touching = touching_a_wall(
-        xy, centre, corridor_radius, corridor_width, sphere_radius, tolerance
-    )
-    edges = np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, MODE_WINDOW))
-    at_wall = np.array([touching[a : b + 1].mean() > 0.5 for a, b in itertools.pairwise(edges)])
-    durations, run, axis = [], 0, -2
-    for k in range(len(modes)):
-        kept = at_wall[k] and modes[k] == ONE_AXIS
-        if kept and (run == 0 or axes[k] == axis):
-            run, axis = run + 1, axes[k]
-            continue
-        if run:
-            durations.append(run * MODE_WINDOW)
-        run, axis = (1, axes[k]) if kept else (0, -2)
-    if run:
-        durations.append(run * MODE_WINDOW)
-    return np.array(durations, dtype=float)
 
 
 def centrifugal_ratio(

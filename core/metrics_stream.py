@@ -27,6 +27,7 @@ from .metrics import (
     FEEDBACK_CRITICAL,
     LAP_RUN_BACKTRACK,
     STEADY_FROM,
+    WALL_TOLERANCE,
     WINDOW_STEPS,
     Emergence,
     emergence_from_speeds,
@@ -424,7 +425,7 @@ class CorridorStream:
     def __init__(self, centre: tuple[float, float], radius: float, width: float, sphere: float):
         self.angle = Angle(centre)
         self.runs = LapRuns()
-        self.clearance = width / 2 - sphere - 0.05  # metrics.wall_contacts_per_minute's
+        self.clearance = width / 2 - sphere - WALL_TOLERANCE  # as metrics.touching_a_wall
         self.corridor_radius = radius
         self.touching: bool | None = None
         self.entries = 0

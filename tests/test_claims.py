@@ -18,25 +18,8 @@ from letitroll.experiments.results import CaseResult
 T = np.arange(0, 60.0, 0.05)
 
 
-def motors(amplitudes: tuple[float, float, float], offsets=(0.0, 0.0, 0.0)) -> np.ndarray:
-    phases = (0.0, np.pi / 2, np.pi)
-    rows = zip(amplitudes, offsets, phases, strict=True)
-    return np.column_stack([o + a * np.sin(2 * np.pi * 0.7 * T + p) for a, o, p in rows])
-
-
 def rolling_line(speed: float = 2.0) -> np.ndarray:
     return np.column_stack([speed * T, np.zeros_like(T)])
-
-
-def test_one_axis_rolling_is_told_from_all_three_masses_shifting():
-    modes, axes = metrics.rolling_modes(T, rolling_line(), motors((0.05, 0.8, 0.8), (0.3, 0, 0)))
-    assert np.all(modes == metrics.ONE_AXIS) and np.all(axes == 0)
-    modes, _ = metrics.rolling_modes(T, rolling_line(), motors((0.7, 0.8, 0.75)))
-    assert np.all(modes == metrics.THREE_AXES)
-    still, _ = metrics.rolling_modes(T, np.zeros((len(T), 2)), motors((0.7, 0.8, 0.75)))
-    assert np.all(still == metrics.STILL)
-    shares = metrics.mode_shares(T, rolling_line(), motors((0.8, 0.05, 0.8)))
-    assert shares["one_axis_share"] == 1.0 and shares["three_axis_share"] == 0.0
 
 
 def test_hops_are_excursions_above_the_resting_height():
@@ -46,17 +29,6 @@ def test_hops_are_excursions_above_the_resting_height():
     heights = metrics.hops(z)
     np.testing.assert_allclose(heights, [0.12, 0.3])
     assert len(metrics.hops(np.full(len(T), 0.49))) == 0
-
-
-def test_wall_balancing_is_rolling_along_a_wall_about_one_kept_axis():
-    angle = 2.0 * T / 10.5  # round the corridor's outer wall (radius 10.5) at 2 d/s
-    xy = 10.5 * np.column_stack([np.cos(angle), np.sin(angle)])
-    kept = metrics.wall_balancing(T, xy, motors((0.05, 0.8, 0.8)), (0.0, 0.0), 10.0, 2.0)
-    assert kept.sum() == pytest.approx(55.0)  # the whole minute but its last part window
-    middle = 10.0 * np.column_stack([np.cos(angle), np.sin(angle)])  # off the walls
-    assert not len(metrics.wall_balancing(T, middle, motors((0.05, 0.8, 0.8)), (0, 0), 10, 2))
-    equal = metrics.wall_balancing(T, xy, motors((0.8, 0.8, 0.8)), (0.0, 0.0), 10.0, 2.0)
-    assert not len(equal)
 
 
 def test_the_centrifugal_ratio_of_a_circle_on_a_bowl():

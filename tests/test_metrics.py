@@ -111,9 +111,9 @@ def test_wall_contacts_on_a_wobbling_circle():
     angle = np.linspace(0.0, 2 * np.pi, len(T))
     radius = 10.0 + 0.5 * np.sin(3 * angle)  # touches the outer and the inner wall 3 times each
     xy = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
-    per_minute = metrics.wall_contacts_per_minute(T, xy, (0.0, 0.0), 10.0, 2.0)
+    per_minute = metrics.wall_contacts_per_minute(T, xy, (0.0, 0.0), 10.0, 2.0, 0.5)
     assert per_minute == pytest.approx(6 / 2.0)
-    assert metrics.wall_contacts_per_minute(T, circle(10.0, 1.0), (0, 0), 10.0, 2.0) == 0.0
+    assert metrics.wall_contacts_per_minute(T, circle(10.0, 1.0), (0, 0), 10.0, 2.0, 0.5) == 0.0
 
 
 def test_wells_escaped_counts_moves_between_wells():

@@ -4,7 +4,7 @@ test-only one) is picked up by what the registry derives."""
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -20,8 +20,12 @@ from letitroll.core.controllers.registry import (
     rules_by_name,
 )
 from letitroll.core.controllers.rule import Rule, RuleIO
-from letitroll.core.loop.closed_loop import rule_parameters, unread_config_fields
-from letitroll.core.loop.native import lib, struct_fields
+from letitroll.core.loop.closed_loop import (
+    check_rules_against_c,
+    rule_parameters,
+    unread_config_fields,
+)
+from letitroll.core.loop.native import ffi, lib, struct_fields
 from letitroll.core.session.session import Session
 from letitroll.core.snapshot import read_snapshot, write_snapshot
 from tests.rule_step import RuleStepper
@@ -170,3 +174,15 @@ def test_a_rule_registered_from_a_test_is_in_everything_the_registry_derives() -
     assert "hold a test's rule that holds its motors" in rule_help(rules=rules)
     with pytest.raises(ImportError, match="two rules"):
         rules_by_name((*rules, HOLD))
+
+
+@pytest.mark.parametrize("rule", [rule for rule in ALL_RULES if rule.c_constants])
+def test_a_constant_that_python_and_c_state_differently_is_refused(rule: Rule) -> None:
+    """Each constant a rule's C step shares with its reference is checked against it."""
+    assert rule.c_constants is not None
+    ctype = ffi.typeof(getattr(lib, rule.c_constants)).args[0].item.cname
+    for name in (field.upper() for field in struct_fields(ctype)):
+        changed = dict(rule.constants) | {name: rule.constants[name] * 1.5}
+        with pytest.raises(ImportError, match=name):
+            check_rules_against_c([replace(rule, constants=changed)])
+    check_rules_against_c([rule])

@@ -6,10 +6,12 @@
 
 #include "linalg.h"
 
-static const double NORM_PREFACTOR = 0.3;       /* kappa's factor in the row normalisation */
-static const double NORM_REGULARIZATION = 1e-12; /* keeps a zero row's normalisation finite */
-static const double BIAS_CLIP = 0.05;            /* bound on each element of a bias step */
-static const double BIAS_DECAY = 0.001;          /* the bias's slow decay per step */
+static const ltrDepConstants K = {
+    .norm_prefactor = 0.3,
+    .norm_regularization = 1e-12,
+    .bias_clip = 0.05,
+    .bias_decay = 0.001,
+};
 
 int ltr_dep_step(ltrRuleIO* io) {
   const ltrDepParams* p = (const ltrDepParams*)io->params;
@@ -47,11 +49,11 @@ int ltr_dep_step(ltrRuleIO* io) {
       for (int j = 0; j < n; j++) total += C_update[k * n + j] * A[j * m + b];
       norm += total * total;
     }
-    double scale = NORM_PREFACTOR * p->kappa / (sqrt(norm) + NORM_REGULARIZATION);
+    double scale = K.norm_prefactor * p->kappa / (sqrt(norm) + K.norm_regularization);
     for (int j = 0; j < n; j++) C[k * n + j] = C_update[k * n + j] * scale;
     /* y_prev is read even without a last step, as the reference does (it is 0 after a
      * 'know nothing', which clears it) */
-    H[k] -= ltr_clip(p->eps_h * y_prev[k], BIAS_CLIP) + BIAS_DECAY * H[k];
+    H[k] -= ltr_clip(p->eps_h * y_prev[k], K.bias_clip) + K.bias_decay * H[k];
   }
   for (int k = 0; k < m; k++) { /* y = tanh(C x + H) with the new C, H */
     double z = H[k];
@@ -61,3 +63,5 @@ int ltr_dep_step(ltrRuleIO* io) {
   *io->error = error;
   return LTR_STEP_OK; /* the loop checks y, A, B and the state for non-finite values */
 }
+
+void ltr_dep_constants(ltrDepConstants* out) { *out = K; }

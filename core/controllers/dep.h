@@ -20,4 +20,14 @@ typedef struct {     /* DepConfig as the step reads it (c_init is used only at t
  * writes chi to xi and E = chi^T chi to error. */
 int ltr_dep_step(ltrRuleIO* io);
 
+/* The constants the step uses, the same as dep.py's upper-case ones; closed_loop.py
+ * checks the two at import. */
+typedef struct {
+  double norm_prefactor; /* kappa's factor in the row normalisation */
+  double norm_regularization; /* keeps a zero row's normalisation finite */
+  double bias_clip; /* bound on each element of a bias step */
+  double bias_decay; /* the bias's slow decay per step */
+} ltrDepConstants;
+void ltr_dep_constants(ltrDepConstants* out);
+
 #endif

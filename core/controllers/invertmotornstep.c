@@ -8,35 +8,25 @@
 
 #include "linalg.h"
 
-/* Constants the source hard-codes (the same names, upper case, in invertmotornstep.py). */
-static const double Z_CLIP = 3.0;             /* |z| bound inside g' and g''/g' */
-static const double SHIFT_CLIP = 1.0;         /* |shift| bound inside g' and g''/g' */
-static const double SHIFT_LIMIT = 1.0;        /* bound on shift = tanh(eta) + v and on v */
-static const double R_REGULARIZATION = 0.001; /* lambda in chi = (R R^T + lambda I)^-1 zeta */
-static const double EPS_C_MAX = 5.0;
-static const double EPS_A_MAX = 2.0;
-static const double ADAPT_C_DOWN = 10.0;
-static const double ADAPT_A_DOWN = 5.0;
-static const double ADAPT_A_LOW = 1.0 / 2500.0;
-static const double ADAPT_A_HIGH = 1.0 / 250.0;
-static const double ADAPT_H_WEIGHT = 0.05;
-static const double XI_AVG_RATE = 0.001;
-static const double XI_GUARD_FACTOR = 5.0;
-static const double ROOT_E_SCALE = 0.1;
-static const double LOGA_E_SCALE = 0.01;
-static const double ERROR_OFFSET = 1e-6;
-static const double RELATIVE_E_OFFSET = 0.1;
-
-/* Where each part of the state row starts: scalars first, then v and the ring buffers. */
-enum {
-  ROW_T = 0,
-  ROW_XI_NORM_AVG = 1,
-  ROW_EPS_C = 2,
-  ROW_EPS_A = 3,
-  ROW_REINFORCE_FACTOR = 4,
-  ROW_XI_NORM = 5,
-  ROW_PAIN = 6,
-  ROW_V = 7
+/* Constants the source hard-codes (in invertmotornstep.h; invertmotornstep_maths.py has the same). */
+static const ltrInvertMotorNStepConstants K = {
+    .z_clip = 3.0,
+    .shift_clip = 1.0,
+    .shift_limit = 1.0,
+    .r_regularization = 0.001,
+    .eps_c_max = 5.0,
+    .eps_a_max = 2.0,
+    .adapt_c_down = 10.0,
+    .adapt_a_down = 5.0,
+    .adapt_a_low = 1.0 / 2500.0,
+    .adapt_a_high = 1.0 / 250.0,
+    .adapt_h_weight = 0.05,
+    .xi_avg_rate = 0.001,
+    .xi_guard_factor = 5.0,
+    .root_e_scale = 0.1,
+    .loga_e_scale = 0.01,
+    .error_offset = 1e-6,
+    .relative_e_offset = 0.1,
 };
 
 typedef struct {
@@ -47,7 +37,7 @@ typedef struct {
 
 static Layout layout(int n, int m, int buffersize) {
   Layout o;
-  o.x_buf = ROW_V + m;
+  o.x_buf = LTR_IMN_ROW_V + m;
   o.y_buf = o.x_buf + buffersize * n;
   o.eta_buf = o.y_buf + buffersize * m;
   return o;
@@ -55,8 +45,8 @@ static Layout layout(int n, int m, int buffersize) {
 
 /* dU/dE turning a squared-error gradient into the log or root one; root wins over log. */
 static double error_factor(double e2, int loga, int root) {
-  if (root) return ROOT_E_SCALE / sqrt(e2 + ERROR_OFFSET);
-  if (loga) return LOGA_E_SCALE / (e2 + ERROR_OFFSET);
+  if (root) return K.root_e_scale / sqrt(e2 + K.error_offset);
+  if (loga) return K.loga_e_scale / (e2 + K.error_offset);
   return 1.0;
 }
 
@@ -68,7 +58,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   double *C = io->C, *H = io->H, *A = io->A, *B = io->B;
   double *row = io->state, *y = io->y, *xi = io->xi;
   const Layout o = layout(n, m, bs);
-  const long long t = (long long)row[ROW_T];
+  const long long t = (long long)row[LTR_IMN_ROW_T];
   const int now = (int)(t % bs);
 
   /* 1. Output with the C, H of the last step, then buffer x and y. */
@@ -81,7 +71,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
     row[o.y_buf + now * m + k] = y[k];
     finite = finite && isfinite(y[k]);
   }
-  row[ROW_T] = (double)(t + 1);
+  row[LTR_IMN_ROW_T] = (double)(t + 1);
   if (t <= bs) { /* the buffers are not full yet: no learning */
     for (int i = 0; i < n; i++) xi[i] = 0.0;
     *io->error = 0.0;
@@ -97,7 +87,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   double eta[LTR_MAX_MOTORS] = {0}, rhs[LTR_MAX_MOTORS] = {0}, dH[LTR_MAX_MOTORS] = {0};
   double zeta[LTR_MAX_MOTORS] = {0}, chi[LTR_MAX_MOTORS] = {0}, g2[LTR_MAX_MOTORS] = {0};
   double Av[LTR_MAX_SENSORS] = {0};
-  double* v = row + ROW_V;
+  double* v = row + LTR_IMN_ROW_V;
 
   /* a. Model error of the last output. */
   double xi_norm = 0.0;
@@ -107,7 +97,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
     xi[i] = x[i] - prediction;
     xi_norm += xi[i] * xi[i];
   }
-  row[ROW_XI_NORM] = xi_norm;
+  row[LTR_IMN_ROW_XI_NORM] = xi_norm;
 
   /* b. eta = clip((A^T A)^-1 A^T xi), optionally relative, into slot t - 1. */
   for (int a = 0; a < m; a++) {
@@ -127,13 +117,13 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   }
   for (int k = 0; k < m; k++) {
     double value = ltr_clip(eta[k], p->eta_clip);
-    if (p->relative_e != 0.0) value = value / (fabs(y[k]) + RELATIVE_E_OFFSET);
+    if (p->relative_e != 0.0) value = value / (fabs(y[k]) + K.relative_e_offset);
     row[o.eta_buf + prev * m + k] = value;
   }
 
   /* c. Controller updates summed over the past steps; R = C A and M = R R^T + lambda I are
    * the same for every summand (C, H, A change only after the sum). */
-  double eps_c = row[ROW_EPS_C];
+  double eps_c = row[LTR_IMN_ROW_EPS_C];
   for (int a = 0; a < m; a++) {
     for (int b = 0; b < m; b++) {
       double total = 0.0;
@@ -141,7 +131,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
       R[a * m + b] = total;
     }
   }
-  ltr_gram_plus_ridge(R, m, m, R_REGULARIZATION, M);
+  ltr_gram_plus_ridge(R, m, m, K.r_regularization, M);
   for (int k = 0; k < m; k++) {
     v[k] = 0.0;
     dH[k] = 0.0;
@@ -155,8 +145,8 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
     for (int k = 0; k < m; k++) {
       double z = H[k];
       for (int j = 0; j < n; j++) z += C[k * n + j] * x_past[j];
-      double shift = ltr_clip(tanh(eta_past[k]) + v[k], SHIFT_LIMIT);
-      double g = tanh(ltr_clip(z, Z_CLIP) + ltr_clip(shift, SHIFT_CLIP));
+      double shift = ltr_clip(tanh(eta_past[k]) + v[k], K.shift_limit);
+      double g = tanh(ltr_clip(z, K.z_clip) + ltr_clip(shift, K.shift_clip));
       zeta[k] = shift / (1.0 - g * g);
       g2[k] = -2.0 * g;
     }
@@ -167,7 +157,7 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
     for (int k = 0; k < m; k++) {
       double total = 0.0;
       for (int a = 0; a < m; a++) total += R[a * m + k] * chi[a];
-      v[k] = ltr_clip(total, SHIFT_LIMIT);
+      v[k] = ltr_clip(total, K.shift_limit);
     }
     for (int i = 0; i < n; i++) {
       double total = 0.0;
@@ -183,8 +173,8 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   double E = 0.0;
   for (int k = 0; k < m; k++) E += v[k] * v[k];
   const int root_e = (int)p->root_e, loga_e = (int)p->loga_e;
-  double scale = error_factor(E, (loga_e & 1) != 0, (root_e & 1) != 0) * row[ROW_REINFORCE_FACTOR];
-  row[ROW_REINFORCE_FACTOR] = 1.0;
+  double scale = error_factor(E, (loga_e & 1) != 0, (root_e & 1) != 0) * row[LTR_IMN_ROW_REINFORCE_FACTOR];
+  row[LTR_IMN_ROW_REINFORCE_FACTOR] = 1.0;
   double size_c = 0.0, size_h = 0.0, norm_c = 0.0;
   for (int k = 0; k < m; k++) {
     for (int j = 0; j < n; j++) {
@@ -199,13 +189,13 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   /* d. eps_c adaptation (the new rate acts from the next step on). */
   const double adapt_rate = p->adapt_rate;
   if (adapt_rate > 0) {
-    double size = size_c / (m * n) + size_h / m * ADAPT_H_WEIGHT;
+    double size = size_c / (m * n) + size_h / m * K.adapt_h_weight;
     if (size - norm_c / (m * n) * p->nom_update > 0) {
-      eps_c = eps_c * (1.0 - ADAPT_C_DOWN * adapt_rate);
+      eps_c = eps_c * (1.0 - K.adapt_c_down * adapt_rate);
     } else {
       eps_c = eps_c * (1.0 + adapt_rate);
     }
-    row[ROW_EPS_C] = fmin(EPS_C_MAX, eps_c);
+    row[LTR_IMN_ROW_EPS_C] = fmin(K.eps_c_max, eps_c);
   }
 
   /* e. Apply the clipped controller updates. */
@@ -215,13 +205,13 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   }
 
   /* f. The model, unless the error is far above its running mean. */
-  const double avg = (1.0 - XI_AVG_RATE) * row[ROW_XI_NORM_AVG] + XI_AVG_RATE * xi_norm;
-  row[ROW_XI_NORM_AVG] = avg;
-  if (xi_norm > XI_GUARD_FACTOR * avg) {
-    row[ROW_PAIN] = 1.0;
+  const double avg = (1.0 - K.xi_avg_rate) * row[LTR_IMN_ROW_XI_NORM_AVG] + K.xi_avg_rate * xi_norm;
+  row[LTR_IMN_ROW_XI_NORM_AVG] = avg;
+  if (xi_norm > K.xi_guard_factor * avg) {
+    row[LTR_IMN_ROW_PAIN] = 1.0;
   } else {
-    row[ROW_PAIN] = 0.0;
-    double eps_a = row[ROW_EPS_A];
+    row[LTR_IMN_ROW_PAIN] = 0.0;
+    double eps_a = row[LTR_IMN_ROW_EPS_A];
     const double model_scale = error_factor(xi_norm, (loga_e & 2) != 0, (root_e & 2) != 0);
     const double rate_a = eps_a * model_scale;
     const double rate_b = eps_a * p->factor_b * model_scale;
@@ -235,12 +225,12 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
       }
       size_a /= n * m;
       norm_a /= n * m;
-      if (size_a < norm_a * ADAPT_A_LOW) {
+      if (size_a < norm_a * K.adapt_a_low) {
         eps_a = eps_a * (1.0 + adapt_rate);
-      } else if (size_a > norm_a * ADAPT_A_HIGH) {
-        eps_a = eps_a * (1.0 - ADAPT_A_DOWN * adapt_rate);
+      } else if (size_a > norm_a * K.adapt_a_high) {
+        eps_a = eps_a * (1.0 - K.adapt_a_down * adapt_rate);
       }
-      row[ROW_EPS_A] = fmin(EPS_A_MAX, eps_a);
+      row[LTR_IMN_ROW_EPS_A] = fmin(K.eps_a_max, eps_a);
     }
     for (int i = 0; i < n; i++) {
       for (int k = 0; k < m; k++) {
@@ -259,3 +249,5 @@ int ltr_invertmotornstep_step(ltrRuleIO* io) {
   finite = finite && ltr_all_finite(A, n * m) && ltr_all_finite(B, n);
   return finite ? LTR_STEP_OK : LTR_STEP_DIVERGED;
 }
+
+void ltr_invertmotornstep_constants(ltrInvertMotorNStepConstants* out) { *out = K; }

@@ -6,6 +6,19 @@
 
 #include "loop.h"
 
+/* Where each part of the state row starts: the scalars (invertmotornstep_reference.py's
+ * SCALARS, in order; checked at import), then v and the ring buffers. */
+enum {
+  LTR_IMN_ROW_T = 0,
+  LTR_IMN_ROW_XI_NORM_AVG = 1,
+  LTR_IMN_ROW_EPS_C = 2,
+  LTR_IMN_ROW_EPS_A = 3,
+  LTR_IMN_ROW_REINFORCE_FACTOR = 4,
+  LTR_IMN_ROW_XI_NORM = 5,
+  LTR_IMN_ROW_PAIN = 6,
+  LTR_IMN_ROW_V = 7
+};
+
 typedef struct {     /* InvertMotorNStepConfig as the step reads it (ints and bools as numbers) */
   double steps;      /* past steps whose controller updates are summed */
   double factor_b;   /* extra factor on the model bias's rate */
@@ -26,5 +39,28 @@ typedef struct {     /* InvertMotorNStepConfig as the step reads it (ints and bo
 /* Output y = tanh(C x + H) with the last step's C, H, then (once the buffers are full) learn
  * the controller and the model; io->draws holds n standard normal draws for the bias noise. */
 int ltr_invertmotornstep_step(ltrRuleIO* io);
+
+/* The constants the step uses, the same as invertmotornstep_maths.py's upper-case ones; closed_loop.py
+ * checks the two at import. */
+typedef struct {
+  double z_clip; /* |z| bound inside g' and g''/g' */
+  double shift_clip; /* |shift| bound inside g' and g''/g' */
+  double shift_limit; /* bound on shift = tanh(eta) + v and on v */
+  double r_regularization; /* lambda in chi = (R R^T + lambda I)^-1 zeta */
+  double eps_c_max;
+  double eps_a_max;
+  double adapt_c_down;
+  double adapt_a_down;
+  double adapt_a_low;
+  double adapt_a_high;
+  double adapt_h_weight;
+  double xi_avg_rate;
+  double xi_guard_factor;
+  double root_e_scale;
+  double loga_e_scale;
+  double error_offset;
+  double relative_e_offset;
+} ltrInvertMotorNStepConstants;
+void ltr_invertmotornstep_constants(ltrInvertMotorNStepConstants* out);
 
 #endif

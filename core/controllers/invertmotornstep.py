@@ -86,8 +86,14 @@ row layout and the session's controller).
 
 from __future__ import annotations
 
+from . import invertmotornstep_maths
 from .invertmotornstep_config import PRESETS, InvertMotorNStepConfig
-from .invertmotornstep_reference import InvertMotorNStepController, reference_step, state_size
+from .invertmotornstep_reference import (
+    SCALARS,
+    InvertMotorNStepController,
+    reference_step,
+    state_size,
+)
 from .rule import Rule
 
 __all__ = ["PRESETS", "RULE", "InvertMotorNStepConfig"]
@@ -105,6 +111,9 @@ RULE = Rule(
     # the running rates live in the state row (``write_rates``); c_init only starts C
     start_only=frozenset({"eps_c", "eps_a", "c_init"}),
     frozen_parameters={"adapt_rate": 0.0, "noise_b": 0.0},
+    c_constants="ltr_invertmotornstep_constants",
+    constants=vars(invertmotornstep_maths),
+    c_enums={f"LTR_IMN_ROW_{name.upper()}": i for i, name in enumerate((*SCALARS, "v"))},
     presets=PRESETS,
     rates=("eps_c", "eps_a"),
     log_fields={"eps_c": "eps_C", "eps_a": "eps_A"},

@@ -121,6 +121,11 @@ class Rule:
     start_only: frozenset[str] = frozenset()
     # what ``frozen`` sets in the C struct so that nothing is learnt
     frozen_parameters: Mapping[str, float] = field(default_factory=dict)
+    # the C function that fills the struct of the constants its step uses, and where Python
+    # keeps the same constants, by upper-case name (the reference's module namespace)
+    c_constants: str | None = None
+    constants: Mapping[str, Any] = field(default_factory=dict)
+    c_enums: Mapping[str, int] = field(default_factory=dict)  # header enums -> Python values
     presets: Mapping[str, Callable[[], Any]] = field(default_factory=dict)  # named sets
     rates: tuple[str, ...] = ()  # learning rates a switch of rule keeps where both have them
     log_fields: Mapping[str, str] = field(default_factory=dict)  # log sliders, by label

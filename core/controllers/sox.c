@@ -8,13 +8,15 @@
 
 #include "linalg.h"
 
-/* The constants of sox.py (CLIP_CONTROLLER, CLIP_MODEL, LOG_ERROR_*, S_DAMPING_FACTOR), and
+/* The constants of sox.py (K.clip_controller, K.clip_model, LOG_ERROR_*, K.s_damping_factor), and
  * the compiled solve's own: keep them equal to the Python ones. */
-static const double CLIP_CONTROLLER = 0.05;  /* per-element bound on each C, H update */
-static const double CLIP_MODEL = 0.1;        /* per-element bound on each A, S, B update */
-static const double LOG_ERROR_SCALE = 0.1;   /* log error: factor SCALE / (E + OFFSET) */
-static const double LOG_ERROR_OFFSET = 0.001;
-static const double S_DAMPING_FACTOR = 10.0; /* S forgets ten times as fast as B */
+static const ltrSoxConstants K = {
+    .clip_controller = 0.05,
+    .clip_model = 0.1,
+    .log_error_scale = 0.1,
+    .log_error_offset = 0.001,
+    .s_damping_factor = 10.0,
+};
 static const double PINV_RIDGE = 1e-9;       /* ridge of the singular fallback (rounding vs bias) */
 static const double SINGULAR_PIVOT = 1e-9;   /* a pivot below this times L's largest entry */
 
@@ -90,25 +92,25 @@ static int learn(ltrRuleIO* io, const ltrSoxParams* p, double* S) {
     epsrel[k] = 2.0 * p->sense * mu[k] * total;
   }
   double factor_c = p->eps_c;
-  if (p->logarithmic != 0.0) factor_c *= LOG_ERROR_SCALE / (error + LOG_ERROR_OFFSET);
+  if (p->logarithmic != 0.0) factor_c *= K.log_error_scale / (error + K.log_error_offset);
   const double damping = p->damping;
   if (p->eps_a > 0.0) { /* the model, A learnt with the y of the current C */
     for (int i = 0; i < n; i++) {
       for (int k = 0; k < m; k++) {
-        A[i * m + k] += ltr_clip(p->eps_a * xi[i] * y[k], CLIP_MODEL);
+        A[i * m + k] += ltr_clip(p->eps_a * xi[i] * y[k], K.clip_model);
         if (damping != 0.0) { /* pulled back towards its start, the identity */
           double gap = (i == k ? 1.0 : 0.0) - A[i * m + k];
-          A[i * m + k] += ltr_clip(damping * gap * gap * gap, CLIP_MODEL);
+          A[i * m + k] += ltr_clip(damping * gap * gap * gap, K.clip_model);
         }
       }
       if (p->extended_model != 0.0) {
         for (int j = 0; j < n; j++) {
           double update =
-              p->eps_a * xi[i] * x_prev[j] - S_DAMPING_FACTOR * damping * S[i * n + j];
-          S[i * n + j] += ltr_clip(update, CLIP_MODEL);
+              p->eps_a * xi[i] * x_prev[j] - K.s_damping_factor * damping * S[i * n + j];
+          S[i * n + j] += ltr_clip(update, K.clip_model);
         }
       }
-      B[i] += ltr_clip(p->eps_a * xi[i] - damping * B[i], CLIP_MODEL);
+      B[i] += ltr_clip(p->eps_a * xi[i] - damping * B[i], K.clip_model);
     }
   }
   if (p->eps_c > 0.0) { /* the controller */
@@ -116,13 +118,13 @@ static int learn(ltrRuleIO* io, const ltrSoxParams* p, double* S) {
       double anti_hebbian = epsrel[k] * y[k];
       for (int j = 0; j < n; j++) {
         C[k * n + j] += ltr_clip(factor_c * (mu[k] * v[j] - anti_hebbian * x_prev[j]),
-                                 CLIP_CONTROLLER);
+                                 K.clip_controller);
         if (damping != 0.0) { /* pulled back towards its start, c_init I */
           double gap = (k == j ? p->c_init : 0.0) - C[k * n + j];
-          C[k * n + j] += ltr_clip(damping * gap * gap * gap, CLIP_CONTROLLER);
+          C[k * n + j] += ltr_clip(damping * gap * gap * gap, K.clip_controller);
         }
       }
-      H[k] += ltr_clip(-factor_c * anti_hebbian, CLIP_CONTROLLER);
+      H[k] += ltr_clip(-factor_c * anti_hebbian, K.clip_controller);
     }
   }
   *io->error = error;
@@ -146,3 +148,5 @@ int ltr_sox_step(ltrRuleIO* io) {
   if (!learn(io, p, io->state)) return LTR_STEP_DIVERGED;
   return ltr_all_finite(io->y, m) ? LTR_STEP_OK : LTR_STEP_DIVERGED;
 }
+
+void ltr_sox_constants(ltrSoxConstants* out) { *out = K; }

@@ -19,4 +19,15 @@ typedef struct {         /* SoxConfig as the step reads it (s_init only matters 
  * one). The rule state row holds S (n x n, row-major). */
 int ltr_sox_step(ltrRuleIO* io);
 
+/* The constants the step uses, the same as sox.py's upper-case ones; closed_loop.py
+ * checks the two at import. */
+typedef struct {
+  double clip_controller; /* per-element bound on each C, H update */
+  double clip_model; /* per-element bound on each A, S, B update */
+  double log_error_scale; /* log error: factor SCALE / (E + OFFSET) */
+  double log_error_offset;
+  double s_damping_factor; /* S forgets ten times as fast as B */
+} ltrSoxConstants;
+void ltr_sox_constants(ltrSoxConstants* out);
+
 #endif

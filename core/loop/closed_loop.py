@@ -17,21 +17,36 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import SessionConfig
+from ..config import MAX_SENSORS, N_MOTORS, SENSOR_KINDS, SessionConfig
 from ..controllers.arrays import ControllerArrays
 from ..controllers.registry import ALL_RULES, RULES
 from ..controllers.rule import Rule
 from ..world.build import World
-from .native import ffi, lib, pointer, struct_fields
+from . import servo
+from .native import REBUILD, ffi, lib, pointer, struct_fields
 from .recorder import Trajectory
 
 # What the bench's log of a run's physics inputs holds per physics step (ltrLoop.input_log).
 INPUTS = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
-SENSOR_KINDS = {
-    "axis": lib.LTR_SENSORS_AXIS,
-    "ir": lib.LTR_SENSORS_IR,
-    "axis+ir": lib.LTR_SENSORS_AXIS_IR,
-}
+
+
+def c_sensor_codes() -> dict[str, int]:
+    """Each sensor kind's code in loop.h (LTR_SENSORS_<KIND>, '+' as '_'); an import error
+    when loop.h and config.py's SENSOR_KINDS name other kinds, or the loop's stack buffers
+    (LTR_MAX_SENSORS, LTR_MAX_MOTORS) differ from the config's bounds."""
+    names = {kind: "LTR_SENSORS_" + kind.upper().replace("+", "_") for kind in SENSOR_KINDS}
+    in_c = {name for name in dir(lib) if name.startswith("LTR_SENSORS_")}
+    if in_c != set(names.values()):
+        raise ImportError(f"loop.h names the sensor kinds {sorted(in_c)}, config.py {SENSOR_KINDS}")
+    if (int(lib.LTR_MAX_SENSORS), int(lib.LTR_MAX_MOTORS)) != (MAX_SENSORS, N_MOTORS):
+        raise ImportError(
+            f"loop.h sizes its buffers for {lib.LTR_MAX_SENSORS} sensors and {lib.LTR_MAX_MOTORS}"
+            f" motors, config.py for {MAX_SENSORS} and {N_MOTORS}: {REBUILD}"
+        )
+    return {kind: int(getattr(lib, name)) for kind, name in names.items()}
+
+
+SENSOR_CODES = c_sensor_codes()
 SERVO_KINDS = {"pid2007": lib.LTR_SERVO_PID_2007, "pid2005": lib.LTR_SERVO_PID_2005}
 # The IR values' order (SensorConfig.ir_order) as rays of x+, x-, y+, y-, z+, z- (robot.py).
 IR_ORDERS = {"ours": (0, 1, 2, 3, 4, 5), "lpzrobots": (2, 3, 1, 0, 5, 4)}  # y+ y- x- x+ z- z+
@@ -102,10 +117,10 @@ def unread_config_fields(rule: Rule) -> set[str]:
     return declared - set(struct_fields(rule.c_params))
 
 
-def _check_rule_structs() -> None:
+def check_rules_against_c(rules: Sequence[Rule] = ALL_RULES) -> None:
     """Fail at import when a rule's config and its C struct disagree: a struct field without
     a config field (``fill`` would refuse it at run time) or a config field the struct drops."""
-    for rule in ALL_RULES:
+    for rule in rules:
         unread = unread_config_fields(rule)
         if unread:
             raise ImportError(
@@ -115,9 +130,31 @@ def _check_rule_structs() -> None:
         missing = set(struct_fields(rule.c_params)) - set(rule.config.model_fields)
         if rule.native_params is None and missing:
             raise ImportError(f"{rule.c_params} has {sorted(missing)}, no {rule.name} field")
+        for name, value in rule.c_enums.items():
+            if int(getattr(lib, name)) != value:
+                raise ImportError(f"{name} is {getattr(lib, name)} in C, {value} in Python")
+        if rule.c_constants:
+            _check_constants(rule)
 
 
-_check_rule_structs()
+def _check_constants(rule: Rule) -> None:
+    """Fail at import when a constant of a rule's C step differs from its Python twin (the
+    upper-case name of the C struct's field in ``rule.constants``)."""
+    assert rule.c_constants is not None
+    function = getattr(lib, rule.c_constants)
+    ctype = ffi.typeof(function).args[0].item.cname
+    values = ffi.new(f"{ctype} *")
+    function(values)
+    for name in struct_fields(ctype):
+        python = rule.constants.get(name.upper())
+        if python != getattr(values, name):
+            raise ImportError(
+                f"{rule.name}'s {name.upper()} is {getattr(values, name)!r} in C and "
+                f"{python!r} in Python: {REBUILD}, or make them agree"
+            )
+
+
+check_rules_against_c()
 
 
 def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
@@ -136,9 +173,11 @@ def physics_struct(config: SessionConfig, ray_groups: NDArray[np.uint8]) -> Any:
         "servo_kd": r.servo_kd,
         "servo_ki": r.servo_ki,
         "servo_force_limit": r.servo_force_limit,
+        "servo_integral_bound": servo.INTEGRAL_BOUND,
+        "servo_derivative_bound": servo.DERIVATIVE_BOUND,
         "servo_kind": SERVO_KINDS[r.servo_kind],
         "servo_lowpass": r.servo_lowpass,
-        "sensor_kind": SENSOR_KINDS[s.kind],
+        "sensor_kind": SENSOR_CODES[s.kind],
         "ir_range": s.ir_range * 2.0 * r.radius,  # in diameters in the config
         "ir_exponent": s.ir_exponent,
         "ir_inset": s.ir_inset,

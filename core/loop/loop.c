@@ -13,8 +13,6 @@
 #include "linalg.h"
 
 enum { SERVOS = 3, RAYS = 6 };
-static const double INTEGRAL_BOUND = 0.5;   /* on the PID's integral, in length units */
-static const double DERIVATIVE_BOUND = 0.9; /* on its derivative term, likewise */
 
 int ltr_mujoco_version(void) { return mjVERSION_HEADER; }
 
@@ -42,8 +40,8 @@ static double pid_2007(const ltrPhysics* p, double* servo, double error) {
     const double per_second = 1.0 / p->physics_dt; /* as before: bit for bit */
     double rate = (error - servo[LTR_SERVO_LAST_ERROR]) * per_second;
     double integral = servo[LTR_SERVO_INTEGRAL] + p->physics_dt * p->servo_ki * error;
-    servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, INTEGRAL_BOUND);
-    double derivative = ltr_clip(p->servo_kd * rate, DERIVATIVE_BOUND);
+    servo[LTR_SERVO_INTEGRAL] = ltr_clip(integral, p->servo_integral_bound);
+    double derivative = ltr_clip(p->servo_kd * rate, p->servo_derivative_bound);
     force = p->servo_kp * (error + servo[LTR_SERVO_INTEGRAL] + derivative);
     force = ltr_clip(force, p->servo_force_limit);
   }

@@ -11,13 +11,15 @@
 #include <mujoco/mujoco.h>
 #include <mujoco/mjbatch.h>
 
-/* The largest sizes a step meets, for scratch on the stack (axis+ir: 9 sensors). */
+/* The largest sizes a step meets, for scratch on the stack (axis+ir: 9 sensors); config.py's
+ * MAX_SENSORS and N_MOTORS, checked at import. */
 enum { LTR_MAX_SENSORS = 9, LTR_MAX_MOTORS = 3 };
 
 /* What a step of a rule returns. */
 enum { LTR_STEP_OK = 0, LTR_STEP_DIVERGED = 1 };
 
-/* The sensor kinds (SensorConfig.kind). */
+/* The sensor kinds (SensorConfig.kind): LTR_SENSORS_ and the kind's name in upper case, '+'
+ * as '_'; closed_loop.py checks at import that these are config.py's SENSOR_KINDS. */
 enum { LTR_SENSORS_AXIS = 0, LTR_SENSORS_IR = 1, LTR_SENSORS_AXIS_IR = 2 };
 
 /* The servo's form (RobotConfig.servo_kind): LpzRobots' PID of 2007 on (OneAxisServo), or
@@ -46,6 +48,8 @@ typedef struct {           /* the physical and sensing constants of a run, from 
   double servo_kd;
   double servo_ki;
   double servo_force_limit;  /* LTR_SERVO_PID_2007 only: the 2005 servo has none */
+  double servo_integral_bound;   /* LTR_SERVO_PID_2007: |I| bound (length; servo.py's) */
+  double servo_derivative_bound; /* LTR_SERVO_PID_2007: |D| bound (length; servo.py's) */
   int servo_kind;           /* LTR_SERVO_PID_* */
   double servo_lowpass;     /* LTR_SERVO_PID_2005: share per step the I term moves to KI e */
   int sensor_kind;          /* LTR_SENSORS_* */
