@@ -12,12 +12,12 @@ from pydantic import BaseModel
 
 from ..core.config import SENSOR_KINDS, RuleConfig, SensorConfig, SessionConfig
 from ..core.controllers.registry import controller_config, log_fields, presets, rates
+from ..core.fields import field_range
 from ..core.session.session import Session
 from .controls_common import Binding, Kind, PanelParts
 from .gui_values import (
     ALL_ROBOTS,
     describe_field,
-    field_bounds,
     rule_choices,
     shown_choice,
     target_labels,
@@ -43,7 +43,7 @@ def carried_rates(before: RuleConfig, rule: str) -> dict[str, float]:
         value = getattr(before, name)
         if all(getattr(preset, name) == value for preset in named):
             continue  # the old rule's own value: the new rule's own applies
-        low, high = field_bounds(new_model, name)
+        low, high = field_range(new_model, name)
         kept[name] = min(max(value, low), high)
     return kept
 
@@ -107,7 +107,7 @@ class ControllerTab:
         self._rule_boxes: list[NumberBox] = []
         self.retargeted = False
         self.build_rule_controls(config)
-        low, high = field_bounds(SensorConfig, "noise")
+        low, high = field_range(SensorConfig, "noise")
         noise = gui.add_slider(
             "Noise", low, high, 0.005, config.sensors.noise,
             hint=describe_field(SensorConfig, "noise"),
@@ -229,7 +229,7 @@ class ControllerTab:
         """A log10 slider over the field's range (from ``floor`` when it allows 0) and an exact
         number box beside it; both show the shown controller's field and set the targeted
         spheres' field."""
-        low, high = field_bounds(model, name)
+        low, high = field_range(model, name)
         value = getattr(shown, name)
         lo_exp, hi_exp = math.log10(max(low, floor)), math.log10(high)
 

@@ -13,18 +13,11 @@ from pydantic import BaseModel
 
 from ..core.config import RuleConfig
 from ..core.controllers.registry import RULE_NAMES, controller_config, presets
-from ..core.fields import field_bounds as core_field_bounds
 from .sim_thread import MAX_SPEED
 
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "5x": 5.0, "10x": 10.0}
 SPEEDS |= {"100x": 100.0, "as fast as it goes": MAX_SPEED}
 ALL_ROBOTS = "all robots"
-
-
-def field_bounds(model: type[BaseModel], name: str) -> tuple[float, float]:
-    """The (lower, upper) bounds of a field of ``model``, as the CLI's help states them."""
-    bounds = core_field_bounds(model.model_fields[name])
-    return bounds.low, bounds.high
 
 
 def describe_field(model: type[BaseModel], name: str) -> str:

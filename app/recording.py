@@ -51,7 +51,7 @@ def pose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
     mujoco.mj_forward(model, data)
 
 
-class LabRecorder:
+class FilmRecorder:
     """Keeps poses while recording; ``stop`` renders them into an MP4 in the background."""
 
     def __init__(

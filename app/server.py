@@ -31,7 +31,7 @@ from .controls_common import refusing
 from .gui import Controls
 from .input_guard import guard_gui_input
 from .plots import Plots
-from .recording import LabRecorder
+from .recording import FilmRecorder
 from .scene_view import CAMERA_DIRECTION, SceneView, trail_bytes
 from .sim_thread import Frame, Layout, MessageKind, SimulationThread
 from .snapshot_panel import SnapshotPanel
@@ -105,7 +105,7 @@ class Lab:
         self.controls.show_trails.on_update(
             lambda event: self.scene.show_trails(event.target.value)
         )
-        self.recorder = LabRecorder(self.controls.note, progress=self.controls.progress)
+        self.recorder = FilmRecorder(self.controls.note, progress=self.controls.progress)
         self.controls.record.on_click(refusing("record", self._record, self.controls.note))
         self.controls.save_replay.on_click(
             refusing("save replay", self._save_replay, self.controls.note)
@@ -325,7 +325,7 @@ def film_camera(
     insert(look_at_message((x, y, z)))
 
 
-def record_label(recorder: LabRecorder) -> str:
+def record_label(recorder: FilmRecorder) -> str:
     """The Record button's label for what the recorder is doing."""
     if recorder.recording:
         return f"Stop recording ({recorder.seconds:.0f} s)"

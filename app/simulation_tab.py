@@ -7,8 +7,9 @@ import random
 import viser
 
 from ..core.config import ROBOT_PRESET_NAMES, SessionConfig
+from ..core.fields import field_range
 from .controls_common import Binding, PanelParts
-from .gui_values import SPEEDS, describe_field, field_bounds, speed_of, whole_number
+from .gui_values import SPEEDS, describe_field, speed_of, whole_number
 from .number_box import add_number_box, shown_number
 
 
@@ -60,7 +61,7 @@ class SimulationTab:
         )  # fmt: skip
         parts.bindings.append(Binding(robot, lambda c: c.robot_preset))
         robot.on_update(guarded("robot", lambda e: sim.rebuild(robot_preset=str(e.target.value))))
-        low, high = field_bounds(SessionConfig, "robots")  # the slider's own bounds
+        low, high = field_range(SessionConfig, "robots")  # the slider's own bounds
         spheres = gui.add_slider(
             "Robots", int(low), int(high), 1, config.robots,
             hint="Number of robots, each with its own controller; builds a new world",

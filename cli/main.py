@@ -11,7 +11,7 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ..core.loop.errors import NativeLoopError
+from ..core.errors import NativeLoopError
 
 try:  # the compiled loop first: a missing or mismatched build is one line, not a traceback
     from ..core.loop import native  # noqa: F401

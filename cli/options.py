@@ -46,8 +46,9 @@ GIVEN = "given_flags"  # the Namespace attribute: {dest: the flag as the user ty
 
 
 class Given(argparse.Action):
-    """Stores a flag's value as argparse does and notes that the user gave it: a value given
-    explicitly wins over a scene's own settings, a default does not."""
+    """Stores a flag's value as argparse does (a switch, ``nargs=0``, stores its ``const``) and
+    notes that the user gave it: a value given explicitly wins over a scene's own settings, a
+    default does not."""
 
     def __call__(
         self,
@@ -56,23 +57,10 @@ class Given(argparse.Action):
         values: Any,
         option_string: str | None = None,
     ) -> None:
-        setattr(namespace, self.dest, values)
+        setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
         given = dict(getattr(namespace, GIVEN, None) or {})
         given[self.dest] = option_string or self.dest
         setattr(namespace, GIVEN, given)
-
-
-class GivenSwitch(Given):
-    """A switch (a flag without a value) that turns its field on and notes that it was given."""
-
-    def __call__(
-        self,
-        parser: argparse.ArgumentParser,
-        namespace: argparse.Namespace,
-        values: Any,
-        option_string: str | None = None,
-    ) -> None:
-        super().__call__(parser, namespace, True, option_string)
 
 
 def given_flags(args: argparse.Namespace) -> dict[str, str]:
@@ -183,7 +171,7 @@ def add_options(
             default = None
         if field.annotation is bool:  # a switch: given is True, not given leaves the field
             parser.add_argument(
-                option.flag, action=GivenSwitch, nargs=0, default=None, help=escape(text)
+                option.flag, action=Given, nargs=0, const=True, default=None, help=escape(text)
             )
             continue
         parser.add_argument(

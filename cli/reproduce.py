@@ -21,7 +21,7 @@ def command_reproduce(args: argparse.Namespace) -> int:
         print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
 
     try:
-        controller = controller_config(args.controller, args.preset)
+        controller = controller_config(args.rule, args.preset)
     except ValueError as error:
         raise UserError(f"--preset {args.preset}: {error}") from None
     report = reproduce(

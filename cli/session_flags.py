@@ -55,7 +55,7 @@ def controller_settings(
 ) -> dict[str, Any]:
     """The parameters of ``rule`` (the --rule flag's by default): its preset, then the
     controller flags that were given (a flag the rule does not have is a UserError)."""
-    rule = rule or str(args.controller)
+    rule = rule or str(args.rule)
     try:
         base = controller_config(rule, args.preset)
     except ValueError as error:
@@ -102,9 +102,9 @@ def given_settings(
         own = dict(controller)
         for key in controller:
             names[("controller", key)] = f"--preset {args.preset}"
-    if "controller" in given:
+    if "rule" in given:
         own["rule"] = rule
-        names[("controller", "rule")] = f"{given['controller']} {rule}"
+        names[("controller", "rule")] = f"{given['rule']} {rule}"
     if own:
         settings["controller"] = own | settings.get("controller", {})
     return settings, names
@@ -120,7 +120,7 @@ def scene_session(args: argparse.Namespace) -> SceneSession:
     except SceneError as error:
         raise UserError(f"--scene {config.scene}: {error}") from None
     given = given_flags(args)
-    rule = args.controller if "controller" in given else scene_rule(info) or args.controller
+    rule = args.rule if "rule" in given else scene_rule(info) or args.rule
     controller = controller_settings(args, SESSION_OPTIONS, rule)
     explicit, names = given_settings(args, rule, controller)
     data = with_scene_settings(config.model_dump() | {"controller": controller}, info, explicit)
@@ -143,7 +143,7 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
     parser.add_argument(
         "--rule",
         "--controller",
-        dest="controller",
+        dest="rule",
         metavar="RULE" + ("S" if many else ""),
         default=DEFAULT_RULE,
         choices=None if many else RULE_NAMES,

@@ -35,7 +35,7 @@ def command_sweep(args: argparse.Namespace) -> int:
             sensors=comma_list(args.sensors, str, "--sensors"),
             eps_c=comma_list(args.eps_c, float, "--eps-c"),
             noise=comma_list(args.noise, float, "--noise"),
-            controller=comma_list(args.controller, str, "--rule"),
+            controller=comma_list(args.rule, str, "--rule"),
             preset=args.preset,
             seeds=args.seeds,
             seconds=args.seconds,

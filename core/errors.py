@@ -1,4 +1,5 @@
-"""One line for a user out of a pydantic validation error, the same wherever it is shown."""
+"""The project's errors for a user: one line out of a pydantic validation error, the same
+wherever it is shown, and the compiled loop's failure to load (importable without loading it)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,10 @@ from pydantic import ValidationError
 from .controllers.registry import RULE_NAMES
 
 RULE_TAGS = frozenset(RULE_NAMES)
+
+
+class NativeLoopError(ImportError):
+    """The compiled loop is missing or was built for another MuJoCo."""
 
 _SHORT = reprlib.Repr()
 _SHORT.maxstring = _SHORT.maxother = 60

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args, get_origin
 
 import annotated_types
+from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 
@@ -34,6 +35,12 @@ def field_bounds(field: FieldInfo) -> Bounds:
         elif isinstance(constraint, annotated_types.Lt):
             high, high_inclusive = float(constraint.lt), False  # type: ignore[arg-type]
     return Bounds(low, high, low_inclusive, high_inclusive)
+
+
+def field_range(model: type[BaseModel], name: str) -> tuple[float, float]:
+    """The (lowest, highest) value of field ``name`` of ``model``: a slider's two ends."""
+    bounds = field_bounds(model.model_fields[name])
+    return bounds.low, bounds.high
 
 
 def number(value: float) -> str:

@@ -221,7 +221,7 @@ def test_rule_is_the_flag_and_controller_its_older_name():
     assert by_rule.controller.rule == by_old_name.controller.rule == "sox"
     assert by_rule == by_old_name
     swept = parser.parse_args(["sweep", "--rule", "sox,dep"])
-    assert swept.controller == "sox,dep"
+    assert swept.rule == "sox,dep"
 
 
 def run_config(*argv: str):

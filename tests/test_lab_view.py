@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import viser
 
-from letitroll.app.gui_values import field_bounds
 from letitroll.app.history import History, ThinnedSeries
 from letitroll.app.meshes import static_geom_meshes
 from letitroll.app.plots import Plots
@@ -17,6 +16,7 @@ from letitroll.app.recording import RenderClock
 from letitroll.app.scene_view import RELIEF_GRID_LIFT, relief_grid, terrain_mesh
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from letitroll.core.fields import field_range
 from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.session.session import Session
 from letitroll.core.world.terrain import HeightMap
@@ -119,8 +119,8 @@ def test_history_speed_is_distance_over_time():
 
 
 def test_field_bounds_come_from_the_pydantic_constraints():
-    assert field_bounds(HomeokineticConfig, "eps_c") == (0.0, 1.0)
-    assert field_bounds(SessionConfig, "robots") == (1.0, 16.0)
+    assert field_range(HomeokineticConfig, "eps_c") == (0.0, 1.0)
+    assert field_range(SessionConfig, "robots") == (1.0, 16.0)
 
 
 def test_plots_never_send_an_empty_series():
@@ -160,10 +160,10 @@ def test_an_infinite_floor_follows_the_sphere_in_whole_steps(start_lab) -> None:
 def test_record_news_is_news_and_its_failures_are_failures() -> None:
     """A recording stopped by a new world is news (blue); stopping with nothing recorded is
     a refusal (red)."""
-    from letitroll.app.recording import LabRecorder
+    from letitroll.app.recording import FilmRecorder
 
     notes: list[tuple[str, str]] = []
-    recorder = LabRecorder(lambda message, kind: notes.append((kind, message)))
+    recorder = FilmRecorder(lambda message, kind: notes.append((kind, message)))
     first, second = Session(SessionConfig()).world, Session(SessionConfig()).world
     recorder.start(first, 0.5)
     recorder.add(second, np.zeros(first.model.nq))  # the world was rebuilt meanwhile
@@ -263,12 +263,12 @@ def test_record_s_progress_is_one_notice_that_updates() -> None:
     closed at the end, not as a new notice each time; news and the result go to ``note``."""
     import time
 
-    from letitroll.app.recording import LabRecorder
+    from letitroll.app.recording import FilmRecorder
 
     session = Session(SessionConfig(seed=1))
     notes: list[str] = []
     lines: list[str | None] = []
-    recorder = LabRecorder(lambda m, kind: notes.append(m), progress=lines.append)
+    recorder = FilmRecorder(lambda m, kind: notes.append(m), progress=lines.append)
     recorder.start(session.world, session.config.robot.radius)
     for _ in range(20):
         session.advance(3)

@@ -125,12 +125,12 @@ void ltr_read_sensors(const mjModel* m, mjData* d, const ltrLoop* loop, int robo
  * angular velocity, the masses' heights above the centre and the shell's contacts. */
 static void record_row(const mjModel* model, const mjData* d, const ltrLoop* loop, int row,
                        long long global_step) {
-  const int R = loop->robots, n = loop->n, m = loop->m;
+  const int n_robots = loop->robots, n = loop->n, m = loop->m;
   const ltrLearning* l = &loop->learning;
   const ltrRows* rows = &loop->rows;
   rows->t[row] = (double)global_step * loop->physics.control_dt;
-  for (int r = 0; r < R; r++) {
-    const int at = row * R + r;
+  for (int r = 0; r < n_robots; r++) {
+    const int at = row * n_robots + r;
     for (int c = 0; c < 3; c++) rows->position[3 * at + c] = d->qpos[loop->bodies[r].qpos_adr + c];
     for (int i = 0; i < n; i++) rows->sensors[n * at + i] = l->x_prev[n * r + i];
     for (int k = 0; k < m; k++) rows->motors[m * at + k] = l->y_prev[m * r + k];
@@ -280,10 +280,10 @@ int ltr_run_batch(mjBatch* batch, ltrLoop* const* loops) {
 
 void ltr_replay(const mjModel* m, mjData* d, ltrLoop* loop, const double* targets, int n_rows,
                 int n_steps) {
-  const int R = loop->robots;
+  const int n_robots = loop->robots;
   for (int step = 0; step < n_steps; step++) {
-    const double* row = targets + (size_t)(step < n_rows ? step : n_rows - 1) * R * SERVOS;
-    for (int r = 0; r < R; r++) {
+    const double* row = targets + (size_t)(step < n_rows ? step : n_rows - 1) * n_robots * SERVOS;
+    for (int r = 0; r < n_robots; r++) {
       for (int k = 0; k < SERVOS; k++) {
         loop->servo[(r * SERVOS + k) * LTR_SERVO_STATE + LTR_SERVO_TARGET] = row[r * SERVOS + k];
       }

@@ -14,7 +14,7 @@ from typing import Any
 
 import mujoco  # loads libmujoco, which the loop library links to by its soname
 
-from .errors import NativeLoopError
+from ..errors import NativeLoopError
 
 LOOP_DIR = Path(__file__).resolve().parent
 REBUILD = (

@@ -55,7 +55,7 @@ class Trajectory:
 
 
 @dataclass
-class Recorder:
+class TrajectoryRecorder:
     """Collects trajectory blocks; ``trajectory()`` joins them (sensor width may not change)."""
 
     blocks: list[Trajectory] = field(default_factory=list)

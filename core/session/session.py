@@ -22,7 +22,7 @@ from ..controllers.registry import RULES, Controller, controller_config, draws_p
 from ..loop import closed_loop, servo
 from ..loop.emergence import EmergenceWatch
 from ..loop.native import lib, pointer
-from ..loop.recorder import Recorder, Trajectory
+from ..loop.recorder import Trajectory, TrajectoryRecorder
 from ..world.build import World, build_world
 from ..world.robot import MASS_GEOM_GROUP
 from . import readout
@@ -72,7 +72,7 @@ class Session:
         self.world: World = build_world(config)
         self.model = self.world.model
         self.data = mujoco.MjData(self.model)
-        self.recorder = Recorder()
+        self.recorder = TrajectoryRecorder()
         self._geomgroup = ray_geomgroup()
         self._bodies = closed_loop.bodies_array(self.world)
         # The bench's log of each physics step's inputs (see ltrLoop.input_log), or None.

@@ -16,7 +16,7 @@ from ..config import SessionConfig
 from ..controllers.arrays import ControllerArrays
 from ..controllers.registry import Controller
 from ..loop.emergence import EmergenceWatch
-from ..loop.recorder import Recorder
+from ..loop.recorder import TrajectoryRecorder
 from ..world.build import World
 
 
@@ -25,7 +25,7 @@ class SessionParts(Protocol):
     world: World
     model: mujoco.MjModel
     data: mujoco.MjData
-    recorder: Recorder
+    recorder: TrajectoryRecorder
     arrays: ControllerArrays
     controllers: list[Controller]
     emergence: EmergenceWatch
