@@ -16,6 +16,7 @@ RULE_TAGS = frozenset(RULE_NAMES)
 class NativeLoopError(ImportError):
     """The compiled loop is missing or was built for another MuJoCo."""
 
+
 _SHORT = reprlib.Repr()
 _SHORT.maxstring = _SHORT.maxother = 60
 

@@ -9,7 +9,6 @@ threads) and the browser's processes use, in cores.
 from __future__ import annotations
 
 import os
-import socket
 import time
 from pathlib import Path
 from typing import Any
@@ -18,17 +17,12 @@ from ..app.server import Lab
 from ..app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
 from ..core.config import SessionConfig
 from ..core.session.session import Session
+from .ports import free_port
 from .screenshot import CHROMIUM, CHROMIUM_ARGS
 from .traffic import measure_tab_traffic
 
 TURNS = 3
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
-
-
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def tree_cpu_seconds(root: int) -> float:

@@ -21,7 +21,7 @@ from typing import Any
 from ..app.server import Lab
 from ..app.sim_thread import MAX_SPEED
 from ..core.config import SessionConfig
-from .lab_benchmark import free_port
+from .ports import free_port
 from .viewer_client import ReadingClient, stalled_client
 
 WARMUP_S = 5.0  # compile and settle before the first memory reading
@@ -43,19 +43,22 @@ def viewers(port: int, clients: int, seconds: float, results: Any) -> None:
         readers = [ReadingClient(port) for _ in range(clients)]
         time.sleep(2.0)  # every viewer has the initial scene
         counts = [reader.messages for reader in readers]
+        for reader in readers:
+            reader.start_gaps()
         began = time.monotonic()
         time.sleep(seconds)
         elapsed = time.monotonic() - began
         rates = [(r.messages - c) / elapsed for r, c in zip(readers, counts, strict=True)]
+        gaps = [reader.longest_gap for reader in readers]
         errors += [f"client {i}: {r.error}" for i, r in enumerate(readers) if r.error]
         stalled.close()
     except Exception as error:  # could not even connect
         errors.append(f"viewers: {type(error).__name__}: {error}")
-        rates = [0.0]
+        rates, gaps = [0.0], [0.0]
     finally:
         for reader in readers:
             reader.close()
-    results.put({"rates": rates, "errors": errors})
+    results.put({"rates": rates, "gaps": gaps, "errors": errors})
 
 
 def run_soak(minutes: float, clients: int = 8, robots: int = 4) -> dict[str, Any]:
@@ -95,6 +98,12 @@ def run_soak(minutes: float, clients: int = 8, robots: int = 4) -> dict[str, Any
         "rss_start_mb": round(rss_start, 1),
         "rss_end_mb": round(rss_end, 1),
         "min_updates_per_second": round(min(outcome["rates"]), 1),
+        # the slowest viewer against the fastest: 1 when the publisher serves all alike,
+        # however fast this machine is
+        "slowest_to_fastest_viewer": round(
+            min(outcome["rates"]) / max(max(outcome["rates"]), 1e-9), 2
+        ),
+        "longest_gap_s": round(max(outcome["gaps"]), 2),
         "simulated_seconds": round(simulated, 1),
         "errors": len(errors),
     }

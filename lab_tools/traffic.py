@@ -1,5 +1,6 @@
 """What one open tab receives from the lab at 1x once the plots are full: bytes and updates
-(websocket messages) per second, measured with a browser-like viewer on 127.0.0.1."""
+(websocket messages) per second and the longest wait between two updates, measured with a
+browser-like viewer on 127.0.0.1."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ def measure_tab_traffic(lab: Lab, seconds: float = 5.0) -> dict[str, float]:
     viewer = ReadingClient(lab.port)
     try:
         time.sleep(3.0)  # the initial scene and the first plots
+        viewer.start_gaps()
         bytes0, messages0, began = viewer.bytes, viewer.messages, time.monotonic()
         time.sleep(seconds)
         elapsed = time.monotonic() - began
@@ -32,4 +34,5 @@ def measure_tab_traffic(lab: Lab, seconds: float = 5.0) -> dict[str, float]:
     return {
         "tab_kilobytes_per_second_at_1x": round(received / elapsed / 1000.0, 1),
         "tab_updates_per_second_at_1x": round(messages / elapsed, 1),
+        "tab_longest_gap_s": round(viewer.longest_gap, 2),
     }

@@ -8,6 +8,7 @@ import base64
 import os
 import socket
 import threading
+import time
 
 import msgspec
 import viser
@@ -29,7 +30,7 @@ CAMERA = {  # viser counts a client as connected from its first camera message
 
 class ReadingClient:
     """A viewer that announces its camera and reads every message, counting them and their
-    bytes."""
+    bytes and keeping the longest wait between two of them (after ``start_gaps``)."""
 
     def __init__(self, port: int) -> None:
         self.connection: ClientConnection = connect(
@@ -42,6 +43,8 @@ class ReadingClient:
         self.messages = 0
         self.bytes = 0
         self.error: str | None = None
+        self.longest_gap = 0.0  # seconds, since ``start_gaps``
+        self._last: float | None = None
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
 
@@ -50,8 +53,17 @@ class ReadingClient:
             for message in self.connection:
                 self.messages += 1
                 self.bytes += len(message)
+                now = time.monotonic()
+                if self._last is not None:
+                    self.longest_gap = max(self.longest_gap, now - self._last)
+                    self._last = now
         except Exception as error:  # the connection dropped: an error unless we closed it
             self.error = f"{type(error).__name__}: {error}"
+
+    def start_gaps(self) -> None:
+        """Measure the longest wait between messages from now on (the initial scene, sent in
+        one burst after connecting, is left out)."""
+        self.longest_gap, self._last = 0.0, time.monotonic()
 
     def close(self) -> None:
         self.connection.close()

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -133,11 +132,7 @@ PAGE_TIMEOUT_MS = 150_000  # Playwright's limit for every action and wait on a p
 @pytest.fixture(scope="session")
 def free_port() -> Callable[[], int]:
     """A function giving a TCP port on 127.0.0.1 that is free at the moment of asking."""
-
-    def free_port() -> int:
-        with socket.socket() as probe:
-            probe.bind(("127.0.0.1", 0))
-            return probe.getsockname()[1]
+    from letitroll.lab_tools.ports import free_port
 
     return free_port
 

@@ -32,15 +32,32 @@ def sim() -> Iterator[RecordingSimulation]:
     sim.join(timeout=5)
 
 
+def went_round(sim: RecordingSimulation, wait_for: Callable[..., None], times: int = 3) -> None:
+    """Wait until the thread has gone round its loop ``times`` times: each round applies one
+    queued command, so whatever it does between rounds (advance, rebuild) had its chance."""
+    for _ in range(times):
+        done = threading.Event()
+        sim.submit(lambda session: done.set(), "barrier")  # noqa: B023 (waited on at once)
+        wait_for(done.is_set, what="a round of the simulation thread")
+
+
+# The pacing may catch up a backlog of up to a quarter second (``_backlog_cap``) at once.
+CATCH_UP = 0.25
+
+
 def test_sim_thread_keeps_real_time_and_pauses(
     sim: RecordingSimulation, wait_for: Callable[..., None]
 ) -> None:
-    time.sleep(1.0)
-    assert 0.6 < sim.session.time < 1.4
+    """At 1x simulated time never runs ahead of the wall clock (however slow the machine, it
+    may fall behind); paused, it stands still; a single step is one control step."""
+    wall, start = time.monotonic(), sim.session.time
+    wait_for(lambda: sim.session.time >= start + 1.0, what="a simulated second")
+    simulated, elapsed = sim.session.time - start, time.monotonic() - wall
+    assert simulated <= elapsed + CATCH_UP + sim.session.config.control_dt
     sim.set_playing(False)
     wait_for(lambda: not sim.frame.playing, what="the pause")
     paused_at = sim.session.time
-    time.sleep(0.3)
+    went_round(sim, wait_for)
     assert sim.session.time == paused_at
     sim.step_once()
     wait_for(lambda: sim.session.time > paused_at, what="the single step")
@@ -104,7 +121,7 @@ def test_rebuild_requests_queued_together_build_one_world(
         sim.rebuild(robots=robots)
     release.set()
     wait_for(lambda: sim.frame.layout.robot_count == 8, what="eight robots")
-    time.sleep(0.3)
+    went_round(sim, wait_for)  # a second world, if any, would be built by now
     assert sim.frame.layout.world_version == world + 1
 
 
