@@ -11,14 +11,14 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import pytest
-import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from tests.lab_page import control
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Locator, Page
+    from playwright.sync_api import Page
 
 Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
@@ -28,16 +28,6 @@ ShowTab = Callable[["Page", str], None]
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     """The lab on seed 3 that every test of this module looks at."""
     return start_lab(SessionConfig(seed=3))
-
-
-def control(page: Page, lab: Lab, name: str) -> Locator:
-    """The DOM element viser made for the lab control ``name`` (its id is the handle uuid)."""
-    handle = lab.controls.inputs[name]
-    uuid = handle._impl.uuid
-    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
-        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
-                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
-    return page.locator(f"[id='{uuid}']")
 
 
 def test_page_loads_with_panels_and_status(page: Page, lab: Lab) -> None:

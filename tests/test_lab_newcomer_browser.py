@@ -15,13 +15,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
-import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
+from tests.lab_page import choose, control
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Browser, Locator, Page
+    from playwright.sync_api import Browser, Page
 
 Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
@@ -41,25 +41,9 @@ def console(page: Page) -> list[str]:
     return errors
 
 
-def control(page: Page, lab: Lab, name: str) -> Locator:
-    """The DOM element viser made for the lab control ``name``."""
-    handle = lab.controls.inputs[name]
-    uuid = handle._impl.uuid
-    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
-        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
-                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
-    return page.locator(f"[id='{uuid}']")
-
-
 def status(page: Page) -> str:
     """The Status block's text as the page shows it."""
     return page.locator("p", has=page.locator("strong")).first.inner_text()
-
-
-def choose(page: Page, lab: Lab, name: str, option: str) -> None:
-    """Pick ``option`` in the dropdown ``name``, as a person does."""
-    control(page, lab, name).click()
-    page.get_by_role("option", name=option, exact=True).click()
 
 
 def test_a_first_start_says_what_it_does_until_the_first_step(

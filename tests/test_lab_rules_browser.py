@@ -8,14 +8,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
-import viser
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
+from tests.lab_page import choose, control
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Locator, Page
+    from playwright.sync_api import Page
 
 Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
@@ -25,20 +25,6 @@ ShowTab = Callable[["Page", str], None]
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     """Two spheres on the plane, both starting with the paper's rule."""
     return start_lab(SessionConfig(seed=4, robots=2))
-
-
-def control(page: Page, lab: Lab, name: str) -> Locator:
-    handle = lab.controls.inputs[name]
-    uuid = handle._impl.uuid
-    if isinstance(handle, viser.GuiTextHandle):  # a number box: its label names the input
-        return page.locator(f"xpath=//label[@for='{uuid}']/ancestor::div"
-                            "[contains(@class, 'mantine-Flex-root')][1]//input")  # fmt: skip
-    return page.locator(f"[id='{uuid}']")
-
-
-def choose(page: Page, lab: Lab, name: str, option: str) -> None:
-    control(page, lab, name).click()
-    page.get_by_role("option", name=option, exact=True).click()
 
 
 def test_one_sphere_switches_rule_while_the_other_learns_on(
