@@ -7,6 +7,7 @@ to anything but ``false``/``0``), where a missing browser is a failure.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import signal
@@ -66,6 +67,33 @@ def pytest_configure(config: pytest.Config) -> None:
                     f"{' ...' if len(missing) > 3 else ''} (added since it was made): run "
                     "`make test-fast` (or any make target), which installs it again",
                     returncode=4)  # fmt: skip
+
+
+# ---- house: the slow marker, derived from what a test uses (not applied by hand) ----------
+# A test is slow when it starts whole processes or a browser: a fixture that does (below) or
+# a call of subprocess in its own code. `make test-fast` leaves slow tests out.
+SLOW_FIXTURES = frozenset({"browser", "open_lab", "page", "letitroll", "serve", "wait_for_server"})
+
+
+def starts_a_process(function: Any) -> bool:
+    """Whether a test function's own code starts a process (subprocess, sys.executable)."""
+    try:
+        source = inspect.getsource(function)
+    except (OSError, TypeError):
+        return False
+    return "subprocess." in source or "sys.executable" in source
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark slow every test that uses a slow fixture or starts a process itself."""
+    for item in items:
+        uses = set(getattr(item, "fixturenames", ()))
+        function = getattr(item, "function", None)
+        if uses & SLOW_FIXTURES or (function is not None and starts_a_process(function)):
+            item.add_marker(pytest.mark.slow)
+
+
+# ---- end of house's block ----------------------------------------------------------------
 
 
 # Scenes as inline MJCF, written to a temporary file by the fixtures below (robots are added in

@@ -111,7 +111,6 @@ def test_broken_scene_file_gives_one_clear_line(
     assert "not valid MJCF" in result.stderr and "Traceback" not in result.stderr
 
 
-@pytest.mark.slow
 def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     result = letitroll(
         "bench", "--seconds", "5", "--emergence-seeds", "1", "--end-to-end-minutes", "1"

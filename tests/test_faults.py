@@ -82,7 +82,6 @@ def wait_until(done: Callable[[], bool], limit: float = 300.0) -> None:
         time.sleep(0.01)
 
 
-@pytest.mark.slow
 def test_a_run_killed_at_any_moment_leaves_whole_files_or_none(tmp_path: Path) -> None:
     """Kills by events, whatever this machine's speed: at once (nothing written yet), once
     the trajectory is being written, at moments spread over the run, and not at all."""
@@ -118,7 +117,6 @@ def test_a_run_killed_at_any_moment_leaves_whole_files_or_none(tmp_path: Path) -
     assert seen[-1] == {"trajectory.csv", "summary.json", "end.json.gz"}, "an unkilled run"
 
 
-@pytest.mark.slow
 def test_sweep_rows_are_whole_and_a_killed_sweep_finishes_each_run_once(tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     args = ("sweep", "--eps-c", "0.03,0.1", "--seeds", "3", "--seconds", "40", "--out", str(out))
@@ -157,7 +155,6 @@ def test_append_line_writes_whole_lines_and_cut_torn_line_repairs(tmp_path: Path
     assert not cut_torn_line(path)
 
 
-@pytest.mark.slow
 def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> None:
     process = spawn("run", "--seconds", "100000", "--out", "long", cwd=tmp_path)
     time.sleep(2.5)
@@ -211,7 +208,7 @@ def test_a_folder_that_cannot_be_written_gives_one_message_and_the_lab_goes_on(
     wait_for(lambda: lab.session.time > started + 1.0, what="the session goes on")
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # its processes start in helpers, or it films: not derived
 def test_a_reproduction_killed_late_leaves_no_torn_report_or_figure(tmp_path: Path) -> None:
     """Killed while it draws and writes (a quick reproduction takes about 10 s): whatever
     report.md or figure exists is whole."""
@@ -243,7 +240,7 @@ def peak_rss_mb(tmp_path: Path, seconds: int) -> float:
     return int(result.stderr.strip().splitlines()[-1]) / 1024.0
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # its processes start in helpers, or it films: not derived
 def test_a_long_run_streams_its_rows_instead_of_holding_them(tmp_path: Path) -> None:
     """Five more simulated hours cost the summary's track (about 2.3 MB an hour) and its
     metrics, not the rows: holding every row cost about 50 MB an hour before."""

@@ -83,7 +83,7 @@ def first_hit_from_camera(camera: video.FollowCamera, data: mujoco.MjData) -> in
     return int(hit[0])
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # its processes start in helpers, or it films: not derived
 def test_the_sphere_is_in_view_in_every_frame_of_a_corridor_run() -> None:
     session = corridor_session()
     settings = video.VideoSettings(width=320, height=240)

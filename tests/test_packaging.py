@@ -18,8 +18,6 @@ import sys
 import zipfile
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent.parent
 # What a build must not see or write to: local state and earlier build output.
 # The compiled loop and its cffi module too: the wheel must make its own.
@@ -96,7 +94,6 @@ def run(command: list[str | Path], cwd: Path, env: dict[str, str], timeout: floa
     return result
 
 
-@pytest.mark.slow
 def test_the_wheel_installs_without_extras_and_its_command_runs(tmp_path: Path) -> None:
     env = clean_environment(tmp_path)
     source = tmp_path / "source"  # a copy, so that the build writes nothing into the checkout

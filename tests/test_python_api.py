@@ -93,7 +93,7 @@ def test_a_scene_file_may_be_given_as_a_path(tmp_path: Path) -> None:
     assert Session(config).run(0.1).t[-1] > 0
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # its processes start in helpers, or it films: not derived
 def test_serve_opens_the_lab_where_the_session_stands(free_port, wait_for, tmp_path: Path):
     session = letitroll.Session(SessionConfig(seed=4))
     session.run(seconds=SECONDS)

@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -27,7 +25,6 @@ def test_the_python_example_runs_and_prints_what_it_says(tmp_path: Path) -> None
     assert second.startswith("the sphere went [") and second.endswith("(x, y) in m"), second
 
 
-@pytest.mark.slow
 def test_the_batch_and_lab_example_runs_and_prints_what_it_says(tmp_path: Path) -> None:
     block = python_blocks((ROOT / "README.md").read_text())[1]
     done = subprocess.run(

@@ -7,10 +7,7 @@ import json
 import subprocess
 import sys
 
-import pytest
 
-
-@pytest.mark.slow
 def test_a_short_soak_keeps_every_viewer_served_without_errors(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "letitroll.cli", "bench", "--soak", "0.25", "--clients", "3"],

@@ -26,7 +26,6 @@ def frames_of(path: Path) -> tuple[dict, list[np.ndarray]]:
     return meta, frames
 
 
-@pytest.mark.slow
 def test_run_films_the_rolling_sphere_as_h264(letitroll: Cli, tmp_path: Path) -> None:
     result = letitroll(
         "run", "--seconds", "4", "--seed", "1", "--out", "out", "--video", "film.mp4",
@@ -65,7 +64,7 @@ def test_without_a_renderer_the_message_names_what_to_install(
         video.gl_context(64, 48)
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # its processes start in helpers, or it films: not derived
 def test_bench_reports_the_film_as_ratios_over_simulated_time() -> None:
     from letitroll.experiments.benchmark import measure_video
 

@@ -42,7 +42,6 @@ print(json.dumps({"page": page, "alive": alive, "warnings": ours}))
 """
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("hidden", [*PRIVATE_MODULES, ",".join(PRIVATE_MODULES)])
 def test_the_lab_starts_without_a_private_module_and_says_what_it_left_out(
     hidden: str, free_port, tmp_path: Path
