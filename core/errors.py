@@ -5,12 +5,10 @@ from __future__ import annotations
 
 import reprlib
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
-from pydantic import ValidationError
-
-from .controllers.registry import RULE_NAMES
-
-RULE_TAGS = frozenset(RULE_NAMES)
+if TYPE_CHECKING:  # imported by the command line before it knows it needs pydantic or numpy
+    from pydantic import ValidationError
 
 
 class NativeLoopError(ImportError):
@@ -39,7 +37,9 @@ def first_error_line(
     message = first["msg"].removeprefix("Value error, ")
     location = tuple(str(part) for part in first["loc"])
     # A tagged union (the controller rules) puts the tag in the path: controller.<rule>.eps_c.
-    location = tuple(part for part in location if part not in RULE_TAGS)
+    from .controllers.registry import RULE_NAMES
+
+    location = tuple(part for part in location if part not in RULE_NAMES)
     if not location:  # a rule across several fields, or a document that does not parse
         return message
     got = "" if first["type"] == "missing" else f" (got {_SHORT.repr(first.get('input'))})"

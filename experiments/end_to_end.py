@@ -125,6 +125,13 @@ def fresh_copy(folder: Path) -> Path:
     return copy
 
 
+def glfw_importable(env: dict[str, str]) -> bool:
+    """Whether a user's ``import mujoco`` loads GLFW here: where it cannot, the two import
+    ratios of ``measure_start_up`` measure the same thing."""
+    probe = [sys.executable, "-c", "import glfw"]
+    return subprocess.run(probe, env=env, capture_output=True, check=False).returncode == 0
+
+
 def measure_start_up() -> dict[str, float]:
     """What ``run --seconds 1`` costs over importing numpy and mujoco as a user types it
     (mujoco then loads GLFW), and over the same import without GLFW (as letitroll imports
@@ -149,6 +156,7 @@ def measure_start_up() -> dict[str, float]:
         "start_up_run_1s_over_import_ratio": round(min(runs) / min(bare), 3),
         "start_up_import_numpy_mujoco_without_glfw_wall_s": round(min(bare_headless), 3),
         "start_up_run_1s_over_import_without_glfw_ratio": round(min(runs) / min(bare_headless), 3),
+        "start_up_glfw_importable": glfw_importable(env),
         "start_up_first_run_after_install_wall_s": round(first, 3),
         "start_up_first_over_later_run_ratio": round(first / min(runs), 3),
     }
