@@ -20,6 +20,13 @@ def config_of(rule: str, frozen: bool, seed: int = 3) -> SessionConfig:
     return SessionConfig(seed=seed, controller=controller)
 
 
+def first_step(config: SessionConfig) -> Session:
+    """A session of ``config`` one control step in (DEP makes its C from C_u there)."""
+    session = Session(config)
+    session.advance(1)
+    return session
+
+
 def learned(session: Session) -> dict[str, np.ndarray]:
     return {name: getattr(session.arrays, name).copy() for name in LEARNED}
 
@@ -45,13 +52,11 @@ def test_a_frozen_rule_keeps_its_matrices_bit_identical_and_a_learning_one_does_
 
 def test_frozen_holds_in_a_batch_and_can_be_switched_off_live() -> None:
     configs = [config_of(rule, True) for rule in LEARNING_RULE_NAMES]
-    starts = [learned(Session(c)) for c in configs]  # the know-nothing start of each rule
+    starts = [learned(first_step(c)) for c in configs]  # a rule may make C at its first step
     for k, session, _ in run_many(configs, [2.0] * len(configs), threads=1):
         after = learned(session)
-        if LEARNING_RULE_NAMES[k] != "dep":  # DEP's C is C_u normalised at its first step
-            assert all(np.array_equal(starts[k][n], after[n]) for n in LEARNED), (
-                LEARNING_RULE_NAMES[k]
-            )
+        kept = all(np.array_equal(starts[k][n], after[n]) for n in LEARNED)
+        assert kept, LEARNING_RULE_NAMES[k]
         session.config.controller = session.config.controller.model_copy(update={"frozen": False})
         before = learned(session)
         session.run(2.0)
