@@ -42,7 +42,7 @@ def only_settings(args: argparse.Namespace):
     options = _options()
     given = validated(LiveSettings, options, args).model_dump()
     try:
-        return LiveSettings.model_validate(given | {"seeds": args.seeds, "rule": args.controller})
+        return LiveSettings.model_validate(given | {"seeds": args.seeds, "rule": args.rule})
     except ValueError as error:
         raise UserError(str(error).splitlines()[-1]) from None
 

@@ -9,7 +9,13 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..core.config import SessionConfig
-from ..core.controllers.registry import DEFAULT_RULE, RULE_NAMES, controller_config, presets
+from ..core.controllers.registry import (
+    DEFAULT_RULE,
+    RULE_NAMES,
+    controller_config,
+    presets,
+    rule_help,
+)
 from ..core.errors import first_error_line
 from ..core.scene_settings import describe_scene_settings, scene_rule, with_scene_settings
 from ..core.world.scene import SceneError, load_scene_info
@@ -49,7 +55,7 @@ def controller_settings(
 ) -> dict[str, Any]:
     """The parameters of ``rule`` (the --rule flag's by default): its preset, then the
     controller flags that were given (a flag the rule does not have is a UserError)."""
-    rule = rule or str(args.controller)
+    rule = rule or str(args.rule)
     try:
         base = controller_config(rule, args.preset)
     except ValueError as error:
@@ -96,9 +102,9 @@ def given_settings(
         own = dict(controller)
         for key in controller:
             names[("controller", key)] = f"--preset {args.preset}"
-    if "controller" in given:
+    if "rule" in given:
         own["rule"] = rule
-        names[("controller", "rule")] = f"{given['controller']} {rule}"
+        names[("controller", "rule")] = f"{given['rule']} {rule}"
     if own:
         settings["controller"] = own | settings.get("controller", {})
     return settings, names
@@ -114,7 +120,7 @@ def scene_session(args: argparse.Namespace) -> SceneSession:
     except SceneError as error:
         raise UserError(f"--scene {config.scene}: {error}") from None
     given = given_flags(args)
-    rule = args.controller if "controller" in given else scene_rule(info) or args.controller
+    rule = args.rule if "rule" in given else scene_rule(info) or args.rule
     controller = controller_settings(args, SESSION_OPTIONS, rule)
     explicit, names = given_settings(args, rule, controller)
     data = with_scene_settings(config.model_dump() | {"controller": controller}, info, explicit)
@@ -137,15 +143,12 @@ def add_rule_arguments(parser: argparse.ArgumentParser, many: bool = False) -> N
     parser.add_argument(
         "--rule",
         "--controller",
-        dest="controller",
+        dest="rule",
         metavar="RULE" + ("S" if many else ""),
         default=DEFAULT_RULE,
         choices=None if many else RULE_NAMES,
         action=Given,
-        help=f"The learning rule{'s, comma-separated' if many else ''}: homeokinetic is the "
-        f"paper's, invertmotornstep the authors' LpzRobots controller, sox its successor "
-        f"(The Playful Machine), dep differential extrinsic plasticity, sine a scripted "
-        f"open-loop drive (no learning). Choices: {rules}.",
+        help=f"{rule_help(many)} Choices: {rules}.",
     )
     named = "; ".join(f"{rule}: {', '.join(presets(rule))}" for rule in RULE_NAMES)
     parser.add_argument(

@@ -111,7 +111,6 @@ def test_broken_scene_file_gives_one_clear_line(
     assert "not valid MJCF" in result.stderr and "Traceback" not in result.stderr
 
 
-@pytest.mark.slow
 def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     result = letitroll(
         "bench", "--seconds", "5", "--emergence-seeds", "1", "--end-to-end-minutes", "1"
@@ -221,7 +220,7 @@ def test_rule_is_the_flag_and_controller_its_older_name():
     assert by_rule.controller.rule == by_old_name.controller.rule == "sox"
     assert by_rule == by_old_name
     swept = parser.parse_args(["sweep", "--rule", "sox,dep"])
-    assert swept.controller == "sox,dep"
+    assert swept.rule == "sox,dep"
 
 
 def run_config(*argv: str):
