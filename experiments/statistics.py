@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
 
 Array = NDArray[np.float64]
 
@@ -43,6 +42,8 @@ def mann_whitney_p(a: Sequence[float] | Array, b: Sequence[float] | Array) -> fl
     pooled = np.concatenate([a, b])
     if np.all(pooled == pooled[0]):
         return 1.0
+    from scipy import stats  # on first use: scipy.stats costs ~1.5 s, and the lab imports this
+
     return float(stats.mannwhitneyu(a, b, alternative="two-sided", method="auto").pvalue)
 
 
@@ -110,6 +111,8 @@ def bootstrap_interval(
     two values a side or when every resample gives the same value."""
     if len(a) < 2 or len(b) < 2:
         return math.nan, math.nan
+    from scipy import stats
+
     result = stats.bootstrap(
         (a, b),
         statistic,
@@ -189,6 +192,8 @@ def kaplan_meier(
     if not happened.any():  # nothing to estimate: every seed survives to its end
         end = np.array([ends.max()])
         return Survival(end, np.ones(1), np.ones(1), np.ones(1), None, 0, count)
+    from scipy import stats
+
     data = stats.CensoredData(uncensored=raw[happened], right=ends[~happened])
     curve = stats.ecdf(data).sf
     times = np.asarray(curve.quantiles, dtype=np.float64)
