@@ -30,7 +30,10 @@ RELIEF_GRID_RGB = (45, 62, 45)  # the grid that follows a relief, one line per d
 RELIEF_GRID_LIFT = 0.03  # drawn this far above the surface so the surface does not hide it
 CAMERA_DIRECTION = np.array([-0.45, -0.6, 0.75])  # from the looked-at point, south-west, up
 WALL_OPACITY = 0.35  # walls and other obstacles: see-through, so they never hide a sphere
-OPEN_OVERVIEW_M = 20.0  # the overview of an open floor looks from at least this far
+OPEN_OVERVIEW_M = 8.0  # the overview of an open floor looks from at least this far
+FRAMED_HALF_ANGLE = np.radians(30.0)  # what the overview fits in: viser's 75 degree view,
+# narrowed by a canvas taller than wide between the two panels (0.84 wide: 33 degrees)
+FRAMED_MARGIN = 3.0  # radii: a framed sphere is whole, and its label above it too
 FOLLOW_DISTANCE = 6.0  # diameters from the followed sphere, the default in every world
 TWIN_SHELL_RGB = (90, 90, 100)  # the frozen twin: a dark grey, fainter shell
 TWIN_OPACITY = 0.18
@@ -95,20 +98,25 @@ def relief_grid(relief: HeightMap) -> NDArray[np.float32]:
 
 
 def start_view(
-    world: World, meshes: list[GeomMesh], spheres: NDArray | None = None
+    world: World, meshes: list[GeomMesh], spheres: NDArray | None = None, radius: float = 0.5
 ) -> tuple[NDArray, NDArray]:
-    """Camera position and look-at point that show the spheres (where they are now, with
-    their recent path, when ``spheres`` (K, 3) is given; else where they start) and any
+    """Camera position and look-at point that show the spheres (where they are drawn, maybe
+    with their recent path, when ``spheres`` (K, 3) is given; else where they start) and any
     finite terrain; an infinite floor alone adds nothing, so on the plane the overview is of
-    the spheres, not of an empty stretch of grid."""
+    the spheres, not of an empty stretch of grid, and near enough to see them: every sphere
+    of ``radius`` whole inside FRAMED_HALF_ANGLE of the view's axis."""
     here = world.start_positions if spheres is None or not len(spheres) else spheres
     terrain = [m.mesh.bounds for m in meshes if not m.is_plane]
     box = np.concatenate([here, *terrain])
     low, high = box.min(axis=0), box.max(axis=0)
     centre = np.asarray(here, dtype=float).mean(axis=0)
     centre[:2] = (low[:2] + high[:2]) / 2
-    nearest = 5.0 if terrain else OPEN_OVERVIEW_M  # an overview, not a close follow
-    distance = float(np.clip(0.9 * np.linalg.norm(high - low), nearest, 60.0))
+    spread = float(np.linalg.norm(high - low))
+    if terrain:
+        distance = float(np.clip(0.9 * spread, 5.0, 60.0))
+    else:  # the box's bounding sphere, widened by a sphere and its label, fits the view
+        framed = (spread / 2 + FRAMED_MARGIN * radius) / np.sin(FRAMED_HALF_ANGLE)
+        distance = float(np.clip(framed, OPEN_OVERVIEW_M, 60.0))
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     return centre + distance * direction, centre
 
@@ -127,11 +135,17 @@ class FollowCameras:
     from a sphere on the move, the faster the slower the browser drew (at 3 to 6 frames a
     second the sphere was a dot within a minute). So a report whose position is one the
     server sent keeps the server's offset; any other position is the person's, and its
-    offset from its look-at point is the new one. Nothing depends on the frame rate."""
+    offset from its look-at point is the new one. Nothing depends on the frame rate.
+
+    A client the server has not placed yet gets ``default`` (the offset the lab last aimed
+    with): its first report is the browser's own start camera (viser's (3, 3, 3) from the
+    look-at point, north-east), which is nobody's choice; taken as the person's, it put the
+    overview a few metres from the spheres, the learner huge at the edge of the picture."""
 
     def __init__(self) -> None:
         self.offsets: dict[int, NDArray[np.float64]] = {}
         self.sent: dict[int, deque[NDArray[np.float64]]] = {}
+        self.default: NDArray[np.float64] | None = None
 
     def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
         """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
@@ -148,6 +162,8 @@ class FollowCameras:
         reported = np.asarray(camera.position, dtype=float)
         kept = self.offsets.get(cid)
         sent = self.sent.get(cid)
+        if kept is None and self.default is not None:  # new: the browser's start camera
+            return self.default
         if kept is not None and sent:
             gaps = np.abs(np.asarray(sent) - reported).max(axis=1)
             if gaps.min() <= SAME_POSITION:  # one the server sent, maybe half applied
@@ -163,6 +179,8 @@ class FollowCameras:
             self.offsets.pop(cid, None)
             self.sent.pop(cid, None)
         target = np.asarray(target, dtype=float)
+        if length is not None and self.default is not None:  # new clients: this far too
+            self.default = self.default / max(float(np.linalg.norm(self.default)), 1e-9) * length
         for cid, client in clients.items():
             camera = client.camera
             offset = self.offset(cid, camera)
@@ -280,8 +298,9 @@ class SceneView:
             look_at = self.first_sphere
             position = look_at + distance * 2.0 * self.radius * direction
         else:
-            position, look_at = start_view(self.world, self.meshes, spheres)
+            position, look_at = start_view(self.world, self.meshes, spheres, self.radius)
         self.look_at = look_at
+        self.following.default = np.asarray(position - look_at, dtype=float)
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for cid, client in clients.items():
@@ -360,6 +379,19 @@ class SceneView:
     def _drawn_at(self, r: int) -> NDArray[np.float64]:
         """How far sphere ``r`` is drawn from where it is: the twin's world may lie aside."""
         return self.twin_offset if r >= self.learners else np.zeros(3)
+
+    def drawn(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Where spheres at ``centres`` (..., R, 3) are drawn: the twin's aside on a plane.
+        The cameras frame these, not the positions in the twin's own world."""
+        centres = np.asarray(centres, dtype=float)
+        aside = np.array([self._drawn_at(r) for r in range(centres.shape[-2])])
+        return centres + aside.reshape((1,) * (centres.ndim - 2) + aside.shape)
+
+    def overview(self, clients: dict[int, viser.ClientHandle], centres: NDArray) -> None:
+        """On an open floor: keep every sphere (drawn at ``centres``, R x 3) in each client's
+        view, from the side the person orbited to and as near as framing them allows."""
+        position, look_at = start_view(self.world, self.meshes, centres, self.radius)
+        self.following.follow(clients, look_at, float(np.linalg.norm(position - look_at)))
 
     def show(self, poses: Poses) -> None:
         """Move every sphere and mass to ``poses``, as one atomic update."""

@@ -49,7 +49,7 @@ MIN_PLOT_INTERVAL = 0.1  # plots and trails at most at 10 Hz...
 PLOT_BYTES_PER_SECOND = 130_000  # ...and at most this many bytes a second to each tab
 TRAIL_BYTES_PER_SECOND = 50_000  # the trails likewise, apart: they should keep up
 MATRIX_EVERY = 15  # pose ticks per matrix update: 2 Hz
-OVERVIEW_TRAIL_POINTS = 50  # the overview frames this much of each path too: the last 10 s
+OVERVIEW_TRAIL_POINTS = 50  # a bounded world's overview frames the last 10 s of paths too
 
 
 class Lab:
@@ -223,10 +223,11 @@ class Lab:
             self.scene.build(frame.world, frame.radius, frame.layout.twins)
             self._camera = None  # aim every client anew
         if camera[0] != (self._camera or ("", 0.0))[0]:  # a new world or another mode
-            spheres = frame.poses.centre  # the overview shows them where they are, and their
-            trail = self.sim.history.trail()[-OVERVIEW_TRAIL_POINTS:]  # last few seconds
-            if len(trail) and trail.shape[1] == len(spheres):
-                spheres = np.concatenate([spheres, trail.reshape(-1, 3)])
+            spheres = self.scene.drawn(frame.poses.centre)  # where they are drawn; a bounded
+            trail = self.sim.history.trail()[-OVERVIEW_TRAIL_POINTS:]  # world's overview stays
+            # put, so it frames their recent paths too; an open floor's travels with them
+            if not self.scene.open and len(trail) and trail.shape[1] == len(spheres):
+                spheres = np.concatenate([spheres, self.scene.drawn(trail).reshape(-1, 3)])
             self.scene.aim(self.server.get_clients(), camera[0] == "follow", camera[1], spheres)
         robot = self.controls.shown_robot(frame.layout.robot_count)
         rule = frame.status.rules[robot] if robot < len(frame.status.rules) else DEFAULT_RULE
@@ -250,7 +251,7 @@ class Lab:
                 self.server.get_clients(), frame.poses.centre[robot], camera[1] if moved else None
             )
         elif self.scene.open:  # an open floor has no whole to show: the overview travels with
-            self.scene.follow(self.server.get_clients(), frame.poses.centre.mean(axis=0))  # them
+            self.scene.overview(self.server.get_clients(), self.scene.drawn(frame.poses.centre))
         self._camera = camera
         self.published_frames += 1
         if tick % PLOT_EVERY == 0:

@@ -306,6 +306,82 @@ def test_the_overview_of_the_plane_shows_the_sphere_where_it_is() -> None:
     assert np.linalg.norm(start[:2] - position[:2]) > 20.0
 
 
+CANVAS = (842, 1000)  # pixels: the 3D view between the two panels in a 1600 x 1000 window
+
+
+def pixels_across(camera: object, centre: np.ndarray, radius: float) -> float:
+    """How many pixels a sphere at ``centre`` spans in viser's 75 degree view from ``camera``
+    (its position and look-at point) on CANVAS; 0 unless the sphere is wholly in the view."""
+    position = np.asarray(camera.position, dtype=float)  # type: ignore[attr-defined]
+    forward = np.asarray(camera.look_at, dtype=float) - position  # type: ignore[attr-defined]
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    focal = CANVAS[1] / 2 / np.tan(np.radians(75.0) / 2)
+    for side in (right, -right, up, -up):  # the sphere's rim, as seen: all four sides inside
+        point = centre + radius * side - position
+        depth = float(point @ forward)
+        x, y = focal * float(point @ right) / depth, focal * float(point @ up) / depth
+        if depth <= 0 or abs(x) > CANVAS[0] / 2 or abs(y) > CANVAS[1] / 2:
+            return 0.0
+    return float(2 * radius * focal / np.linalg.norm(centre - position))
+
+
+def test_the_overview_of_the_plane_frames_the_learner_and_its_twin_as_drawn() -> None:
+    """On the plane the twin is drawn 2.5 diameters aside; the overview frames both spheres
+    where they are drawn, whole and large enough to see (the README's picture once showed
+    the learner huge and cut off at a corner: a new browser's own start camera was taken as
+    the person's choice, and the twin's real place was framed, not its drawn one)."""
+    from letitroll.app.scene_view import CAMERA_DIRECTION, SceneView
+
+    session = Session(SessionConfig(scene="plane", seed=3))
+    radius = session.config.robot.radius
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = SceneView(server)
+        view.build(session.world, radius, twins=1)
+        at_start = np.array([[0.0, 0.0, radius], [0.0, 0.0, radius]])
+        view.aim({}, follow=False, distance=6.0, spheres=view.drawn(at_start))
+        client = SlowClient(np.array([3.0, 3.0, 3.0]), np.zeros(3))  # viser's start camera
+        least = {(0.0, 0.0): 40.0, (1.0, 2.6): 40.0, (6.0, -4.0): 30.0, (25.0, 10.0): 12.0}
+        for learner, fewest in least.items():  # pixels: far apart, both must fit, smaller
+            real = np.array([[*learner, radius], [0.0, 0.0, radius]])
+            drawn = view.drawn(real)
+            assert drawn[1, 1] == pytest.approx(2.5 * 2 * radius)  # the twin's lane
+            view.overview({0: client}, drawn)
+            client.draw_a_frame(half_applied=False)
+            camera = client.camera
+            assert (camera.position - camera.look_at) @ CAMERA_DIRECTION > 0  # the lab's side
+            for centre in drawn:
+                assert fewest < pixels_across(camera, centre, radius) < 200.0, (learner, centre)
+    finally:
+        server.stop()
+
+
+def test_the_follow_camera_at_its_default_distance_shows_the_learner_whole() -> None:
+    """A browser opening the lab in follow mode sees the learner from FOLLOW_DISTANCE
+    diameters, south-west and above, whole and large, not from its own start camera."""
+    from letitroll.app.scene_view import FOLLOW_DISTANCE, SceneView
+
+    session = Session(SessionConfig(scene="plane"))
+    radius = session.config.robot.radius
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = SceneView(server)
+        view.build(session.world, radius, twins=1)
+        view.aim({}, follow=True, distance=FOLLOW_DISTANCE)
+        client = SlowClient(np.array([3.0, 3.0, 3.0]), np.zeros(3))
+        learner = session.world.start_positions[0] + np.array([2.0, 1.0, 0.0])
+        view.follow({0: client}, learner)
+        client.draw_a_frame(half_applied=False)
+        gap = np.linalg.norm(client.camera.position - learner)
+        assert gap == pytest.approx(FOLLOW_DISTANCE * 2 * radius)
+        assert 60.0 < pixels_across(client.camera, learner, radius) < 300.0
+    finally:
+        server.stop()
+
+
 def test_the_first_screen_says_what_the_lab_is_and_what_to_try() -> None:
     """The panel's welcome text, shown without hovering: what you see, what to try first."""
     from letitroll.app.gui import WELCOME

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from letitroll.app.scene_view import FOLLOW_DISTANCE
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 
@@ -22,6 +23,14 @@ if TYPE_CHECKING:
 Wait = Callable[..., None]
 ROLLING = 0.5  # diameters per second
 MIN_CHANGED_SHARE = 0.004  # of the 3D view's pixels, in 2 s
+
+
+def camera_gap(lab: Lab) -> float:
+    """How far the browser says its camera is from the followed sphere, in metres."""
+    clients = list(lab.server.get_clients().values())
+    if not clients:
+        return float("inf")
+    return float(np.linalg.norm(clients[0].camera.position - lab.sim.frame.poses.centre[0]))
 
 
 def canvas_pixels(page: Page) -> np.ndarray:
@@ -41,6 +50,8 @@ def test_a_rolling_sphere_is_watchable_in_every_world(
     page.get_by_text("speed target").wait_for()
     assert lab.controls.view["camera"] == "follow"  # the default in every world
     page.locator("canvas").first.wait_for()
+    wanted = FOLLOW_DISTANCE * 2 * lab.session.config.robot.radius  # not the browser's own
+    wait_for(lambda: abs(camera_gap(lab) - wanted) < 0.3, what="the camera 6 diameters off")
     lab.sim.submit(lambda session: session.push(), "push")  # so that it surely rolls
     wait_for(lambda: lab.sim.frame.status.speed[0] > ROLLING, what="the sphere rolls")
     before, rolled_from = canvas_pixels(page), lab.session.time
