@@ -14,6 +14,7 @@ mujoco.mj_version = lambda: 4999000
 import sys
 sys.argv = ["letitroll", "run", "--seconds", "1"]
 import letitroll.cli
+sys.exit(letitroll.cli.main())  # as the letitroll command does
 """
 
 
@@ -22,7 +23,7 @@ def test_the_loop_was_built_for_the_installed_mujoco():
     assert native.library_path().exists()
 
 
-def test_another_mujoco_is_refused_at_import_in_one_line_that_says_what_to_do():
+def test_another_mujoco_is_refused_at_start_in_one_line_that_says_what_to_do():
     done = subprocess.run(
         [sys.executable, "-c", OTHER_MUJOCO], capture_output=True, text=True, timeout=120
     )
