@@ -27,7 +27,7 @@ WELCOME = (
     "**letitroll** · a sphere with three masses sliding inside it (red, green, blue) and a "
     "controller that starts knowing nothing. It learns only to make its own sensors "
     "predictable yet sensitive (homeokinesis, Der, Martius & Hesse, *Let it roll*), and within "
-    "a minute or two it starts to roll, with no goal given. The grey sphere is its **frozen "
+    "seconds it rolls, with no goal given. The grey sphere is its **frozen "
     "twin**: the same start and noise with learning off; what it does, the untrained start "
     "does, and the difference is what learning adds.  \n"
     "*Try first:* watch the plots on the left grow as it learns; **Push** (Controller tab) "

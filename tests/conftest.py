@@ -69,7 +69,7 @@ def pytest_configure(config: pytest.Config) -> None:
                     returncode=4)  # fmt: skip
 
 
-# ---- house: the slow marker, derived from what a test uses (not applied by hand) ----------
+# The slow marker, derived from what a test uses (not applied by hand).
 # A test is slow when it starts whole processes or a browser: a fixture that does (below) or
 # a call of subprocess in its own code. `make test-fast` leaves slow tests out.
 SLOW_FIXTURES = frozenset({"browser", "open_lab", "page", "letitroll", "serve", "wait_for_server"})
@@ -91,9 +91,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         function = getattr(item, "function", None)
         if uses & SLOW_FIXTURES or (function is not None and starts_a_process(function)):
             item.add_marker(pytest.mark.slow)
-
-
-# ---- end of house's block ----------------------------------------------------------------
 
 
 # Scenes as inline MJCF, written to a temporary file by the fixtures below (robots are added in
