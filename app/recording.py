@@ -17,9 +17,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..core.video import VideoError, VideoSettings, filming
+from ..core.video import Companion, VideoError, VideoSettings, filming
 from ..core.world.build import World
 from .sim_thread import MessageKind
+from .twin import TWIN_LABEL
 
 FPS = 30.0  # the publisher's pose rate: one frame per published frame
 MAX_FRAMES = int(FPS * 600)  # ten minutes; a longer recording stops by itself
@@ -66,12 +67,18 @@ class FilmRecorder:
         self.progress = progress or (lambda line: None if line is None else note(line, "info"))
         self.radius = radius
         self.world: World | None = None
+        self.twin: tuple[World, np.ndarray] | None = None  # a frozen twin's world and offset
         self.frames: list[np.ndarray] = []
         self.recording = False
         self.rendering = False
 
-    def start(self, world: World, radius: float) -> None:
+    def start(
+        self, world: World, radius: float, twin: tuple[World, np.ndarray] | None = None
+    ) -> None:
+        """Record ``world``'s poses (and ``twin``: a frozen twin's world, drawn at its offset
+        from where it is, whose qpos follows the learner's in every recorded pose)."""
         self.world, self.radius, self.frames, self.recording = world, radius, [], True
+        self.twin = twin
 
     def add(self, world: World, qpos: np.ndarray | None) -> None:
         """One published frame; a new world or too long a recording stops it."""
@@ -95,23 +102,33 @@ class FilmRecorder:
     def stop(self, deliver: Callable[[str, bytes], None]) -> None:
         """Stop recording and render in a background thread; ``deliver(name, mp4)``."""
         self.recording = False
-        frames, world = self.frames, self.world
+        frames, world, twin = self.frames, self.world, self.twin
         self.frames = []
         if not frames or world is None:
             self.note("nothing recorded yet", "error")
             return
         self.rendering = True
         thread = threading.Thread(
-            target=self._render, args=(frames, world, deliver), name="letitroll-video",
+            target=self._render, args=(frames, world, twin, deliver), name="letitroll-video",
             daemon=True,
         )  # fmt: skip
         thread.start()
 
     def _render(
-        self, frames: list[np.ndarray], world: World, deliver: Callable[[str, bytes], None]
+        self,
+        frames: list[np.ndarray],
+        world: World,
+        twin: tuple[World, np.ndarray] | None,
+        deliver: Callable[[str, bytes], None],
     ) -> None:
         try:
             data = mujoco.MjData(world.model)
+            nq = world.model.nq
+            companion = None
+            if twin is not None:
+                model = twin[0].model
+                spheres = tuple(int(b) for b in twin[0].body_ids)
+                companion = Companion(model, mujoco.MjData(model), twin[1], TWIN_LABEL, spheres)
             body = int(world.body_ids[0])
             with tempfile.TemporaryDirectory() as folder:
                 path = Path(folder) / "recording.mp4"
@@ -123,8 +140,12 @@ class FilmRecorder:
                     clock = RenderClock(len(frames))
                     self.progress(f"rendering the video of {len(frames) / FPS:.1f} s")
                     for index, qpos in enumerate(frames):
-                        pose(world.model, data, qpos)
-                        writer.add(camera.frame(data))
+                        pose(world.model, data, qpos[:nq])
+                        beside = ()
+                        if companion is not None and len(qpos) == nq + companion.model.nq:
+                            pose(companion.model, companion.data, qpos[nq:])
+                            beside = (companion,)
+                        writer.add(camera.frame(data, beside))
                         line = clock.tick(index + 1)
                         if line is not None:
                             self.progress(line)

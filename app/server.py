@@ -173,7 +173,12 @@ class Lab:
             raise ValueError("a video is still being rendered")
         if not self.recorder.recording and not self.recorder.frames:
             frame = self.sim.frame
-            self.recorder.start(frame.world, frame.radius)
+            twin = (
+                None
+                if frame.twin_world is None
+                else (frame.twin_world, self.scene.twin_offset.copy())
+            )
+            self.recorder.start(frame.world, frame.radius, twin)
             with self._replay_lock:
                 self._replay = self.server.get_scene_serializer()  # the 3D scene from now on
             self.controls.record.label = "Stop recording"

@@ -69,6 +69,7 @@ class Frame:
     error: str | None  # why the run stopped, if it did
     config: SessionConfig  # a copy of the session's config, for the controls to show
     scene_info: SceneInfo  # the scene's sidecar (its experiment's settings)
+    twin_world: World | None = None  # the frozen twin's own world, for the film
 
 
 def robot_preset_settings(settings: dict[str, object], preset: str) -> dict[str, object]:
@@ -325,6 +326,7 @@ class SimulationThread(threading.Thread):
         self.frame = Frame(
             layout=self.layout,
             world=self.session.world,
+            twin_world=None if self.twin is None else self.twin.world,
             radius=self.session.config.robot.radius,
             poses=self._poses(),
             status=self._status(),

@@ -64,12 +64,16 @@ def joined_rows(learner: Trajectory, twin: Trajectory) -> Trajectory:
 
 
 def joined_poses(learner: Poses, twin: Poses) -> Poses:
-    """Both sessions' spheres as one list (the recorded qpos stays the learner's world)."""
+    """Both sessions' spheres as one list; the recorded qpos is the learner's world's, then
+    the twin's (the film splits it at the learner's model's nq)."""
+    qpos = None
+    if learner.qpos is not None and twin.qpos is not None:
+        qpos = np.concatenate([learner.qpos, twin.qpos])
     return Poses(
         centre=np.concatenate([learner.centre, twin.centre]),
         wxyz=np.concatenate([learner.wxyz, twin.wxyz]),
         masses=np.concatenate([learner.masses, twin.masses]),
-        qpos=learner.qpos,
+        qpos=qpos,
     )
 
 

@@ -17,7 +17,8 @@ import contextlib
 import copy
 import itertools
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,8 @@ WALL_ALPHA = 0.35  # walls and obstacles see-through, as the lab draws them
 WALL_GLOW = 0.2  # emission of a wall's material
 RELIEF_GRID_HALF = 6  # on a relief, grid lines this many diameters each side of the sphere
 RELIEF_GRID_RGBA = np.array([0.15, 0.2, 0.15, 1.0], dtype=np.float32)
+COMPANION_RGB = np.array([0.35, 0.35, 0.4], dtype=np.float32)  # another world's spheres: grey
+COMPANION_ALPHA = 0.25  # and fainter, as the lab draws a frozen twin
 FLOOR_SHADE = 0.85  # a floor in plain colour, a little darker: lit from above it looks white
 FLOOR_SPECULAR = 0.1
 LINE, ZERO, EYE = mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.eye(3).ravel()
@@ -154,6 +157,18 @@ def film_model(model: mujoco.MjModel, relief: HeightMap | None) -> mujoco.MjMode
     return film
 
 
+@dataclass(frozen=True)
+class Companion:
+    """Another world filmed beside the followed one (the lab's frozen twin): its model, its
+    data posed for the frame, and where it is drawn from where it is (3,)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    offset: np.ndarray
+    label: str = ""  # written beside each of its spheres
+    spheres: tuple[int, ...] = ()  # the body ids of its spheres, whose shells carry the label
+
+
 class FollowCamera:
     """Renders frames of a model with a free camera looking at one body from a fixed
     direction, raised whenever a wall or hill would come between it and the body."""
@@ -181,6 +196,7 @@ class FollowCamera:
         self.camera.azimuth, self.camera.elevation = AZIMUTH, ELEVATION
         self.option = mujoco.MjvOption()
         self.option.geomgroup[:] = 1  # the internal masses too (their group rays ignore)
+        self.perturb = mujoco.MjvPerturb()  # nothing is perturbed: mjv_addGeoms wants one
         self.radius = radius
         self.trail: list[np.ndarray] = []
         self.viewport = mujoco.MjrRect(0, 0, settings.width, settings.height)
@@ -230,19 +246,45 @@ class FollowCamera:
                 self.camera.elevation = eased
         self.camera.lookat[:] = centre
 
-    def frame(self, data: mujoco.MjData) -> np.ndarray:
-        """The picture of ``data`` now (height, width, 3) uint8, top row first."""
+    def frame(self, data: mujoco.MjData, companions: Sequence[Companion] = ()) -> np.ndarray:
+        """The picture of ``data`` now (height, width, 3) uint8, top row first, with the
+        moving bodies of each companion world drawn in grey beside it."""
         centre = data.xpos[self.body].copy()
         self.aim(data, centre)
         mujoco.mjv_updateScene(
             self.model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
             self.scene,
         )  # fmt: skip
+        for companion in companions:
+            self._add_companion(companion)
         self._floor_under(centre)
         self._decorate(centre)
         mujoco.mjr_render(self.viewport, self.scene, self.render_context)
         mujoco.mjr_readPixels(self.pixels, None, self.viewport, self.render_context)
         return self.pixels[::-1]
+
+    def _add_companion(self, companion: Companion) -> None:
+        """Add the moving bodies (spheres and masses) of another world, shifted by its
+        offset and greyed: its floor and walls are this world's own, drawn once."""
+        first = self.scene.ngeom
+        mujoco.mjv_addGeoms(
+            companion.model, companion.data, self.option, self.perturb,
+            int(mujoco.mjtCatBit.mjCAT_DYNAMIC), self.scene,
+        )  # fmt: skip
+        for k in range(first, self.scene.ngeom):
+            geom = self.scene.geoms[k]
+            geom.pos[:] = geom.pos + companion.offset
+            geom.rgba[:3] = COMPANION_RGB
+            geom.rgba[3] = min(float(geom.rgba[3]), COMPANION_ALPHA)
+            if companion.label and self._is_shell(companion, geom):
+                geom.label = companion.label
+
+    @staticmethod
+    def _is_shell(companion: Companion, geom: Any) -> bool:
+        """Whether a scene geom is the shell of one of the companion's spheres."""
+        if geom.objtype != mujoco.mjtObj.mjOBJ_GEOM or geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+            return False
+        return int(companion.model.geom_bodyid[geom.objid]) in companion.spheres
 
     def _floor_under(self, centre: np.ndarray) -> None:
         """Draw an infinite floor under the sphere: MuJoCo draws it as a square of finite

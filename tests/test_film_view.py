@@ -4,13 +4,19 @@ see-through, and the relief coloured by height; the physics model is never touch
 
 from __future__ import annotations
 
+import threading
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
 
+from letitroll.app.recording import FilmRecorder
+from letitroll.app.twin import frozen_config
 from letitroll.core import video
 from letitroll.core.config import SessionConfig
 from letitroll.core.session.session import Session
+from letitroll.core.world.build import World
 from letitroll.core.world.terrain import HeightMap
 
 G = mujoco.mjtGeom
@@ -146,3 +152,84 @@ def test_grid_lines_follow_the_surface() -> None:
     np.testing.assert_allclose(ends[:, 2], relief.at(ends[:, 0], ends[:, 1]))
     assert np.ptp(ends[:, 2]) > 0.5  # across a well: the lines go down and up again
     assert HeightMap.of(corridor_session().model) is None  # a flat world has no relief
+
+
+def test_a_frozen_twin_is_filmed_grey_and_labelled_beside_the_learner() -> None:
+    """The lab's Record films the frozen twin's world too: each of its moving geoms once, at
+    the lab's offset, grey and faint, its shell labelled; the learner's picture is unchanged
+    where the twin is not."""
+    config = SessionConfig(seed=1)
+    learner, twin = Session(config), Session(frozen_config(config))
+    offset = np.array([0.0, 2.5, 0.0])  # the lab's lane on an open floor (2.5 diameters)
+    spheres = tuple(int(b) for b in twin.world.body_ids)
+    companion = video.Companion(twin.model, twin.data, offset, "frozen twin", spheres)
+    settings = video.VideoSettings(width=320, height=240)
+    camera = video.FollowCamera(learner.model, settings, int(learner.world.body_ids[0]), 0.5)
+    try:
+        mujoco.mj_forward(learner.model, learner.data)
+        mujoco.mj_forward(twin.model, twin.data)
+        alone = camera.frame(learner.data).copy()
+        learner_geoms = camera.scene.ngeom
+        beside = camera.frame(learner.data, (companion,)).copy()
+        added = [camera.scene.geoms[k] for k in range(camera.scene.ngeom)]
+    finally:
+        camera.close()
+    moving = np.flatnonzero(twin.model.body_rootid[twin.model.geom_bodyid] != 0)
+    theirs = [g for g in added if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.label]
+    greyed = [g for g in added if np.allclose(g.rgba[:3], video.COMPANION_RGB)]
+    assert len(greyed) == len(moving), "every moving geom of the twin, once"
+    for geom in greyed:
+        np.testing.assert_allclose(geom.pos, twin.data.geom_xpos[geom.objid] + offset, atol=1e-6)
+        assert geom.rgba[3] <= video.COMPANION_ALPHA
+    assert [g.objid for g in theirs] == [shell_geom(twin.model, spheres[0])]
+    assert camera.scene.ngeom > learner_geoms
+    changed = np.abs(alone.astype(int) - beside.astype(int)).sum(axis=-1) > 30
+    assert changed.sum() > 500, "the twin fills part of the frame"
+    columns = np.nonzero(changed)[1]
+    assert columns.mean() > settings.width / 2, "drawn aside, towards +y, not over the learner"
+
+
+def first_picture(mp4: bytes, folder: Path) -> np.ndarray:
+    """The first frame of an MP4, decoded by the ffmpeg that encoded it (height, width, 3)."""
+    import imageio_ffmpeg
+
+    path = folder / f"film-{len(list(folder.iterdir()))}.mp4"
+    path.write_bytes(mp4)
+    frames = imageio_ffmpeg.read_frames(str(path))
+    meta = next(frames)
+    width, height = meta["size"]
+    picture = np.frombuffer(next(frames), dtype=np.uint8).reshape(height, width, 3)
+    frames.close()
+    return picture
+
+
+def recorded(
+    world: World, poses: np.ndarray, twin: tuple[World, np.ndarray] | None, frames: int = 3
+) -> bytes:
+    """The MP4 the lab's recorder makes of ``frames`` copies of ``poses`` (waits for its last
+    word: ready, or why it failed)."""
+    finished, notes, films = threading.Event(), list[str](), list[bytes]()
+    recorder = FilmRecorder(
+        lambda line, kind: (notes.append(line), finished.set()), progress=lambda line: None
+    )
+    recorder.start(world, 0.5, twin)
+    for _ in range(frames):
+        recorder.add(world, poses)
+    recorder.stop(lambda name, data: films.append(data))
+    assert finished.wait(timeout=600) and len(films) == 1, notes
+    return films[0]
+
+
+def test_the_lab_recorder_films_the_twin_from_the_joined_poses(tmp_path: Path) -> None:
+    """Record with a twin: each kept pose is the learner's qpos then the twin's (as the lab's
+    joined poses carry them); the MP4's frames show the twin aside, and without the twin's
+    world the same poses film the learner alone."""
+    config = SessionConfig(seed=1)
+    learner, twin = Session(config), Session(frozen_config(config))
+    joined = np.concatenate([learner.poses().qpos, twin.poses().qpos])
+    alone = first_picture(recorded(learner.world, joined, None), tmp_path)
+    aside = (twin.world, np.array([0.0, 2.5, 0.0]))
+    beside = first_picture(recorded(learner.world, joined, aside), tmp_path)
+    changed = np.abs(alone.astype(int) - beside.astype(int)).sum(axis=-1) > 60
+    assert changed.sum() > 1000, "the twin fills part of the frame"
+    assert np.nonzero(changed)[1].mean() > alone.shape[1] / 2, "aside, where the lab draws it"
