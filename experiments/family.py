@@ -22,13 +22,13 @@ from ..core.controllers.registry import controller_config
 from ..core.files import save_figure
 from . import lpz_measured
 from .eras import twin_key
-from .judges import judge_none
-from .paper import Experiment
+from .paper import Case, Experiment, comparison
 from .results import Results, values
 
 SEEDS = 5
 SECONDS = 10 * 60.0
 QUICK_SECONDS = 60.0
+CLAIM = "(a comparison of rules, not a claim of the paper)"  # what its cases stand for
 # Each world with the sensors the paper uses there, and both kinds where LpzRobots' family
 # was measured (plane and corridor), with the minutes it ran there.
 WORLDS: tuple[tuple[str, SensorKind], ...] = (
@@ -61,24 +61,17 @@ def case_key(scene: str, rule: str, sensors: str = "") -> str:
     return f"family/{scene}/{rule}"
 
 
+def family_case(scene: str, sensors: SensorKind, rule: str) -> Experiment:
+    """One rule in one world, at the rule's default parameters."""
+    title = f"{scene}, {sensors} sensors: {rule}"
+    case = Case(case_key(scene, rule, sensors), "Rule family", title, scene, sensors)
+    settings = {"controller": controller_config(rule).model_dump()}
+    return comparison(case, settings, (WORLD_SECONDS.get(scene, SECONDS), QUICK_SECONDS), CLAIM)
+
+
 def family_experiments() -> list[Experiment]:
     """Every (world, rule) as an experiment the runner knows how to run."""
-    return [
-        Experiment(
-            key=case_key(scene, rule, sensors),
-            figure="Rule family",
-            title=f"{scene}, {sensors} sensors: {rule}",
-            scene=scene,
-            sensors=sensors,
-            seconds=WORLD_SECONDS.get(scene, SECONDS),
-            quick_seconds=QUICK_SECONDS,
-            claim="(a comparison of rules, not a claim of the paper)",
-            settings={"controller": controller_config(rule).model_dump()},
-            judge=judge_none,
-        )
-        for scene, sensors in WORLDS
-        for rule in RULE_NAMES
-    ]
+    return [family_case(scene, sensors, rule) for scene, sensors in WORLDS for rule in RULE_NAMES]
 
 
 def cell(runs: list, key: str, form: str) -> str:

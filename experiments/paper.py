@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -20,6 +20,7 @@ from .judges import (
     judge_basin_circling,
     judge_fewer_laps_than,
     judge_laps_in_a_row,
+    judge_none,
     judge_straight_and_curvy,
     judge_straighter_than,
     judge_wells_escaped,
@@ -28,6 +29,16 @@ from .results import CaseResult, Outcome, Results, Verdict
 
 Judge = Callable[[list[CaseResult], Results], Verdict]  # (its runs, every run) -> verdict
 Draw = Callable[[Path, Outcome], None]  # draws one figure file
+
+
+class Case(NamedTuple):
+    """What an experiment is called and where it runs: the first row of its declaration."""
+
+    key: str
+    figure: str
+    title: str
+    scene: str
+    sensors: SensorKind
 
 
 class Experiment(BaseModel):
@@ -64,6 +75,11 @@ class Experiment(BaseModel):
         description="(file name, draw function) of each figure shown beside the verdict.",
     )
 
+    @classmethod
+    def of(cls, case: Case, **fields: Any) -> Experiment:
+        """The experiment ``case`` with the rest of its fields (validated here, at import)."""
+        return cls(**case._asdict(), **fields)
+
     def duration(self, quick: bool) -> float:
         """Simulated seconds per seed: short runs for a quick smoke test."""
         return self.quick_seconds if quick else self.seconds
@@ -98,17 +114,29 @@ HEADLINE_SETTINGS: dict[str, Any] = {}
 HEADLINE_WORDS = (
     "the paper's rule at its defaults (eps_C 0.03, eps_A 0.1, lambda 0.001, update clip 0.01)"
 )
-FREE_SPACE_SETTINGS: dict[str, Any] = HEADLINE_SETTINGS
+QUICK_SECONDS = 90.0  # simulated seconds per seed of every experiment's quick run
+
+
+def headline(case: Case, **fields: Any) -> Experiment:
+    """The experiment ``case`` judged at HEADLINE_SETTINGS, quick runs QUICK_SECONDS long."""
+    return Experiment.of(case, quick_seconds=QUICK_SECONDS, settings=HEADLINE_SETTINGS, **fields)
+
+
+def comparison(
+    case: Case, settings: dict[str, Any], seconds: tuple[float, float], words: str
+) -> Experiment:
+    """A case that judges no claim (a study's or a comparison's): ``words`` stand as its claim,
+    ``seconds`` are its simulated seconds per seed (full run, quick run)."""
+    full, quick = seconds
+    return Experiment.of(
+        case, seconds=full, quick_seconds=quick, claim=words, settings=settings, judge=judge_none
+    )
+
 
 EXPERIMENTS: tuple[Experiment, ...] = (
-    Experiment(
-        key="free_axis",
-        figure="Fig. 2",
-        title="Free space, axis sensors",
-        scene="plane",
-        sensors="axis",
+    headline(
+        Case("free_axis", "Fig. 2", "Free space, axis sensors", "plane", "axis"),
         seconds=200 * 60.0,
-        quick_seconds=90.0,
         claim="Rolling emerges from 'do nothing, know nothing'; the trajectories show passages "
         "of straight rolling as well as curvy behaviour.",
         tried="With the authors' servo and noise the paper's rule rolls straight at 3 to 4 "
@@ -117,21 +145,15 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "x 200 min on their plane, is straight in 0.83 of its 30 s stretches and curvy in 0.035 "
         "(set B: 0.90 and 0.025), and InvertMotorNStep set A here gives 0.83 and 0.03. By this "
         "judge the authors' simulator does not show the curvy passages either.",
-        settings=FREE_SPACE_SETTINGS,
         judge=judge_straight_and_curvy,
         figures=(
             ("fig2_free_axis.png", draw_trajectories),
             ("feedback_free_axis.png", draw_feedback),
         ),
     ),
-    Experiment(
-        key="basin_axis",
-        figure="Fig. 3",
-        title="Basin, axis sensors",
-        scene="basin",
-        sensors="axis",
+    headline(
+        Case("basin_axis", "Fig. 3", "Basin, axis sensors", "basin", "axis"),
         seconds=4 * 60.0,
-        quick_seconds=90.0,
         claim="After noise-driven random movement the sphere starts rolling, first crossing "
         "the bottom of the basin, later repeatedly circling at a roughly constant height.",
         tried="With the authors' servo and noise (5 seeds x 4 min each): eps_C 0.03 (the "
@@ -140,19 +162,13 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "0.45 but crossed in 2/5. InvertMotorNStep stays near the bottom (set A circled 0.01, "
         "set B 0.05). Under the older, stiffer servo eps_C 0.03 circled 0.50. Some seeds circle "
         "most of the time, others rock at the bottom: the spread is wide.",
-        settings=HEADLINE_SETTINGS,
         extra=(("the paper's rule at eps_C 0.1", {"controller": {"eps_c": 0.1}}),),
         judge=judge_basin_circling,
         figures=(("fig3_basin.png", draw_basin),),
     ),
-    Experiment(
-        key="free_ir",
-        figure="Fig. 4",
-        title="Free space, IR sensors",
-        scene="plane",
-        sensors="ir",
+    headline(
+        Case("free_ir", "Fig. 4", "Free space, IR sensors", "plane", "ir"),
         seconds=60 * 60.0,
-        quick_seconds=90.0,
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
         tried="IR is not straighter than axis in the authors' simulator either (LpzRobots, 10 "
@@ -161,60 +177,43 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "0.02 at 0.76, regularization 0.01 or 0.1 at 0.72 / 0.75 (6 seeds x 20 min); rays "
         "starting 0.02 inside the shell, as theirs do, gave 0.80 against 0.76. The Fig. 4 study "
         "below compares both controllers.",
-        settings=FREE_SPACE_SETTINGS,
         judge=partial(judge_straighter_than, other="free_axis"),
         figures=(("fig4_free_ir.png", draw_trajectories),),
     ),
-    Experiment(
-        key="corridor_axis",
-        figure="Fig. 5 (top)",
-        title="Circular corridor, axis sensors",
-        scene="corridor",
-        sensors="axis",
+    headline(
+        Case(
+            "corridor_axis", "Fig. 5 (top)", "Circular corridor, axis sensors", "corridor", "axis"
+        ),
         seconds=20 * 60.0,
-        quick_seconds=90.0,
         claim="With axis sensors the sphere is much less successful at going round.",
         tried="The paper's rule (homeokinetic) flips the claim: its axis sphere goes round "
         "longest, 21 laps in a row on average against 6 with IR (10 seeds), though in 3 of the 10 "
         "seeds it does not get round twice. The study below runs both rules and five "
         "InvertMotorNStep settings, as LpzRobots did.",
-        settings=HEADLINE_SETTINGS,
         extra=(("InvertMotorNStep set B", CORRIDOR_SETTINGS),),
         judge=partial(judge_fewer_laps_than, other="corridor_ir"),
         figures=(("fig5_corridor.png", partial(draw_corridor, other="corridor_ir")),),
     ),
-    Experiment(
-        key="corridor_ir",
-        figure="Fig. 5 (bottom)",
-        title="Circular corridor, IR sensors",
-        scene="corridor",
-        sensors="ir",
+    headline(
+        Case("corridor_ir", "Fig. 5 (bottom)", "Circular corridor, IR sensors", "corridor", "ir"),
         seconds=20 * 60.0,
-        quick_seconds=90.0,
         claim="With IR sensors the sphere follows the corridor, passing several rounds in a "
         "row smoothly.",
         tried="See the Fig. 5 parameter study below: with InvertMotorNStep set B, epsA 0.005 or "
         "steps 2 the IR sphere goes round 10 to 11 laps in a row against 2 to 4 for axis sensors; "
         "set A is even, and adapted epsC 0.01 and rootE 3 flip it, as they do in LpzRobots.",
-        settings=HEADLINE_SETTINGS,
         extra=(("InvertMotorNStep set B", CORRIDOR_SETTINGS),),
         judge=partial(judge_laps_in_a_row, other="corridor_axis"),
     ),
-    Experiment(
-        key="hills_axis",
-        figure="Abstract",
-        title="Hilly landscape, axis sensors",
-        scene="hills",
-        sensors="axis",
+    headline(
+        Case("hills_axis", "Abstract", "Hilly landscape, axis sensors", "hills", "axis"),
         seconds=10 * 60.0,
-        quick_seconds=90.0,
         claim="In a hilly landscape the sphere is capable of maneuvering out of the wells.",
         tried="Wells 0.7 deep from saddle to bottom (slopes up to 12 degrees) held the sphere "
         "for minutes; at 0.4 deep (7 degrees, what the masses can climb) it travels between wells. "
         "With the authors' servo, seeds left their first well in 2/5 at the default eps_C 0.03, "
         "1/5 at 0.1, 4/5 (5/10 over 10 seeds) at 0.3, and 8/10 at eps_C 0.1 with eps_A 0.02, "
         "which this experiment uses; InvertMotorNStep: set A 0/5, set B 4/5.",
-        settings=HEADLINE_SETTINGS,
         extra=(
             (
                 "the paper's rule at eps_C 0.1, eps_A 0.02",

@@ -26,11 +26,12 @@ from ..core.config import SensorKind, SessionConfig
 from ..core.controllers.homeokinetic import HomeokineticConfig
 from ..core.files import save_figure
 from .eras import twin_key, with_twins
-from .judges import figure_scale_shares, judge_none
-from .paper import Experiment
+from .judges import figure_scale_shares
+from .paper import Case, Experiment, comparison
 from .results import CaseResult, Results, values
 
 FIGURE = "sensitivity.png"
+CLAIM = "(a sensitivity study around the headline parameter set)"  # what its cases stand for
 FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)  # times the headline value, where the field allows
 _RULE = HomeokineticConfig()
 # (key, words, settings section, field, headline value)
@@ -103,20 +104,10 @@ def experiments(size: Size = DEFAULT) -> tuple[Experiment, ...]:
     for parameter, factor in settings_grid():
         for world, scene, sensors in WORLDS:
             seconds = size.plane_seconds if scene == "plane" else size.corridor_seconds
-            cases.append(
-                Experiment(
-                    key=case_key(parameter, factor, world),
-                    figure="Sensitivity",
-                    title=f"{parameter} x{factor:g}, {world}",
-                    scene=scene,
-                    sensors=sensors,
-                    seconds=seconds,
-                    quick_seconds=seconds,
-                    claim="(a sensitivity study around the headline parameter set)",
-                    settings=settings_of(parameter, factor),
-                    judge=judge_none,
-                )
-            )
+            title = f"{parameter} x{factor:g}, {world}"
+            case = Case(case_key(parameter, factor, world), "Sensitivity", title, scene, sensors)
+            settings = settings_of(parameter, factor)
+            cases.append(comparison(case, settings, (seconds, seconds), CLAIM))
     free = [c for c in cases if c.key.endswith("/free_axis")]
     return (*cases, *with_twins(free)[len(free) :])
 

@@ -17,8 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from ..core.config import SensorKind
 from . import lpz_measured
 from .eras import twin_key
-from .judges import judge_none
-from .paper import SET_A, SET_B, Experiment
+from .paper import SET_A, SET_B, Case, Experiment, comparison
 from .results import Results, values
 from .statistics import compare, describe_p, effect_cell
 
@@ -67,20 +66,12 @@ class Study(BaseModel):
         cases = []
         for variant in self.variants:
             for sensors in self.sensors:
-                cases.append(
-                    Experiment(
-                        key=self.case_key(variant, sensors),
-                        figure=self.figure,
-                        title=f"{self.title}: {variant.label}, {sensors}",
-                        scene=self.scene,
-                        sensors=sensors,
-                        seconds=self.seconds,
-                        quick_seconds=self.quick_seconds,
-                        claim=self.claim,
-                        settings=dict(variant.settings),
-                        judge=judge_none,
-                    )
+                title = f"{self.title}: {variant.label}, {sensors}"
+                case = Case(
+                    self.case_key(variant, sensors), self.figure, title, self.scene, sensors
                 )
+                seconds = (self.seconds, self.quick_seconds)
+                cases.append(comparison(case, dict(variant.settings), seconds, self.claim))
         return cases
 
 
