@@ -51,9 +51,13 @@ class Study(BaseModel):
     scene: str
     metric: str
     metric_label: str
-    seconds: float = Field(gt=0)
-    quick_seconds: float = Field(gt=0)
-    seeds: int = Field(ge=2, description="Seeds per setting and sensor kind (at least 10).")
+    seconds: float = Field(
+        default=20 * 60.0, gt=0, description="Simulated seconds per seed, as LpzRobots' runs."
+    )
+    quick_seconds: float = Field(default=60.0, gt=0, description="Per seed of a quick run.")
+    seeds: int = Field(
+        default=10, ge=2, description="Seeds per setting and sensor kind (at least 10)."
+    )
     variants: tuple[Variant, ...]
     reference_note: str = ""
     sensors: tuple[SensorKind, SensorKind] = ("ir", "axis")
@@ -164,21 +168,18 @@ def twin_cell(results: Results, key: str, metric: str) -> str:
     return f"{np.nanmean(twins):.2f} ± {np.nanstd(twins):.2f}"
 
 
+def lpz_variant(label: str, controller: dict[str, Any], entry: str) -> Variant:
+    """A controller setting beside LpzRobots' result for it (lpz_measured's ``entry``)."""
+    return Variant(label=label, settings={"controller": controller}, lpz_entry=entry)
+
+
 def rule_variants(study: str) -> tuple[Variant, ...]:
     """The paper's rule and the authors' controller at sets A and B, beside LpzRobots' results
     for the two sets (by sensor kind)."""
     return (
         Variant(label="homeokinetic (the paper's rule)", settings={}),
-        Variant(
-            label="InvertMotorNStep set A",
-            settings={"controller": SET_A},
-            lpz_entry=f"{study}/set_a",
-        ),
-        Variant(
-            label="InvertMotorNStep set B",
-            settings={"controller": SET_B},
-            lpz_entry=f"{study}/set_b",
-        ),
+        lpz_variant("InvertMotorNStep set A", SET_A, f"{study}/set_a"),
+        lpz_variant("InvertMotorNStep set B", SET_B, f"{study}/set_b"),
     )
 
 
@@ -192,31 +193,18 @@ STUDIES: tuple[Study, ...] = (
         scene="corridor",
         metric="longest_lap_run",
         metric_label="longest run of laps in one direction (a 0.25 rad turn back ends a run)",
-        seconds=20 * 60.0,
-        quick_seconds=60.0,
-        seeds=10,
         variants=(
             *rule_variants("fig5_study"),
-            Variant(
-                label="set B, epsA 0.005",
-                settings={"controller": SET_B | {"eps_a": 0.005}},
-                lpz_entry="fig5_study/set_b_eps_a_0.005",
+            lpz_variant(
+                "set B, epsA 0.005", SET_B | {"eps_a": 0.005}, "fig5_study/set_b_eps_a_0.005"
             ),
-            Variant(
-                label="set B, epsC 0.01 adapted",
-                settings={"controller": SET_B | {"eps_c": 0.01, "adapt_rate": 0.001}},
-                lpz_entry="fig5_study/set_b_eps_c_0.01_adapted",
+            lpz_variant(
+                "set B, epsC 0.01 adapted",
+                SET_B | {"eps_c": 0.01, "adapt_rate": 0.001},
+                "fig5_study/set_b_eps_c_0.01_adapted",
             ),
-            Variant(
-                label="set B, rootE 3",
-                settings={"controller": SET_B | {"root_e": 3}},
-                lpz_entry="fig5_study/set_b_root_e_3",
-            ),
-            Variant(
-                label="set B, steps 2",
-                settings={"controller": SET_B | {"steps": 2}},
-                lpz_entry="fig5_study/set_b_steps_2",
-            ),
+            lpz_variant("set B, rootE 3", SET_B | {"root_e": 3}, "fig5_study/set_b_root_e_3"),
+            lpz_variant("set B, steps 2", SET_B | {"steps": 2}, "fig5_study/set_b_steps_2"),
         ),
         reference_note="the LpzRobots columns are means over 20 seeds x 20 min per setting in "
         "the same corridor (wall faces at radius 9 and 11), the fig5_study entries of "
@@ -232,9 +220,6 @@ STUDIES: tuple[Study, ...] = (
         scene="plane",
         metric="straightness",
         metric_label="net distance over path in 30 s stretches, averaged",
-        seconds=20 * 60.0,
-        quick_seconds=60.0,
-        seeds=10,
         variants=rule_variants("fig4_study"),
         reference_note="the LpzRobots columns are means over 10 seeds x 20 min on their plane, "
         "the fig4_study entries of experiments/lpz_measured.py; moving 0.98-0.99 and 1.7-2.4 "
