@@ -17,10 +17,10 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from ..core.config import ROBOT_PRESET_NAMES, SensorConfig, SensorKind
 from ..core.controllers.homeokinetic import HomeokineticConfig
@@ -87,15 +87,46 @@ def _lpz_steady() -> tuple[str, float, float]:
     return "LpzRobots' steady speed, 10 seeds (lpz_measured)", min(speeds), max(speeds)
 
 
-def _claim(key: str, others: tuple[str, ...] = (), **fields: Any) -> LiveClaim:
+class Measure(NamedTuple):
+    """What a claim plots per seed: the summary key, its words, the judge's thresholds on it."""
+
+    metric: str
+    label: str
+    thresholds: tuple[tuple[str, float], ...] = ()
+
+
+STRAIGHTNESS = Measure(
+    "straightness", "straightness (net/path)", (("straight", STRAIGHT), ("curvy", CURVY))
+)
+LAPS_IN_A_ROW = Measure("longest_lap_run", "laps in a row")
+
+
+def _claim(
+    key: str,
+    measure: Measure,
+    others: tuple[str, ...] = (),
+    lpz: tuple[str, float, float] | None = None,
+) -> LiveClaim:
+    """The claim of paper.py's experiment ``key`` (judged against ``others``), in its words."""
     experiment = PAPER[key]
-    label = f"{experiment.figure}: {experiment.title}"
     return LiveClaim(
-        key=key, label=label, sentence=experiment.claim, experiments=(key, *others), **fields
+        key=key,
+        label=f"{experiment.figure}: {experiment.title}",
+        sentence=experiment.claim,
+        experiments=(key, *others),
+        metric=measure.metric,
+        metric_label=measure.label,
+        thresholds=measure.thresholds,
+        lpz=lpz,
     )
 
 
-LAPS = lpz_measured.family()
+def _lpz_laps(sensors: SensorKind, words: str) -> tuple[str, float, float]:
+    """LpzRobots' stored laps in a row in the corridor, InvertMotorNStep set B, as a band."""
+    laps = lpz_measured.family()[("corridor", sensors, "invertmotornstep")]["longest_lap_run"]
+    return f"LpzRobots, InvertMotorNStep set B, {words}", laps, laps
+
+
 LIVE_CLAIMS: tuple[LiveClaim, ...] = (
     LiveClaim(
         key="learning",
@@ -109,52 +140,17 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         lpz=("LpzRobots' mean speed, InvertMotorNStep sets A, B", *LPZ_PLANE_SPEEDS),
         learning=True,
     ),
-    _claim(
-        "free_axis",
-        metric="straightness",
-        metric_label="straightness (net/path)",
-        thresholds=(("straight", STRAIGHT), ("curvy", CURVY)),
-    ),
-    _claim(
-        "basin_axis",
-        metric="circling_share",
-        metric_label="share of time circling",
-        thresholds=(("circling", 0.3),),
-    ),
-    _claim(
-        "free_ir",
-        ("free_axis",),
-        metric="straightness",
-        metric_label="straightness (net/path)",
-        thresholds=(("straight", STRAIGHT), ("curvy", CURVY)),
-    ),
+    _claim("free_axis", STRAIGHTNESS),
+    _claim("basin_axis", Measure("circling_share", "share of time circling", (("circling", 0.3),))),
+    _claim("free_ir", STRAIGHTNESS, ("free_axis",)),
     _claim(
         "corridor_ir",
+        LAPS_IN_A_ROW._replace(thresholds=(("twice round", 2.0),)),
         ("corridor_axis",),
-        metric="longest_lap_run",
-        metric_label="laps in a row",
-        thresholds=(("twice round", 2.0),),
-        lpz=(
-            "LpzRobots, InvertMotorNStep set B, IR",
-            *(2 * (LAPS[("corridor", "ir", "invertmotornstep")]["longest_lap_run"],)),
-        ),
+        _lpz_laps("ir", "IR"),
     ),
-    _claim(
-        "corridor_axis",
-        ("corridor_ir",),
-        metric="longest_lap_run",
-        metric_label="laps in a row",
-        lpz=(
-            "LpzRobots, InvertMotorNStep set B, axis",
-            *(2 * (LAPS[("corridor", "axis", "invertmotornstep")]["longest_lap_run"],)),
-        ),
-    ),
-    _claim(
-        "hills_axis",
-        metric="wells_escaped",
-        metric_label="wells escaped",
-        thresholds=(("a well left", 1.0),),
-    ),
+    _claim("corridor_axis", LAPS_IN_A_ROW, ("corridor_ir",), _lpz_laps("axis", "axis")),
+    _claim("hills_axis", Measure("wells_escaped", "wells escaped", (("a well left", 1.0),))),
     LiveClaim(
         key="balancing",
         label="Fig. 6: balancing at the curved wall",
@@ -231,18 +227,12 @@ class LiveSettings(BaseModel):
         description="Sensors of a claim about one experiment (none: the experiment's own).",
     )
 
-    @field_validator("robot")
+    @field_validator("robot", "rule")
     @classmethod
-    def _known_robot(cls, value: str) -> str:
-        if value not in ROBOT_PRESET_NAMES:
-            raise ValueError(f"robot {value!r}: choose one of {', '.join(ROBOT_PRESET_NAMES)}")
-        return value
-
-    @field_validator("rule")
-    @classmethod
-    def _known_rule(cls, value: str) -> str:
-        if value not in RULE_NAMES:
-            raise ValueError(f"rule {value!r}: choose one of {', '.join(RULE_NAMES)}")
+    def _known_name(cls, value: str, info: ValidationInfo) -> str:
+        choices = ROBOT_PRESET_NAMES if info.field_name == "robot" else RULE_NAMES
+        if value not in choices:
+            raise ValueError(f"{info.field_name} {value!r}: choose one of {', '.join(choices)}")
         return value
 
     def controller(self) -> dict[str, Any] | None:
