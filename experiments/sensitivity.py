@@ -24,8 +24,8 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..core.config import SensorKind, SessionConfig
 from ..core.controllers.homeokinetic import HomeokineticConfig
-from ..core.files import save_figure
 from .eras import twin_key, with_twins
+from .figure_file import finish_figure
 from .judges import figure_scale_shares
 from .paper import Case, Experiment, comparison
 from .results import CaseResult, Results, values
@@ -190,14 +190,11 @@ def draw(path: Path, results: Results) -> None:
             if row == len(PANELS) - 1:
                 axis.set_xlabel(f"{words} (headline {headline:g})", fontsize=9)
             axis.tick_params(labelsize=7)
-    figure.suptitle(
+    title = (
         "Sensitivity around the headline parameter set (the paper's rule at its defaults; "
         "dotted: the headline value), means over seeds",
-        fontsize=10,
     )
-    figure.tight_layout()
-    save_figure(figure, path, dpi=80)
-    plt.close(figure)
+    finish_figure(figure, path, dpi=80, title=title)
 
 
 def sensitivity_section(results: Results, out: Path, cost: str = "") -> list[str]:

@@ -13,8 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..core.files import save_figure
 from .eras import LEARNING_EXPERIMENT, case_key, conditions, label_of
+from .figure_file import finish_figure
 from .results import CaseResult, Results, values
 from .statistics import Survival, kaplan_meier
 
@@ -61,14 +61,11 @@ def draw_survival(path: Path, results: Results) -> bool:
     first = np.atleast_1d(axes)[0]
     first.set_ylabel("share of seeds not yet emerged (Kaplan-Meier)")
     first.legend(fontsize=7, loc="lower left")
-    figure.suptitle(
+    title = (
         "Free space, axis sensors: emergence over seeds (a seed that never emerged is "
         "censored at its run's end)",
-        fontsize=10,
     )
-    figure.tight_layout()
-    save_figure(figure, path, dpi=85)
-    plt.close(figure)
+    finish_figure(figure, path, dpi=85, title=title)
     return True
 
 
