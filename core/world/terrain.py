@@ -257,62 +257,53 @@ def corridor_scene(centre_radius: float, width: float, wall_height: float) -> st
 """
 
 
+def write_heightfield(
+    folder: Path, name: str, comment: str, heights: Array, half_size: float, tiles: int
+) -> None:
+    """Write the scene ``name`` (its .xml): ground ``heights``, edge walls 1 above its top."""
+    scene = heightfield_scene(name, comment, heights, half_size, 1.0, tiles=tiles)
+    (folder / f"{name}.xml").write_text(scene)
+
+
+def recommended(sensors: str, rule: str, **rates: float) -> dict[str, dict[str, str | float]]:
+    """A scene's recommended settings (its sidecar's): sensors and the rule at ``rates``."""
+    return {"sensors": {"kind": sensors}, "controller": {"rule": rule, **rates}}
+
+
 def write_scenes(folder: Path = SCENES_DIR) -> None:
     """(Re)write the generated scene files and their sidecars (the plane's file is by hand;
     its sidecar, the settings of its experiment, is written here with the others)."""
     SceneInfo(
         description="A flat floor without walls: free space.",
-        recommended={"sensors": {"kind": "axis"}, "controller": {"rule": "homeokinetic"}},
+        recommended=recommended("axis", "homeokinetic"),
         recommended_why="the paper's Fig. 2: free space with axis sensors and the paper's rule "
         "at its own rates",
     ).write(folder / "plane.json")
     basin_half, basin_radius, basin_depth = 12.0, 10.0, 2.0
     basin = bowl_heights(basin_half, 121, basin_radius, basin_depth)
-    (folder / "basin.xml").write_text(
-        heightfield_scene(
-            "basin",
-            f"A rotationally symmetric bowl, {2 * basin_radius:g} across and {basin_depth:g} deep.",
-            basin,
-            basin_half,
-            1.0,
-            tiles=12,
-        )
-    )
+    bowl = f"A rotationally symmetric bowl, {2 * basin_radius:g} across and {basin_depth:g} deep."
+    write_heightfield(folder, "basin", bowl, basin, basin_half, tiles=12)
     SceneInfo(
         description="Bowl 20 across, 2 deep; the sphere starts at the bottom.",
         layout="basin",
         starts=[(0.0, 0.0)],
         centre=(0.0, 0.0),
-        recommended={
-            "sensors": {"kind": "axis"},
-            "controller": {"rule": "homeokinetic", "eps_c": 0.1},
-        },
+        recommended=recommended("axis", "homeokinetic", eps_c=0.1),
         recommended_why="the paper's Fig. 3: with eps_C 0.1 the sphere circles in the bowl "
         "more often than at the default 0.03",
     ).write(folder / "basin.json")
 
     hills_half, period, amplitude = 20.0, 10.0, 0.2
     hills = wells_heights(hills_half, 161, period, amplitude)
-    (folder / "hills.xml").write_text(
-        heightfield_scene(
-            "hills",
-            f"A landscape of {round(2 * hills_half / period) ** 2} wells, one every {period:g}.",
-            hills,
-            hills_half,
-            1.0,
-            tiles=16,
-        )
-    )
+    landscape = f"A landscape of {round(2 * hills_half / period) ** 2} wells, one every {period:g}."
+    write_heightfield(folder, "hills", landscape, hills, hills_half, tiles=16)
     SceneInfo(
         description="Egg-box landscape of 16 wells, 0.8 deep from hill tops, 0.4 from saddles.",
         layout="hills",
         starts=[(period / 2, period / 2)],
         wells=well_centres(hills_half, period),
         well_radius=period / 4,
-        recommended={
-            "sensors": {"kind": "axis"},
-            "controller": {"rule": "homeokinetic", "eps_c": 0.1, "eps_a": 0.02},
-        },
+        recommended=recommended("axis", "homeokinetic", eps_c=0.1, eps_a=0.02),
         recommended_why="the abstract: with eps_C 0.1 and eps_A 0.02, 8 of 10 seeds leave "
         "their first well, 2 of 5 at the defaults",
     ).write(folder / "hills.json")
@@ -326,7 +317,7 @@ def write_scenes(folder: Path = SCENES_DIR) -> None:
         centre=(0.0, 0.0),
         corridor_radius=10.0,
         corridor_width=2.0,
-        recommended={"sensors": {"kind": "ir"}, "controller": {"rule": "invertmotornstep"}},
+        recommended=recommended("ir", "invertmotornstep"),
         recommended_why="the paper's Fig. 5: IR sensors with the authors' InvertMotorNStep "
         "go round about 11 laps in a row, with the paper's rule about 6",
     ).write(folder / "corridor.json")
