@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
-from .rule import Rule, RuleIO, RuleMatrix
+from .rule import Frozen, Rule, RuleIO, RuleMatrix
 
 Array = NDArray[np.float64]
 
@@ -61,10 +61,7 @@ class DepConfig(BaseModel):
     rule: Literal["dep"] = Field(
         default="dep", description="DEP: differential extrinsic plasticity (PNAS 2015)."
     )
-    frozen: bool = Field(
-        default=False,
-        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
-    )
+    frozen: Frozen = False
     kappa: float = Field(
         default=5.0,
         ge=0.0,

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import ControllerArrays
-from .rule import Rule, RuleIO
+from .rule import Frozen, Rule, RuleIO
 
 Array = NDArray[np.float64]
 
@@ -71,10 +71,7 @@ class HomeokineticConfig(BaseModel):
     rule: Literal["homeokinetic"] = Field(
         default="homeokinetic", description="The paper's rule: gradient descent on E."
     )
-    frozen: bool = Field(
-        default=False,
-        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
-    )
+    frozen: Frozen = False
     # 0.03: with the authors' physics, 0.1 keeps re-steering an IR sphere (straightness 0.53
     # in free space, 3 laps in the corridor); 0.03 lets it commit (0.80, 7 laps). DESIGN.md.
     eps_c: float = Field(

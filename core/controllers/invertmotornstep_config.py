@@ -8,6 +8,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from .invertmotornstep_maths import EPS_A_MAX, EPS_C_MAX
+from .rule import Frozen
 
 
 class InvertMotorNStepConfig(BaseModel):
@@ -16,10 +17,7 @@ class InvertMotorNStepConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
     rule: Literal["invertmotornstep"] = "invertmotornstep"
-    frozen: bool = Field(
-        default=False,
-        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
-    )
+    frozen: Frozen = False
     steps: int = Field(
         default=1, ge=1, le=10, description="Past steps whose controller updates are summed."
     )

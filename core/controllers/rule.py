@@ -10,15 +10,20 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Annotated, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from .arrays import ControllerArrays
 
 Array = NDArray[np.float64]
+# Every learning rule's config field ``frozen`` (its frozen twin's switch), declared once.
+Frozen = Annotated[
+    bool,
+    Field(description="Learning off: C, H, A, B stay as they are (eps 0), the null control."),
+]
 
 
 class Controller(Protocol):

@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
-from .rule import Rule, RuleIO, RuleMatrix
+from .rule import Frozen, Rule, RuleIO, RuleMatrix
 
 Array = NDArray[np.float64]
 
@@ -77,10 +77,7 @@ class SoxConfig(BaseModel):
     rule: Literal["sox"] = Field(
         default="sox", description="Sox: homeokinesis with a sensor branch and L's pseudo-inverse."
     )
-    frozen: bool = Field(
-        default=False,
-        description="Learning off: C, H, A, B stay as they are (eps 0), the null control.",
-    )
+    frozen: Frozen = False
     eps_c: float = Field(default=0.1, ge=0.0, le=5.0, description="Controller learning rate.")
     eps_a: float = Field(default=0.1, ge=0.0, le=5.0, description="Model learning rate.")
     sense: float = Field(
