@@ -192,7 +192,7 @@ def draw(path: Path, results: Results) -> None:
             axis.tick_params(labelsize=7)
     title = (
         "Sensitivity around the headline parameter set (the paper's rule at its defaults; "
-        "dotted: the headline value), means over seeds",
+        "dotted: the headline value), means over seeds"
     )
     finish_figure(figure, path, dpi=80, title=title)
 

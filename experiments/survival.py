@@ -63,7 +63,7 @@ def draw_survival(path: Path, results: Results) -> bool:
     first.legend(fontsize=7, loc="lower left")
     title = (
         "Free space, axis sensors: emergence over seeds (a seed that never emerged is "
-        "censored at its run's end)",
+        "censored at its run's end)"
     )
     finish_figure(figure, path, dpi=85, title=title)
     return True
