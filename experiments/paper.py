@@ -1,7 +1,9 @@
 """The paper's experiments, each declared once: its world, settings, claim, figures and judge.
 
-Adding an experiment is one more ``Experiment(...)`` in ``EXPERIMENTS``; running it
-(reproduce.py) and reporting it (report.py) read everything from here.
+Adding an experiment is one more ``headline(Case(...), ...)`` in ``EXPERIMENTS``: its name,
+figure, title, world and sensors as one row, then its duration, claim, judge and figures; the
+headline settings and the quick run's length come from ``headline``. Running it (reproduce.py)
+and reporting it (report.py) read everything from here.
 """
 
 from __future__ import annotations
