@@ -359,6 +359,13 @@ class SessionConfig(_Model):
     physics_dt: float = Field(
         default=0.01, ge=0.001, le=0.02, description="Physics step (LpzRobots: 0.01 s)."
     )
+    physics_substeps: int = Field(
+        default=1,
+        ge=1,
+        le=16,
+        description="MuJoCo steps per physics step, servo forces held (1: as before; 4 cuts "
+        "the step error of fast masses in a spinning shell, which ODE's LpzRobots lacks).",
+    )
     control_every: int = Field(
         default=1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz)."
     )

@@ -3,8 +3,11 @@
 Both spheres driven by SineController's script, y_i = A sin(2 pi k / N + i pi / 2), on the
 plane from rest; speed from 10 to 40 s. At A = 0.5, N = 25 (4 Hz) the default contact rolls
 at about half LpzRobots' speed; ODE's linear contact spring (2000 N/m, 25 N s/m) on ours
-brings it within 20 %. The resting sink is LpzRobots' too. (A = 1 at N = 25 to 100 is still
-at 0.5 to 0.8 of theirs with the spring: docs/lpzrobots.md.)
+brings it within 20 %. The resting sink is LpzRobots' too. At A = 1, N = 50 the masses run
+fast along the axes of a spinning shell, and MuJoCo's 0.01 s step (the sliders' Coriolis
+forces explicit) loses a fifth of the speed; four substeps with the servo's force held bring
+it within 20 % of theirs. (A = 1 at N = 25 and 100 is still at 0.66 and 0.51 of theirs with
+both: docs/lpzrobots.md.)
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from letitroll.experiments.lpz_open_loop import OPEN_LOOP_SPEEDS, RESTING_CENTRE
 
 SPRING = {"contact_stiffness": 2000.0, "contact_damping": 25.0}
 HARD_FRICTION = {"cone": "elliptic", "impratio": 100.0}
+SUBSTEPS = {"physics_substeps": 4}
 SECONDS, SKIP, DT = 40.0, 10.0, 0.01
 
 
@@ -64,3 +68,11 @@ def test_the_contact_spring_matches_lpzrobots_at_a_fast_drive() -> None:
 def test_the_contact_spring_sinks_the_resting_sphere_as_ode_does() -> None:
     rows = open_loop_run(0.0, 25, SPRING, HARD_FRICTION)
     assert rows[-1, 3] == pytest.approx(RESTING_CENTRE_HEIGHT, abs=0.002)
+
+
+def test_substeps_bring_the_strong_drive_to_lpzrobots_speed() -> None:
+    theirs = OPEN_LOOP_SPEEDS[(1.0, 50)]
+    substepped = speed(open_loop_run(1.0, 50, SPRING, {**HARD_FRICTION, **SUBSTEPS}))
+    one_step = speed(open_loop_run(1.0, 50, SPRING, HARD_FRICTION))
+    assert substepped == pytest.approx(theirs, rel=0.2)
+    assert one_step < 0.85 * theirs  # the step error the substeps remove, so the test can fail

@@ -55,6 +55,7 @@ SESSION_CASES: dict[str, Any] = {
     "physics_dt": 0.005,
     "impratio": 10.0,
     "cone": "elliptic",
+    "physics_substeps": 4,
 }
 
 

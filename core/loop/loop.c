@@ -3,8 +3,8 @@
  *
  * One control step: mj_step1 (kinematics and collisions of the present state), then per robot
  * the yaw damping, the sensors, the noise and the rule's step, then the servo forces and
- * mj_step2, then physics_per_control - 1 more physics steps with fresh servo forces. Nothing
- * here allocates: every buffer belongs to the caller (loop.h). */
+ * mj_step2 (and its substeps), then physics_per_control - 1 more physics steps with fresh servo
+ * forces. Nothing here allocates: every buffer belongs to the caller (loop.h). */
 #include "loop.h"
 
 #include <math.h>
@@ -72,6 +72,16 @@ static void drive_servos(mjData* d, const ltrLoop* loop) {
       d->ctrl[body->ctrl_adr[k]] = force;
     }
   }
+}
+
+/* One physics step after mj_step1 and the servo forces: mj_step2, then the MuJoCo substeps
+ * that make up physics_dt (SessionConfig.physics_substeps sets the model's timestep to
+ * physics_dt / substeps) with the servo forces held, as LpzRobots' servo holds its force for
+ * its 0.01 s step. One substep (the default) is mj_step2 alone, bit for bit as before. */
+static void integrate(const mjModel* m, mjData* d, const ltrPhysics* p) {
+  mj_step2(m, d);
+  const int substeps = (int)lround(p->physics_dt / m->opt.timestep);
+  for (int k = 1; k < substeps; k++) mj_step(m, d);
 }
 
 /* LpzRobots' damping of spin about the vertical: a torque -gain w_z while |w_z| exceeds the
@@ -252,12 +262,12 @@ int ltr_run(const mjModel* m, mjData* d, ltrLoop* loop, int n_steps) {
     const int per_control = loop->physics.physics_per_control;
     drive_servos(d, loop);
     log_inputs(m, d, loop, (long long)step * per_control);
-    mj_step2(m, d);
+    integrate(m, d, &loop->physics);
     for (int k = 1; k < per_control; k++) {
       mj_step1(m, d);
       drive_servos(d, loop);
       log_inputs(m, d, loop, (long long)step * per_control + k);
-      mj_step2(m, d);
+      integrate(m, d, &loop->physics);
     }
     loop->step_count++;
     loop->steps_done++;
@@ -292,7 +302,7 @@ void ltr_replay(const mjModel* m, mjData* d, ltrLoop* loop, const double* target
     for (int k = 0; k < loop->physics.physics_per_control; k++) {
       mj_step1(m, d);
       drive_servos(d, loop);
-      mj_step2(m, d);
+      integrate(m, d, &loop->physics);
     }
   }
 }

@@ -70,7 +70,9 @@ CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCon
 
 def configure_physics(spec: mujoco.MjSpec, config: SessionConfig) -> None:
     """Physics options the robot relies on, whatever the scene file says."""
-    spec.option.timestep = config.physics_dt
+    # MuJoCo integrates the sliders in the shell's rotating frame, their Coriolis forces
+    # explicit: substeps shrink that error while the servo keeps its physics_dt.
+    spec.option.timestep = config.physics_dt / config.physics_substeps
     # Semi-implicit Euler: the servos are explicit PID forces (core/loop/servo.py) and no joint
     # has damping, so implicitfast would integrate the same motion at 6 % more per step.
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER

@@ -36,6 +36,7 @@ PERIODS = (25, 50, 100, 200, 400)
 SECONDS = 40.0
 SKIP = 10.0  # the first seconds are the spin-up; speeds are read after it
 LOG_DT = 0.1
+CONTROL_DT = 0.01  # LpzRobots' step; the periods N count steps of it
 YAW_GAIN, YAW_THRESHOLD = 0.04, 0.2  # as the closed loop (RobotConfig defaults)
 
 
@@ -66,27 +67,30 @@ def ours(
     seconds: float,
     changes: dict[str, float],
     world: dict[str, float | str] | None = None,
+    dt: float = CONTROL_DT,
 ) -> np.ndarray:
-    """Our sphere's state log under the sine drive, the columns of sphere_corridor's."""
-    config = SessionConfig(scene="plane", physics_dt=0.01, control_every=1, **(world or {}))
+    """Our sphere's state log under the sine drive, the columns of sphere_corridor's; at a
+    physics step ``dt`` other than 0.01 s the drive keeps its period in seconds."""
+    config = SessionConfig(scene="plane", physics_dt=dt, control_every=1, **(world or {}))
     config.robot = config.robot.model_copy(update=changes)
     session = Session(config)
     robot = config.robot
-    steps = round(seconds / 0.01)
-    targets = sine_targets(amplitude, period, steps) * robot.travel * robot.motor_sign
+    steps = round(seconds / dt)
+    targets = sine_targets(amplitude, period * CONTROL_DT / dt, steps)
+    targets *= robot.travel * robot.motor_sign
     data = session.data
     body = int(session.world.body_ids[0])
     qvel = int(session.world.qvel_adr[0])
     qpos = int(session.world.qpos_adr[0])
     sliders = session.world.slider_qpos[0]
-    every = round(LOG_DT / 0.01)
+    every = round(LOG_DT / dt)
     rows = []
     for step in range(steps + 1):
         if step % every == 0:
             w_body = data.qvel[qvel + 3 : qvel + 6]
             w_world = data.xmat[body].reshape(3, 3) @ w_body if step else np.zeros(3)
             rows.append(
-                [step * 0.01, *data.qpos[qpos : qpos + 3], *data.qvel[qvel : qvel + 3],
+                [step * dt, *data.qpos[qpos : qpos + 3], *data.qvel[qvel : qvel + 3],
                  *w_world, *(data.qpos[sliders] * robot.motor_sign)]
             )  # fmt: skip
         if step == steps:
@@ -98,16 +102,20 @@ def ours(
     return np.array(rows)
 
 
-def theirs(build: Path, amplitude: float, period: float, seconds: float) -> np.ndarray:
-    """LpzRobots' sphere (-robot era: shell 1, masses 1 at +-0.25) under the same drive."""
+def theirs(
+    build: Path, amplitude: float, period: float, seconds: float, dt: float = CONTROL_DT
+) -> np.ndarray:
+    """LpzRobots' sphere (-robot era: shell 1, masses 1 at +-0.25) under the same drive; at a
+    step ``dt`` other than 0.01 s the controller still runs every step, its period scaled."""
     folder = build / "src/ode_robots/simulations/sphere_corridor"
     env = dict(os.environ, LD_LIBRARY_PATH=str(build / "install/lib"))
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "state.log"
         command = [
             "./start_opt", "-nographics", "-simtime", str(math.ceil(seconds / 60)), "-r", "1",
-            "-threads", "1", "-set", "{realtimefactor=0}", "-plane", "-robot", "era",
-            "-ctrl", "sine", "-period", str(period), "-amplitude", str(amplitude),
+            "-threads", "1", "-set", f"{{realtimefactor=0 simstepsize={dt:g}}}", "-plane",
+            "-robot", "era", "-ctrl", "sine", "-period", f"{period * CONTROL_DT / dt:g}",
+            "-amplitude", str(amplitude),
             "-statelog", str(log), "-logdt", str(LOG_DT),
         ]  # fmt: skip
         subprocess.run(command, cwd=folder, env=env, check=True, capture_output=True)
@@ -127,21 +135,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--peer", type=Path, help="LpzRobots build folder")
     parser.add_argument("--seconds", type=float, default=SECONDS)
+    parser.add_argument(
+        "--dt", type=float, default=CONTROL_DT, help="physics step of both (s); drive in seconds"
+    )
     parser.add_argument("--set", action="append", default=[], help="robot field=value of ours")
     parser.add_argument("--world", action="append", default=[], help="session field=value")
     args = parser.parse_args()
     changes = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
     world = {k: number_or_word(v) for k, v in (item.split("=", 1) for item in args.world)}
     config = SessionConfig().robot.model_copy(update=changes)
-    print(f"# open loop, plane, {args.seconds:g} s, read after {SKIP:g} s; ours {changes} {world}")
+    print(
+        f"# open loop, plane, {args.seconds:g} s, step {args.dt:g} s, read after {SKIP:g} s;"
+        f" ours {changes} {world}"
+    )
     print("A     N    ours d/s  swing  slip   | theirs d/s swing  slip   | ours/theirs")
     for amplitude in AMPLITUDES:
         for period in PERIODS:
-            a = summary(ours(amplitude, period, args.seconds, changes, world), config.travel, 0.5)
+            state = ours(amplitude, period, args.seconds, changes, world, args.dt)
+            a = summary(state, config.travel, 0.5)
             line = f"{amplitude:<5g} {period:<4d} {a['speed']:8.2f}  {a['swing']:5.2f}"
             line += f"  {a['slip']:5.2f}"
             if args.peer:
-                b = summary(theirs(args.peer, amplitude, period, args.seconds), 0.25, 0.5)
+                b = summary(theirs(args.peer, amplitude, period, args.seconds, args.dt), 0.25, 0.5)
                 line += f"  | {b['speed']:8.2f}  {b['swing']:5.2f}  {b['slip']:5.2f}"
                 line += f"  | {a['speed'] / b['speed']:5.2f}"
             print(line, flush=True)
