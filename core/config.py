@@ -188,7 +188,8 @@ class RobotConfig(_Model):
         default=0.0,
         ge=0.0,
         le=10000.0,
-        description="Damper beside contact_stiffness, N s/m (LpzRobots: 25); only with it.",
+        description="Damper beside contact_stiffness, N s/m; only with it. LpzRobots: 25, "
+        "which ODE's implicit 0.01 s step makes 45 (25 + 0.01 s x 2000 N/m).",
     )
     yaw_damping: float = Field(
         default=0.04,

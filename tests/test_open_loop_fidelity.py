@@ -6,8 +6,9 @@ at about half LpzRobots' speed; ODE's linear contact spring (2000 N/m, 25 N s/m)
 brings it within 20 %. The resting sink is LpzRobots' too. At A = 1, N = 50 the masses run
 fast along the axes of a spinning shell, and MuJoCo's 0.01 s step (the sliders' Coriolis
 forces explicit) loses a fifth of the speed; four substeps with the servo's force held bring
-it within 20 % of theirs. (A = 1 at N = 25 and 100 is still at 0.66 and 0.51 of theirs with
-both: docs/lpzrobots.md.)
+it within 20 % of theirs. ODE's contact spring is integrated implicitly, which at 0.01 s adds
+0.01 s x 2000 N/m = 20 N s/m to its 25: with 45 N s/m and the substeps, A = 1, N = 25 is
+within 20 % too. (A = 1, N = 100 is still at half of theirs: docs/lpzrobots.md.)
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from letitroll.experiments.lpz_open_loop import OPEN_LOOP_SPEEDS, RESTING_CENTRE
 SPRING = {"contact_stiffness": 2000.0, "contact_damping": 25.0}
 HARD_FRICTION = {"cone": "elliptic", "impratio": 100.0}
 SUBSTEPS = {"physics_substeps": 4}
+ODE_STEP_SPRING = {"contact_stiffness": 2000.0, "contact_damping": 45.0}  # 25 + 0.01 x 2000
 SECONDS, SKIP, DT = 40.0, 10.0, 0.01
 
 
@@ -76,3 +78,11 @@ def test_substeps_bring_the_strong_drive_to_lpzrobots_speed() -> None:
     one_step = speed(open_loop_run(1.0, 50, SPRING, HARD_FRICTION))
     assert substepped == pytest.approx(theirs, rel=0.2)
     assert one_step < 0.85 * theirs  # the step error the substeps remove, so the test can fail
+
+
+def test_odes_step_damping_brings_the_fastest_strong_drive_to_lpzrobots_speed() -> None:
+    theirs = OPEN_LOOP_SPEEDS[(1.0, 25)]
+    ode_step = speed(open_loop_run(1.0, 25, ODE_STEP_SPRING, {**HARD_FRICTION, **SUBSTEPS}))
+    spring_alone = speed(open_loop_run(1.0, 25, SPRING, {**HARD_FRICTION, **SUBSTEPS}))
+    assert ode_step == pytest.approx(theirs, rel=0.2)
+    assert spring_alone < 0.75 * theirs  # the damping ODE's step adds, so the test can fail
