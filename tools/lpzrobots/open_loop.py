@@ -109,11 +109,14 @@ def theirs(
     step ``dt`` other than 0.01 s the controller still runs every step, its period scaled."""
     folder = build / "src/ode_robots/simulations/sphere_corridor"
     env = dict(os.environ, LD_LIBRARY_PATH=str(build / "install/lib"))
+    # -set reads values as floats: 0.01 is set only when asked, so the default run is as before
+    step = "" if dt == CONTROL_DT else f" simstepsize={dt:g}"
+    settings = f"{{realtimefactor=0{step}}}"
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "state.log"
         command = [
             "./start_opt", "-nographics", "-simtime", str(math.ceil(seconds / 60)), "-r", "1",
-            "-threads", "1", "-set", f"{{realtimefactor=0 simstepsize={dt:g}}}", "-plane",
+            "-threads", "1", "-set", settings, "-plane",
             "-robot", "era", "-ctrl", "sine", "-period", f"{period * CONTROL_DT / dt:g}",
             "-amplitude", str(amplitude),
             "-statelog", str(log), "-logdt", str(LOG_DT),

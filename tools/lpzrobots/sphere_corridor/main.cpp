@@ -41,6 +41,10 @@
  *   -poslog FILE      write the sphere's centre every -logdt simulated seconds
  *   -statelog FILE    write its full state every -logdt simulated seconds (below)
  *   -logdt S          interval of the logs (default 0.1)
+ *   -massinfo         print each body of the robot as ODE holds it, at the start: one line
+ *                     "body I mass M inertia IXX IYY IZZ IXY IXZ IYZ" (kg, kg m^2; body 0 the
+ *                     shell, then the three masses), so inertias are read from the running
+ *                     simulator rather than its source
  *
  * Everything else is LpzRobots' default: sphere diameter 1 (the length unit; so letitroll's
  * diameters), physics step 0.01 s, the controller stepped every physics step, gravity -9.81.
@@ -130,6 +134,7 @@ struct Options {
   double log_dt = 0.1;
   const char* pose_log = 0;
   const char* state_log = 0;
+  bool mass_info = false;
 };
 
 const double inner_face = 9.0, outer_face = 11.0;  // sphere diameters
@@ -177,6 +182,7 @@ class CorridorSim : public Simulation {
     global.configs.push_back(controller);
     global.configs.push_back(sphere);
 
+    if (options.mass_info) print_masses();
     log = open_log(options.pose_log, "t x y z (s, sphere diameters)");
     state = open_log(options.state_log,
                      "t x y z vx vy vz wx wy wz p1 p2 p3 (s, diameters, rad/s; world frame)");
@@ -203,7 +209,7 @@ class CorridorSim : public Simulation {
            "                   -ctrl default|era|sox|dep|sine  -cinit X  -frozen  -param K=V\n"
            "                   -period N  -amplitude A\n"
            "                   -noise X  -noisekind white|colour  -corners N  -plane\n"
-           "                   -poslog FILE  -statelog FILE  -logdt S"
+           "                   -poslog FILE  -statelog FILE  -logdt S  -massinfo"
            "  (see the header of main.cpp)\n");
   }
 
@@ -257,6 +263,18 @@ class CorridorSim : public Simulation {
           fprintf(stderr, "sphere_corridor: InvertMotorNStep has no parameter %s\n", p.key);
     }
     return controller;
+  }
+
+  // The robot's bodies as ODE holds them (dBodyGetMass), for -massinfo.
+  void print_masses() const {
+    int index = 0;
+    for (Primitive* primitive : sphere->getAllPrimitives()) {
+      if (!primitive || !primitive->getBody()) continue;
+      dMass mass;
+      dBodyGetMass(primitive->getBody(), &mass);
+      printf("body %d mass %g inertia %g %g %g %g %g %g\n", index++, mass.mass, mass.I[0],
+             mass.I[5], mass.I[10], mass.I[1], mass.I[2], mass.I[6]);
+    }
   }
 
   static FILE* open_log(const char* path, const char* columns) {
@@ -370,6 +388,7 @@ int main(int argc, char** argv) {
   options.pose_log = value_of(argc, argv, "-poslog");
   options.state_log = value_of(argc, argv, "-statelog");
   options.walls = !has_flag(argc, argv, "-plane");
+  options.mass_info = has_flag(argc, argv, "-massinfo");
 
   CorridorSim sim(options);
   sim.setCaption(options.walls ? "letitroll: sphere in the circular corridor"
