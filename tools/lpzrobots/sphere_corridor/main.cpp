@@ -45,6 +45,16 @@
  *                     "body I mass M inertia IXX IYY IZZ IXY IXZ IYZ" (kg, kg m^2; body 0 the
  *                     shell, then the three masses), so inertias are read from the running
  *                     simulator rather than its source
+ *   -axislog FILE     write, every -logdt, how far each mass is off its slider's axis (the
+ *                     line through the shell's centre along the body axis; ODE's joints are
+ *                     soft, ERP 0.3, CFM 1e-4): "t d1 d2 d3" in sphere diameters
+ *   -contactlift F    make the shell's contacts with the ground plane here, as LpzRobots
+ *                     does (same substances, spring and friction), but F x the overlap above
+ *                     ODE's point (the sphere's lowest point, centre minus radius): 0.5 puts
+ *                     them at the middle of the overlap, where MuJoCo does, and 0 gives
+ *                     LpzRobots' own contacts bit for bit; a test of the friction's lever
+ *   -contactslip S    with -contactlift: ODE's force-dependent slip of those contacts, m/s per
+ *                     N (LpzRobots: 0.02, the two substances' 0.01; 0 turns it off)
  *
  * Everything else is LpzRobots' default: sphere diameter 1 (the length unit; so letitroll's
  * diameters), physics step 0.01 s, the controller stepped every physics step, gravity -9.81.
@@ -135,6 +145,57 @@ struct Options {
   const char* pose_log = 0;
   const char* state_log = 0;
   bool mass_info = false;
+  const char* axis_log = 0;
+  double contact_lift = -1;  // unset: LpzRobots' own ground contacts
+  double contact_slip = -1;  // unset: the substances' own
+};
+
+// The robot with -contactlift: its shell's ground contacts made here, `lift` x the overlap
+// above ODE's contact point.
+class LiftedContactSphere : public Sphererobot3Masses {
+ public:
+  LiftedContactSphere(const OdeHandle& odeHandle, const OsgHandle& osgHandle,
+                      const Sphererobot3MassesConf& conf, double step, double lift,
+                      double slip)
+      : Sphererobot3Masses(odeHandle, osgHandle, conf, "Sphere", 0.3),
+        step(step), lift(lift), slip(slip) {}
+
+  bool collisionCallback(void* data, dGeomID o1, dGeomID o2) override {
+    const dGeomID mine = (dGeomID)odeHandle.space;
+    if (o1 != mine && o2 != mine) return false;
+    const dGeomID other = o1 == mine ? o2 : o1;
+    if (dGeomGetClass(other) != dPlaneClass) return false;  // walls: LpzRobots' own callback
+    dSpaceCollide2(o1, o2, this, &LiftedContactSphere::contacts);
+    return true;
+  }
+
+ private:
+  static void contacts(void* data, dGeomID o1, dGeomID o2) {
+    LiftedContactSphere* me = static_cast<LiftedContactSphere*>(data);
+    Primitive* p1 = dynamic_cast<Primitive*>((Primitive*)dGeomGetData(o1));
+    Primitive* p2 = dynamic_cast<Primitive*>((Primitive*)dGeomGetData(o2));
+    if (!p1 || !p2) return;
+    const int most = 8;
+    dContact contact[most];
+    const int n = dCollide(o1, o2, most, &contact[0].geom, sizeof(dContact));
+    if (n <= 0) return;
+    dSurfaceParameters surface;
+    Substance::getSurfaceParams(surface, p1->substance, p2->substance, me->step);
+    if (me->slip >= 0) {
+      surface.slip1 = surface.slip2 = me->slip;
+      surface.mode &= ~(dContactSlip1 | dContactSlip2);
+      if (me->slip > 0) surface.mode |= dContactSlip1 | dContactSlip2;
+    }
+    for (int i = 0; i < n; i++) {
+      contact[i].surface = surface;
+      contact[i].geom.pos[2] += me->lift * contact[i].geom.depth;  // the ground: z = 0
+      dJointID joint = dJointCreateContact(me->odeHandle.world, me->odeHandle.jointGroup,
+                                           &contact[i]);
+      dJointAttach(joint, dGeomGetBody(contact[i].geom.g1), dGeomGetBody(contact[i].geom.g2));
+    }
+  }
+
+  double step, lift, slip;
 };
 
 const double inner_face = 9.0, outer_face = 11.0;  // sphere diameters
@@ -168,8 +229,11 @@ class CorridorSim : public Simulation {
       conf.irCharacter = ir_exponent;
       conf.irSensorTempl = new ClonedIRSensor(ir_exponent);
     }
-    sphere = new Sphererobot3Masses(odeHandle, osgHandle.changeColor(Color(0, 0, 0.45)), conf,
-                                    "Sphere", 0.3);
+    const OsgHandle look = osgHandle.changeColor(Color(0, 0, 0.45));
+    sphere = options.contact_lift >= 0
+                 ? new LiftedContactSphere(odeHandle, look, conf, global.odeConfig.simStepSize,
+                                           options.contact_lift, options.contact_slip)
+                 : new Sphererobot3Masses(odeHandle, look, conf, "Sphere", 0.3);
     sphere->place(Pos(options.walls ? (inner_face + outer_face) / 2 : 0, 0, 0));
 
     AbstractController* controller = make_controller();
@@ -186,13 +250,14 @@ class CorridorSim : public Simulation {
     log = open_log(options.pose_log, "t x y z (s, sphere diameters)");
     state = open_log(options.state_log,
                      "t x y z vx vy vz wx wy wz p1 p2 p3 (s, diameters, rad/s; world frame)");
+    axes = open_log(options.axis_log, "t d1 d2 d3 (s; masses' distance off their axes, diameters)");
     write_logs(0.0);
     next_log = options.log_dt;
   }
 
   void addCallback(GlobalData& global, bool draw, bool pause, bool control) override {
     // t accumulates 0.01 steps: allow for the rounding when comparing with the next log time
-    if ((log || state) && global.time >= next_log - 1e-9) {
+    if ((log || state || axes) && global.time >= next_log - 1e-9) {
       write_logs(global.time);
       next_log += options.log_dt;
     }
@@ -201,7 +266,8 @@ class CorridorSim : public Simulation {
   void end(GlobalData& global) override {
     if (log) fclose(log);
     if (state) fclose(state);
-    log = state = 0;
+    if (axes) fclose(axes);
+    log = state = axes = 0;
   }
 
   void usage() const override {
@@ -210,6 +276,7 @@ class CorridorSim : public Simulation {
            "                   -period N  -amplitude A\n"
            "                   -noise X  -noisekind white|colour  -corners N  -plane\n"
            "                   -poslog FILE  -statelog FILE  -logdt S  -massinfo"
+           "  -axislog FILE  -contactlift F  -contactslip S"
            "  (see the header of main.cpp)\n");
   }
 
@@ -288,7 +355,26 @@ class CorridorSim : public Simulation {
     return file;
   }
 
+  // Each mass's distance from its slider's axis, for -axislog (body axis k is column k of R).
+  void write_axis_log(double t) {
+    const Primitives& parts = sphere->getAllPrimitives();
+    const dReal* c = dBodyGetPosition(parts[0]->getBody());
+    const dReal* R = dBodyGetRotation(parts[0]->getBody());
+    fprintf(axes, "%.2f", t);
+    for (int k = 0; k < 3; k++) {
+      const dReal* m = dBodyGetPosition(parts[k + 1]->getBody());
+      const double rel[3] = {m[0] - c[0], m[1] - c[1], m[2] - c[2]};
+      const double a[3] = {R[k], R[4 + k], R[8 + k]};
+      const double along = rel[0] * a[0] + rel[1] * a[1] + rel[2] * a[2];
+      double off = 0;
+      for (int i = 0; i < 3; i++) off += (rel[i] - along * a[i]) * (rel[i] - along * a[i]);
+      fprintf(axes, " %.3e", sqrt(off));
+    }
+    fprintf(axes, "\n");
+  }
+
   void write_logs(double t) {
+    if (axes) write_axis_log(t);
     const Position p = sphere->getPosition();
     if (log) fprintf(log, "%.2f %.6f %.6f %.6f\n", t, p.x, p.y, p.z);
     if (!state) return;
@@ -326,6 +412,7 @@ class CorridorSim : public Simulation {
   Sphererobot3Masses* sphere = 0;
   FILE* log = 0;
   FILE* state = 0;
+  FILE* axes = 0;
   double next_log = 0;
 };
 
@@ -389,6 +476,17 @@ int main(int argc, char** argv) {
   options.state_log = value_of(argc, argv, "-statelog");
   options.walls = !has_flag(argc, argv, "-plane");
   options.mass_info = has_flag(argc, argv, "-massinfo");
+  options.axis_log = value_of(argc, argv, "-axislog");
+  if ((v = value_of(argc, argv, "-contactlift"))) {
+    options.contact_lift = atof(v);
+    if (!(options.contact_lift >= 0 && options.contact_lift <= 1))
+      return fail("-contactlift takes a share of the overlap from 0 to 1, not ", v);
+  }
+  if ((v = value_of(argc, argv, "-contactslip"))) {
+    if (options.contact_lift < 0) return fail("-contactslip needs -contactlift", 0);
+    options.contact_slip = atof(v);
+    if (!(options.contact_slip >= 0)) return fail("-contactslip must be >= 0, not ", v);
+  }
 
   CorridorSim sim(options);
   sim.setCaption(options.walls ? "letitroll: sphere in the circular corridor"
