@@ -8,7 +8,10 @@ fast along the axes of a spinning shell, and MuJoCo's 0.01 s step (the sliders' 
 forces explicit) loses a fifth of the speed; four substeps with the servo's force held bring
 it within 20 % of theirs. ODE's contact spring is integrated implicitly, which at 0.01 s adds
 0.01 s x 2000 N/m = 20 N s/m to its 25: with 45 N s/m and the substeps, A = 1, N = 25 is
-within 20 % too. (A = 1, N = 100 is still at half of theirs: docs/lpzrobots.md.)
+within 20 % too. At A = 1, N = 100 LpzRobots' sphere leaves a third of the drive's rate for
+one circumference per period; what lets it is ODE's force-dependent slip (0.02 m/s per N):
+MuJoCo's elliptic friction at impratio 1 on the spring is as compliant (0.025 m/s per N), at
+impratio 100 it is rigid and the sphere stays slow (docs/lpzrobots.md).
 """
 
 from __future__ import annotations
@@ -26,17 +29,24 @@ SPRING = {"contact_stiffness": 2000.0, "contact_damping": 25.0}
 HARD_FRICTION = {"cone": "elliptic", "impratio": 100.0}
 SUBSTEPS = {"physics_substeps": 4}
 ODE_STEP_SPRING = {"contact_stiffness": 2000.0, "contact_damping": 45.0}  # 25 + 0.01 x 2000
+ODE_FRICTION = {"cone": "elliptic", "impratio": 1.0}  # as compliant as ODE's slip
 SECONDS, SKIP, DT = 40.0, 10.0, 0.01
 
 
-def open_loop_run(amplitude: float, period: int, robot: dict[str, Any], world: dict[str, Any]):
+def open_loop_run(
+    amplitude: float,
+    period: int,
+    robot: dict[str, Any],
+    world: dict[str, Any],
+    seconds: float = SECONDS,
+):
     """Centre positions (rows every 0.1 s) of ours under the sine drive, with yaw damping."""
     config = SessionConfig(scene="plane", physics_dt=DT, control_every=1, **world)
     config.robot = config.robot.model_copy(update=robot)
     session, r = Session(config), config.robot
     body, qvel = int(session.world.body_ids[0]), int(session.world.qvel_adr[0])
     qpos = int(session.world.qpos_adr[0])
-    steps = round(SECONDS / DT)
+    steps = round(seconds / DT)
     k, i = np.arange(steps)[:, None], np.arange(3)[None, :]
     targets = amplitude * np.sin(2 * np.pi * k / period + i * np.pi / 2) * r.travel * r.motor_sign
     rows = []
@@ -51,9 +61,9 @@ def open_loop_run(amplitude: float, period: int, robot: dict[str, Any], world: d
     return np.array(rows)
 
 
-def speed(rows: np.ndarray) -> float:
-    """Mean speed of the centre after SKIP, diameters (1 m) per second."""
-    keep = rows[rows[:, 0] >= SKIP - 1e-9]
+def speed(rows: np.ndarray, skip: float = SKIP) -> float:
+    """Mean speed of the centre after ``skip`` seconds, diameters (1 m) per second."""
+    keep = rows[rows[:, 0] >= skip - 1e-9]
     return float(np.sum(np.linalg.norm(np.diff(keep[:, 1:3], axis=0), axis=1))) / (
         keep[-1, 0] - keep[0, 0]
     )
@@ -86,3 +96,14 @@ def test_odes_step_damping_brings_the_fastest_strong_drive_to_lpzrobots_speed() 
     spring_alone = speed(open_loop_run(1.0, 25, SPRING, {**HARD_FRICTION, **SUBSTEPS}))
     assert ode_step == pytest.approx(theirs, rel=0.2)
     assert spring_alone < 0.75 * theirs  # the damping ODE's step adds, so the test can fail
+
+
+def test_odes_slip_lets_the_strong_slow_drive_lock_as_lpzrobots_does() -> None:
+    """LpzRobots' sphere locks at one circumference per period after 32 s (3.09 d/s); read
+    from 45 s, so the test does not hang on when the spin-up leaves the slow state."""
+    locked = np.pi  # one circumference (pi diameters) per period of 1 s (N = 100)
+    world = {**ODE_FRICTION, **SUBSTEPS}
+    slipping = speed(open_loop_run(1.0, 100, ODE_STEP_SPRING, world, 60.0), skip=45.0)
+    rigid = speed(open_loop_run(1.0, 100, ODE_STEP_SPRING, {**world, "impratio": 100.0}, 60.0))
+    assert slipping == pytest.approx(locked, rel=0.1)
+    assert rigid < 0.5 * locked  # a third of the drive's rate: the slip is what lets it go
