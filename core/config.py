@@ -182,7 +182,8 @@ class RobotConfig(_Model):
         le=100000.0,
         description="0: MuJoCo's impedance contact (solref, solimp above). Above 0: a linear "
         "spring of this many N/m under the shell, as ODE's ERP/CFM contact (LpzRobots: 2000); "
-        "use with cone elliptic, impratio 100, so friction stays hard.",
+        "use with cone elliptic: at impratio 1 its friction yields 0.025 m/s per N, as ODE's "
+        "force-dependent slip (0.02), at 100 it is rigid.",
     )
     contact_damping: float = Field(
         default=0.0,
