@@ -12,8 +12,10 @@ slider's place, in travels), and the slip (1 - |v| / (|w| r) while rolling).
 
 BUILD is the folder tools/lpzrobots/build printed; ``--set`` changes a robot field of ours
 (e.g. ``--set contact_timeconst=0.02``), ``--world`` a session field (``--world cone=elliptic``)
-to test one difference at a time. LpzRobots' contact spring: ``--set contact_stiffness=2000
---set contact_damping=25 --world cone=elliptic --world impratio=100``.
+to test one difference at a time; ``--dt`` runs both simulators at another physics step.
+Ours as LpzRobots' (all ten points within 20 %, docs/lpzrobots.md): ``--set
+contact_stiffness=2000 --set contact_damping=45 --world cone=elliptic --world
+physics_substeps=4``.
 """
 
 from __future__ import annotations
