@@ -182,13 +182,15 @@ class RobotConfig(_Model):
         le=100000.0,
         description="0: MuJoCo's impedance contact (solref, solimp above). Above 0: a linear "
         "spring of this many N/m under the shell, as ODE's ERP/CFM contact (LpzRobots: 2000); "
-        "use with cone elliptic, impratio 100, so friction stays hard.",
+        "use with cone elliptic: at impratio 1 its friction yields 0.025 m/s per N, as ODE's "
+        "force-dependent slip (0.02), at 100 it is rigid.",
     )
     contact_damping: float = Field(
         default=0.0,
         ge=0.0,
         le=10000.0,
-        description="Damper beside contact_stiffness, N s/m (LpzRobots: 25); only with it.",
+        description="Damper beside contact_stiffness, N s/m; only with it. LpzRobots: 25, "
+        "which ODE's implicit 0.01 s step makes 45 (25 + 0.01 s x 2000 N/m).",
     )
     yaw_damping: float = Field(
         default=0.04,
@@ -358,6 +360,13 @@ class SessionConfig(_Model):
     )
     physics_dt: float = Field(
         default=0.01, ge=0.001, le=0.02, description="Physics step (LpzRobots: 0.01 s)."
+    )
+    physics_substeps: int = Field(
+        default=1,
+        ge=1,
+        le=16,
+        description="MuJoCo steps per physics step, servo forces held (1: as before; 4 cuts "
+        "the step error of fast masses in a spinning shell, which ODE's LpzRobots lacks).",
     )
     control_every: int = Field(
         default=1, ge=1, le=20, description="Physics steps per control step (1: 100 Hz)."
