@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 from pydantic import ValidationError
 
-from ..core.config import N_MOTORS, ROBOT_PRESETS, SessionConfig
+from ..core.config import N_MOTORS, PRESET_SESSION_KEYS, ROBOT_PRESETS, SessionConfig
 from ..core.errors import first_error_line
 from ..core.scene_settings import describe_scene_settings, with_scene_settings
 from ..core.session.readout import Poses, Status
@@ -74,13 +74,15 @@ class Frame:
 
 def robot_preset_settings(settings: dict[str, object], preset: str) -> dict[str, object]:
     """A SessionConfig dump with another robot preset: the robot built anew from it, and the
-    sensor values any preset sets (the IR rays' inset, order, range, shape) left to it, so
-    that no value of the old era's robot carries over as if the user had set it."""
+    sensor and session values any preset sets (the IR rays' inset, order, range, shape; the
+    friction cone and substeps) left to it, so that no value of the old era's robot carries
+    over as if the user had set it."""
     preset_sensor_keys = {key for p in ROBOT_PRESETS.values() for key in p.get("sensors", {})}
     sensors = settings.get("sensors", {})
     assert isinstance(sensors, dict)
     kept = {key: value for key, value in sensors.items() if key not in preset_sensor_keys}
-    return settings | {"robot_preset": preset, "robot": {}, "sensors": kept}
+    own = {key: value for key, value in settings.items() if key not in PRESET_SESSION_KEYS}
+    return own | {"robot_preset": preset, "robot": {}, "sensors": kept}
 
 
 SCENE_FREE = ("scene", "seed", "robots", "robot_preset")  # chosen apart from the scene

@@ -35,7 +35,7 @@ SensorKind = Literal["axis", "ir", "axis+ir"]
 ServoKind = Literal["pid2007", "pid2005"]
 IrOrder = Literal["ours", "lpzrobots"]
 AxisReading = Literal["z_projection", "z_axis"]
-RobotPreset = Literal["lpzrobots", "paper2006"]
+RobotPreset = Literal["lpzrobots", "paper2006", "lpzrobots-ode"]
 SENSOR_KINDS: tuple[str, ...] = get_args(SensorKind)
 SENSOR_COUNTS: dict[str, int] = dict(zip(SENSOR_KINDS, (3, 6, 9), strict=True))
 N_MOTORS = 3  # one servo per internal mass
@@ -298,7 +298,20 @@ ROBOT_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         },
     },
 }
+# "lpzrobots-ode" is today's sphere with ODE's contact and step modelled as LpzRobots runs
+# them (docs/lpzrobots.md, "Open loop"): the substance spring 2000 N/m, its damper 25 N s/m
+# plus the 20 N s/m that ODE's implicit 0.01 s step adds, friction that yields as ODE's
+# force-dependent slip (elliptic cone at impratio 1: 0.025 m/s per N, theirs 0.02), and four
+# MuJoCo steps per 0.01 s step. Under the open-loop sine drive it rolls within 20 % of
+# LpzRobots' sphere at every point of the grid, where the default is at half of it under
+# fast, strong drives; a step costs about 2.4 times the default's. "session" values are laid
+# under the config's own top-level values.
+ROBOT_PRESETS["lpzrobots-ode"] = {
+    "robot": {"contact_stiffness": 2000.0, "contact_damping": 45.0},
+    "session": {"cone": "elliptic", "impratio": 1.0, "physics_substeps": 4},
+}
 ROBOT_PRESET_NAMES: tuple[str, ...] = tuple(ROBOT_PRESETS)
+PRESET_SESSION_KEYS = frozenset(k for p in ROBOT_PRESETS.values() for k in p.get("session", {}))
 
 
 def _with_robot_preset(data: Any) -> Any:
@@ -309,8 +322,10 @@ def _with_robot_preset(data: Any) -> Any:
     preset = ROBOT_PRESETS[data.get("robot_preset", "lpzrobots")]
     if not preset:
         return data
-    data = dict(data)
+    data = preset.get("session", {}) | dict(data)
     for part, values in preset.items():
+        if part == "session":
+            continue
         own = data.get(part, {})
         if isinstance(own, dict):  # a RobotConfig or SensorConfig given whole stays as it is
             data[part] = values | own  # (so does a field assigned on a built config)
@@ -386,8 +401,10 @@ class SessionConfig(_Model):
     robot_preset: RobotPreset = Field(
         default="lpzrobots",
         description="The sphere of an era of LpzRobots: lpzrobots (since 2007-08, the "
-        "defaults) or paper2006 (the paper's: 2005 servo, stops 1.1, friction 2, no yaw "
-        "damping, IR from the shell in LpzRobots' order); values set explicitly win.",
+        "defaults), paper2006 (the paper's: 2005 servo, stops 1.1, friction 2, no yaw "
+        "damping, IR from the shell in LpzRobots' order) or lpzrobots-ode (today's with "
+        "ODE's contact spring, its slip and 4 substeps: LpzRobots' open-loop speeds within "
+        "20 %, 2.4x the cost); values set explicitly win.",
     )
     robot: RobotConfig = Field(default_factory=RobotConfig)
     sensors: SensorConfig = Field(default_factory=SensorConfig)

@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from ..core.config import ROBOT_PRESET_NAMES
 from ..core.controllers.registry import controller_config
 from ..core.metrics import EMERGENCE_SPEED, Emergence, judge_emergence, window_times
 from .judges import key_measure, seed_measures
@@ -36,7 +35,15 @@ CONTROLLERS: tuple[tuple[str, str, dict[str, Any] | None, float | None], ...] = 
     ("set_a", "InvertMotorNStep set A", SET_A, SET_A_NOISE),
     ("set_b", "InvertMotorNStep set B", SET_B, None),
 )
-ERA_LABELS = {"lpzrobots": "today's sphere", "paper2006": "2006 sphere"}
+# The report's two eras, today's sphere first. The third robot preset, lpzrobots-ode (today's
+# sphere with ODE's contact and step modelled), is not an era: it costs 2.4 times as much per
+# step and the report was made without it; the Experiments tab and the command line run it.
+ERAS = ("lpzrobots", "paper2006")
+ERA_LABELS = {
+    "lpzrobots": "today's sphere",
+    "paper2006": "2006 sphere",
+    "lpzrobots-ode": "today's sphere with ODE's contact",
+}
 # Claims that compare two experiments, with the experiment compared against: the comparison
 # tests the judge's own headline measure per seed (judges.KEY_MEASURES: Fig. 4 the mean
 # net/path at Fig. 2's scale, Fig. 5 top the longest run of laps), which way the judge says.
@@ -213,7 +220,7 @@ def case_key(era: str, controller: str, experiment: str) -> str:
 
 def conditions() -> list[tuple[str, str]]:
     """(era, controller key) of every condition, today's sphere first."""
-    return [(era, key) for era in ROBOT_PRESET_NAMES for key, *_ in CONTROLLERS]
+    return [(era, key) for era in ERAS for key, *_ in CONTROLLERS]
 
 
 def _settings(experiment: Experiment, era: str, controller: str) -> dict[str, Any]:
@@ -437,7 +444,7 @@ def matrix_section(
             f"{'; '.join(holds) or 'none'}; fails under {'; '.join(fails) or 'none'}."
         )
     lines += ["", *summary_lines, ""]
-    eras = [era for era in ROBOT_PRESET_NAMES if any(c[0] == era for c in present)]
+    eras = [era for era in ERAS if any(c[0] == era for c in present)]
     counts = ", ".join(f"{ERA_LABELS[e]} {holds_by_era.get(e, 0)}" for e in eras)
     total = len(experiments) * len(CONTROLLERS)
     lines += [f"Claims that hold, of {total} (claim, controller) cells per era: {counts}."]

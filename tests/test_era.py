@@ -152,3 +152,16 @@ def test_a_2006_snapshot_from_before_the_axis_reading_resumes_as_saved():
     assert resumed.config.robot_preset == ERA
     np.testing.assert_array_equal(resumed.run(5.0).position, session.run(5.0).position)
     assert SessionConfig(robot_preset=ERA).sensors.axis_reading == "z_axis"
+
+
+def test_choosing_another_robot_in_the_lab_carries_no_value_of_the_old_one_over():
+    """The lab's Robot choice rebuilds from the session's settings: to and from the ODE
+    preset (whose cone, impratio and substeps sit at the config's top level) and the 2006
+    sphere, the result is the chosen preset's sphere as a fresh config has it."""
+    from letitroll.app.sim_thread import robot_preset_settings
+
+    for old, new in [("lpzrobots-ode", "lpzrobots"), ("lpzrobots", "lpzrobots-ode"),
+                     ("lpzrobots-ode", ERA), (ERA, "lpzrobots-ode")]:  # fmt: skip
+        settings = SessionConfig(robot_preset=old, seed=5).model_dump(mode="json")
+        chosen = SessionConfig.model_validate(robot_preset_settings(settings, new))
+        assert chosen == SessionConfig(robot_preset=new, seed=5), (old, new)

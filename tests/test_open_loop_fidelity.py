@@ -31,6 +31,25 @@ SUBSTEPS = {"physics_substeps": 4}
 ODE_STEP_SPRING = {"contact_stiffness": 2000.0, "contact_damping": 45.0}  # 25 + 0.01 x 2000
 ODE_FRICTION = {"cone": "elliptic", "impratio": 1.0}  # as compliant as ODE's slip
 SECONDS, SKIP, DT = 40.0, 10.0, 0.01
+ODE_PRESET = "lpzrobots-ode"  # all of the above: the robot preset the grid was measured with
+
+
+def test_the_ode_preset_is_the_setting_measured_against_lpzrobots() -> None:
+    """The preset lays the spring with ODE's step damping, ODE's friction and the substeps
+    under a config (docs/lpzrobots.md's grid); what a config sets itself wins."""
+    config = SessionConfig(robot_preset=ODE_PRESET)
+    robot = config.robot.model_dump()
+    assert {k: robot[k] for k in ODE_STEP_SPRING} == ODE_STEP_SPRING
+    assert (config.cone, config.impratio, config.physics_substeps) == ("elliptic", 1.0, 4)
+    own = SessionConfig.model_validate({"robot_preset": ODE_PRESET, "physics_substeps": 2})
+    assert own.physics_substeps == 2 and own.cone == "elliptic"
+    assert SessionConfig.model_validate(config.model_dump()) == config  # a snapshot's trip
+    today = SessionConfig()
+    assert (today.cone, today.physics_substeps, today.robot.contact_stiffness) == (
+        "pyramidal",
+        1,
+        0.0,
+    )  # the default sphere is unchanged
 
 
 def open_loop_run(
@@ -39,9 +58,12 @@ def open_loop_run(
     robot: dict[str, Any],
     world: dict[str, Any],
     seconds: float = SECONDS,
+    preset: str = "lpzrobots",
 ):
     """Centre positions (rows every 0.1 s) of ours under the sine drive, with yaw damping."""
-    config = SessionConfig(scene="plane", physics_dt=DT, control_every=1, **world)
+    config = SessionConfig(
+        scene="plane", physics_dt=DT, control_every=1, robot_preset=preset, **world
+    )
     config.robot = config.robot.model_copy(update=robot)
     session, r = Session(config), config.robot
     body, qvel = int(session.world.body_ids[0]), int(session.world.qvel_adr[0])
@@ -102,8 +124,7 @@ def test_odes_slip_lets_the_strong_slow_drive_lock_as_lpzrobots_does() -> None:
     """LpzRobots' sphere locks at one circumference per period after 32 s (3.09 d/s); read
     from 45 s, so the test does not hang on when the spin-up leaves the slow state."""
     locked = np.pi  # one circumference (pi diameters) per period of 1 s (N = 100)
-    world = {**ODE_FRICTION, **SUBSTEPS}
-    slipping = speed(open_loop_run(1.0, 100, ODE_STEP_SPRING, world, 60.0), skip=45.0)
-    rigid = speed(open_loop_run(1.0, 100, ODE_STEP_SPRING, {**world, "impratio": 100.0}, 60.0))
+    slipping = speed(open_loop_run(1.0, 100, {}, {}, 60.0, ODE_PRESET), skip=45.0)
+    rigid = speed(open_loop_run(1.0, 100, {}, {"impratio": 100.0}, 60.0, ODE_PRESET))
     assert slipping == pytest.approx(locked, rel=0.1)
     assert rigid < 0.5 * locked  # a third of the drive's rate: the slip is what lets it go
