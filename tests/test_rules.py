@@ -1,9 +1,12 @@
-"""Every registered rule, one test each: its C step against its reference, its config against
-its C struct both ways, its snapshot round trip; and a rule registered from here (a sixth,
-test-only one) is picked up by what the registry derives."""
+"""Every registered rule, one test each: its C step against its reference, its learning steps
+against the gradients of the errors they descend, its config against its C struct both ways,
+its snapshot round trip; and a rule registered from here (a sixth, test-only one) is picked up
+by what the registry derives."""
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Callable
 from dataclasses import fields, replace
 
 import numpy as np
@@ -19,7 +22,7 @@ from letitroll.core.controllers.registry import (
     rule_help,
     rules_by_name,
 )
-from letitroll.core.controllers.rule import Rule, RuleIO
+from letitroll.core.controllers.rule import Descent, Rule, RuleIO
 from letitroll.core.loop.closed_loop import (
     check_rules_against_c,
     rule_parameters,
@@ -81,6 +84,72 @@ def test_the_c_step_is_the_reference_step(name: str, preset: str, n: int) -> Non
         reference.rule_state, start[1]
     )
     assert moved, f"{name} neither learnt nor moved its state in {STEPS} steps"
+
+
+# The gradient checks. A five-point central difference with step h is off by about
+# h^4 |f^(5)| (truncation) plus eps |E| / h (rounding); both grow with the conditioning of
+# what the error solves (Q, L L^T, R R^T), so no one fixed tolerance suits every rule and
+# point. The difference is taken at h and h/2 instead: their gap bounds the error of the
+# finer one, and the step must agree with it to within ten times that gap, plus 1e-9
+# relative for the rounding of the step's own solve (eps x cond, cond below 1e4 here). A
+# wrong term, sign or factor moves the step by 1e-3 or more, relative; the check asserts that
+# its difference is fine enough to see that (gap below 1e-4 relative).
+STEP_H = 1e-3
+DESCENTS = [
+    pytest.param(rule, descent, id=f"{rule.name}-{descent.what.replace(' ', '_')}")
+    for rule in ALL_RULES
+    for descent in rule.descents
+]
+
+
+def five_point_gradient(f: Callable[[np.ndarray], float], P: np.ndarray, h: float) -> np.ndarray:
+    """dF/dP by central five-point differences, element by element (fourth order in h)."""
+    gradient = np.zeros_like(P)
+    for index in np.ndindex(P.shape):
+        values = []
+        for offset in (2, 1, -1, -2):
+            moved = P.copy()
+            moved[index] += offset * h
+            values.append(f(moved))
+        far_up, up, down, far_down = values
+        gradient[index] = (-far_up + 8 * up - 8 * down + far_down) / (12 * h)
+    return gradient
+
+
+@pytest.mark.parametrize("rule", [rule for rule in ALL_RULES if rule.learns], ids=lambda r: r.name)
+def test_every_learning_rule_names_what_it_descends_or_why_nothing(rule: Rule) -> None:
+    assert bool(rule.descents) != bool(rule.no_descent_because), rule.name
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("n", [3, 6])
+@pytest.mark.parametrize(("rule", "descent"), DESCENTS)
+def test_each_learning_step_goes_down_the_gradient_of_its_error(
+    rule: Rule, descent: Descent, n: int, seed: int
+) -> None:
+    """One reference step moves each learnt array by -rate/2 times the gradient of the error
+    the rule says it descends (and the C step is the reference step: the first test)."""
+    config = descent.config()
+    start = descent.sample(np.random.default_rng(seed), n, M, config)
+    stepped = copy.deepcopy(start)
+    rule.reference(stepped, config)
+    for name in descent.learnt:
+        move = (getattr(stepped, name) - getattr(start, name)) / descent.rate
+
+        def error_at(value: np.ndarray, name: str = name) -> float:
+            inputs = copy.deepcopy(start)
+            getattr(inputs, name)[...] = value
+            return descent.error(inputs, config)
+
+        coarse, fine = (five_point_gradient(error_at, getattr(start, name), h)
+                        for h in (STEP_H, STEP_H / 2))  # fmt: skip
+        expected = -0.5 * fine
+        scale = float(np.linalg.norm(expected))
+        trust = float(np.linalg.norm(coarse - fine))
+        what = f"{rule.name} {descent.what}, d{name}"
+        assert scale > 0 and trust <= 1e-4 * scale, f"{what}: the difference cannot judge"
+        gap = float(np.linalg.norm(move - expected))
+        assert gap <= 10 * trust + 1e-9 * scale, f"{what}: off by {gap / scale:.2e} relative"
 
 
 @pytest.mark.parametrize(("name", "preset"), PRESETS)

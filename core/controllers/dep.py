@@ -207,4 +207,6 @@ RULE = Rule(
         "the low-passed product before normalisation",
         lambda row, n, m: unpack(row, n, m)[0],
     ),
+    no_descent_because="a Hebbian product of sensor velocities, low-passed and normalised: "
+    "it descends no error",
 )

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import ControllerArrays
-from .rule import Rule, RuleIO
+from .rule import Descent, Rule, RuleIO, typical_inputs
 
 Array = NDArray[np.float64]
 
@@ -226,6 +226,37 @@ class HomeokineticController:
         return np.zeros(self.arrays.n_motors)
 
 
+def _pure_descent(eps_c: float, eps_a: float) -> HomeokineticConfig:
+    """The rule's step with nothing clipped: exactly its gradient descent, at these rates."""
+    return HomeokineticConfig(eps_c=eps_c, eps_a=eps_a, update_clip=None, model_update_clip=None)
+
+
+def _model_error(io: RuleIO) -> Array:
+    """xi = x - (A y_prev + B), what the world model failed to predict."""
+    return io.x - (io.A @ io.y_prev + io.B)
+
+
+DESCENTS = (
+    Descent(
+        what="controller",
+        learnt=("C", "H"),
+        config=lambda: _pure_descent(eps_c=1.0, eps_a=0.0),
+        rate=1.0,
+        error=lambda io, config: homeokinetic_error(
+            io.C, io.H, io.A, io.x_prev, _model_error(io), config.regularization
+        ),
+        sample=lambda rng, n, m, config: typical_inputs(rng, n, m, np.zeros(0)),
+    ),
+    Descent(
+        what="world model",
+        learnt=("A", "B"),
+        config=lambda: _pure_descent(eps_c=0.0, eps_a=1.0),
+        rate=1.0,
+        error=lambda io, config: float(_model_error(io) @ _model_error(io)),
+        sample=lambda rng, n, m, config: typical_inputs(rng, n, m, np.zeros(0)),
+    ),
+)
+
 RULE = Rule(
     name="homeokinetic",
     summary="the paper's",
@@ -238,4 +269,5 @@ RULE = Rule(
     frozen_parameters={"eps_c": 0.0, "eps_a": 0.0},
     rates=("eps_c", "eps_a"),
     log_fields={"eps_c": "eps_C", "eps_a": "eps_A", "regularization": "Regularization"},
+    descents=DESCENTS,
 )

@@ -86,17 +86,67 @@ row layout and the session's controller).
 
 from __future__ import annotations
 
+import numpy as np
+
 from . import invertmotornstep_maths
 from .invertmotornstep_config import PRESETS, InvertMotorNStepConfig
+from .invertmotornstep_maths import SHIFT_LIMIT, backprop_model_error, model_error, summand_error
 from .invertmotornstep_reference import (
     SCALARS,
     InvertMotorNStepController,
+    init_state,
+    pack_state,
     reference_step,
     state_size,
 )
-from .rule import Rule
+from .rule import Descent, Rule, RuleIO, typical_inputs
 
 __all__ = ["PRESETS", "RULE", "InvertMotorNStepConfig"]
+
+
+def _pure_descent(eps_c: float, eps_a: float) -> InvertMotorNStepConfig:
+    """One summand (steps 1) and nothing clipped, adapted or noisy, B at A's rate: the step
+    is then exactly a gradient descent."""
+    return InvertMotorNStepConfig(
+        steps=1, buffersize=3, eps_c=eps_c, eps_a=eps_a, factor_b=1.0, adapt_rate=0.0,
+        noise_b=0.0, clip_c=10.0, clip_h=10.0, clip_a=10.0, clip_b=10.0, eta_clip=10.0,
+    )  # fmt: skip
+
+
+def _descent_inputs(
+    rng: np.random.Generator, n: int, m: int, config: InvertMotorNStepConfig
+) -> RuleIO:
+    """A learning step's inputs: the buffer full, the last step's x and y in it, the model's
+    guard far off."""
+    io = typical_inputs(rng, n, m, np.zeros(state_size(n, m, config)))
+    state, buffersize = init_state(config, n, m), config.buffersize
+    state.t, state.reinforce_factor, state.xi_norm_avg = buffersize + 1, 1.0, 1e6
+    state.x_buf[:] = 0.5 * rng.uniform(-1, 1, state.x_buf.shape)
+    last = (state.t - 1) % buffersize  # the slot of the step before
+    state.x_buf[last], state.y_buf[last] = io.x_prev, io.y_prev
+    pack_state(state, io.state)
+    return io
+
+
+def _controller_error(io: RuleIO, config: InvertMotorNStepConfig) -> float:
+    """The one summand's error, its shift (from this step's model error) held fixed."""
+    eta = backprop_model_error(io.A, model_error(io.A, io.B, io.x, io.y_prev), config.eta_clip)
+    shift = np.clip(np.tanh(eta), -SHIFT_LIMIT, SHIFT_LIMIT)
+    return summand_error(io.C, io.H, io.A, io.x_prev, shift)
+
+
+def _model_error(io: RuleIO, config: InvertMotorNStepConfig) -> float:
+    """|xi|^2, what the world model failed to predict."""
+    xi = model_error(io.A, io.B, io.x, io.y_prev)
+    return float(xi @ xi)
+
+
+DESCENTS = (
+    Descent("controller", ("C", "H"), lambda: _pure_descent(1.0, 0.0), 1.0, _controller_error,
+            _descent_inputs),
+    Descent("world model", ("A", "B"), lambda: _pure_descent(0.0, 1.0), 1.0, _model_error,
+            _descent_inputs),
+)  # fmt: skip
 
 RULE = Rule(
     name="invertmotornstep",
@@ -117,4 +167,5 @@ RULE = Rule(
     presets=PRESETS,
     rates=("eps_c", "eps_a"),
     log_fields={"eps_c": "eps_C", "eps_a": "eps_A"},
+    descents=DESCENTS,
 )

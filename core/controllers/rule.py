@@ -91,6 +91,39 @@ class RuleMatrix:
     read: Callable[[Array, int, int], Array]
 
 
+def typical_inputs(rng: np.random.Generator, n: int, m: int, state: Array) -> RuleIO:
+    """A learning step's inputs near a rule's start (C and A near the identity, small biases),
+    after a step whose motor values C made and with sensors near what A predicts; ``state``
+    is the rule's own row. Where the tests check a rule's gradients."""
+    C = np.eye(m, n) + 0.2 * rng.uniform(-1, 1, (m, n))
+    H = 0.1 * rng.uniform(-1, 1, m)
+    A = np.eye(n, m) + 0.2 * rng.uniform(-1, 1, (n, m))
+    B = 0.1 * rng.uniform(-1, 1, n)
+    x_prev = 0.5 * rng.uniform(-1, 1, n)
+    y_prev = np.tanh(C @ x_prev + H)
+    x = A @ y_prev + B + 0.1 * rng.uniform(-1, 1, n)
+    return RuleIO(
+        C=C, H=H, A=A, B=B, x_prev=x_prev, y_prev=y_prev, has_prev=True, x=x,
+        draws=np.zeros(n), state=np.array(state, dtype=np.float64), y=np.zeros(m),
+        xi=np.zeros(n), error=np.zeros(1),
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Descent:
+    """A part of a rule's learning that is gradient descent, as tests/test_rules.py checks it
+    for every rule: from a step's inputs ``sample(rng, n, m, config)``, one reference step
+    under ``config()`` moves each RuleIO array named in ``learnt`` by ``-rate / 2`` times the
+    gradient of ``error(inputs, config)`` in that array, the rest of the inputs held fixed."""
+
+    what: str  # "controller", "world model": named when the check fails
+    learnt: tuple[str, ...]  # RuleIO fields ("state": the rule's own row, as a whole)
+    config: Callable[[], Any]  # the rule's config with nothing clipped, damped or adapted
+    rate: float  # the learning rate ``config`` sets for this part
+    error: Callable[[RuleIO, Any], float]  # what the step descends, read from its inputs
+    sample: Callable[[np.random.Generator, int, int, Any], RuleIO]
+
+
 def no_state(n: int, m: int, config: Any) -> int:
     """A rule that keeps nothing beyond C, H, A, B."""
     return 0
@@ -136,3 +169,6 @@ class Rule:
     a_title: str = "A (world model)"
     extra_matrix: RuleMatrix | None = None  # one more matrix the lab shows, if any
     learns: bool = True  # False: a scripted drive (sine), left out of the rule family's runs
+    descents: tuple[Descent, ...] = ()  # what its learning descends (tested for every rule)
+    # why a rule that learns descends no error (empty: it lists its descents)
+    no_descent_because: str = ""

@@ -56,7 +56,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from .arrays import CompiledRuleController
-from .rule import Rule, RuleIO, RuleMatrix
+from .rule import Descent, Rule, RuleIO, RuleMatrix, typical_inputs
 
 Array = NDArray[np.float64]
 
@@ -250,6 +250,42 @@ def reference_step(io: RuleIO, config: SoxConfig) -> None:
         io.error[...] = error
 
 
+def _descent_inputs(rng: np.random.Generator, n: int, m: int, config: SoxConfig) -> RuleIO:
+    """A learning step's inputs, S within 10 % of its start s_init I (so S, which alone
+    spans the sensor directions the motors cannot reach when n > m, stays invertible)."""
+    S = config.s_init * (np.eye(n) + 0.1 * rng.uniform(-1, 1, (n, n)))
+    return typical_inputs(rng, n, m, S.ravel())
+
+
+def _model_error(io: RuleIO) -> Array:
+    """xi of ``model_error`` from a step's inputs (S is the whole state row)."""
+    S = sensor_branch(io.state, len(io.x))
+    return model_error(io.A, S, io.B, io.x_prev, io.y_prev, io.x)
+
+
+# Rates small enough that no step reaches the fixed clips (CLIP_CONTROLLER, CLIP_MODEL); no
+# damping, sense 1 and the plain error: the step is then exactly a gradient descent.
+DESCENTS = (
+    Descent(
+        what="controller",
+        learnt=("C", "H"),
+        config=lambda: SoxConfig(eps_c=1e-4, eps_a=0.0, damping=0.0),  # |dE/dC| reaches
+        rate=1e-4,  # 200 at n = 6, where L's pseudo-inverse is large
+        error=lambda io, config: sox_error(
+            io.C, io.H, io.A, sensor_branch(io.state, len(io.x)), io.x_prev, _model_error(io)
+        ),
+        sample=_descent_inputs,
+    ),
+    Descent(  # not A: Sox learns it with the y of the current C, not the y that was sent
+        what="world model",
+        learnt=("state", "B"),
+        config=lambda: SoxConfig(eps_c=0.0, eps_a=0.1, damping=0.0),
+        rate=0.1,
+        error=lambda io, config: float(_model_error(io) @ _model_error(io)),
+        sample=_descent_inputs,
+    ),
+)
+
 RULE = Rule(
     name="sox",
     summary="its successor (The Playful Machine)",
@@ -271,4 +307,5 @@ RULE = Rule(
     extra_matrix=RuleMatrix(
         "S", "the world model's sensor branch", lambda row, n, m: sensor_branch(row, n)
     ),
+    descents=DESCENTS,
 )
