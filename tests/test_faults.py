@@ -73,6 +73,20 @@ def assert_whole_or_absent(out: Path, snapshot: Path) -> set[str]:
     return present
 
 
+def trajectory_part(process: subprocess.Popen[str], out: Path) -> Path:
+    """The file a running ``letitroll run`` streams ``out/trajectory.csv`` into (its part
+    file, named after the writing process, as core.files.part_path names it)."""
+    return out / f"trajectory.csv.{process.pid}{PART_SUFFIX}"
+
+
+def has_rows(path: Path) -> bool:
+    """Whether ``path`` holds a header and at least one whole row below it."""
+    try:
+        return path.read_bytes().count(b"\n") >= 2
+    except FileNotFoundError:
+        return False
+
+
 def wait_until(done: Callable[[], bool], limit: float = 300.0) -> None:
     """Poll ``done`` until it holds; fail after ``limit`` seconds (a generous bound, not a
     guess at how fast this machine is)."""
@@ -101,8 +115,9 @@ def test_a_run_killed_at_any_moment_leaves_whole_files_or_none(tmp_path: Path) -
         kill_after(process, 0.0)
 
     def while_writing(process: subprocess.Popen[str], out: Path) -> None:
-        part = out / f"trajectory.csv{PART_SUFFIX}"
+        part = trajectory_part(process, out)
         wait_until(lambda: part.exists() or process.poll() is not None)
+        assert process.poll() is None, "the run ended before it was seen writing"
         kill_after(process, rng.uniform(0.0, 0.2))
 
     def never(process: subprocess.Popen[str], out: Path) -> None:
@@ -157,7 +172,8 @@ def test_append_line_writes_whole_lines_and_cut_torn_line_repairs(tmp_path: Path
 
 def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> None:
     process = spawn("run", "--seconds", "100000", "--out", "long", cwd=tmp_path)
-    time.sleep(2.5)
+    part = trajectory_part(process, tmp_path / "long")
+    wait_until(lambda: has_rows(part) or process.poll() is not None)  # its first rows written
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
@@ -178,7 +194,7 @@ def test_ctrl_c_leaves_what_ran_and_a_snapshot_to_go_on_from(tmp_path: Path) -> 
     assert float(first[0]) == pytest.approx(summary["seconds"] + 0.05)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     return start_lab(SessionConfig(seed=2))
 

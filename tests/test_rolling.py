@@ -1,12 +1,17 @@
 """Rolling emerges on the plane with axis sensors, from learning, and stays physical."""
 
+from collections.abc import Iterator
+
 import numpy as np
 
 from letitroll.core import metrics
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.registry import controller_config
+from letitroll.core.loop.recorder import Trajectory
 from letitroll.core.session.session import Session
 from letitroll.experiments.summary import summarise
+
+Run = tuple[SessionConfig, Session, Trajectory]
 
 SEEDS = 5
 SECONDS = 120.0
@@ -52,14 +57,20 @@ def test_learning_makes_it_roll_much_faster_than_its_random_start_alone():
     assert creeping < 1.5 and learning > 2 * creeping, f"mean speeds without, with {speeds}"
 
 
+def plane_runs(rule: str, seeds: int, seconds: float) -> Iterator[Run]:
+    """``rule`` at its defaults on the plane with axis sensors, seeds 0 to ``seeds - 1``:
+    each run's config, its session and the trajectory of its ``seconds``."""
+    for seed in range(seeds):
+        config = SessionConfig(seed=seed)
+        config.controller = controller_config(rule)
+        session = Session(config)
+        yield config, session, session.run(seconds)
+
+
 def test_sox_rolls_within_a_minute_in_most_seeds():
     """Sox on the plane with axis sensors: rolling emerges within 60 s in at least 4 of 5."""
     emergence = []
-    for seed in range(SEEDS):
-        config = SessionConfig(seed=seed)
-        config.controller = controller_config("sox")
-        session = Session(config)
-        trajectory = session.run(SECONDS)
+    for _, session, trajectory in plane_runs("sox", SEEDS, SECONDS):
         summary = summarise(session, trajectory, SECONDS)
         assert summary["reinitialisations"] == 0
         emergence.append(summary["emergence_time_s"])
@@ -69,11 +80,7 @@ def test_sox_rolls_within_a_minute_in_most_seeds():
 def test_dep_moves_the_sphere_ten_diameters_in_most_seeds():
     """DEP on the plane with axis sensors: at least 10 diameters travelled in 4 of 5 seeds."""
     travelled = []
-    for seed in range(SEEDS):
-        config = SessionConfig(seed=seed)
-        config.controller = controller_config("dep")
-        session = Session(config)
-        trajectory = session.run(SECONDS)
+    for config, _, trajectory in plane_runs("dep", SEEDS, SECONDS):
         xy = trajectory.position[:, 0, :2]
         travelled.append(metrics.path_length(trajectory.t, xy) / (2 * config.robot.radius))
     assert sum(d >= 10.0 for d in travelled) >= 4, travelled
