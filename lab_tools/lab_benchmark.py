@@ -19,7 +19,7 @@ from ..app.sim_thread import MAX_SPEED, MAX_WALL_PER_ADVANCE
 from ..core.config import SessionConfig
 from ..core.session.session import Session
 from .ports import free_port
-from .screenshot import CHROMIUM, CHROMIUM_ARGS
+from .screenshot import lab_page
 from .traffic import measure_tab_traffic
 
 TURNS = 3
@@ -114,8 +114,6 @@ def experiment_cost(lab: Lab, wall: float) -> dict[str, Any]:
 def run_lab_benchmark(wall: float = 4.0, twin: bool = True) -> dict[str, Any]:
     """The JSON line of ``letitroll bench --lab`` (the lab as it opens: with its frozen twin,
     which the headless session it is compared with does not run)."""
-    from playwright.sync_api import sync_playwright  # a test dependency, needed only here
-
     config = SessionConfig()
     lab = Lab(config.model_copy(deep=True), port=free_port(), studio_lighting=False, twin=twin)
     lab.start()
@@ -124,11 +122,7 @@ def run_lab_benchmark(wall: float = 4.0, twin: bool = True) -> dict[str, Any]:
         "lab_frozen_twin": twin,
     }
     try:
-        with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 1200, "height": 800})
-            page.goto(f"http://127.0.0.1:{lab.port}")
-            page.get_by_text("Reset (this seed)").wait_for(timeout=30_000)
+        with lab_page(lab, 1200, 800, timeout_s=30.0):
             time.sleep(2.0)
             headless, served = [], []
             for _ in range(TURNS):
@@ -149,7 +143,6 @@ def run_lab_benchmark(wall: float = 4.0, twin: bool = True) -> dict[str, Any]:
             server_cores = (time.process_time() - cpu0) / elapsed
             browser_cores = (tree_cpu_seconds(os.getpid()) - browser0) / elapsed
             achieved = (lab.session.time - sim0) / elapsed
-            browser.close()
         traffic = measure_tab_traffic(lab)
     finally:
         lab.stop()
