@@ -84,8 +84,16 @@ def starts_a_process(function: Any) -> bool:
     return "subprocess." in source or "sys.executable" in source
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """``--reverse``: run the tests in reverse order, to show that none needs another first."""
+    parser.addoption("--reverse", action="store_true", help="run the tests in reverse order")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Mark slow every test that uses a slow fixture or starts a process itself."""
+    """Mark slow every test that uses a slow fixture or starts a process itself; with
+    ``--reverse``, reverse the order the tests run in."""
+    if config.getoption("reverse"):
+        items.reverse()
     for item in items:
         uses = set(getattr(item, "fixturenames", ()))
         function = getattr(item, "function", None)
@@ -297,13 +305,16 @@ def broken_scene(write_scene: Callable[..., Path]) -> Path:
 # The lab and a browser to look at it.
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def start_lab(
     tmp_path_factory: pytest.TempPathFactory,
     free_port: Callable[[], int],
     wait_for_server: Callable[..., bytes],
 ) -> Iterator[Callable[[SessionConfig], Lab]]:
-    """A function starting a lab in this process once it answers; stopped after the module."""
+    """A function starting a lab in this process once it answers; stopped after the test.
+
+    Every test gets labs of its own (one starts in well under a second), so no test sees what
+    another one did to a lab, and each passes alone or in any order."""
     labs: list[Lab] = []
 
     def start_lab(config: SessionConfig) -> Lab:
@@ -363,25 +374,30 @@ def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Browser]:
         browser.close()
 
 
-@pytest.fixture(scope="session")
-def open_lab(browser: Browser) -> Callable[[Lab], Page]:
-    """A function opening a new 1200x800 page on ``lab``, once its controls are there; every
-    wait on the page has a limit of PAGE_TIMEOUT_MS (explicit limits are multiplied too)."""
+@pytest.fixture
+def open_lab(browser: Browser) -> Iterator[Callable[[Lab], Page]]:
+    """A function opening a new 1200x800 page on ``lab``, once its controls are there. The
+    pages live in this test's own browser context (no storage, cookies or pages shared with
+    another test), closed after it; every wait on a page has a limit of PAGE_TIMEOUT_MS
+    (explicit limits are multiplied too)."""
+    context = browser.new_context(viewport={"width": 1200, "height": 800})
+    context.set_default_timeout(PAGE_TIMEOUT_MS)
+    context.set_default_navigation_timeout(PAGE_TIMEOUT_MS)
 
     def open_lab(lab: Lab) -> Page:
-        page = browser.new_page(viewport={"width": 1200, "height": 800})
-        page.set_default_timeout(PAGE_TIMEOUT_MS)
-        page.set_default_navigation_timeout(PAGE_TIMEOUT_MS)
+        page = context.new_page()
         page.goto(f"http://127.0.0.1:{lab.port}")
         page.get_by_text("Reset (this seed)").wait_for()
         return page
 
-    return open_lab
+    yield open_lab
+    context.close()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def page(open_lab: Callable[[Lab], Page], lab: Lab) -> Iterator[Page]:
-    """One page on the module's ``lab`` fixture, shared by the module's tests in order."""
+    """A fresh page on the test's own ``lab`` (a module's ``lab`` fixture), closed before
+    the lab stops."""
     page = open_lab(lab)
     yield page
     page.close()

@@ -1,12 +1,11 @@
 """The lab in a real browser: Debian's chromium driven by Playwright against the real server.
 
-One lab and one page serve the whole module (a few tens of seconds in all). Without chromium the
-tests skip, except in CI, where a missing browser fails them (see conftest.py).
+Each test has a fresh lab and page of its own, so each passes alone and in any order. Without
+chromium the tests skip, except in CI, where a missing browser fails them (see conftest.py).
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -15,18 +14,20 @@ import pytest
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 from letitroll.core.controllers.homeokinetic import HomeokineticConfig
-from tests.lab_page import control
+from tests.lab_page import choose, control
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page
+
+    from letitroll.app.sim_thread import Frame
 
 Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
-    """The lab on seed 3 that every test of this module looks at."""
+    """A fresh lab on seed 3 for each test of this module."""
     return start_lab(SessionConfig(seed=3))
 
 
@@ -77,12 +78,10 @@ def test_sensor_dropdown_switches_sensors(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
     show_tab(page, "Controller")
-    control(page, lab, "sensors").click()
-    page.get_by_role("option", name="axis+ir", exact=True).click()
+    choose(page, lab, "sensors", "axis+ir")
     wait_for(lambda: lab.session.config.sensors.kind == "axis+ir", what="sensor switch")
     wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 9), what="controller reshaped")
-    control(page, lab, "sensors").click()
-    page.get_by_role("option", name="axis", exact=True).click()
+    choose(page, lab, "sensors", "axis")
     wait_for(lambda: lab.session.arrays.C.shape == (1, 3, 3), what="back to axis sensors")
 
 
@@ -90,8 +89,7 @@ def test_rule_dropdown_switches_rule_and_shows_its_parameters(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
     show_tab(page, "Controller")
-    control(page, lab, "rule").click()
-    page.get_by_role("option", name="invertmotornstep (set a)", exact=True).click()
+    choose(page, lab, "rule", "invertmotornstep (set a)")
     wait_for(lambda: lab.session.config.controller.rule == "invertmotornstep", what="rule switch")
     assert lab.session.config.controller.steps == 2  # set A
     wait_for(lambda: "steps" in lab.controls.inputs, what="the rule's own parameters")
@@ -104,8 +102,7 @@ def test_rule_dropdown_switches_rule_and_shows_its_parameters(
     control(page, lab, "eps_c").fill("0.02")
     control(page, lab, "eps_c").press("Enter")
     wait_for(lambda: lab.session.config.controller.eps_c == pytest.approx(0.02), what="eps_c")
-    control(page, lab, "rule").click()
-    page.get_by_role("option", name="homeokinetic", exact=True).click()
+    choose(page, lab, "rule", "homeokinetic")
     wait_for(lambda: lab.session.config.controller.rule == "homeokinetic", what="back")
     wait_for(lambda: "regularization" in lab.controls.inputs, what="lambda control back")
 
@@ -120,6 +117,21 @@ def test_plots_receive_data(page: Page, lab: Lab, show_tab: ShowTab, wait_for: W
     wait_for(lambda: charts.first.screenshot() != first, timeout=15.0, what="C plot redrawn")
 
 
+def next_frames(lab: Lab, count: int, wait_for: Wait) -> list[Frame]:
+    """The next ``count`` frames the simulation thread publishes: one a turn of its loop,
+    paused or playing (playing, it publishes only after advancing). Some may be missed
+    between two looks; the count is of frames seen."""
+    frames = [lab.sim.frame]
+
+    def seen_enough() -> bool:
+        if lab.sim.frame is not frames[-1]:
+            frames.append(lab.sim.frame)
+        return len(frames) > count
+
+    wait_for(seen_enough, what=f"{count} turns of the simulation thread")
+    return frames[1:]
+
+
 def test_pause_stops_simulated_time(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
@@ -127,7 +139,8 @@ def test_pause_stops_simulated_time(
     page.get_by_role("button", name="Pause").click()
     wait_for(lambda: not lab.sim.frame.playing, what="paused")
     paused_at = lab.session.time
-    time.sleep(0.7)
+    # Ten turns of the simulation thread while paused (each would step if it were playing).
+    assert {frame.status.time for frame in next_frames(lab, 10, wait_for)} == {paused_at}
     assert lab.session.time == paused_at
     page.get_by_text("(paused)").wait_for(timeout=25_000)
     page.get_by_role("button", name="Play").click()
@@ -166,8 +179,7 @@ def test_a_failing_step_shows_its_message_and_reset_recovers(
     regularization.fill("0")
     regularization.press("Enter")
     wait_for(lambda: lab.session.config.controller.regularization == 0.0, what="lambda = 0")
-    control(page, lab, "sensors").click()
-    page.get_by_role("option", name="axis+ir", exact=True).click()
+    choose(page, lab, "sensors", "axis+ir")
     # Nine sensors, three motors and lambda = 0: the session refuses to step.
     stopped = page.get_by_text("Stopped:", exact=True)
     stopped.wait_for(timeout=50_000)

@@ -21,7 +21,7 @@ import pytest
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 from letitroll.experiments.eras import judgement
-from letitroll.experiments.live_claim import LiveRun, run_seed
+from letitroll.experiments.live_claim import CLAIMS, LiveRun, LiveSettings, run_seed
 
 if TYPE_CHECKING:
     from playwright.sync_api import Locator, Page
@@ -34,14 +34,31 @@ LONG_S = 300.0  # generous limits: the machine is shared
 BASIN = "Fig. 3: Basin, axis sensors"
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     return start_lab(SessionConfig(seed=4))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def tab(lab: Lab) -> ExperimentsTab:
     return lab.controls.experiments
+
+
+@pytest.fixture(scope="module")
+def finished_run() -> LiveRun:
+    """The quick experiment run to its end once (no lab), for the tests that start from a
+    finished one: each puts it in its own lab's slot, as loading a kept one does."""
+    run = LiveRun(CLAIMS["basin_axis"], LiveSettings(seeds=2, seconds=6.0)).start()
+    run.join(LONG_S)
+    assert not run.running and run.verdict is not None, run.lines
+    return run
+
+
+def show_finished(tab: ExperimentsTab, run: LiveRun, wait_for: Wait) -> None:
+    """Put the finished ``run`` in ``tab``'s slot and wait until its controls show it."""
+    tab.slot.run = run
+    wait_for(lambda: not tab.download.disabled and len(tab.watch.options) > 1,
+             what="the finished experiment in the tab")  # fmt: skip
 
 
 class Gate:
@@ -122,8 +139,14 @@ def test_a_quick_experiment_end_to_end(
 
 
 def test_a_seed_opens_in_the_3d_view(
-    page: Page, lab: Lab, tab: ExperimentsTab, show_tab: ShowTab, wait_for: Wait
+    page: Page,
+    lab: Lab,
+    tab: ExperimentsTab,
+    finished_run: LiveRun,
+    show_tab: ShowTab,
+    wait_for: Wait,
 ) -> None:
+    show_finished(tab, finished_run, wait_for)
     show_tab(page, "Experiments")
     choose(page, tab.watch, "seed 1, basin_axis, frozen twin")
     element(page, tab.open_seed).click()
@@ -133,8 +156,14 @@ def test_a_seed_opens_in_the_3d_view(
 
 
 def test_the_download_loads_back(
-    page: Page, tab: ExperimentsTab, show_tab: ShowTab, tmp_path: Path, wait_for: Wait
+    page: Page,
+    tab: ExperimentsTab,
+    finished_run: LiveRun,
+    show_tab: ShowTab,
+    tmp_path: Path,
+    wait_for: Wait,
 ) -> None:
+    show_finished(tab, finished_run, wait_for)
     show_tab(page, "Experiments")
     before = tab.slot.run
     assert before is not None and before.verdict is not None

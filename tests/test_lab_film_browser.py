@@ -15,6 +15,7 @@ from PIL import Image
 
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
+from tests.lab_page import open_replay, record_film_and_replay
 
 if TYPE_CHECKING:
     from playwright.sync_api import Browser, Page
@@ -57,7 +58,6 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     browser: Browser,
     start_lab: Callable[[SessionConfig], Lab],
     open_lab: Callable[[Lab], Page],
-    show_tab: Callable[[Page, str], None],
     wait_for: Wait,
     tmp_path,
 ) -> None:
@@ -65,28 +65,14 @@ def test_the_basin_shows_its_slope_in_the_lab_the_mp4_and_the_replay(
     page = open_lab(lab)
     wait_for(lambda: lab.session.time > 2.0, what="the sphere under way")
     assert_relief_shows(screenshot(page), "the lab")
-    show_tab(page, "View")
-    page.get_by_role("button", name="Record").click()
-    wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
-    film_path, replay_path = tmp_path / "basin.mp4", tmp_path / "basin.html"
-    with page.expect_download(timeout=600_000) as film:
-        page.get_by_role("button", name="Stop recording", exact=False).click()
-    film.value.save_as(film_path)
+    film_path, replay_path = record_film_and_replay(page, lab, tmp_path, wait_for)
     reader = imageio_ffmpeg.read_frames(str(film_path))
     width, height = next(reader)["size"]
     frames = [np.frombuffer(f, dtype=np.uint8).reshape(height, width, 3) for f in reader]
     for index in (0, len(frames) // 2, len(frames) - 1):
         assert_relief_shows(frames[index], f"frame {index} of the MP4")
-    with page.expect_download(timeout=150_000) as replay:
-        page.get_by_role("button", name="Save replay").click()
-    replay.value.save_as(replay_path)
-    wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
     lab.stop()
-    player = browser.new_page(viewport={"width": 1000, "height": 700})
-    player.set_default_timeout(150_000)  # a busy machine: see conftest's PATIENCE
-    player.goto(replay_path.as_uri())
-    player.locator("canvas").first.wait_for(timeout=150_000)
-    player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)
+    player = open_replay(browser, replay_path)
     # The software renderer draws the first frames a while after the canvas is there.
     wait_for(lambda: relief_problem(screenshot(player), "the replay") is None, 120, "the replay")
     pixels = screenshot(player)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -27,13 +27,13 @@ Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
-    """The lab the module's page looks at, on seed 5 on the plane."""
+    """A fresh lab for each test, on seed 5 on the plane."""
     return start_lab(SessionConfig(seed=5))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def console(page: Page) -> list[str]:
     """Every error the page's console logs, from the page's opening on."""
     errors: list[str] = []
@@ -207,14 +207,6 @@ def test_lengths_are_in_diameters_and_a_small_matrix_states_its_scale(
     tables.wait_for(timeout=75_000)
     text = page.locator("table").last.locator("xpath=..").inner_text()
     assert "±0.00)" not in text
-
-
-@pytest.fixture(scope="module")
-def page(open_lab: Callable[[Lab], Page], lab: Lab) -> Iterator[Page]:
-    """One page on the module's lab, at 1200x800, shared by the module's tests in order."""
-    page = open_lab(lab)
-    yield page
-    page.close()
 
 
 def test_the_robot_of_the_paper_s_era_is_one_choice_away(

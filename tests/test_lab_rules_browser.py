@@ -21,7 +21,7 @@ Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     """Two spheres on the plane, both starting with the paper's rule."""
     return start_lab(SessionConfig(seed=4, robots=2))
@@ -55,6 +55,8 @@ def test_one_sphere_switches_rule_while_the_other_learns_on(
 def test_plots_follow_the_shown_spheres_rule(
     page: Page, lab: Lab, show_tab: ShowTab, wait_for: Wait
 ) -> None:
+    lab.sim.submit(lambda session: session.set_controller("sox", robot=1), "sphere 1 on Sox")
+    wait_for(lambda: lab.session.config.controller_of(1).rule == "sox", what="sphere 1 on Sox")
     lab.controls.robot_shown.value = 1  # as the View tab's "Robot shown" slider sets it
     show_tab(page, "Plots")
     charts = page.locator(".uplot")
@@ -87,6 +89,8 @@ def test_a_frozen_twin_beside_the_learner_sets_its_emergence_threshold(
     Status measures sphere 0's emergence against the frozen twin's speed."""
     show_tab(page, "Controller")
     choose(page, lab, "rule_target", "robot 1")
+    controller = lab.controls.controller  # its controls are rebuilt for the sphere targeted
+    wait_for(lambda: controller.shown[0] == 1, what="the controls of sphere 1's rule")
     wait_for(lambda: "frozen" in lab.controls.inputs, what="the frozen checkbox")
     control(page, lab, "frozen").click()
     config = lab.session.config

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -14,6 +13,7 @@ from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
 from letitroll.core.session.session import Session
 from letitroll.core.snapshot import list_snapshots, parse_snapshot
+from tests.lab_page import commands_applied
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page
@@ -22,7 +22,7 @@ Wait = Callable[..., None]
 ShowTab = Callable[["Page", str], None]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     """The lab on seed 7, its snapshot folder a temporary one."""
     return start_lab(SessionConfig(seed=7))
@@ -49,8 +49,7 @@ def advance_on_server(lab: Lab, wait_for: Wait) -> Callable[[int], None]:
     def advance_on_server(steps: int) -> None:
         advance = lambda session: session.advance(steps)  # noqa: E731
         lab.sim.submit(advance, "test advance", advance)
-        wait_for(lambda: not lab.sim.pending, what="the advance to be applied")
-        time.sleep(0.1)
+        commands_applied(lab, wait_for)
 
     return advance_on_server
 

@@ -20,7 +20,7 @@ SPEED_SERIES = """() => Object.values(window.__viserTestpoints?.uplots || {})
     .filter(labels => labels.includes("frozen twin"))"""
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     """The lab as `letitroll serve` starts it (a frozen twin by default), seed 3."""
     return start_lab(SessionConfig(seed=3))

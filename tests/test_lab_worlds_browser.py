@@ -16,6 +16,7 @@ from PIL import Image
 from letitroll.app.scene_view import FOLLOW_DISTANCE
 from letitroll.app.server import Lab
 from letitroll.core.config import SessionConfig
+from tests.lab_page import open_replay, record_film_and_replay
 
 if TYPE_CHECKING:
     from playwright.sync_api import Browser, Page
@@ -93,7 +94,6 @@ def test_record_offers_a_replay_page_and_an_mp4(
     browser: Browser,
     start_lab: Callable[[SessionConfig], Lab],
     open_lab: Callable[[Lab], Page],
-    show_tab: Callable[[Page, str], None],
     wait_for: Wait,
     tmp_path,
 ) -> None:
@@ -104,28 +104,13 @@ def test_record_offers_a_replay_page_and_an_mp4(
 
     lab = start_lab(SessionConfig(seed=3))
     page = open_lab(lab)
-    show_tab(page, "View")
-    page.get_by_role("button", name="Record").click()
-    wait_for(lambda: lab.recorder.recording, what="recording")
-    wait_for(lambda: lab.recorder.seconds >= 3.0, what="three seconds recorded")
-    replay_path, film_path = tmp_path / "replay.html", tmp_path / "recording.mp4"
-    with page.expect_download(timeout=600_000) as film:
-        page.get_by_role("button", name="Stop recording", exact=False).click()
-    film.value.save_as(film_path)
-    with page.expect_download(timeout=150_000) as replay:
-        page.get_by_role("button", name="Save replay").click()
-    replay.value.save_as(replay_path)
+    film_path, replay_path = record_film_and_replay(page, lab, tmp_path, wait_for)
     reader = imageio_ffmpeg.read_frames(str(film_path))
     meta = next(reader)
     assert meta["codec"].startswith("h264") and meta["size"] == (640, 480)
     assert sum(1 for _ in reader) >= 60  # at least the three seconds, at 30 frames a second
-    wait_for(lambda: not lab.recorder.rendering, what="the renderer done")
     lab.stop()  # the replay must play with no server at all
-    player = browser.new_page()
-    player.set_default_timeout(150_000)  # a busy machine: see conftest's PATIENCE
-    player.goto(replay_path.as_uri())
-    player.locator("canvas").first.wait_for(timeout=150_000)
-    player.locator(".mantine-Slider-root").first.wait_for(timeout=150_000)  # the time slider
+    player = open_replay(browser, replay_path)
     assert player.locator("canvas").first.screenshot()  # it draws
     player.close()
     page.close()
