@@ -131,12 +131,14 @@ class Controls:
             return
         config = self.sim.frame.config
         typing = {id(box.handle) for box in self.parts.boxes if box.typed is not None}
+        # a box that keeps what it took (the seed, until Reset) changes with the session only
+        keeps = {id(box.handle) for box in self.parts.boxes if box.keep_taken}
         self.controller.follow(config)  # another rule shown: its own parameters
         resync = self._resync or self.controller.retargeted
         self._resync = self.controller.retargeted = False
         for binding in self.bindings:
             value = binding.read(config)
-            if value == binding.shown and not resync:
+            if value == binding.shown and (not resync or id(binding.handle) in keeps):
                 continue
             if now - binding.handle.update_timestamp < SYNC_QUIET_S or id(binding.handle) in typing:
                 self._resync = resync  # try again next time

@@ -18,15 +18,16 @@ import viser
 from websockets.sync.client import ClientConnection, connect
 
 from letitroll.app.number_box import shown_number
-from letitroll.app.server import Lab
+from letitroll.app.server import PLOT_EVERY, Lab
 from letitroll.core.config import SessionConfig
+from tests.lab_page import commands_applied
 
 Wait = Callable[..., None]
 BAD_NUMBERS: list[Any] = [math.nan, math.inf, -math.inf, 1e308, -1e308, -50, "abc", [1, 2], None]
 BAD_CHOICES: list[Any] = ["no such option", 12, math.nan, None, {"a": 1}]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def lab(start_lab: Callable[[SessionConfig], Lab]) -> Lab:
     return start_lab(SessionConfig(seed=8, robots=2))
 
@@ -78,6 +79,23 @@ def tabs(lab: Lab) -> Iterator[tuple[Tab, Tab]]:
         tab.close()
 
 
+def read_up_to_here(lab: Lab, tab: Tab, mark: str, wait_for: Wait) -> None:
+    """Wait until the server has read all ``tab`` sent so far: viser reads a tab's messages
+    in order, and the input guard refuses this last one (a property named ``mark``) at once,
+    on reading it. Only for when no other notice can overwrite the guard's meanwhile."""
+    tab.send(lab.controls.inputs["noise"], 0, prop=mark)
+    wait_for(lambda: repr(mark) in lab.controls.message, what=f"the server to read {mark}")
+
+
+def landed(lab: Lab, tab: Tab, value: int, wait_for: Wait) -> None:
+    """Wait until the server has read all ``tab`` sent so far, through a last value for a
+    control that nothing acts on until its Run (the Experiments tab's seeds): viser sets a
+    control's value on reading its message, in the order a tab sent them."""
+    seeds = lab.controls.experiments.seeds
+    tab.send(seeds, value)
+    wait_for(lambda: seeds.value == value, what=f"the server to read seeds = {value}")
+
+
 def state(lab: Lab) -> dict[str, Any]:
     """What must not change: the config and the learning state (minus time's own progress)."""
     session = lab.session
@@ -121,10 +139,10 @@ def test_every_control_refuses_bad_values_and_the_session_runs_on(
         tab.send(handle, "x", prop="no_such_property")
         tab.send(handle, 5, prop="update_cb")  # the handle's own state: never from a client
     assert refused == len(numbers) * len(BAD_NUMBERS) + len(choices) * len(BAD_CHOICES)
-    time.sleep(0.5)
+    read_up_to_here(lab, tab, "end_of_the_bad_values", wait_for)
     for name in ("camera", "follow_distance", "robot_shown"):  # their callbacks survived
         assert isinstance(getattr(controls, name)._impl.update_cb, list)
-    time.sleep(1.0)  # let queued commands run and the controls snap back
+    commands_applied(lab, wait_for)  # whatever the refusals queued has run
     assert state(lab) == before
     config = lab.session.config
     wait_for(lambda: controls.inputs["noise"].value == config.sensors.noise, what="noise back")
@@ -156,10 +174,12 @@ def test_rapid_repeats_and_two_tabs_at_once_end_in_one_consistent_value(
         first.send(push, True)  # fifty pushes in a burst
     for sender in senders:
         sender.join()
+    landed(lab, first, 3, wait_for)
+    landed(lab, second, 4, wait_for)
+    commands_applied(lab, wait_for)
     wait_for(lambda: lab.session.config.sensors.noise in (0.02, 0.07), what="one of the two")
-    time.sleep(1.0)
-    final = lab.session.config.sensors.noise
-    wait_for(lambda: noise.value == final, what="the control shows the session's value")
+    wait_for(lambda: noise.value == lab.session.config.sensors.noise,
+             what="the control shows the session's value")  # fmt: skip
     started = lab.session.time
     wait_for(lambda: lab.session.time > started + 1.0, what="the session runs on")
     assert first.received > 0 and second.received > 0
@@ -250,3 +270,27 @@ def test_every_number_box_takes_exactly_its_field_s_range(
         controls.note = note
     assert checked > 40
     assert lab.sim.error is None
+
+
+def test_a_typed_seed_stays_for_reset_when_another_value_is_refused(
+    lab: Lab, wait_for: Wait
+) -> None:
+    """A seed typed and taken stays in its box, for Reset, when another box's value is refused
+    after it. (A refusal re-showed every control's session value, the taken seed with them:
+    found when this module's tests were first run one by one.)"""
+    tab = Tab(lab)
+    try:
+        boxes = {box.field: box for box in lab.controls.parts.boxes}
+        seed, rate = boxes["seed"], boxes["eps_c"]
+        tab.send(seed.handle, "0")
+        wait_for(lambda: seed.typed is None and seed.value == "0", 20, "the seed taken")
+        lab.controls.message = ""
+        tab.send(rate.handle, "-1")  # below eps_C's range
+        wait_for(lambda: "refused" in lab.controls.message, 20, "eps_C = -1 refused")
+        synced = lab.published_frames + 3 * PLOT_EVERY  # the controls sync every PLOT_EVERY
+        wait_for(lambda: lab.published_frames > synced, 20, "three syncs of the controls since")
+        assert seed.value == "0"
+        tab.send(lab.controls.inputs["reset"], True)
+        wait_for(lambda: lab.sim.frame.config.seed == 0, 30, "Reset with the typed seed")
+    finally:
+        tab.close()
