@@ -10,10 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.config import SensorKind
@@ -23,6 +19,7 @@ from ..core.files import save_figure
 from . import lpz_measured
 from .eras import twin_key
 from .judges import judge_none
+from .lazy_pyplot import plt
 from .paper import Experiment
 from .results import Results, values
 

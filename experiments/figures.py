@@ -7,19 +7,18 @@ one's key as ``other``, bound where the experiment is declared.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from ..core.files import save_figure
 from ..core.world.scene import load_scene_info
+from .lazy_pyplot import plt
 from .results import Outcome
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 
 def _grid(count: int) -> tuple[Figure, list[Axes]]:
@@ -34,6 +33,8 @@ def _grid(count: int) -> tuple[Figure, list[Axes]]:
 
 def draw_trajectories(path: Path, outcome: Outcome) -> None:
     """x-y trajectories, one panel per seed (the paper's Figs. 2 and 4)."""
+    from matplotlib.ticker import EngFormatter, MaxNLocator
+
     figure, axes = _grid(len(outcome.runs))
     for axis, run in zip(axes, outcome.runs, strict=False):
         axis.plot(run.position[:, 0], run.position[:, 1], lw=0.5)

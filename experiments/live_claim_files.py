@@ -14,12 +14,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
 from ..core.files import save_figure, write_atomically
+from .lazy_pyplot import plt
 from .live_claim import (
     LiveRun,
     LiveSettings,

@@ -14,12 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import NullLocator
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..core.config import SensorKind, SessionConfig
@@ -27,6 +22,7 @@ from ..core.controllers.homeokinetic import HomeokineticConfig
 from ..core.files import save_figure
 from .eras import twin_key, with_twins
 from .judges import figure_scale_shares, judge_none
+from .lazy_pyplot import plt
 from .paper import Experiment
 from .results import CaseResult, Results, values
 
@@ -172,6 +168,8 @@ PANELS: tuple[tuple[tuple[tuple[str, str, str], ...], str], ...] = (
 
 def draw(path: Path, results: Results) -> None:
     """One column per parameter, one row per measure, against the parameter's value."""
+    from matplotlib.ticker import NullLocator
+
     figure, axes = plt.subplots(
         len(PANELS), len(PARAMETERS), figsize=(3.2 * len(PARAMETERS), 2.6 * len(PANELS)),
         sharey="row", squeeze=False,

@@ -7,14 +7,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.files import save_figure
 from .eras import LEARNING_EXPERIMENT, case_key, conditions, label_of
+from .lazy_pyplot import plt
 from .results import CaseResult, Results, values
 from .statistics import Survival, kaplan_meier
 
