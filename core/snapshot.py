@@ -28,8 +28,8 @@ from .world.scene import SCENES_DIR, resolve_scene
 
 FORMAT_VERSION = 1
 # Each servo's saved state: target, integral, last error, started. A fact of this document;
-# core/loop/servo.py checks at import that the compiled loop (loop.h's LTR_SERVO_STATE) agrees,
-# so the format itself never loads the library.
+# core/session/session_snapshot.py checks at import that the compiled loop (loop.h's
+# LTR_SERVO_STATE) agrees, so the format itself never loads the library.
 SERVO_STATE = 4
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024  # on disk or uploaded, and again after gunzip
 RECENT_SECONDS = 120.0  # trajectory kept in a snapshot so plots resume where they were
@@ -53,7 +53,7 @@ def app_version() -> str:
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", defer_build=True)
 
 
 class SceneCopy(_Strict):

@@ -17,7 +17,6 @@ loop.h's. The bounds are this module's: the loop reads them from ``ltrPhysics``.
 
 from __future__ import annotations
 
-from .. import snapshot
 from .native import lib
 
 INTEGRAL_BOUND = 0.5  # |I| of the 2007 PID, in length units (LpzRobots' OneAxisServo)
@@ -28,9 +27,4 @@ TARGET = int(lib.LTR_SERVO_TARGET)
 INTEGRAL = int(lib.LTR_SERVO_INTEGRAL)
 LAST_ERROR = int(lib.LTR_SERVO_LAST_ERROR)
 STARTED = int(lib.LTR_SERVO_STARTED)
-SERVO_STATE = int(lib.LTR_SERVO_STATE)
-if SERVO_STATE != snapshot.SERVO_STATE:
-    raise ImportError(
-        f"loop.h keeps {SERVO_STATE} values per servo, the snapshot format "
-        f"{snapshot.SERVO_STATE}: change both together (and FORMAT_VERSION)"
-    )
+SERVO_STATE = int(lib.LTR_SERVO_STATE)  # the snapshot format's, checked where both meet

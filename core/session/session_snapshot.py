@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import snapshot as snapshot_format
 from ..controllers.arrays import ControllerArrays
+from ..loop import servo
 from ..loop.recorder import Trajectory
 from ..snapshot import Snapshot
 from ..world.scene import SceneError
@@ -19,6 +20,14 @@ from ..world.scene import SceneError
 if TYPE_CHECKING:  # a session module imports this one when it saves or loads
     from ..config import SessionConfig
     from .session_parts import SessionParts as Session
+
+# Checked here, where a session meets its document, so that a run that saves no snapshot
+# does not import the format (its pydantic models) to start.
+if servo.SERVO_STATE != snapshot_format.SERVO_STATE:
+    raise ImportError(
+        f"loop.h keeps {servo.SERVO_STATE} values per servo, the snapshot format "
+        f"{snapshot_format.SERVO_STATE}: change both together (and FORMAT_VERSION)"
+    )
 
 S = TypeVar("S", bound="Session")  # the class a snapshot is made again as
 
