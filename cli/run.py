@@ -10,7 +10,7 @@ from typing import Any
 
 from pydantic import BaseModel, Field, ValidationError
 
-from ..core.errors import first_error_line
+from ..core.errors import VideoError, first_error_line
 from ..core.files import check_writable
 from .options import Option, UserError, validated
 from .session_flags import SESSION_OPTIONS, add_session_options, scene_session
@@ -120,7 +120,6 @@ def writable_place(flag: str, path: Path) -> None:
 def command_run(args: argparse.Namespace) -> int:
     from ..core.session.session import Session
     from ..core.snapshot import SnapshotError, read_snapshot, write_snapshot
-    from ..core.video import VideoError
     from ..experiments.headless_run import run_experiment
 
     plan = validated(RunPlan, RUN_OPTIONS, args)

@@ -15,6 +15,11 @@ class NativeLoopError(ImportError):
     """The compiled loop is missing or was built for another MuJoCo."""
 
 
+class VideoError(RuntimeError):
+    """A video cannot be made here; the message says what to install or change (core/video.py
+    raises it; here so that a run that films nothing need not import the film)."""
+
+
 _SHORT = reprlib.Repr()
 _SHORT.maxstring = _SHORT.maxother = 60
 

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from .errors import VideoError
 from .files import PART_SUFFIX, part_path
 from .world.appearance import plain_colour
 from .world.terrain import HeightMap, relief_colour
@@ -74,10 +75,6 @@ MISSING_RENDERER = (
     "--video needs an OpenGL renderer without a screen: install Debian's libegl1 and "
     "libgl1-mesa-dri (or libosmesa6)"
 )
-
-
-class VideoError(RuntimeError):
-    """A video cannot be made here; the message says what to install or change."""
 
 
 class VideoSettings(BaseModel):

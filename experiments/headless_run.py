@@ -7,9 +7,9 @@ import json
 import signal
 import threading
 from collections.abc import Callable, Iterator
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
-from typing import IO, Any
+from types import TracebackType
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,8 +17,10 @@ from ..core.files import atomic_writer, write_atomically
 from ..core.loop.native import format_rows
 from ..core.loop.recorder import Trajectory
 from ..core.session.session import Session
-from ..core.video import FollowCamera, VideoSettings, VideoWriter, filming
 from .summary import RunSummary
+
+if TYPE_CHECKING:  # the film is imported only to film
+    from ..core.video import FollowCamera, VideoSettings, VideoWriter
 
 
 def trajectory_header(n_sensors: int, n_motors: int) -> list[str]:
@@ -52,6 +54,54 @@ def write_rows(handle: IO[str], table: np.ndarray) -> None:
     CSV, carry the exact state). Formatted in C, which lets the loop's thread run meanwhile."""
     if len(table):
         handle.write(format_rows(table, CSV_DIGITS))
+
+
+class RowWriter:
+    """Writes one chunk of rows at a time on a thread of its own, so that the C formatting
+    (without Python's lock) overlaps the next chunk's steps; a failed write is raised at the
+    next hand-over or at the end of the block. (A thread, not concurrent.futures, whose
+    logging a run would import for this alone.)"""
+
+    def __init__(self, handle: IO[str]) -> None:
+        self.handle = handle
+        self.thread: threading.Thread | None = None
+        self.failure: BaseException | None = None
+
+    def write(self, table: np.ndarray) -> None:
+        """Hand ``table`` over once the last chunk is written: one in flight at most, so
+        memory stays bounded."""
+        self.wait()
+        self.thread = threading.Thread(target=self._write, args=(table,), name="letitroll-csv")
+        self.thread.start()
+
+    def _write(self, table: np.ndarray) -> None:
+        try:
+            write_rows(self.handle, table)
+        except BaseException as error:  # raised in the caller's thread by wait()
+            self.failure = error
+
+    def wait(self) -> None:
+        """Wait for the chunk in hand; raise its failure, if it failed."""
+        if self.thread is not None:
+            self.thread.join()
+            self.thread = None
+        if self.failure is not None:
+            failure, self.failure = self.failure, None
+            raise failure
+
+    def __enter__(self) -> RowWriter:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        error: BaseException | None,
+        trace: TracebackType | None,
+    ) -> None:
+        if kind is None:
+            self.wait()
+        elif self.thread is not None:  # the block failed: finish the write, raise nothing more
+            self.thread.join()
 
 
 def write_trajectory_csv(path: Path, trajectory: Trajectory, robot: int = 0) -> None:
@@ -99,11 +149,10 @@ def run_experiment(
     with (
         atomic_writer(out / "trajectory.csv", "w", newline="") as handle,
         deferred_interrupt() as interrupt,
-        ThreadPoolExecutor(max_workers=1, thread_name_prefix="letitroll-csv") as writer,
+        RowWriter(handle) as writer,
         film(session, video) as camera,
     ):
         handle.write(",".join(trajectory_header(n, m)) + "\n")
-        pending: Future[None] | None = None  # the last chunk's rows, formatted and written
         while done < total_steps and not interrupt.requested:  # while the next one runs
             steps = min(chunk_steps, total_steps - done)
             if camera is None:
@@ -120,11 +169,8 @@ def run_experiment(
                 progress(done * dt, total_steps * dt)
             if len(fresh.t):  # handed to the writer last, so it formats while the next
                 last_row_t = float(fresh.t[-1])  # chunk runs (and not against our Python)
-                if pending is not None:
-                    pending.result()  # one chunk in flight at most: memory stays bounded
-                pending = writer.submit(write_rows, handle, trajectory_table(fresh))
-        if pending is not None:
-            pending.result()
+                writer.write(trajectory_table(fresh))
+        writer.wait()  # the last chunk, written before the film and the file are closed
     interrupted = interrupt.requested
     ran = done * dt
     result = summary.result(ran)
@@ -161,6 +207,8 @@ def film(session: Session, video: tuple[Path, VideoSettings] | None) -> Iterator
     if video is None:
         yield None
         return
+    from ..core.video import filming
+
     path, settings = video
     k = settings.steps_per_frame(session.config.control_dt)
     fps = 1.0 / (k * session.config.control_dt)
