@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -95,7 +96,7 @@ def peer_environment(build: Path) -> dict[str, str]:
     return {**os.environ, "LD_LIBRARY_PATH": library if not old else f"{library}:{old}"}
 
 
-START_UP_REPEATS = 5  # best of: start-up is short and the machine noisy
+START_UP_REPEATS = 7  # pairs; the median of their ratios: start-up is short, the machine noisy
 
 
 def user_environment() -> dict[str, str]:
@@ -132,34 +133,68 @@ def glfw_importable(env: dict[str, str]) -> bool:
     return subprocess.run(probe, env=env, capture_output=True, check=False).returncode == 0
 
 
-def measure_start_up() -> dict[str, float]:
-    """What ``run --seconds 1`` costs over importing numpy and mujoco as a user types it
-    (mujoco then loads GLFW), and over the same import without GLFW (as letitroll imports
-    mujoco), alternately, best of START_UP_REPEATS; and the first such run of a freshly
-    installed copy (its bytecode not yet written) over the later ones."""
+def process_times(command: list[str], cwd: Path, env: dict[str, str]) -> tuple[float, float]:
+    """Wall and cpu (user + system) seconds of one whole process, as the system counts them."""
+    began = time.perf_counter()
+    child = subprocess.Popen(
+        command, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    assert child.stderr is not None
+    with child.stderr:
+        errors = child.stderr.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - began
+    child.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait
+    if child.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed: {errors.strip()[-500:]}")
+    return wall, usage.ru_utime + usage.ru_stime
+
+
+def median(values: list[float]) -> float:
+    """The median, to the millisecond (or the thousandth of a ratio) the bench prints."""
+    return round(statistics.median(values), 3)
+
+
+def measure_start_up() -> dict[str, float | bool]:
+    """What ``run --seconds 1`` costs over ``python -c "import numpy, mujoco"`` as a user types
+    it (mujoco then loads GLFW, where it is installed) and over the same import without GLFW
+    (as letitroll imports mujoco): the three run in turn START_UP_REPEATS times, and each ratio
+    is the median of the turns' ratios, of wall and of cpu time (the turns share the machine's
+    drift); every run after the first has its bytecode, as an installed package does. Also the
+    first run of a freshly installed copy (its bytecode not yet written) over the later ones."""
     env = user_environment()
     headless = {**env, "MUJOCO_GL": "disable"}
     imports = [sys.executable, "-c", "import numpy, mujoco"]
     with tempfile.TemporaryDirectory(prefix="letitroll-start-") as folder:
-        fresh_env = {**env, "PYTHONPATH": str(fresh_copy(Path(folder)))}
-        out = str(Path(folder) / "run")
-        run = [sys.executable, "-m", "letitroll.cli", "run", "--seconds", "1", "--out", out]
-        first = time_commands([run], Path(folder), fresh_env)
-        runs, bare, bare_headless = [], [], []
-        for _ in range(START_UP_REPEATS):
-            runs.append(time_commands([run], Path(folder), fresh_env))
-            bare.append(time_commands([imports], Path(folder), env))
-            bare_headless.append(time_commands([imports], Path(folder), headless))
-    return {
-        "start_up_run_1s_wall_s": round(min(runs), 3),
-        "start_up_import_numpy_mujoco_wall_s": round(min(bare), 3),
-        "start_up_run_1s_over_import_ratio": round(min(runs) / min(bare), 3),
-        "start_up_import_numpy_mujoco_without_glfw_wall_s": round(min(bare_headless), 3),
-        "start_up_run_1s_over_import_without_glfw_ratio": round(min(runs) / min(bare_headless), 3),
-        "start_up_glfw_importable": glfw_importable(env),
-        "start_up_first_run_after_install_wall_s": round(first, 3),
-        "start_up_first_over_later_run_ratio": round(first / min(runs), 3),
-    }
+        here = Path(folder)
+        fresh_env = {**env, "PYTHONPATH": str(fresh_copy(here))}
+        run = [sys.executable, "-m", "letitroll.cli", "run", "--seconds", "1", "--out",
+               str(here / "run")]  # fmt: skip
+        first, _ = process_times(run, here, fresh_env)
+        turns = [
+            (
+                process_times(run, here, fresh_env),
+                process_times(imports, here, env),
+                process_times(imports, here, headless),
+            )
+            for _ in range(START_UP_REPEATS)
+        ]
+    result: dict[str, float | bool] = {}
+    for index, name in ((0, "run_1s"), (1, "import_numpy_mujoco"),
+                        (2, "import_numpy_mujoco_without_glfw")):  # fmt: skip
+        result[f"start_up_{name}_wall_s"] = median([turn[index][0] for turn in turns])
+        result[f"start_up_{name}_cpu_s"] = median([turn[index][1] for turn in turns])
+    for index, name in ((1, ""), (2, "_without_glfw")):
+        for measure, label in ((0, ""), (1, "_cpu")):
+            result[f"start_up_run_1s_over_import{name}{label}_ratio"] = median(
+                [turn[0][measure] / turn[index][measure] for turn in turns]
+            )
+    result["start_up_glfw_importable"] = glfw_importable(env)
+    result["start_up_first_run_after_install_wall_s"] = round(first, 3)
+    result["start_up_first_over_later_run_ratio"] = round(
+        first / float(result["start_up_run_1s_wall_s"]), 3
+    )
+    return result
 
 
 def measure_end_to_end(minutes: int, peer: Path | None = None) -> dict[str, float]:
