@@ -96,7 +96,7 @@ def peer_environment(build: Path) -> dict[str, str]:
     return {**os.environ, "LD_LIBRARY_PATH": library if not old else f"{library}:{old}"}
 
 
-START_UP_REPEATS = 7  # pairs; the median of their ratios: start-up is short, the machine noisy
+START_UP_REPEATS = 5  # turns; the median of their ratios: start-up is short, the machine noisy
 
 
 def user_environment() -> dict[str, str]:
