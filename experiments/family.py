@@ -10,10 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..core.config import SensorKind
@@ -22,6 +18,7 @@ from ..core.controllers.registry import controller_config
 from ..core.files import save_figure
 from . import lpz_measured
 from .eras import twin_key
+from .lazy_pyplot import plt
 from .paper import Case, Experiment, comparison
 from .results import Results, values
 

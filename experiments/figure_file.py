@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..core.files import save_figure
+from .lazy_pyplot import plt
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -13,8 +14,6 @@ if TYPE_CHECKING:
 
 def finish_figure(figure: Figure, path: Path, dpi: int, title: str = "") -> None:
     """Give ``figure`` its title (if any), lay it out, save it to ``path`` and free it."""
-    import matplotlib.pyplot as plt  # the caller drew with pyplot: this import is free
-
     if title:
         figure.suptitle(title, fontsize=10)
     figure.tight_layout()
