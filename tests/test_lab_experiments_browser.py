@@ -185,8 +185,8 @@ def test_stop_in_the_middle(
     set_up(page, tab, show_tab, seconds="3600")
     wait_for(lambda: tab.seconds.value == 3600, what="the typed settings")
     element(page, tab.run_button).click()
-    wait_for(lambda: tab.slot.run.running and tab.slot.run.fraction > 0, timeout=LONG_S,
-             what="the first seed under way")  # fmt: skip
+    wait_for(lambda: (run := tab.slot.run) is not None and run.running and run.fraction > 0,
+             timeout=LONG_S, what="the first seed under way")  # fmt: skip
     element(page, tab.stop_button).click()
     page.get_by_text("stopped after 0 of 2 seeds").wait_for(timeout=LONG_S * 1000)
     run = tab.slot.run
