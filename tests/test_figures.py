@@ -131,3 +131,37 @@ def test_the_hills_and_corridor_figures_label_their_panels(monkeypatch, tmp_path
     assert (right.get_xlabel(), right.get_ylabel()) == ("x (diameters)", "y (diameters)")
     for top in corridor_figure.axes[:2]:
         assert (top.get_xlabel(), top.get_ylabel()) == ("t (s)", "position (diameters)")
+
+
+def test_the_survival_figure_is_titled_and_labelled(monkeypatch, tmp_path) -> None:
+    """Kaplan-Meier curves of both emergence times, one line per condition, the figure's
+    title a sentence (finish_figure's), the seeds that emerged counted in the legend."""
+    from letitroll.experiments import figure_file, survival
+    from letitroll.experiments.eras import LEARNING_EXPERIMENT, case_key
+
+    figures = captured(monkeypatch, figure_file)
+    times = [(4.5, 6.0), (None, 9.5), (12.0, None)]  # rolling, feedback; None: never
+    results: Results = {
+        case_key("lpzrobots", "homeokinetic", LEARNING_EXPERIMENT): [
+            CaseResult(
+                LEARNING_EXPERIMENT,
+                seed,
+                {"emergence_time_s": rolling, "feedback_time_s": feedback, "seconds": 60.0},
+                np.zeros(1),
+                np.zeros((1, 3)),
+                np.zeros(1),
+            )
+            for seed, (rolling, feedback) in enumerate(times)
+        ]
+    }
+    assert survival.draw_survival(tmp_path / survival.FIGURE, results)
+    (figure,) = figures
+    title = figure.get_suptitle()
+    assert isinstance(title, str) and title.startswith("Free space, axis sensors")
+    left, right = figure.axes
+    assert left.get_xlabel() == "time since the know-nothing start (s)"
+    assert "Kaplan-Meier" in left.get_ylabel()
+    legend = [text.get_text() for text in left.get_legend().get_texts()]
+    assert len(legend) == 1 and legend[0].endswith("(2/3 seeds)")
+    assert [axis.get_title() for axis in (left, right)] == [t for _, t in survival.TIMES]
+    assert (tmp_path / survival.FIGURE).stat().st_size > 0

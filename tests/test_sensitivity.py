@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from letitroll.experiments import sensitivity
 from letitroll.experiments.eras import is_twin, twin_key
@@ -40,7 +41,16 @@ def run(key: str, seed: int, **summary: object) -> CaseResult:
     return CaseResult(key, seed, {"seconds": 60.0, **summary}, t, np.zeros((13, 3)), 0 * t)
 
 
-def test_the_section_tabulates_every_setting_and_draws_the_figure(tmp_path: Path) -> None:
+def test_the_section_tabulates_every_setting_and_draws_the_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from letitroll.experiments import figure_file
+
+    drawn = []
+    save = figure_file.save_figure
+    monkeypatch.setattr(
+        figure_file, "save_figure", lambda f, p, dpi: (drawn.append(f), save(f, p, dpi))
+    )
     results: Results = {}
     for parameter, factor in sensitivity.settings_grid():
         for world, _, _ in sensitivity.WORLDS:
@@ -53,6 +63,10 @@ def test_the_section_tabulates_every_setting_and_draws_the_figure(tmp_path: Path
             results[twin_key(key)] = [run(key, s, mean_speed=1.1) for s in range(2)]
     lines = sensitivity.sensitivity_section(results, tmp_path, "1 CPU minute")
     assert (tmp_path / sensitivity.FIGURE).stat().st_size > 20_000
+    (figure,) = drawn
+    assert figure.get_suptitle().startswith("Sensitivity around the headline parameter set")
+    bottom = [axis.get_xlabel() for axis in figure.axes[-len(sensitivity.PARAMETERS) :]]
+    assert all("(headline " in label for label in bottom)
     rows = [line for line in lines if line.startswith("| eps_C |")]
     assert len(rows) == len(sensitivity.FACTORS)
     assert rows[0] == "| eps_C | 0.0075 | 0.50 | 1.10 | 10.5 (2/2) | - | - | 3.0 | 1.0 |"
