@@ -17,8 +17,10 @@ def command_reproduce(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise UserError(f"--seeds {args.seeds}: must be at least 1")
+    if args.only_peer and not args.peer:
+        raise UserError("--only-peer needs --peer BUILD (an LpzRobots build)")
     if args.only:
-        return command_only(args)
+        return command_only(args, measure_peer)
 
     def progress(done: int, total: int) -> None:
         print(f"letitroll reproduce: {done}/{total} runs done", file=sys.stderr, flush=True)
@@ -27,8 +29,6 @@ def command_reproduce(args: argparse.Namespace) -> int:
         controller = controller_config(args.rule, args.preset)
     except ValueError as error:
         raise UserError(f"--preset {args.preset}: {error}") from None
-    if args.only_peer and not args.peer:
-        raise UserError("--only-peer needs --peer BUILD (an LpzRobots build)")
     if args.peer:
         measure_peer(Path(args.peer), Path(args.out))
         if args.only_peer:
@@ -41,17 +41,22 @@ def command_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def measure_peer(build: Path, out: Path) -> None:
-    """Every LpzRobots number anew in ``build``; the report then reads them, and
-    ``out/lpzrobots/comparison.md`` sets them beside the stored ones."""
+def measure_peer(build: Path, out: Path, claim: str | None = None) -> None:
+    """Every LpzRobots number anew in ``build`` (only ``claim``'s entries when given); the
+    report then reads them, ``out/lpzrobots/comparison.md`` sets them beside the stored ones
+    and ``out/lpzrobots/lpz_stored.json`` is them in the stored file's form."""
     from ..experiments import lpz_measured, lpz_peer
 
     def progress(done: int, total: int) -> None:
         print(f"letitroll reproduce: LpzRobots {done}/{total} runs", file=sys.stderr, flush=True)
 
     folder = out / "lpzrobots"
+    entries = lpz_measured.TABLE if claim is None else lpz_measured.claim_entries(claim)
+    if not entries:
+        print(f"letitroll reproduce: {claim} cites no LpzRobots number; --peer measures none")
+        return
     try:
-        fresh = lpz_peer.measure(build, folder, progress=progress)
+        fresh = lpz_peer.measure(build, folder, entries, progress=progress)
     except lpz_peer.NotABuildError as error:
         raise UserError(f"--peer {error}") from None
     except RuntimeError as error:
@@ -59,6 +64,7 @@ def measure_peer(build: Path, out: Path) -> None:
     lpz_measured.use(fresh)
     comparison = folder / "comparison.md"
     comparison.write_text("\n".join(lpz_peer.differences(fresh)))
+    lpz_peer.write_stored_form(fresh, folder / lpz_measured.STORED_FILE.name)
     print(f"wrote {comparison} ({fresh.provenance})")
 
 
@@ -78,6 +84,7 @@ def add_reproduce(parser: argparse.ArgumentParser) -> None:
         "--only-peer",
         action="store_true",
         help="With --peer: measure LpzRobots' numbers and compare them with the stored ones "
-        "(OUT/lpzrobots/comparison.md), without running our experiments.",
+        "(OUT/lpzrobots/comparison.md; OUT/lpzrobots/lpz_stored.json is them in the stored "
+        "file's form), without running our experiments.",
     )
     add_only_arguments(parser)

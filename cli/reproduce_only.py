@@ -6,10 +6,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from .options import Option, UserError, add_options, validated
 
+# reproduce's measure_peer(build, out, claim): the claim's LpzRobots entries measured anew
+MeasurePeer = Callable[[Path, Path, str], None]
 # the flags of the claim's settings; --seeds and --rule are reproduce's own
 ONLY_FLAGS = ("--seconds", "--robot", "--eps-c", "--eps-a", "--noise", "--sensors")
 
@@ -47,14 +50,26 @@ def only_settings(args: argparse.Namespace):
         raise UserError(str(error).splitlines()[-1]) from None
 
 
-def command_only(args: argparse.Namespace) -> int:
-    """Run the claim's experiment, say each seed's line as it ends, write the folder."""
+def command_only(args: argparse.Namespace, measure_peer: MeasurePeer) -> int:
+    """Run the claim's experiment, say each seed's line as it ends, write the folder; with
+    --peer BUILD first measure the LpzRobots entries the claim shows, which it then shows."""
+    from ..experiments import lpz_measured
     from ..experiments.live_claim import CLAIMS, LiveRun
     from ..experiments.live_claim_files import write_folder
 
     settings = only_settings(args)
+    claim = CLAIMS[args.only]
+    if args.peer:
+        measure_peer(Path(args.peer), Path(args.out), args.only)
+        band = lpz_measured.band(args.only)
+        if band is not None:  # the figure's band says where its numbers come from
+            band = (f"{band[0]}, {lpz_measured.provenance()}", *band[1:])
+            print(f"LpzRobots' band: {band[0]}: {band[1]:g} to {band[2]:g}")
+        claim = claim.model_copy(update={"lpz": band})
+        if args.only_peer:
+            return 0
     try:
-        run = LiveRun(CLAIMS[args.only], settings).start()
+        run = LiveRun(claim, settings).start()
     except ValueError as error:
         raise UserError(str(error)) from None
     said = 0

@@ -41,10 +41,6 @@ from .eras import (
 from .results import CaseResult, Results, values
 from .statistics import compare, describe_p, effect_cell
 
-# LpzRobots' sphere on its plane (studies.py's Fig. 4 note: InvertMotorNStep sets A and B,
-# 10 seeds x 20 min): its mean speeds ranged over these, in diameters per second.
-LPZ_PLANE_SPEEDS = (1.7, 2.4)
-
 
 def _label(era: str, controller: str) -> str:
     return f"{next(c[1] for c in CONTROLLERS if c[0] == controller)}, {ERA_LABELS[era]}"
@@ -361,7 +357,7 @@ def speed_section(results: Results) -> list[str]:
     present = _present(results)
     if not present:
         return []
-    low, high = LPZ_PLANE_SPEEDS
+    low, high = lpz_measured.plane_speeds()  # the Fig. 4 study's entries: sets A, B, IR, axis
     theirs = np.array([v or np.nan for v in lpz_measured.steady_speeds().values()])
     lpz_family = lpz_measured.family()
     lines = [
@@ -369,8 +365,9 @@ def speed_section(results: Results) -> list[str]:
         "",
         "- Paper: after a short time the robot rolls systematically, covering large distances "
         "with high velocity (it gives no numbers).",
-        f"- LpzRobots' sphere (*their measurement*): mean speed {low}-{high} d/s with "
-        "InvertMotorNStep sets A and B (10 seeds x 20 min, studies.py); steady speed "
+        f"- LpzRobots' sphere (*their measurement*, {lpz_measured.provenance()}): mean speed "
+        f"{low:.2f}-{high:.2f} d/s with InvertMotorNStep sets A and B (10 seeds x 20 min, the "
+        "fig4_study entries of experiments/lpz_measured.py); steady speed "
         f"{np.nanmedian(theirs):.2f} d/s (median) in the emergence runs above; DEP "
         f"{lpz_family[('plane', 'axis', 'dep')]['mean_speed']:.2f}, Sox "
         f"{lpz_family[('plane', 'axis', 'sox')]['mean_speed']:.2f} (axis sensors, family table).",
@@ -413,7 +410,7 @@ def speed_section(results: Results) -> list[str]:
             )
     lines += [
         "",
-        f"- Verdict (median speed at least LpzRobots' lowest, {low} d/s, and above the frozen "
+        f"- Verdict (median speed at least LpzRobots' lowest, {low:.2f} d/s, and above the frozen "
         "twins' median, Mann-Whitney p < 0.05 over seeds; Cliff's delta of learner over twin "
         "with its 95 % bootstrap interval): holds under "
         f"{'; '.join(holds) or 'none'}.",

@@ -31,7 +31,7 @@ from ..core.metrics_shape import CURVY, STRAIGHT
 from ..core.session.batch import SessionBatch
 from ..core.session.session import CHUNK_STEPS
 from . import lpz_measured
-from .claims import LPZ_PLANE_SPEEDS, balancing_section, modes_section
+from .claims import balancing_section, modes_section
 from .eras import (
     case_key,
     judge_against_twins,
@@ -95,7 +95,6 @@ def _claim(key: str, others: tuple[str, ...] = (), **fields: Any) -> LiveClaim:
     )
 
 
-LAPS = lpz_measured.family()
 LIVE_CLAIMS: tuple[LiveClaim, ...] = (
     LiveClaim(
         key="learning",
@@ -106,7 +105,7 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         metric="mean_speed",
         metric_label="mean speed (d/s)",
         thresholds=(("a twin rolling", EMERGENCE_SPEED),),
-        lpz=("LpzRobots' mean speed, InvertMotorNStep sets A, B", *LPZ_PLANE_SPEEDS),
+        lpz=lpz_measured.band("learning"),
         learning=True,
     ),
     _claim(
@@ -134,20 +133,14 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         metric="longest_lap_run",
         metric_label="laps in a row",
         thresholds=(("twice round", 2.0),),
-        lpz=(
-            "LpzRobots, InvertMotorNStep set B, IR",
-            *(2 * (LAPS[("corridor", "ir", "invertmotornstep")]["longest_lap_run"],)),
-        ),
+        lpz=lpz_measured.band("corridor_ir"),
     ),
     _claim(
         "corridor_axis",
         ("corridor_ir",),
         metric="longest_lap_run",
         metric_label="laps in a row",
-        lpz=(
-            "LpzRobots, InvertMotorNStep set B, axis",
-            *(2 * (LAPS[("corridor", "axis", "invertmotornstep")]["longest_lap_run"],)),
-        ),
+        lpz=lpz_measured.band("corridor_axis"),
     ),
     _claim(
         "hills_axis",

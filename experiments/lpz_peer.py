@@ -7,10 +7,12 @@ there are cores, each niced; each seed's pose log stays in the output folder as 
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -89,16 +91,24 @@ def measure(
     entries: tuple[PeerEntry, ...] = TABLE,
     progress: Callable[[int, int], None] | None = None,
 ) -> PeerNumbers:
-    """Every entry's numbers measured now in ``build``, pose logs kept under ``out``."""
+    """Every entry's numbers measured now in ``build``, pose logs kept under ``out``. Entries
+    whose command is the same for a seed (the family's InvertMotorNStep cells and the Fig. 5
+    study's set B) share that seed's run and log."""
     build, out = build.resolve(), out.resolve()  # the driver runs in its own folder
     check_build(build)
-    jobs = [(entry, seed) for entry in entries for seed in entry.seeds]
+    logs: dict[tuple[object, ...], Path] = {}
+    jobs = []
+    for entry in entries:
+        for seed in entry.seeds:
+            if entry.run_key(seed) not in logs:
+                logs[entry.run_key(seed)] = log_path(out, entry, seed)
+                jobs.append((entry, seed))
     done = 0
 
     def one(job: tuple[PeerEntry, int]) -> None:
         nonlocal done
         entry, seed = job
-        run_driver(build, entry, seed, log_path(out, entry, seed))
+        run_driver(build, entry, seed, logs[entry.run_key(seed)])
         done += 1
         if progress is not None:
             progress(done, len(jobs))
@@ -107,12 +117,19 @@ def measure(
         list(pool.map(one, jobs))
     values = {
         entry.name: lpz_measured.analyse(
-            entry, {seed: read_pose_log(log_path(out, entry, seed)) for seed in entry.seeds}
+            entry, {seed: read_pose_log(logs[entry.run_key(seed)]) for seed in entry.seeds}
         )
         for entry in entries
     }
     where = f"measured now with --peer {build} at commit {build_commit(build)}"
     return PeerNumbers(values, where)
+
+
+def write_stored_form(fresh: PeerNumbers, path: Path) -> None:
+    """``fresh`` in the stored file's form (lpz_measured.STORED_FILE), dated today (UTC):
+    copied over the stored file, it makes these the numbers ``reproduce`` prints."""
+    today = datetime.now(UTC).date().isoformat()
+    path.write_text(json.dumps(lpz_measured.to_json(fresh, today), indent=1) + "\n")
 
 
 SAME = 1e-4 + 1e-9  # one unit of the last stored decimal of the window speeds (rounding)
@@ -138,13 +155,20 @@ def differences(fresh: PeerNumbers) -> list[str]:
         "| entry | command | number | stored | on | fresh | largest difference | |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    stored = lpz_measured.STORED
     for entry in TABLE:
-        now: Mapping[Any, Any] = fresh.values.get(entry.name, {})
-        for key, value in entry.stored.items():
-            worst, where = compare(value, now.get(key))
+        if entry.name not in fresh.values:
+            continue
+        now: Mapping[Any, Any] = fresh.values[entry.name]
+        date = (stored.dates or {}).get(entry.name, "")
+        for key, value in stored.values.get(entry.name, {}).items():
+            fresh_value = now.get(key)
+            if not isinstance(value, tuple) and isinstance(fresh_value, tuple):
+                fresh_value = round(float(np.mean(fresh_value)), 2)  # only a mean was stored
+            worst, where = compare(value, fresh_value)
             lines.append(
-                f"| {entry.name} | {entry.command()} | {key} | {value} | {entry.date} | "
-                f"{now.get(key)} | "
+                f"| {entry.name} | {entry.command()} | {key} | {value} | {date} | "
+                f"{fresh_value} | "
                 f"{worst:.4g} | {where} |"
             )
     return [*lines, ""]

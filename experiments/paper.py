@@ -114,9 +114,17 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         tried="With the authors' servo and noise the paper's rule rolls straight at 3 to 4 "
         "diameters/s and hardly ever curves (eps_C 0.1 as well: straightness 0.97 over 20 min). "
         "The authors' own sphere is much the same: LpzRobots with InvertMotorNStep set A, 5 seeds "
-        "x 200 min on their plane, is straight in 0.83 of its 30 s stretches and curvy in 0.035 "
-        "(set B: 0.90 and 0.025), and InvertMotorNStep set A here gives 0.83 and 0.03. By this "
-        "judge the authors' simulator does not show the curvy passages either.",
+        "x 200 min on their plane, is straight in {lpz:fig2_study/set_a/axis:straight_share_30s} "
+        "of its 30 s stretches and curvy in {lpz:fig2_study/set_a/axis:curvy_share_30s:.3f} "
+        "(set B: {lpz:fig2_study/set_b/axis:straight_share_30s} and "
+        "{lpz:fig2_study/set_b/axis:curvy_share_30s:.3f}), and InvertMotorNStep set A here gives "
+        "0.83 and 0.03: at 30 s neither simulator shows the curvy passages. At the figure's "
+        "scale (windows of 1,000 to 5,000 d of path, the judge's) theirs does: set A is "
+        "straight in {lpz:fig2_study/set_a/axis:straight_share_figure} of the windows and "
+        "curvy in {lpz:fig2_study/set_a/axis:curvy_share_figure}, set B "
+        "{lpz:fig2_study/set_b/axis:straight_share_figure} and "
+        "{lpz:fig2_study/set_b/axis:curvy_share_figure} (the fig2_study entries of "
+        "experiments/lpz_measured.py).",
         settings=FREE_SPACE_SETTINGS,
         judge=judge_straight_and_curvy,
         figures=(
@@ -156,7 +164,10 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         claim="Rolling emerges with IR sensors too; the sphere rolls straighter than with "
         "axis sensors.",
         tried="IR is not straighter than axis in the authors' simulator either (LpzRobots, 10 "
-        "seeds x 20 min: 0.91 against 0.94 with set A, 0.82 against 0.90 with set B). With the "
+        "seeds x 20 min: {lpz:fig4_study/set_a/ir:straightness} against "
+        "{lpz:fig4_study/set_a/axis:straightness} with set A, "
+        "{lpz:fig4_study/set_b/ir:straightness} against "
+        "{lpz:fig4_study/set_b/axis:straightness} with set B). With the "
         "paper's rule, eps_C 0.1 rolled IR at straightness 0.53, 0.03 (the default) at 0.80, "
         "0.02 at 0.76, regularization 0.01 or 0.1 at 0.72 / 0.75 (6 seeds x 20 min); rays "
         "starting 0.02 inside the shell, as theirs do, gave 0.80 against 0.76. The Fig. 4 study "

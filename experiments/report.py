@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from ..core.files import write_atomically
+from . import lpz_measured
 from .claims import claims_section, emergence_section
 from .eras import (
     CONTROLLERS,
@@ -106,7 +107,7 @@ def verdict_section(experiment: Experiment, results: Results, quick: bool) -> li
         + learning_words(verdict, twin)
         + ".",
         *extra_rows(experiment, results),
-        *([f"- Also tried: {experiment.tried}"] if experiment.tried else []),
+        *([f"- Also tried: {lpz_measured.fill(experiment.tried)}"] if experiment.tried else []),
         "",
         *(f"![{experiment.title}]({name})" for name, _ in experiment.figures),
         "",

@@ -99,7 +99,9 @@ def study_section(study: Study, results: Results) -> list[str]:
         "bootstrap interval (seeded).",
         "- Settings: the defaults, with each row's controller. Every case also ran its "
         "frozen twin (the same seeds and settings, learning frozen): its mean ± std stands "
-        "beside ours, and its seeds below ours.",
+        "beside ours, and its seeds below ours. InvertMotorNStep set A is an extension here "
+        "(on both simulators): its source, the 2006 simulation, ran on the plane with axis "
+        "sensors only.",
         "",
         f"| setting | ours, {first} | ours, {second} | {first}/{second} | p | Cliff's delta "
         f"[95 %] | median difference [95 %] | frozen twin, {first} | frozen twin, {second} | "
@@ -115,7 +117,7 @@ def study_section(study: Study, results: Results) -> list[str]:
         p = compared.p
         ratio = np.nanmean(a) / np.nanmean(b) if np.nanmean(b) > 0 else math.inf
         entry = variant.lpz_entry
-        ref = lpz_measured.by_sensors(entry) if entry else variant.reference
+        ref = lpz_measured.by_sensors(entry, study.metric) if entry else variant.reference
         ours = (
             f"{np.nanmean(a):.2f} ± {np.nanstd(a):.2f} | {np.nanmean(b):.2f} ± {np.nanstd(b):.2f}"
         )
@@ -161,8 +163,43 @@ def study_section(study: Study, results: Results) -> list[str]:
             f"{len(agree) + len(disagree)} settings measured there"
             + (f"; not for {', '.join(disagree)}" if disagree else "")
         )
-    lines += ["", f"- Verdict: {verdict}.", f"- LpzRobots: {study.reference_note}", ""]
-    return lines
+    lines += ["", f"- Verdict: {verdict}.", f"- LpzRobots: {study.reference_note}"]
+    return [*lines, f"- LpzRobots' seeds ({lpz_measured.provenance()}): {lpz_reading(study)}", ""]
+
+
+def lpz_reading(study: Study) -> str:
+    """What LpzRobots' own seeds say of the claim: each setting's p (the same test as ours,
+    over their seeds) and, on the plane, their moving share and mean speed."""
+    first, second = study.sensors
+    holds, flips, neither, cells = [], [], [], []
+    names = []
+    for variant in study.variants:
+        if not variant.lpz_entry:
+            continue
+        pair = [f"{variant.lpz_entry}/{sensors}" for sensors in (first, second)]
+        names += pair
+        a, b = (lpz_measured.seed_values(name, study.metric) for name in pair)
+        if a is None or b is None:
+            cells.append(f"{variant.label}: only means stored (the driver's predecessor)")
+            continue
+        p = compare(a, b).p
+        cells.append(f"{variant.label} p {describe_p(p)}")
+        ahead = np.mean(a) > np.mean(b)
+        (holds if p < 0.05 and ahead else flips if p < 0.05 else neither).append(variant.label)
+    reading = (
+        f"{first} against {second}, two-sided Mann-Whitney over their seeds: "
+        f"{'; '.join(cells)}. There the claim holds for {', '.join(holds) or 'no setting'}, "
+        f"flips for {', '.join(flips) or 'no setting'}, no significant difference for "
+        f"{', '.join(neither) or 'no setting'}"
+    )
+    if all("mean_speed" in lpz_measured.ENTRIES[name].keys for name in names):
+        moving = [lpz_measured.number(name, "moving_share") for name in names]
+        speed = [lpz_measured.number(name, "mean_speed") for name in names]
+        reading += (
+            f"; moving {min(moving):.2f}-{max(moving):.2f} of the time and "
+            f"{min(speed):.2f}-{max(speed):.2f} d/s in all {len(names)}"
+        )
+    return reading + "."
 
 
 def twin_cell(results: Results, key: str, metric: str) -> str:
@@ -229,9 +266,7 @@ STUDIES: tuple[Study, ...] = (
         ),
         reference_note="the LpzRobots columns are means over 20 seeds x 20 min per setting in "
         "the same corridor (wall faces at radius 9 and 11), the fig5_study entries of "
-        "experiments/lpz_measured.py; on the seeds stored 2026-12-16 IR against axis gave p "
-        "0.06 with set A and p < 0.001 with set B (no entry makes these p values). 'IR beats "
-        "axis' holds for some settings and flips for others there too.",
+        "experiments/lpz_measured.py.",
     ),
     Study(
         key="fig4_study",
@@ -246,8 +281,6 @@ STUDIES: tuple[Study, ...] = (
         seeds=10,
         variants=rule_variants("fig4_study"),
         reference_note="the LpzRobots columns are means over 10 seeds x 20 min on their plane, "
-        "the fig4_study entries of experiments/lpz_measured.py; moving 0.98-0.99 and 1.7-2.4 "
-        "diameters/s in all four (stored 2026-12-16; no entry makes these). IR is not "
-        "straighter there either.",
+        "the fig4_study entries of experiments/lpz_measured.py.",
     ),
 )

@@ -4,10 +4,11 @@ every key naming its definition."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from letitroll.core import metrics
-from letitroll.experiments import benchmark
+from letitroll.experiments import benchmark, lpz_measured
 
 
 def test_the_emergence_check_judges_ours_against_the_twin_and_labels_each_definition(
@@ -23,4 +24,5 @@ def test_the_emergence_check_judges_ours_against_the_twin_and_labels_each_defini
     assert len(report["emergence_times_s"]) == len(report["feedback_times_s"]) == 1
     assert len(report["emergence_earlier_definition_times_s"]) == 1
     # LpzRobots' stored numbers stay what they were measured as, by the earlier definition
-    assert report["emergence_lpz_measured_median_s"] == 5.0
+    theirs = [t for t in lpz_measured.emergence_times().values() if t is not None]
+    assert report["emergence_lpz_measured_median_s"] == round(float(np.median(theirs)), 2)

@@ -133,7 +133,11 @@ def test_bench_prints_one_json_line_with_ratios(letitroll: Cli) -> None:
     assert not any("lpzrobots" in key for key in report)  # no --peer given
     # emergence by the report's definition, beside LpzRobots' measured constants
     assert len(report["emergence_times_s"]) == 1 and len(report["steady_speeds_dps"]) == 1
-    assert report["emergence_lpz_measured_median_s"] == 5.0
+    from letitroll.experiments import lpz_measured  # the stored numbers, by the earlier rule
+
+    theirs = sorted(t for t in lpz_measured.emergence_times().values() if t is not None)
+    middle = (theirs[(len(theirs) - 1) // 2] + theirs[len(theirs) // 2]) / 2
+    assert report["emergence_lpz_measured_median_s"] == round(middle, 2)
 
 
 def test_bench_refuses_a_peer_folder_that_is_no_lpzrobots_build(letitroll: Cli, tmp_path) -> None:

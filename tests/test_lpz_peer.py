@@ -3,11 +3,13 @@ fake build whose start_opt writes pose logs in the driver's format (CI has no Lp
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -99,9 +101,7 @@ def test_every_lpzrobots_number_the_report_prints_comes_from_the_table(tmp_path,
     marked = {}
     for i, entry in enumerate(lpz_measured.TABLE):
         if entry.analysis == "medians":
-            marked[entry.name] = {key: 100.0 + i + k / 10 for k, key in enumerate(entry.stored)}
-        else:
-            marked[entry.name] = entry.stored
+            marked[entry.name] = {key: 100.0 + i + k / 10 for k, key in enumerate(entry.keys)}
     lpz_measured.use(lpz_measured.PeerNumbers(marked, "measured for the test"))
     text = "\n".join(family_section({}, tmp_path, quick=True))
     rows = [line for line in text.splitlines() if "LpzRobots' measurement" in line]
@@ -111,7 +111,10 @@ def test_every_lpzrobots_number_the_report_prints_comes_from_the_table(tmp_path,
             if isinstance(value, float):
                 assert f"{value:.2f}" in cells
     stored = {
-        f"{v:.2f}" for e in lpz_measured.TABLE for v in e.stored.values() if isinstance(v, float)
+        f"{v:.2f}"
+        for name, numbers in lpz_measured.STORED.values.items()
+        if name.startswith("family/")
+        for v in numbers.values()
     }
     assert not stored & cells
     assert "measured for the test" in text
@@ -157,16 +160,60 @@ def test_the_studies_lpzrobots_references_come_from_the_table(stored_afterwards)
     entries (one per sensor kind), the active ones: fresh numbers replace the stored."""
     from letitroll.experiments.studies import STUDIES
 
-    referenced = [v for study in STUDIES for v in study.variants if v.lpz_entry]
-    assert len(referenced) == 8 and not any(v.reference for v in referenced)
+    referenced = [(s, v) for s in STUDIES for v in s.variants if v.lpz_entry]
+    assert len(referenced) == 8 and not any(v.reference for _, v in referenced)
     marked: dict[str, Any] = {
-        e.name: {k: 500.0 + i for k in e.stored} for i, e in enumerate(lpz_measured.TABLE)
+        e.name: {k: (500.0 + i,) * len(e.seeds) for k in e.keys}
+        for i, e in enumerate(lpz_measured.TABLE)
+        if e.analysis == "seeds"
     }
     lpz_measured.use(lpz_measured.PeerNumbers(marked, "measured for the test"))
-    for variant in referenced:
-        ref = lpz_measured.by_sensors(variant.lpz_entry)
+    for study, variant in referenced:
+        ref = lpz_measured.by_sensors(variant.lpz_entry, study.metric)
         assert set(ref) == {"ir", "axis"}
         for sensors, value in ref.items():
-            assert marked[f"{variant.lpz_entry}/{sensors}"] == {
-                next(iter(lpz_measured.ENTRIES[f"{variant.lpz_entry}/{sensors}"].stored)): value
-            }
+            assert marked[f"{variant.lpz_entry}/{sensors}"][study.metric][0] == value
+
+
+def test_only_a_claim_with_peer_measures_that_claims_entries(fake_build, tmp_path):
+    """--only CLAIM --peer BUILD measures the entries the claim shows, and no others; the
+    family's InvertMotorNStep cell and the Fig. 5 study's set B share their runs."""
+    claim = "corridor_ir"
+    done = run_cli("--only", claim, "--peer", str(fake_build), "--only-peer", "--out", "out",
+                   cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    folder = tmp_path / "out" / "lpzrobots"
+    (entry,) = lpz_measured.claim_entries(claim)
+    assert {p.name for p in folder.iterdir() if p.is_dir()} == {entry.name.replace("/", "-")}
+    assert len(list(folder.glob("*/seed-*.log"))) == len(entry.seeds)
+    comparison = (folder / "comparison.md").read_text()
+    assert entry.command() in comparison and lpz_measured.EMERGENCE_COMMAND not in comparison
+    kept = json.loads((folder / lpz_measured.STORED_FILE.name).read_text())["entries"]
+    assert list(kept) == [entry.name] and kept[entry.name]["command"] == entry.command()
+    # the fake sphere goes round the centre line at SPEED x seed: the median of seeds 1-20
+    turns = [SPEED * s * (20 * 60 - 0.1) / (2 * math.pi * 10) for s in entry.seeds]
+    laps = kept[entry.name]["numbers"]["longest_lap_run"]
+    assert laps == pytest.approx(float(np.median(turns)), abs=0.01)
+
+
+def test_entries_with_one_command_share_each_seeds_run(fake_build, tmp_path):
+    family, study = entries("family/corridor/ir/invertmotornstep", "fig5_study/set_b/ir")
+    assert family.run_key(1) == study.run_key(1)
+    fresh = lpz_peer.measure(fake_build, tmp_path / "logs", (family, study))
+    assert len(list((tmp_path / "logs").glob("*/seed-*.log"))) == len(family.seeds)
+    laps = fresh.values[study.name]["longest_lap_run"]
+    assert np.median(laps) == pytest.approx(fresh.values[family.name]["longest_lap_run"], abs=0.01)
+
+
+def test_the_stored_form_of_a_measurement_is_the_stored_files(fake_build, tmp_path):
+    fresh = lpz_peer.measure(
+        fake_build, tmp_path / "logs", entries("emergence", "frozen/cinit-0.1")
+    )
+    path = tmp_path / "lpz_stored.json"
+    days = {time.strftime("%Y-%m-%d", time.gmtime())}
+    lpz_peer.write_stored_form(fresh, path)
+    days.add(time.strftime("%Y-%m-%d", time.gmtime()))  # (the write may cross midnight)
+    again = lpz_measured.load_stored(path)
+    assert again.values == fresh.values
+    assert len(set((again.dates or {}).values())) == 1
+    assert set((again.dates or {}).values()) <= days
