@@ -338,12 +338,9 @@ def number(name: str, key: str) -> float:
     return float(np.mean(value)) if isinstance(value, tuple) else float(value)
 
 
-def seed_values(name: str, key: str) -> np.ndarray | None:
-    """Each seed's value of ``key`` (an entry analysed per seed); None where only its mean
-    is stored: a number kept from the driver's predecessor (its stored entry says
-    ``"driver": "predecessor"``), until ``--peer`` measures it anew."""
-    value = active().values[name][key]
-    return np.asarray(value, dtype=float) if isinstance(value, tuple) else None
+def seed_values(name: str, key: str) -> np.ndarray:
+    """Each seed's value of ``key`` (an entry analysed per seed)."""
+    return np.asarray(active().values[name][key], dtype=float)
 
 
 TOKEN = re.compile(r"\{lpz:([^:}]+):([^:}]+)(?::([^}]*))?\}")

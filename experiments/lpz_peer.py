@@ -163,8 +163,6 @@ def differences(fresh: PeerNumbers) -> list[str]:
         date = (stored.dates or {}).get(entry.name, "")
         for key, value in stored.values.get(entry.name, {}).items():
             fresh_value = now.get(key)
-            if not isinstance(value, tuple) and isinstance(fresh_value, tuple):
-                fresh_value = round(float(np.mean(fresh_value)), 2)  # only a mean was stored
             worst, where = compare(value, fresh_value)
             lines.append(
                 f"| {entry.name} | {entry.command()} | {key} | {value} | {date} | "

@@ -179,9 +179,6 @@ def lpz_reading(study: Study) -> str:
         pair = [f"{variant.lpz_entry}/{sensors}" for sensors in (first, second)]
         names += pair
         a, b = (lpz_measured.seed_values(name, study.metric) for name in pair)
-        if a is None or b is None:
-            cells.append(f"{variant.label}: only means stored (the driver's predecessor)")
-            continue
         p = compare(a, b).p
         cells.append(f"{variant.label} p {describe_p(p)}")
         ahead = np.mean(a) > np.mean(b)

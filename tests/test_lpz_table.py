@@ -39,9 +39,9 @@ def test_every_entry_is_stored_with_its_command_date_and_shape():
         else:
             assert tuple(numbers) == entry.keys, entry.name
             for value in numbers.values():
-                if entry.analysis == "seeds" and kept.get("driver") != "predecessor":
+                if entry.analysis == "seeds":
                     assert isinstance(value, tuple) and len(value) == len(entry.seeds)
-                else:  # a median, or a mean kept from the driver's predecessor
+                else:
                     assert isinstance(value, float | int)
 
 
