@@ -31,7 +31,7 @@ from ..core.metrics_shape import CURVY, STRAIGHT
 from ..core.session.batch import SessionBatch
 from ..core.session.session import CHUNK_STEPS
 from . import lpz_measured
-from .claims import LPZ_PLANE_SPEEDS, balancing_section, modes_section
+from .claims import balancing_section, modes_section
 from .eras import (
     case_key,
     judge_against_twins,
@@ -121,12 +121,6 @@ def _claim(
     )
 
 
-def _lpz_laps(sensors: SensorKind, words: str) -> tuple[str, float, float]:
-    """LpzRobots' stored laps in a row in the corridor, InvertMotorNStep set B, as a band."""
-    laps = lpz_measured.family()[("corridor", sensors, "invertmotornstep")]["longest_lap_run"]
-    return f"LpzRobots, InvertMotorNStep set B, {words}", laps, laps
-
-
 LIVE_CLAIMS: tuple[LiveClaim, ...] = (
     LiveClaim(
         key="learning",
@@ -137,7 +131,7 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         metric="mean_speed",
         metric_label="mean speed (d/s)",
         thresholds=(("a twin rolling", EMERGENCE_SPEED),),
-        lpz=("LpzRobots' mean speed, InvertMotorNStep sets A, B", *LPZ_PLANE_SPEEDS),
+        lpz=lpz_measured.band("learning"),
         learning=True,
     ),
     _claim("free_axis", STRAIGHTNESS),
@@ -147,9 +141,9 @@ LIVE_CLAIMS: tuple[LiveClaim, ...] = (
         "corridor_ir",
         LAPS_IN_A_ROW._replace(thresholds=(("twice round", 2.0),)),
         ("corridor_axis",),
-        _lpz_laps("ir", "IR"),
+        lpz_measured.band("corridor_ir"),
     ),
-    _claim("corridor_axis", LAPS_IN_A_ROW, ("corridor_ir",), _lpz_laps("axis", "axis")),
+    _claim("corridor_axis", LAPS_IN_A_ROW, ("corridor_ir",), lpz_measured.band("corridor_axis")),
     _claim("hills_axis", Measure("wells_escaped", "wells escaped", (("a well left", 1.0),))),
     LiveClaim(
         key="balancing",
