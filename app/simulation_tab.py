@@ -38,7 +38,9 @@ class SimulationTab:
             keep_taken=True,
         )  # fmt: skip (a seed typed is checked at once, and kept in the box until Reset)
         parts.boxes.append(seed)
-        parts.bindings.append(Binding(seed.handle, lambda c: shown_number(c.seed)))
+        # shown from the start: the first sync must not put it back over a seed typed before it
+        shown = shown_number(config.seed)
+        parts.bindings.append(Binding(seed.handle, lambda c: shown_number(c.seed), shown))
         reset = gui.add_button("Reset (this seed)", icon=viser.Icon.REFRESH)
         reseed = gui.add_button("Reset (new seed)", icon=viser.Icon.DICE)
         reset.on_click(guarded("reset", lambda e: sim.reset(int(seed.parse(seed.value)))))

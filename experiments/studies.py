@@ -178,6 +178,8 @@ def lpz_reading(study: Study) -> str:
         cells.append(f"{variant.label} p {describe_p(p)}")
         ahead = np.mean(a) > np.mean(b)
         (holds if p < 0.05 and ahead else flips if p < 0.05 else neither).append(variant.label)
+    if not names:
+        return "no setting of this study was measured there"
     reading = (
         f"{first} against {second}, two-sided Mann-Whitney over their seeds: "
         f"{'; '.join(cells)}. There the claim holds for {', '.join(holds) or 'no setting'}, "
