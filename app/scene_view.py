@@ -7,7 +7,6 @@ with its three coloured masses inside; poses are pushed as one atomic update per
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -121,8 +120,27 @@ def start_view(
     return centre + distance * direction, centre
 
 
-FOLLOW_SENT_KEPT = 150  # camera positions sent to a client that its reports may still show
+FOLLOW_SENT_KEPT = 900  # camera positions sent to a client that its reports may still show:
+# 30 s at 30 Hz, for a browser that fell that far behind (a slow machine loading the page)
 SAME_POSITION = 1e-4  # m: a reported camera position this close to one sent is that one
+
+
+class SentPositions:
+    """The last FOLLOW_SENT_KEPT camera positions sent to one client, in a ring: kept as one
+    array, so asking whether a report is one of them costs no conversion per frame."""
+
+    def __init__(self) -> None:
+        self.positions = np.full((FOLLOW_SENT_KEPT, 3), np.nan)
+        self.count = 0
+
+    def add(self, position: NDArray) -> None:
+        self.positions[self.count % FOLLOW_SENT_KEPT] = position
+        self.count += 1
+
+    def holds(self, position: NDArray) -> bool:
+        """Whether ``position`` is one of those sent (slots never filled are NaN: never)."""
+        gaps = np.abs(self.positions - position).max(axis=1)
+        return bool(np.any(gaps <= SAME_POSITION))
 
 
 class FollowCameras:
@@ -140,19 +158,23 @@ class FollowCameras:
     A client the server has not placed yet gets ``default`` (the offset the lab last aimed
     with): its first report is the browser's own start camera (viser's (3, 3, 3) from the
     look-at point, north-east), which is nobody's choice; taken as the person's, it put the
-    overview a few metres from the spheres, the learner huge at the edge of the picture."""
+    overview a few metres from the spheres, the learner huge at the edge of the picture.
+    Until a client's browser has shown a position the server sent, its reports are still
+    that start camera (a resized page reports it again), so they keep the server's offset
+    too; taken as the person's, one that arrives after the server placed the camera puts it
+    at the start camera's distance. A browser that lags by seconds reports old positions:
+    they are still ones the server sent, as long as they are among the last kept."""
 
     def __init__(self) -> None:
         self.offsets: dict[int, NDArray[np.float64]] = {}
-        self.sent: dict[int, deque[NDArray[np.float64]]] = {}
+        self.sent: dict[int, SentPositions] = {}
+        self.applied: set[int] = set()  # clients whose browser has shown a position sent
         self.default: NDArray[np.float64] | None = None
 
     def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
         """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
         self.offsets[cid] = np.asarray(position, dtype=float) - np.asarray(look_at, dtype=float)
-        self.sent.setdefault(cid, deque(maxlen=FOLLOW_SENT_KEPT)).append(
-            np.asarray(position, dtype=float).copy()
-        )
+        self.sent.setdefault(cid, SentPositions()).add(np.asarray(position, dtype=float))
         with client.atomic():  # position first: the client moves the look-at point with it
             client.camera.position = position
             client.camera.look_at = look_at
@@ -164,9 +186,11 @@ class FollowCameras:
         sent = self.sent.get(cid)
         if kept is None and self.default is not None:  # new: the browser's start camera
             return self.default
-        if kept is not None and sent:
-            gaps = np.abs(np.asarray(sent) - reported).max(axis=1)
-            if gaps.min() <= SAME_POSITION:  # one the server sent, maybe half applied
+        if kept is not None and sent is not None:
+            if sent.holds(reported):  # one the server sent, maybe half applied
+                self.applied.add(cid)
+                return kept
+            if cid not in self.applied:  # still the browser's own start camera
                 return kept
         return reported - np.asarray(camera.look_at, dtype=float)  # the person moved it
 
@@ -178,6 +202,7 @@ class FollowCameras:
         for cid in set(self.offsets) - set(clients):
             self.offsets.pop(cid, None)
             self.sent.pop(cid, None)
+            self.applied.discard(cid)
         target = np.asarray(target, dtype=float)
         if length is not None and self.default is not None:  # new clients: this far too
             self.default = self.default / max(float(np.linalg.norm(self.default)), 1e-9) * length

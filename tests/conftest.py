@@ -174,14 +174,17 @@ def free_port() -> Callable[[], int]:
 def wait_for() -> Callable[..., None]:
     """A function polling ``condition`` until true; the test fails naming ``what`` on timeout."""
 
-    def wait_for(condition: Callable[[], Any], timeout: float = 10.0, what: str = "") -> None:
+    def wait_for(
+        condition: Callable[[], Any], timeout: float = 10.0, what: str | Callable[[], str] = ""
+    ) -> None:
         timeout *= PATIENCE  # a limit, not a pause: see PATIENCE
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             if condition():
                 return
             time.sleep(0.02)
-        pytest.fail(f"timed out after {timeout} s waiting for {what or condition}")
+        said = what() if callable(what) else what  # a callable says what it saw at the end
+        pytest.fail(f"timed out after {timeout} s waiting for {said or condition}")
 
     return wait_for
 

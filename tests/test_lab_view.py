@@ -328,6 +328,59 @@ def pixels_across(camera: object, centre: np.ndarray, radius: float) -> float:
     return float(2 * radius * focal / np.linalg.norm(centre - position))
 
 
+def test_a_start_camera_reported_again_before_the_lab_s_arrives_is_nobody_s_choice() -> None:
+    """A new page reports viser's start camera, the server places it 6 diameters from the
+    sphere, and the page (resized, or slow to apply) reports its start camera once more
+    before it shows the server's: the camera stays 6 diameters off (taken as the person's
+    orbit, that report put it at the start camera's 5.2 m), and a real orbit after the
+    page has shown the server's camera is still the person's."""
+    from letitroll.app.scene_view import FollowCameras
+
+    following = FollowCameras()
+    following.default = np.array([-2.7, -3.6, 4.5])  # 6 m south-west and above
+    start_camera = (np.array([3.0, 3.0, 3.0]), np.zeros(3))  # viser's, from its look-at
+    client = SlowClient(*start_camera)
+    target = np.array([1.0, 0.0, 0.5])
+    following.follow({0: client}, target, None)  # placed: the page has not drawn it yet
+    for _ in range(3):
+        client.camera.position, client.camera.look_at = (v.copy() for v in start_camera)
+        following.follow({0: client}, target, None)
+        gap = np.linalg.norm(client.camera.position - target)
+        assert gap == pytest.approx(np.linalg.norm(following.default))
+    client.draw_a_frame(half_applied=False)  # the page shows the server's camera
+    following.follow({0: client}, target, None)
+    client.camera.position = target + np.array([0.0, -3.0, 0.0])  # the person orbits
+    following.follow({0: client}, target + np.array([0.5, 0.0, 0.0]), None)
+    assert np.linalg.norm(client.camera.position - client.camera.look_at) == pytest.approx(3.0)
+
+
+def test_a_browser_seconds_behind_keeps_the_follow_distance() -> None:
+    """A page loading on a slow machine shows the server's camera updates 10 s late, every
+    report caught between one update's position and its look-at point: while the sphere
+    rolls 1 m/s, the camera stays at its distance (with only the last 5 s of positions
+    kept, each such report read as an orbit, and the distance drifted by the sphere's
+    travel per update, report after report)."""
+    from letitroll.app.scene_view import FollowCameras
+
+    following = FollowCameras()
+    offset = np.array([-2.7, -3.6, 4.5])
+    client = SlowClient(offset, np.zeros(3))
+    following.place(0, client, offset, np.zeros(3))
+    client.draw_a_frame(half_applied=False)
+    shown: list[tuple[np.ndarray, np.ndarray]] = []  # what the server set, tick by tick
+    late = 10 * 30  # ticks of 30 Hz
+    for tick in range(40 * 30):
+        target = np.array([tick / 30.0, 0.0, 0.5])
+        following.follow({0: client}, target, None)
+        shown.append((client.camera.position.copy(), client.camera.look_at.copy()))
+        if tick > late and tick % 8 == 0:  # the page reports, 10 s behind, half applied
+            client.camera.position = shown[tick - late][0].copy()
+            client.camera.look_at = shown[tick - late - 1][1].copy()
+            following.follow({0: client}, target, None)
+        gap = np.linalg.norm(client.camera.position - target)  # (target + offset) - target:
+        assert gap == pytest.approx(np.linalg.norm(offset), abs=1e-9), tick  # rounding only
+
+
 def test_the_overview_of_the_plane_frames_the_learner_and_its_twin_as_drawn() -> None:
     """On the plane the twin is drawn 2.5 diameters aside; the overview frames both spheres
     where they are drawn, whole and large enough to see (the README's picture once showed

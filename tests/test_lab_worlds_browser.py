@@ -52,7 +52,14 @@ def test_a_rolling_sphere_is_watchable_in_every_world(
     assert lab.controls.view["camera"] == "follow"  # the default in every world
     page.locator("canvas").first.wait_for()
     wanted = FOLLOW_DISTANCE * 2 * lab.session.config.robot.radius  # not the browser's own
-    wait_for(lambda: abs(camera_gap(lab) - wanted) < 0.3, what="the camera 6 diameters off")
+    # Paused, the sphere stands still, so the browser's reports, however late, settle where
+    # the camera is (rolling, a report 0.3 s old is 0.3 m off); viser's start camera is 5.2 m.
+    lab.sim.set_playing(False)
+    wait_for(
+        lambda: abs(camera_gap(lab) - wanted) < 0.1,
+        what=lambda: f"the camera {wanted} m off (it is {camera_gap(lab):.2f} m)",
+    )
+    lab.sim.set_playing(True)
     lab.sim.submit(lambda session: session.push(), "push")  # so that it surely rolls
     wait_for(lambda: lab.sim.frame.status.speed[0] > ROLLING, what="the sphere rolls")
     before, rolled_from = canvas_pixels(page), lab.session.time
