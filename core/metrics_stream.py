@@ -32,12 +32,14 @@ from .metrics import (
     Emergence,
     emergence_from_speeds,
     judge_emergence,
+    spectral_radius,
     window_times,
 )
 
 Array = NDArray[np.float64]
 Rows = NDArray[np.int64]
 HEIGHT_BIN = 1e-4  # bins of the height histogram (in the height's unit, metres)
+FEEDBACK_BLOCK = 1000  # rows whose spectral radii are found at once until the rise is known
 
 
 class Travel:
@@ -200,9 +202,9 @@ class RollingStream:
         self.speeds: list[float] = []
         self.feedback = RiseStream(FEEDBACK_CRITICAL)
 
-    def add(self, t: Array, travelled: Array, radius: Array) -> None:
-        """Take rows: times (T,), the distance travelled up to each (diameters) and the
-        spectral radius of C A at each."""
+    def add(self, t: Array, travelled: Array, response: Array | None) -> None:
+        """Take rows: times (T,), the distance travelled up to each (diameters) and C A at
+        each (T, m, m; None: not known, no feedback time)."""
         if not len(t):
             return
         if math.isnan(self.first_t):
@@ -215,7 +217,17 @@ class RollingStream:
             width = len(self.at_edges) - 1  # steps in the window (fewer in the first 2 s)
             if width and len(self.speeds) < self.KEPT:
                 self.speeds.append((value - self.at_edges[0]) / (width * EMERGENCE_STEP))
-        self.feedback.add(t, radius)
+        self._add_feedback(t, response)
+
+    def _add_feedback(self, t: Array, response: Array | None) -> None:
+        """The spectral radius of C A, FEEDBACK_BLOCK rows at a time, until its rise is
+        found; later rows change nothing, and one eigenvalue problem a row was most of a
+        sweep's Python time. RiseStream gives the same in any chunks (tested)."""
+        for first in range(0, len(t) if response is not None else 0, FEEDBACK_BLOCK):
+            if self.feedback.found is not None:
+                return
+            rows = slice(first, first + FEEDBACK_BLOCK)
+            self.feedback.add(t[rows], spectral_radius(response[rows]))  # type: ignore[index]
 
     def times(self) -> Array:
         return window_times(self.first_t, len(self.speeds))
@@ -251,15 +263,15 @@ class MotionStream:
         self.z_max = -math.inf
         self.heights: dict[int, int] = {}
 
-    def add(self, t: Array, xy_metres: Array, z: Array, radius: Array | None = None) -> None:
-        """Take the next rows: times (T,), centres (T, 2) in metres, heights (T,) and the
-        spectral radius of C A (T,; None: not known, no feedback time)."""
+    def add(self, t: Array, xy_metres: Array, z: Array, response: Array | None = None) -> None:
+        """Take the next rows: times (T,), centres (T, 2) in metres, heights (T,) and C A
+        (T, m, m; None: not known, no feedback time)."""
         if not len(t):
             return
         xy = xy_metres / self.diameter
         travelled = self.travel.add(t, xy)
         self.emergence.add(t, travelled)
-        self.rolling.add(t, travelled, np.zeros(len(t)) if radius is None else radius)
+        self.rolling.add(t, travelled, response)
         self._add_seconds(t, travelled)
         self._count_smoothed(*self._smooth.joined(t, travelled[:, None]), final=False)
         self._add_windows(t, xy, travelled)

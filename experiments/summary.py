@@ -68,7 +68,7 @@ class RunSummary:
         radius = self.session.config.robot.radius
         for robot, (motion, world) in enumerate(zip(self.motion, self.worlds, strict=True)):
             xy, z = rows.position[:, robot, :2], rows.position[:, robot, 2]
-            motion.add(rows.t, xy, z, metrics.spectral_radius(rows.response[:, robot]))
+            motion.add(rows.t, xy, z, rows.response[:, robot])
             if isinstance(world, BasinStream):
                 world.add(rows.t, xy, z - radius)
             elif world is not None:

@@ -109,15 +109,17 @@ def test_the_streams_agree_with_the_function(chunking) -> None:
     speed = np.clip(np.where(t > 35, 1.5, 0.1) + 0.3 * rng.standard_normal(len(t)), 0, None)
     xy = straight(t, speed)
     radius = 0.9 + 0.25 * np.sin(t / 9) + 0.05 * rng.standard_normal(len(t))
-    whole = metrics.emergence(t, xy, radius_response(t, radius))
+    response = radius_response(t, radius)
+    whole = metrics.emergence(t, xy, response)
     stream, rise = RollingStream(), RiseStream(1.0)
     travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
     for part in chunks(len(t), chunking):
-        stream.add(t[part], travelled[part], radius[part])
+        stream.add(t[part], travelled[part], response[part])
         rise.add(t[part], radius[part])
     got = stream.result()
     assert got.rolling_s == whole.rolling_s and got.feedback_s == whole.feedback_s
     assert rise.found == whole.feedback_s
+    assert whole.feedback_s is not None  # found: the stream stopped finding radii after it
     times, speeds = metrics.window_speeds(t, xy)
     np.testing.assert_allclose(stream.speeds, speeds, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(stream.times(), times)

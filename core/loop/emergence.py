@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import Emergence, spectral_radius
+from ..metrics import Emergence
 from ..metrics_stream import RiseStream, RollingStream, Travel
 from .recorder import Trajectory
 
@@ -37,7 +37,7 @@ class EmergenceWatch:
             return
         for robot, (travel, stream) in enumerate(zip(self.travel, self.streams, strict=True)):
             travelled = travel.add(rows.t, rows.position[:, robot, :2] / self.diameter)
-            stream.add(rows.t, travelled, spectral_radius(rows.response[:, robot]))
+            stream.add(rows.t, travelled, rows.response[:, robot])
 
     def twin_speeds(self, robot: int) -> list[np.ndarray] | None:
         """The window speeds of the frozen spheres ``robot`` is judged against, or None."""
