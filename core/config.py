@@ -297,18 +297,18 @@ ROBOT_PRESETS: dict[str, dict[str, dict[str, Any]]] = {
             "ir_exponent": 1.5,
         },
     },
-}
-# "lpzrobots-ode" is today's sphere with ODE's contact and step modelled as LpzRobots runs
-# them (docs/lpzrobots.md, "Open loop"): the substance spring 2000 N/m, its damper 25 N s/m
-# plus the 20 N s/m that ODE's implicit 0.01 s step adds, friction that yields as ODE's
-# force-dependent slip (elliptic cone at impratio 1: 0.025 m/s per N, theirs 0.02), and four
-# MuJoCo steps per 0.01 s step. Under the open-loop sine drive it rolls within 20 % of
-# LpzRobots' sphere at every point of the grid, where the default is at half of it under
-# fast, strong drives; a step costs about 2.4 times the default's. "session" values are laid
-# under the config's own top-level values.
-ROBOT_PRESETS["lpzrobots-ode"] = {
-    "robot": {"contact_stiffness": 2000.0, "contact_damping": 45.0},
-    "session": {"cone": "elliptic", "impratio": 1.0, "physics_substeps": 4},
+    # "lpzrobots-ode" is today's sphere with ODE's contact and step modelled as LpzRobots runs
+    # them (docs/lpzrobots.md, "Open loop"): the substance spring 2000 N/m, its damper 25 N s/m
+    # plus the 20 N s/m that ODE's implicit 0.01 s step adds, friction that yields as ODE's
+    # force-dependent slip (elliptic cone at impratio 1: 0.025 m/s per N, theirs 0.02), and four
+    # MuJoCo steps per 0.01 s step. Under the open-loop sine drive it rolls within 20 % of
+    # LpzRobots' sphere at every point of the grid, where the default is at half of it under
+    # fast, strong drives; a step costs about 2.4 times the default's. "session" values are laid
+    # under the config's own top-level values.
+    "lpzrobots-ode": {
+        "robot": {"contact_stiffness": 2000.0, "contact_damping": 45.0},
+        "session": {"cone": "elliptic", "impratio": 1.0, "physics_substeps": 4},
+    },
 }
 ROBOT_PRESET_NAMES: tuple[str, ...] = tuple(ROBOT_PRESETS)
 PRESET_SESSION_KEYS = frozenset(k for p in ROBOT_PRESETS.values() for k in p.get("session", {}))
