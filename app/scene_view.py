@@ -159,11 +159,12 @@ class FollowCameras:
     with): its first report is the browser's own start camera (viser's (3, 3, 3) from the
     look-at point, north-east), which is nobody's choice; taken as the person's, it put the
     overview a few metres from the spheres, the learner huge at the edge of the picture.
-    Until a client's browser has shown a position the server sent, its reports are still
-    that start camera (a resized page reports it again), so they keep the server's offset
-    too; taken as the person's, one that arrives after the server placed the camera puts it
-    at the start camera's distance. A browser that lags by seconds reports old positions:
-    they are still ones the server sent, as long as they are among the last kept."""
+    Until a client's browser has shown a position the server sent, what it reports is still
+    its own start camera, so those reports keep the server's offset too; taken as the
+    person's, one that arrived after the server placed the camera left the follow camera at
+    the start camera's distance (4.9 m, not 6, in Chromium). A browser that lags by seconds
+    reports old positions: they are still ones the server sent, as long as they are among
+    the last kept."""
 
     def __init__(self) -> None:
         self.offsets: dict[int, NDArray[np.float64]] = {}

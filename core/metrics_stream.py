@@ -223,11 +223,13 @@ class RollingStream:
         """The spectral radius of C A, FEEDBACK_BLOCK rows at a time, until its rise is
         found; later rows change nothing, and one eigenvalue problem a row was most of a
         sweep's Python time. RiseStream gives the same in any chunks (tested)."""
-        for first in range(0, len(t) if response is not None else 0, FEEDBACK_BLOCK):
+        if response is None:
+            return
+        for first in range(0, len(t), FEEDBACK_BLOCK):
             if self.feedback.found is not None:
                 return
             rows = slice(first, first + FEEDBACK_BLOCK)
-            self.feedback.add(t[rows], spectral_radius(response[rows]))  # type: ignore[index]
+            self.feedback.add(t[rows], spectral_radius(response[rows]))
 
     def times(self) -> Array:
         return window_times(self.first_t, len(self.speeds))

@@ -53,7 +53,8 @@ def test_a_rolling_sphere_is_watchable_in_every_world(
     page.locator("canvas").first.wait_for()
     wanted = FOLLOW_DISTANCE * 2 * lab.session.config.robot.radius  # not the browser's own
     # Paused, the sphere stands still, so the browser's reports, however late, settle where
-    # the camera is (rolling, a report 0.3 s old is 0.3 m off); viser's start camera is 5.2 m.
+    # the camera is (rolling, a report 0.3 s old is 0.3 m off); a start camera read as an
+    # orbit left it 4.9 to 5.2 m off.
     lab.sim.set_playing(False)
     wait_for(
         lambda: abs(camera_gap(lab) - wanted) < 0.1,
