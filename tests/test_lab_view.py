@@ -142,16 +142,24 @@ def test_plots_never_send_an_empty_series():
         server.stop()
 
 
-def test_an_infinite_floor_follows_the_sphere_in_whole_steps(start_lab) -> None:
-    """The plane's floor is infinite: its drawn piece and grid move under a far sphere."""
-    from letitroll.app.scene_view import GROUND_STEP
+def test_an_infinite_floor_follows_the_sphere_in_whole_steps() -> None:
+    """The plane's floor is infinite: its drawn piece and grid move under a far sphere.
 
-    lab = start_lab(SessionConfig(seed=1))
-    view = lab.scene
-    assert view.ground_nodes, "the plane's floor and grid are marked as following"
-    before = [tuple(node.position) for node in view.ground_nodes]
-    view.keep_ground_under(np.array([123.0, -47.0]))
-    after = [tuple(node.position) for node in view.ground_nodes]
+    On a view of its own: a running lab moves the floor under its own sphere 30 times a
+    second, which once put it back between this test's move and its reading."""
+    from letitroll.app.scene_view import GROUND_STEP, SceneView
+
+    session = Session(SessionConfig(seed=1))
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = SceneView(server)
+        view.build(session.world, session.config.robot.radius)
+        assert view.ground_nodes, "the plane's floor and grid are marked as following"
+        before = [tuple(node.position) for node in view.ground_nodes]
+        view.keep_ground_under(np.array([123.0, -47.0]))
+        after = [tuple(node.position) for node in view.ground_nodes]
+    finally:
+        server.stop()
     expected = np.round(np.array([123.0, -47.0]) / GROUND_STEP) * GROUND_STEP
     for (x0, y0, z0), (x1, y1, z1) in zip(before, after, strict=True):
         assert (x1 - x0, y1 - y0, z1) == (expected[0], expected[1], z0)
