@@ -30,7 +30,8 @@ def test_the_default_lab_shows_the_learner_and_its_labelled_frozen_twin(
     page: Page, lab: Lab, show_tab: Callable[[Page, str], None], wait_for: Callable[..., None]
 ) -> None:
     wait_for(lambda: lab.sim.frame.layout.twins == 1, what="the twin")
-    assert len(lab.scene.robots) == 2  # two spheres in the 3D scene, the second the twin's
+    # two spheres in the 3D scene, the second the twin's (drawn by the publish thread)
+    wait_for(lambda: len(lab.scene.robots) == 2, what="two spheres drawn")
     status = page.get_by_text(re.compile(r"frozen twin \(grey.*rolling \d+\.\d\d diameters/s"))
     status.wait_for()
     labels = page.get_by_text("frozen twin", exact=True)  # the label over the grey sphere,
