@@ -14,6 +14,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -42,6 +43,12 @@ if TYPE_CHECKING:
     from viser.infra import StateSerializer
 
 _messages = private_module("viser._messages")  # None: warned, the replay's camera left out
+
+# A page closed between get_clients() and an update to it (its camera, a plot): viser warns
+# that the message will never be delivered, which is all there is to it (the suite's summary
+# listed two, from browser tests closing their pages; a serve console would print them too).
+CLOSED_CONNECTION_WARNING = r"Queued a \w+ on a closed connection"
+warnings.filterwarnings("ignore", message=CLOSED_CONNECTION_WARNING, category=UserWarning)
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per status update: 10 Hz

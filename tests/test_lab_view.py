@@ -449,3 +449,20 @@ def test_the_first_screen_says_what_the_lab_is_and_what_to_try() -> None:
 
     for words in ("sphere", "masses", "knowing nothing", "roll", "Try first", "Push", "Scene"):
         assert words in WELCOME
+
+
+def test_an_update_to_a_page_just_closed_is_no_warning_but_others_still_are() -> None:
+    """viser warns of every message queued on a closed connection (a page closed between
+    get_clients() and its camera update): nothing is lost, so the lab says nothing."""
+    import warnings
+
+    import letitroll.app.server  # noqa: F401  (it sets the filter)
+
+    said = (  # viser 1.1's words, as the suite's warnings summary printed them
+        "Queued a SetCameraPositionMessage on a closed connection (e.g. via a handle owned "
+        "by a disconnected client, or after the server stopped); it will never be delivered."
+    )
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.warn(said, UserWarning, stacklevel=1)
+        warnings.warn("something else", UserWarning, stacklevel=1)
+    assert [str(w.message) for w in seen] == ["something else"]
