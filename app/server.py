@@ -44,11 +44,16 @@ if TYPE_CHECKING:
 
 _messages = private_module("viser._messages")  # None: warned, the replay's camera left out
 
-# A page closed between get_clients() and an update to it (its camera, a plot): viser warns
-# that the message will never be delivered, which is all there is to it (the suite's summary
-# listed two, from browser tests closing their pages; a serve console would print them too).
 CLOSED_CONNECTION_WARNING = r"Queued a \w+ on a closed connection"
-warnings.filterwarnings("ignore", message=CLOSED_CONNECTION_WARNING, category=UserWarning)
+
+
+def ignore_closed_connection_warnings() -> None:
+    """Ignore viser's warning of a message queued on a closed connection: a page closed
+    between get_clients() and an update to it (its camera, a plot) loses nothing (the
+    suite's summary listed two, from browser tests closing pages; a serve console would
+    print them too). Installed by every Lab; installing it again changes nothing."""
+    warnings.filterwarnings("ignore", message=CLOSED_CONNECTION_WARNING, category=UserWarning)
+
 
 POSE_HZ = 30.0
 PLOT_EVERY = 3  # pose ticks per status update: 10 Hz
@@ -77,6 +82,7 @@ class Lab:
         ``announce(lab)`` is called as soon as the lab has its address. ``twin``: run the
         learner's frozen twin beside it (app/twin.py)."""
         loop_safe_events.install()  # before viser makes its message buffers
+        ignore_closed_connection_warnings()
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: serve says where
             self.server = viser.ViserServer(host=host, port=port, label="letitroll", verbose=False)
         self.host, self.port = host, self.server.get_port()

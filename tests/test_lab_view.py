@@ -456,13 +456,15 @@ def test_an_update_to_a_page_just_closed_is_no_warning_but_others_still_are() ->
     get_clients() and its camera update): nothing is lost, so the lab says nothing."""
     import warnings
 
-    import letitroll.app.server  # noqa: F401  (it sets the filter)
+    from letitroll.app.server import ignore_closed_connection_warnings
 
     said = (  # viser 1.1's words, as the suite's warnings summary printed them
         "Queued a SetCameraPositionMessage on a closed connection (e.g. via a handle owned "
         "by a disconnected client, or after the server stopped); it will never be delivered."
     )
-    with warnings.catch_warnings(record=True) as seen:
+    with warnings.catch_warnings(record=True) as seen:  # its filters go with it
+        warnings.simplefilter("always")  # whatever ran before, every warning shows
+        ignore_closed_connection_warnings()  # as every Lab does
         warnings.warn(said, UserWarning, stacklevel=1)
         warnings.warn("something else", UserWarning, stacklevel=1)
     assert [str(w.message) for w in seen] == ["something else"]
