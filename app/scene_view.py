@@ -7,6 +7,7 @@ with its three coloured masses inside; poses are pushed as one atomic update per
 
 from __future__ import annotations
 
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass
 from typing import Any
 
@@ -162,9 +163,12 @@ class FollowCameras:
     Until a client's browser has shown a position the server sent, what it reports is still
     its own start camera, so those reports keep the server's offset too; taken as the
     person's, one that arrived after the server placed the camera left the follow camera at
-    the start camera's distance (4.9 m, not 6, in Chromium). A browser that lags by seconds
-    reports old positions: they are still ones the server sent, as long as they are among
-    the last kept."""
+    the start camera's distance (4.9 to 5.2 m, not 6, in Chromium and in CI). Whether the
+    browser has shown one is learnt from its reports alone (``on_update``): viser keeps what
+    the server sets as the camera's state until the next report, so reading the state back
+    after a placement says nothing about the browser. A browser that lags by seconds reports
+    old positions: they are still ones the server sent, as long as they are among the last
+    kept."""
 
     def __init__(self) -> None:
         self.offsets: dict[int, NDArray[np.float64]] = {}
@@ -175,7 +179,10 @@ class FollowCameras:
     def place(self, cid: int, client: Any, position: NDArray, look_at: NDArray) -> None:
         """Put ``client``'s camera at ``position`` looking at ``look_at``, and remember it."""
         self.offsets[cid] = np.asarray(position, dtype=float) - np.asarray(look_at, dtype=float)
-        self.sent.setdefault(cid, SentPositions()).add(np.asarray(position, dtype=float))
+        if cid not in self.sent:  # placed for the first time: listen to what it reports
+            self.sent[cid] = SentPositions()
+            client.camera.on_update(self._reported_by(cid))
+        self.sent[cid].add(np.asarray(position, dtype=float))
         with client.atomic():  # position first: the client moves the look-at point with it
             client.camera.position = position
             client.camera.look_at = look_at
@@ -188,12 +195,23 @@ class FollowCameras:
         if kept is None and self.default is not None:  # new: the browser's start camera
             return self.default
         if kept is not None and sent is not None:
-            if sent.holds(reported):  # one the server sent, maybe half applied
-                self.applied.add(cid)
-                return kept
+            if sent.holds(reported):  # one the server sent (maybe half applied), or its own
+                return kept  # setting read back before the browser reported
             if cid not in self.applied:  # still the browser's own start camera
                 return kept
         return reported - np.asarray(camera.look_at, dtype=float)  # the person moved it
+
+    def _reported_by(self, cid: int) -> Callable[[Any], Coroutine[Any, Any, None]]:
+        """A callback for ``cid``'s camera reports, marking the client once one shows a
+        position the server sent. Asynchronous, so viser runs it on its event loop the moment
+        the report lands, while the camera's state is still that report."""
+
+        async def reported(camera: Any) -> None:
+            sent = self.sent.get(cid)
+            if sent is not None and sent.holds(np.asarray(camera.position, dtype=float)):
+                self.applied.add(cid)
+
+        return reported
 
     def follow(
         self, clients: dict[int, Any], target: NDArray[np.float64], length: float | None

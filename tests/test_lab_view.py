@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import asyncio
 import dataclasses
+import inspect
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -180,14 +184,35 @@ def test_record_news_is_news_and_its_failures_are_failures() -> None:
     assert "world was rebuilt" in notes[0][1] and notes[1][1] == "nothing recorded yet"
 
 
+class ViserCamera:
+    """viser's camera handle as the follow camera meets it: what the server sets is read
+    back at once (viser keeps it as the state until the browser's next report); a report
+    replaces the state and runs the ``on_update`` callbacks, as viser does."""
+
+    def __init__(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        self.position, self.look_at = position.copy(), look_at.copy()
+        self.callbacks: list[Callable[[ViserCamera], Any]] = []
+
+    def on_update(self, callback: Callable[[ViserCamera], Any]) -> None:
+        self.callbacks.append(callback)
+
+    def report(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        """The browser says where its camera is."""
+        self.position, self.look_at = position.copy(), look_at.copy()
+        for callback in self.callbacks:
+            if inspect.iscoroutinefunction(callback):
+                asyncio.run(callback(self))
+            else:
+                callback(self)
+
+
 class SlowClient:
     """A browser that draws a few frames a second, as viser's client does: the server's
     camera updates land between its frames, and a report may show the new position with the
     old look-at point (the look-at message not applied yet), or be older than both."""
 
     def __init__(self, position: np.ndarray, look_at: np.ndarray) -> None:
-        self.camera = type("Camera", (), {})()
-        self.camera.position, self.camera.look_at = position.copy(), look_at.copy()
+        self.camera = ViserCamera(position, look_at)
         self.shown = (position.copy(), look_at.copy())  # what the browser draws now
 
     def atomic(self):
@@ -199,8 +224,7 @@ class SlowClient:
         """The browser applies what the server set and reports its camera: whole, or caught
         between the position and the look-at message of one update."""
         position, look_at = self.camera.position.copy(), self.camera.look_at.copy()
-        if half_applied:
-            self.camera.position, self.camera.look_at = position, self.shown[1].copy()
+        self.camera.report(position, self.shown[1] if half_applied else look_at)
         self.shown = (position, look_at)
 
 
@@ -223,7 +247,7 @@ def test_the_follow_camera_holds_its_distance_however_slowly_the_browser_draws()
         gap = np.linalg.norm(client.camera.position - target)
         assert gap == pytest.approx(np.linalg.norm(offset), abs=0.05), tick
     zoomed = client.camera.look_at + 0.5 * (client.camera.position - client.camera.look_at)
-    client.camera.position = zoomed  # the person's wheel: a position the server never sent
+    client.camera.report(zoomed, client.camera.look_at)  # the person's wheel: never sent
     for tick in range(30):
         following.follow({0: client}, target + np.array([tick / 30.0, 0.0, 0.0]), None)
         client.draw_a_frame(half_applied=False)
@@ -351,15 +375,35 @@ def test_a_start_camera_reported_again_before_the_lab_s_arrives_is_nobody_s_choi
     target = np.array([1.0, 0.0, 0.5])
     following.follow({0: client}, target, None)  # placed: the page has not drawn it yet
     for _ in range(3):
-        client.camera.position, client.camera.look_at = (v.copy() for v in start_camera)
+        client.camera.report(*start_camera)
         following.follow({0: client}, target, None)
         gap = np.linalg.norm(client.camera.position - target)
         assert gap == pytest.approx(np.linalg.norm(following.default))
     client.draw_a_frame(half_applied=False)  # the page shows the server's camera
     following.follow({0: client}, target, None)
-    client.camera.position = target + np.array([0.0, -3.0, 0.0])  # the person orbits
+    client.camera.report(target + np.array([0.0, -3.0, 0.0]), target)  # the person orbits
     following.follow({0: client}, target + np.array([0.5, 0.0, 0.0]), None)
     assert np.linalg.norm(client.camera.position - client.camera.look_at) == pytest.approx(3.0)
+
+
+def test_a_start_camera_reported_after_the_lab_s_was_read_back_is_nobody_s_choice() -> None:
+    """As in CI (the basin, 5.20 m off): the server places a new page's camera and, for a few
+    frames, reads back what it set (viser keeps it until the page reports); then the page's
+    first report arrives, still its start camera. The camera stays 6 diameters off: reading
+    back the server's own setting is no sign that the page has shown it."""
+    from letitroll.app.scene_view import FollowCameras
+
+    following = FollowCameras()
+    following.default = np.array([-2.7, -3.6, 4.5])  # 6 m south-west and above
+    start_camera = (np.array([3.0, 3.0, 3.0]), np.zeros(3))  # viser's, from its look-at
+    client = SlowClient(*start_camera)
+    for tick in range(5):  # the sphere creeps; each frame the server reads back its own
+        following.follow({0: client}, np.array([1.0 + tick / 300, 0.0, 0.5]), None)
+    client.camera.report(*start_camera)  # the page's first report
+    target = np.array([1.02, 0.0, 0.5])
+    following.follow({0: client}, target, None)
+    gap = np.linalg.norm(client.camera.position - target)
+    assert gap == pytest.approx(np.linalg.norm(following.default))
 
 
 def test_a_browser_seconds_behind_keeps_the_follow_distance() -> None:
@@ -382,8 +426,7 @@ def test_a_browser_seconds_behind_keeps_the_follow_distance() -> None:
         following.follow({0: client}, target, None)
         shown.append((client.camera.position.copy(), client.camera.look_at.copy()))
         if tick > late and tick % 8 == 0:  # the page reports, 10 s behind, half applied
-            client.camera.position = shown[tick - late][0].copy()
-            client.camera.look_at = shown[tick - late - 1][1].copy()
+            client.camera.report(shown[tick - late][0], shown[tick - late - 1][1])
             following.follow({0: client}, target, None)
         gap = np.linalg.norm(client.camera.position - target)  # (target + offset) - target:
         assert gap == pytest.approx(np.linalg.norm(offset), abs=1e-9), tick  # rounding only
