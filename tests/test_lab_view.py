@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import asyncio
 import dataclasses
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from pathlib import Path
 from typing import Any
 
@@ -200,10 +199,20 @@ class ViserCamera:
         """The browser says where its camera is."""
         self.position, self.look_at = position.copy(), look_at.copy()
         for callback in self.callbacks:
-            if inspect.iscoroutinefunction(callback):
-                asyncio.run(callback(self))
+            if inspect.iscoroutinefunction(callback):  # viser awaits it on its event loop:
+                run_to_its_end(callback(self))  # one may run already (playwright's)
             else:
                 callback(self)
+
+
+def run_to_its_end(coroutine: Coroutine[Any, Any, Any]) -> None:
+    """Run a coroutine that waits on nothing to its end, on no event loop."""
+    try:
+        coroutine.send(None)
+    except StopIteration:
+        return
+    coroutine.close()
+    raise AssertionError("the callback waited on something")
 
 
 class SlowClient:
