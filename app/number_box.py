@@ -140,7 +140,13 @@ def add_number_box(
     handle = gui.add_text(label, shown_number(value), hint=text)
     box = NumberBox(handle, name, bounds, whole, take, keep_taken)
 
-    def typed(event: viser.GuiEvent) -> None:
+    # Asynchronous, so viser runs it on its event loop as the message lands, while the box
+    # still holds what was typed. A plain function runs later, on viser's thread pool: when
+    # it started more than SYNC_QUIET_S late while the session's value had just changed, the
+    # lab's sync saw nobody typing and put the session's value back first, and the callback
+    # read that instead (shown with the pool held back 0.7 s: a 2 typed into buffersize was
+    # lost, never refused; the likely cause of one CI failure of the hostile-input test).
+    async def typed(event: viser.GuiEvent) -> None:
         if event.client is not None:  # a person typed (the server's own updates pass)
             box.typed = str(event.target.value)
 

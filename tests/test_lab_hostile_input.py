@@ -294,3 +294,51 @@ def test_a_typed_seed_stays_for_reset_when_another_value_is_refused(
         wait_for(lambda: lab.sim.frame.config.seed == 0, 30, "Reset with the typed seed")
     finally:
         tab.close()
+
+
+def test_a_value_typed_as_the_session_s_changes_is_read_however_late_viser_s_pool_runs(
+    lab: Lab, wait_for: Wait, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A box's value changes in the session (the rule's defaults again) and a person types
+    into it at once, while viser's thread pool starts every callback 0.7 s late, as a loaded
+    machine may: what was typed is read and refused, not overwritten by the session's value
+    first. (With the box's callback on the pool, the 2 was lost: no refusal came.)"""
+    from letitroll.core.controllers.registry import controller_config
+
+    pool = getattr(lab.server.gui, "_thread_executor", None)  # viser's; private, so checked
+    if pool is None or not callable(getattr(pool, "submit", None)):
+        pytest.skip("viser's GUI thread pool has another shape: nothing to hold back")
+    tab = Tab(lab)
+    notes: list[str] = []
+    note = lab.controls.note
+    monkeypatch.setattr(
+        lab.controls,
+        "note",
+        lambda message, kind="error": (notes.append(message), note(message, kind)),
+    )
+    try:
+        lab.sim.submit(lambda s: s.set_controller("invertmotornstep"), "rule switch")
+        wait_for(lambda: lab.controls.controller.shown[1] == "invertmotornstep", 30, "its boxes")
+        box = next(b for b in lab.controls.parts.boxes if b.field == "buffersize")
+        tab.send(box.handle, "1000")
+        wait_for(lambda: lab.sim.frame.config.controller.buffersize == 1000, 20, "1000 taken")
+        wait_for(lambda: box.value == "1000" and box.typed is None, 20, "the box showing 1000")
+        submit = pool.submit
+
+        def late(function: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+            def later() -> Any:
+                time.sleep(0.7)  # longer than the lab's SYNC_QUIET_S
+                return function(*args, **kwargs)
+
+            return submit(later)
+
+        monkeypatch.setattr(pool, "submit", late)
+        defaults = controller_config("invertmotornstep")
+        lab.sim.submit(lambda s: s.set_controller("invertmotornstep"), "defaults")
+        wait_for(lambda: lab.sim.frame.config.controller == defaults, 30, "the defaults")
+        notes.clear()
+        tab.send(box.handle, "2")  # below buffersize's range
+        refused = f"{box.handle.label}: refused (2 "
+        wait_for(lambda: any(n.startswith(refused) for n in notes), 20, "buffersize = 2 refused")
+    finally:
+        tab.close()
