@@ -161,12 +161,24 @@ def test_a_second_page_sees_the_same_session(
         # The first page shows the value set in the second one.
         mirror = control(page, lab, "eps_a")
         wait_for(lambda: float(mirror.input_value()) == pytest.approx(0.02), what="mirrored")
-        # Both show the same simulated time (to within the status refresh).
-        times = []
-        for p in (page, other):
+        # Both show the session's simulated time. Paused, so that each page's status, however
+        # late it is refreshed, settles on the same time: running at 1x, two pages read one
+        # after the other were 1.2 and 1.7 s apart on a loaded machine.
+        lab.sim.set_playing(False)
+        wait_for(lambda: not lab.sim.frame.playing, what="paused")
+        paused_at = lab.session.time
+        rounding = 0.5 * lab.session.config.control_dt + 1e-9  # paused, it shows one step
+
+        def shown_time(p: Page) -> float:
             text = p.get_by_text("speed target").inner_text()
-            times.append(float(text.split("t =")[1].split("s")[0]))
-        assert abs(times[0] - times[1]) < 1.0
+            return float(text.split("t =")[1].split("s")[0])
+
+        wait_for(
+            lambda: all(abs(shown_time(p) - paused_at) <= rounding for p in (page, other)),
+            what=lambda: (
+                f"both pages at t = {paused_at} s: {[shown_time(p) for p in (page, other)]}"
+            ),
+        )
     finally:
         other.close()
 
